@@ -1,0 +1,12 @@
+//! cube3-golden: f64 reference ("golden") models of the Cube-3 algorithms.
+//!
+//! Each module is the twin of the `cube3-rtl` unit of the same name: the same
+//! algorithm without quantization, so that rtl − golden isolates the
+//! fixed-point error.
+//!
+//! | module | twin of |
+//! |---|---|
+//! | [`trilin`] | `cube3_rtl::trilin` |
+#![deny(missing_docs)]
+
+pub mod trilin;

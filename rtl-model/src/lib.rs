@@ -1,0 +1,16 @@
+//! cube3-rtl: bit-exact fixed-point models of the Cube-3 hardware units.
+//!
+//! One module per hardware unit, named after it. Each unit has a `Params`
+//! struct (its bit widths and rounding modes, validated once at
+//! construction), named input/output port structs, a pure bit-exact `eval`,
+//! and a doc comment stating its error bound against its f64 twin in
+//! `cube3-golden` (same module name there).
+//!
+//! | module | unit |
+//! |---|---|
+//! | [`fx`] | fixed-point core: formats, rounding and overflow modes |
+//! | [`trilin`] | TRILIN: sheared tri-linear interpolation (§3, Fig. 4) |
+#![deny(missing_docs)]
+
+pub mod fx;
+pub mod trilin;

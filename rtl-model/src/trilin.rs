@@ -1,0 +1,431 @@
+//! TRILIN — sheared tri-linear interpolation unit (paper §3, Figure 4).
+//!
+//! Eight voxels of four neighbouring discrete rays (`p_ijk`: `i` along x, `j`
+//! along y, `k = 0` front plane / `1` back plane of the possibly sheared
+//! neighbourhood) and three weights give one ray sample:
+//!
+//! ```text
+//!   z_ij   = lerp(p_ij0, p_ij1, wz)      four Z-lerps   (stage z)
+//!   x_j    = lerp(z_0j,  z_1j,  wx)      two X-lerps    (stage x)
+//!   sample = lerp(x_0,   x_1,   wy)      one Y-lerp     (stage y)
+//!   lerp(a, b, w) = a + (w / 2^W)·(b − a)
+//! ```
+//!
+//! # Formats (V = `voxel_bits`, W = `weight_bits`, G = `guard_bits`)
+//! - `p_ijk`: unsigned V-bit integers (fraction 0). `wz wx wy`: unsigned W-bit
+//!   fractions, value `raw / 2^W`, in `[0, 1)`; a weight of 1.0 is not
+//!   representable (the back/right/upper value alone is not selectable, which
+//!   the templates never need since a sample on the back plane belongs to the
+//!   next neighbourhood).
+//! - `z_ij`, `x_j`, `sample`: unsigned `V + G` bits with `G` fraction bits.
+//!   Every lerp output lies between its two inputs (a convex combination, and
+//!   rounding to a grid that contains both end points stays between them), so
+//!   no stage can overflow and none saturates.
+//!
+//! # Datapath of one lerp
+//! `acc = (a << W) + w·(b − a)`: the exact value times `2^W`, signed,
+//! `bits(a) + W + 1` bits wide (stage z: `V + W + 1`, stages x, y:
+//! `V + G + W + 1` ≤ 57 bits), `0 ≤ acc ≤ (2^V − 1)·2^(F+W)` where `F` is the
+//! input's fraction bits. One explicit round step then brings `acc` from
+//! `F + W` fraction bits to `G`: it drops `k = F + W − G` bits with the stage's
+//! [`Quant`] mode when `k > 0`, or shifts left by `−k` (exact) when `k ≤ 0`.
+//! Stage z has `F = 0` (drops `W − G` bits, none when `G ≥ W`), stages x and y
+//! have `F = G` (drop `W` bits).
+//!
+//! # Error bound
+//! Against the exact Eq. 2 value of the same inputs and weights, in output
+//! LSBs (`2^-G`):
+//!
+//! ```text
+//! |sample − exact| ≤ m_z(W − G) + m_x(W) + m_y(W)
+//!   m(k) = 0            if k ≤ 0
+//!        = 1/2          for half-up and half-even
+//!        = 1 − 2^-k     for trunc and toward-zero (equal here: values ≥ 0)
+//! ```
+//! Each rounding adds at most `m`; each later lerp is a convex combination,
+//! so earlier errors do not grow (derivation in `docs/trilin.md`). With the
+//! defaults (V = 16, W = 8, G = 4, half-up) the bound is 1.5 LSB = 0.09375 of
+//! a voxel unit. The exhaustive search of `cube3 bounds` shows it attained.
+
+use crate::fx::{lerp_raw, requantize, Format, Overflow, ParamError, Quant, QuantEvent};
+use serde::{Deserialize, Serialize};
+
+/// Default voxel width: Cube-3 stores 16-bit voxels (paper §1, §5).
+pub const DEFAULT_VOXEL_BITS: u32 = 16;
+/// Default weight width: positions to 1/256 of a voxel. The template weights
+/// are stored per step (§3); 8 bits keep the template RAM small while the
+/// position error (≤ 2^-9 voxel) stays below the interpolation error of the
+/// data itself.
+pub const DEFAULT_WEIGHT_BITS: u32 = 8;
+/// Default guard fraction bits: 4 makes the default bound 1.5·2^-4 < 0.1 of a
+/// voxel unit, so the sample keeps sub-voxel precision for the gradient
+/// differences of the ABC unit at a cost of 4 bits per buffer entry.
+pub const DEFAULT_GUARD_BITS: u32 = 4;
+/// Default rounding in every stage: nearest, ties towards +∞ — one adder
+/// (add half an LSB, truncate), and half the truncation error.
+pub const DEFAULT_QUANT: Quant = Quant::HalfUp;
+/// Largest weight width (the exact-arithmetic checks need `V + G + 3W ≤ 126`).
+pub const MAX_WEIGHT_BITS: u32 = 24;
+/// Largest number of guard bits (also limited by `V + G ≤ 32`).
+pub const MAX_GUARD_BITS: u32 = 24;
+
+/// TRILIN parameters, like the Verilog module's parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Params {
+    /// V: bits per voxel, 1..=32 (default 16).
+    pub voxel_bits: u32,
+    /// W: bits per weight, 1..=24 (default 8); weight value `raw / 2^W`.
+    pub weight_bits: u32,
+    /// G: fraction bits carried by every stage output and the sample,
+    /// `0..=min(24, 32 − V)` (default 4).
+    pub guard_bits: u32,
+    /// Rounding of the four Z-lerps (default half-up).
+    pub z_quant: Quant,
+    /// Rounding of the two X-lerps (default half-up).
+    pub x_quant: Quant,
+    /// Rounding of the Y-lerp (default half-up).
+    pub y_quant: Quant,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            voxel_bits: DEFAULT_VOXEL_BITS,
+            weight_bits: DEFAULT_WEIGHT_BITS,
+            guard_bits: DEFAULT_GUARD_BITS,
+            z_quant: DEFAULT_QUANT,
+            x_quant: DEFAULT_QUANT,
+            y_quant: DEFAULT_QUANT,
+        }
+    }
+}
+
+impl Params {
+    /// Check every width; the error names the parameter and its range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        ParamError::check("voxel_bits", self.voxel_bits as i64, 1, 32)?;
+        ParamError::check("weight_bits", self.weight_bits as i64, 1, MAX_WEIGHT_BITS as i64)?;
+        let gmax = MAX_GUARD_BITS.min(32 - self.voxel_bits);
+        if self.guard_bits > gmax {
+            return Err(ParamError::OutOfRange {
+                name: "guard_bits",
+                value: self.guard_bits as i64,
+                min: 0,
+                max: gmax as i64,
+                why: format!(
+                    "; the sample (voxel_bits + guard_bits) must fit 32 bits and voxel_bits = {}",
+                    self.voxel_bits
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Width of every stage output and of `sample`: `V + G`.
+    pub fn sample_bits(&self) -> u32 {
+        self.voxel_bits + self.guard_bits
+    }
+
+    /// A short name for vector sets and reports: `trilin_v16_w8_g4_hu`
+    /// (one rounding suffix when all stages agree, else one per stage).
+    pub fn tag(&self) -> String {
+        let s = |q: Quant| match q {
+            Quant::Trunc => "tr",
+            Quant::TowardZero => "tz",
+            Quant::HalfUp => "hu",
+            Quant::HalfEven => "he",
+        };
+        let q = if self.z_quant == self.x_quant && self.x_quant == self.y_quant {
+            s(self.z_quant).to_string()
+        } else {
+            format!("{}{}{}", s(self.z_quant), s(self.x_quant), s(self.y_quant))
+        };
+        format!("trilin_v{}_w{}_g{}_{}", self.voxel_bits, self.weight_bits, self.guard_bits, q)
+    }
+}
+
+/// One port field: name, width and meaning of its raw bits.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PortField {
+    /// Port name, as in the Verilog module.
+    pub name: &'static str,
+    /// Width in bits.
+    pub width: u32,
+    /// Two's complement when true.
+    pub signed: bool,
+    /// The field's value is its raw integer / 2^frac_bits.
+    pub frac_bits: u32,
+}
+
+/// Input port of TRILIN. Fields wider than their port are masked to the port
+/// width, as a Verilog port connection would.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub struct TrilinIn {
+    /// Voxel at x0 y0, front plane (V bits).
+    pub p000: u32,
+    /// Voxel at x1 y0, front plane.
+    pub p100: u32,
+    /// Voxel at x0 y1, front plane.
+    pub p010: u32,
+    /// Voxel at x1 y1, front plane.
+    pub p110: u32,
+    /// Voxel at x0 y0, back plane.
+    pub p001: u32,
+    /// Voxel at x1 y0, back plane.
+    pub p101: u32,
+    /// Voxel at x0 y1, back plane.
+    pub p011: u32,
+    /// Voxel at x1 y1, back plane.
+    pub p111: u32,
+    /// Major-axis (front→back) weight, W bits, value raw / 2^W.
+    pub wz: u32,
+    /// X weight, W bits.
+    pub wx: u32,
+    /// Y weight, W bits.
+    pub wy: u32,
+}
+
+impl TrilinIn {
+    /// The eight voxels in port order `p000 p100 p010 p110 p001 p101 p011 p111`
+    /// (index `i + 2j + 4k`).
+    pub fn voxels(&self) -> [u32; 8] {
+        [self.p000, self.p100, self.p010, self.p110, self.p001, self.p101, self.p011, self.p111]
+    }
+
+    /// Build from voxels in port order (index `i + 2j + 4k`) and weights.
+    pub fn from_voxels(p: [u32; 8], wz: u32, wx: u32, wy: u32) -> Self {
+        TrilinIn {
+            p000: p[0],
+            p100: p[1],
+            p010: p[2],
+            p110: p[3],
+            p001: p[4],
+            p101: p[5],
+            p011: p[6],
+            p111: p[7],
+            wz,
+            wx,
+            wy,
+        }
+    }
+
+    /// All fields in port order (voxels, then `wz wx wy`).
+    pub fn to_fields(&self) -> [u32; 11] {
+        let p = self.voxels();
+        [p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], self.wz, self.wx, self.wy]
+    }
+
+    /// Inverse of [`TrilinIn::to_fields`].
+    pub fn from_fields(f: &[u32; 11]) -> Self {
+        Self::from_voxels([f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7]], f[8], f[9], f[10])
+    }
+}
+
+/// Output port of TRILIN.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub struct TrilinOut {
+    /// The sample, `V + G` bits unsigned with `G` fraction bits.
+    pub sample: u32,
+}
+
+/// Every internal signal of one evaluation, for staged expect fields and
+/// coverage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct TrilinTrace {
+    /// Z-lerp outputs `z00 z10 z01 z11` (`z_ij`), `V + G` bits, G fraction bits.
+    pub z: [u32; 4],
+    /// X-lerp outputs `x0 x1`, same format.
+    pub x: [u32; 2],
+    /// The sample.
+    pub sample: u32,
+    /// What each of the seven roundings did, in the order `z00 z10 z01 z11 x0 x1 y`.
+    pub events: [QuantEvent; 7],
+}
+
+/// The TRILIN unit with validated parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Trilin {
+    params: Params,
+    out: Format,
+}
+
+impl Trilin {
+    /// Name of the unit, as used for vectors and HDL.
+    pub const NAME: &'static str = "trilin";
+
+    /// Validate `params` and build the unit.
+    pub fn new(params: Params) -> Result<Trilin, ParamError> {
+        params.validate()?;
+        Ok(Trilin { params, out: Format::unsigned(params.sample_bits(), params.guard_bits) })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Input port fields in port order (MSB-first packing order).
+    pub fn input_fields(&self) -> Vec<PortField> {
+        let v = self.params.voxel_bits;
+        let w = self.params.weight_bits;
+        let vox = |name| PortField { name, width: v, signed: false, frac_bits: 0 };
+        let wt = |name| PortField { name, width: w, signed: false, frac_bits: w };
+        vec![
+            vox("p000"),
+            vox("p100"),
+            vox("p010"),
+            vox("p110"),
+            vox("p001"),
+            vox("p101"),
+            vox("p011"),
+            vox("p111"),
+            wt("wz"),
+            wt("wx"),
+            wt("wy"),
+        ]
+    }
+
+    /// Output port fields.
+    pub fn output_fields(&self) -> Vec<PortField> {
+        vec![PortField {
+            name: "sample",
+            width: self.params.sample_bits(),
+            signed: false,
+            frac_bits: self.params.guard_bits,
+        }]
+    }
+
+    /// Worst-case |sample − exact| in output LSBs (see the module docs).
+    pub fn bound_lsb(&self) -> f64 {
+        let p = &self.params;
+        let kz = p.weight_bits.saturating_sub(p.guard_bits);
+        p.z_quant.max_error_lsb(kz) + p.x_quant.max_error_lsb(p.weight_bits) + p.y_quant.max_error_lsb(p.weight_bits)
+    }
+
+    /// Per-stage contribution to [`Trilin::bound_lsb`]: `[z, x, y]`.
+    pub fn stage_bounds_lsb(&self) -> [f64; 3] {
+        let p = &self.params;
+        let kz = p.weight_bits.saturating_sub(p.guard_bits);
+        [
+            p.z_quant.max_error_lsb(kz),
+            p.x_quant.max_error_lsb(p.weight_bits),
+            p.y_quant.max_error_lsb(p.weight_bits),
+        ]
+    }
+
+    /// One lerp and its round step. `a`, `b` carry `from_frac` fraction bits.
+    #[inline(always)]
+    fn lerp(&self, a: i64, b: i64, w: i64, from_frac: u32, q: Quant) -> (i64, QuantEvent) {
+        let wb = self.params.weight_bits;
+        // 0 ≤ acc ≤ (2^V − 1)·2^(from_frac + W); acc has from_frac + W fraction bits.
+        let acc = lerp_raw(a, b, w, wb);
+        // Saturate is never taken (the output lies between a and b); the
+        // debug assertion below proves it on every evaluation.
+        let (v, ev) = requantize(acc, from_frac + wb, self.out, q, Overflow::Saturate);
+        debug_assert!(!ev.overflow, "trilin: lerp overflow a={a} b={b} w={w}");
+        (v, ev)
+    }
+
+    /// Evaluate with every internal signal.
+    pub fn eval_trace(&self, i: &TrilinIn) -> TrilinTrace {
+        let p = &self.params;
+        let vm = crate::fx::mask(p.voxel_bits) as u32;
+        let wm = crate::fx::mask(p.weight_bits) as u32;
+        let g = p.guard_bits;
+        let px = i.voxels().map(|v| (v & vm) as i64);
+        let (wz, wx, wy) = ((i.wz & wm) as i64, (i.wx & wm) as i64, (i.wy & wm) as i64);
+        let mut ev = [QuantEvent::default(); 7];
+        let mut z = [0i64; 4];
+        for ij in 0..4 {
+            let (v, e) = self.lerp(px[ij], px[ij + 4], wz, 0, p.z_quant);
+            z[ij] = v;
+            ev[ij] = e;
+        }
+        let (x0, e4) = self.lerp(z[0], z[1], wx, g, p.x_quant);
+        let (x1, e5) = self.lerp(z[2], z[3], wx, g, p.x_quant);
+        let (s, e6) = self.lerp(x0, x1, wy, g, p.y_quant);
+        ev[4] = e4;
+        ev[5] = e5;
+        ev[6] = e6;
+        TrilinTrace {
+            z: z.map(|v| v as u32),
+            x: [x0 as u32, x1 as u32],
+            sample: s as u32,
+            events: ev,
+        }
+    }
+
+    /// Evaluate the unit, bit-exact.
+    pub fn eval(&self, i: &TrilinIn) -> TrilinOut {
+        TrilinOut { sample: self.eval_trace(i).sample }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trilin_params_errors_name_the_parameter() {
+        let e = Trilin::new(Params { voxel_bits: 0, ..Default::default() }).unwrap_err();
+        assert_eq!(e.to_string(), "voxel_bits = 0 is out of range: allowed 1..=32");
+        let e = Trilin::new(Params { voxel_bits: 40, ..Default::default() }).unwrap_err();
+        assert_eq!(e.to_string(), "voxel_bits = 40 is out of range: allowed 1..=32");
+        let e = Trilin::new(Params { weight_bits: 25, ..Default::default() }).unwrap_err();
+        assert!(e.to_string().starts_with("weight_bits = 25"), "{e}");
+        let e = Trilin::new(Params { voxel_bits: 30, guard_bits: 4, ..Default::default() }).unwrap_err();
+        assert!(e.to_string().contains("allowed 0..=2"), "{e}");
+    }
+
+    #[test]
+    fn trilin_default_bound_is_one_and_a_half_lsb() {
+        let t = Trilin::new(Params::default()).unwrap();
+        assert_eq!(t.bound_lsb(), 1.5);
+        assert_eq!(t.params().tag(), "trilin_v16_w8_g4_hu");
+    }
+
+    #[test]
+    fn trilin_equal_corners_give_the_voxel() {
+        let t = Trilin::new(Params::default()).unwrap();
+        for v in [0u32, 1, 0x7fff, 0xffff] {
+            for w in [0u32, 1, 128, 255] {
+                let s = t.eval(&TrilinIn::from_voxels([v; 8], w, 255 - w, w ^ 0x55)).sample;
+                assert_eq!(s, v << 4, "v={v:#x} w={w}");
+            }
+        }
+    }
+
+    #[test]
+    fn trilin_zero_weights_select_p000() {
+        let t = Trilin::new(Params::default()).unwrap();
+        let i = TrilinIn::from_voxels([0x1234, 0xffff, 0, 7, 9, 10, 11, 12], 0, 0, 0);
+        assert_eq!(t.eval(&i).sample, 0x1234 << 4);
+    }
+
+    #[test]
+    fn trilin_stage1_tie_rounds_per_mode() {
+        // V=4 W=2 G=0: z = 0 + 2/4·(1 − 0) = 0.5, a tie in stage z.
+        for (q, want) in [(Quant::Trunc, 0), (Quant::TowardZero, 0), (Quant::HalfUp, 1), (Quant::HalfEven, 0)] {
+            let t = Trilin::new(Params {
+                voxel_bits: 4,
+                weight_bits: 2,
+                guard_bits: 0,
+                z_quant: q,
+                x_quant: q,
+                y_quant: q,
+            })
+            .unwrap();
+            let tr = t.eval_trace(&TrilinIn::from_voxels([0, 0, 0, 0, 1, 1, 1, 1], 2, 0, 0));
+            assert_eq!(tr.sample, want, "mode {q}");
+            assert!(tr.events[0].tie);
+        }
+    }
+
+    #[test]
+    fn trilin_inputs_are_masked_to_port_width() {
+        let t = Trilin::new(Params { voxel_bits: 4, weight_bits: 2, guard_bits: 0, ..Default::default() }).unwrap();
+        let a = t.eval(&TrilinIn::from_voxels([0x13; 8], 0x5, 0, 0));
+        let b = t.eval(&TrilinIn::from_voxels([0x3; 8], 0x1, 0, 0));
+        assert_eq!(a, b);
+    }
+}
