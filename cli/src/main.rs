@@ -1,1 +1,369 @@
-fn main(){}
+//! `cube3` — the command line: parses, calls the crates, prints.
+
+use clap::{Args, Parser, Subcommand};
+use cube3_rtl::fx::Quant;
+use cube3_rtl::trilin::{self, Params, Trilin};
+use cube3_vectors::bounds::{self, trilin_search_cost};
+use cube3_vectors::hdlsim::{self, Sim};
+use cube3_vectors::manifest::Manifest;
+use cube3_vectors::VectorError;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Units this build knows, with a one-line description.
+const UNITS: &[(&str, &str)] = &[("trilin", "sheared tri-linear interpolation (paper §3, Fig. 4)")];
+
+#[derive(Parser)]
+#[command(name = "cube3", version, about = "Bit-exact model of the Cube-3 volume rendering units, golden models and test vectors")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Export test vectors for a unit, list units, or check an RTL response file.
+    Vectors(VectorsArgs),
+    /// Print a unit's error bound and, where the input space allows, the exhaustive worst case.
+    Bounds(BoundsArgs),
+    /// Run every vector set in a directory through the reference Verilog (Icarus, Verilator).
+    HdlSim(HdlSimArgs),
+}
+
+/// TRILIN parameters (defaults: the documented ones of `cube3_rtl::trilin`).
+#[derive(Args, Clone)]
+struct TrilinArgs {
+    /// Voxel bits V, 1..=32.
+    #[arg(long, default_value_t = trilin::DEFAULT_VOXEL_BITS)]
+    voxel_bits: u32,
+    /// Weight bits W, 1..=24.
+    #[arg(long, default_value_t = trilin::DEFAULT_WEIGHT_BITS)]
+    weight_bits: u32,
+    /// Guard fraction bits G, 0..=min(24, 32-V).
+    #[arg(long, default_value_t = trilin::DEFAULT_GUARD_BITS)]
+    guard_bits: u32,
+    /// Rounding of every stage: trunc, toward-zero, half-up, half-even.
+    #[arg(long, default_value = "half-up")]
+    quant: String,
+    /// Rounding of the Z-lerps (overrides --quant).
+    #[arg(long)]
+    z_quant: Option<String>,
+    /// Rounding of the X-lerps (overrides --quant).
+    #[arg(long)]
+    x_quant: Option<String>,
+    /// Rounding of the Y-lerp (overrides --quant).
+    #[arg(long)]
+    y_quant: Option<String>,
+}
+
+impl TrilinArgs {
+    fn unit(&self) -> Result<Trilin, VectorError> {
+        let all = Quant::parse("quant", &self.quant)?;
+        let q = |name: &'static str, o: &Option<String>| o.as_deref().map_or(Ok(all), |s| Quant::parse(name, s));
+        let p = Params {
+            voxel_bits: self.voxel_bits,
+            weight_bits: self.weight_bits,
+            guard_bits: self.guard_bits,
+            z_quant: q("z_quant", &self.z_quant)?,
+            x_quant: q("x_quant", &self.x_quant)?,
+            y_quant: q("y_quant", &self.y_quant)?,
+        };
+        Ok(Trilin::new(p)?)
+    }
+}
+
+#[derive(Args)]
+#[command(args_conflicts_with_subcommands = true)]
+struct VectorsArgs {
+    #[command(subcommand)]
+    sub: Option<VectorsSub>,
+    /// Unit to export.
+    #[arg(long)]
+    unit: Option<String>,
+    /// Random vectors (ignored when the input space is small enough to be exhaustive).
+    #[arg(long, default_value_t = 1000)]
+    count: usize,
+    /// Seed of the random class.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output directory.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// List the units, one a line, with their port widths at default params.
+    #[arg(long)]
+    list: bool,
+    #[command(flatten)]
+    trilin: TrilinArgs,
+}
+
+#[derive(Subcommand)]
+enum VectorsSub {
+    /// Compare an RTL/FPGA response file with a set's expected values.
+    Check {
+        /// The set's manifest.
+        #[arg(long)]
+        manifest: PathBuf,
+        /// The response file ($writememh format, one word per vector).
+        #[arg(long)]
+        response: PathBuf,
+        /// Mismatches to print in full.
+        #[arg(long, default_value_t = 10)]
+        max: usize,
+    },
+}
+
+#[derive(Args)]
+struct BoundsArgs {
+    /// Unit.
+    #[arg(long, default_value = "trilin")]
+    unit: String,
+    /// Print the table of a few width choices instead of one parameter set.
+    #[arg(long)]
+    table: bool,
+    #[command(flatten)]
+    trilin: TrilinArgs,
+}
+
+#[derive(Args)]
+struct HdlSimArgs {
+    /// Directory with one or more `<unit>.manifest.json` sets.
+    #[arg(long)]
+    vectors: PathBuf,
+    /// Simulators, comma separated: icarus, verilator.
+    #[arg(long, default_value = "icarus,verilator", value_delimiter = ',')]
+    sim: Vec<String>,
+    /// Build directory (default: VECTORS/hdl-build).
+    #[arg(long)]
+    work: Option<PathBuf>,
+    /// Dump waveforms to WORK/<sim>_<set>.vcd.
+    #[arg(long)]
+    vcd: bool,
+}
+
+/// A command's failure: a message and the exit code (1: mismatches found,
+/// 2: bad input or a tool that could not run).
+struct Fail(u8, String);
+
+impl From<VectorError> for Fail {
+    fn from(e: VectorError) -> Self {
+        Fail(2, e.to_string())
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let r = match cli.cmd {
+        Cmd::Vectors(a) => cmd_vectors(a),
+        Cmd::Bounds(a) => cmd_bounds(a),
+        Cmd::HdlSim(a) => cmd_hdl_sim(a),
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Fail(code, msg)) => {
+            eprintln!("cube3: error: {msg}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+fn known_units() -> String {
+    UNITS.iter().map(|u| u.0).collect::<Vec<_>>().join(", ")
+}
+
+fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
+    if let Some(VectorsSub::Check { manifest, response, max }) = a.sub {
+        let r = cube3_vectors::check::check(&manifest, &response, max)?;
+        for m in &r.first {
+            println!("MISMATCH {} {m}", r.unit);
+        }
+        println!("{}: {} vectors checked, {} passed, {} failed", r.name, r.count, r.count - r.failed, r.failed);
+        return if r.failed == 0 { Ok(()) } else { Err(Fail(1, format!("{} of {} vectors mismatch", r.failed, r.count))) };
+    }
+    if a.list {
+        let t = Trilin::new(Params::default()).map_err(VectorError::from)?;
+        let ports = |fs: Vec<cube3_rtl::port::PortField>| {
+            fs.iter().map(|f| format!("{}:{}", f.name, f.width)).collect::<Vec<_>>().join(" ")
+        };
+        println!("{:<8} in: {}  out: {}", "trilin", ports(t.input_fields()), ports(t.output_fields()));
+        return Ok(());
+    }
+    let unit = a.unit.ok_or_else(|| Fail(2, format!("--unit is required (known units: {})", known_units())))?;
+    let out = a.out.ok_or_else(|| Fail(2, "--out DIR is required".to_string()))?;
+    match unit.as_str() {
+        "trilin" => {
+            let t = a.trilin.unit()?;
+            let set = cube3_vectors::trilin::generate(&t, a.count, a.seed)?;
+            let path = set.write(&out)?;
+            let m = &set.manifest;
+            println!("{}: {} vectors -> {}", m.name, m.count, path.display());
+            println!("  {:<12} {:>8} {:>8}   ties z/x/y", "class", "first", "count");
+            for c in &m.classes {
+                let cov = &m.coverage[&c.name];
+                let t = |s: &str| cov.get(s).map_or(0, |c| c.ties);
+                println!("  {:<12} {:>8} {:>8}   {}/{}/{}", c.name, c.first, c.count, t("z"), t("x"), t("y"));
+            }
+            println!("  bound: {} LSB on sample ({} bits, {} fraction)", t.bound_lsb(), t.params().sample_bits(), t.params().guard_bits);
+            Ok(())
+        }
+        u => Err(Fail(2, format!("unknown unit {u:?}: known units are {}", known_units()))),
+    }
+}
+
+fn progress_bar(len: u64, msg: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} ({eta} left)")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    pb.set_message(msg.to_string());
+    pb
+}
+
+/// The bound and, where the search is affordable, the exhaustive worst case.
+fn bound_row(t: &Trilin, show_progress: bool) -> (f64, Option<bounds::WorstCase>) {
+    let cost = trilin_search_cost(t.params());
+    let wc = (cost <= bounds::MAX_SEARCH).then(|| {
+        if show_progress && cost > 1 << 26 {
+            let pb = progress_bar(1 << t.params().weight_bits, "exhaustive search");
+            let wc = bounds::trilin_worst_case_with_progress(t, &mut |d, _| pb.set_position(d));
+            pb.finish_and_clear();
+            wc
+        } else {
+            bounds::trilin_worst_case(t)
+        }
+    });
+    (t.bound_lsb(), wc)
+}
+
+fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
+    if a.unit != "trilin" {
+        return Err(Fail(2, format!("unknown unit {:?}: known units are {}", a.unit, known_units())));
+    }
+    if a.table {
+        println!("TRILIN error bound |sample - exact| (output LSB = 2^-G), and the exhaustive worst case where the search is affordable");
+        println!("{:<24} {:>9} {:>11} {:>13} {:>12}  status", "params", "bound", "bound(vox)", "worst(LSB)", "inputs");
+        let sets: &[(u32, u32, u32, Quant)] = &[
+            (4, 3, 0, Quant::HalfUp),
+            (4, 3, 2, Quant::HalfUp),
+            (4, 3, 2, Quant::HalfEven),
+            (4, 3, 2, Quant::Trunc),
+            (4, 3, 4, Quant::HalfUp),
+            (8, 8, 4, Quant::HalfUp),
+            (16, 8, 4, Quant::HalfUp),
+            (16, 8, 0, Quant::HalfUp),
+            (16, 8, 8, Quant::Trunc),
+            (12, 10, 6, Quant::HalfEven),
+        ];
+        for &(v, w, g, q) in sets {
+            let t = Trilin::new(Params { voxel_bits: v, weight_bits: w, guard_bits: g, z_quant: q, x_quant: q, y_quant: q })
+                .map_err(VectorError::from)?;
+            let (b, wc) = bound_row(&t, true);
+            let (worst, space, status) = match &wc {
+                Some(wc) => (
+                    format!("{:.6}", wc.max_abs_lsb()),
+                    format!("2^{}", wc.input_space_bits),
+                    if (wc.max_abs_lsb() - b).abs() < 1e-12 { "attained" } else { "below bound" },
+                ),
+                None => ("-".into(), format!("2^{}", 8 * v + 3 * w), "search too large"),
+            };
+            println!(
+                "{:<24} {:>9.6} {:>11.6} {:>13} {:>12}  {}",
+                t.params().tag().trim_start_matches("trilin_"),
+                b,
+                b / (g as f64).exp2(),
+                worst,
+                space,
+                status
+            );
+        }
+        return Ok(());
+    }
+    let t = a.trilin.unit()?;
+    let p = *t.params();
+    let [bz, bx, by] = t.stage_bounds_lsb();
+    println!("unit trilin: {}", p.tag());
+    println!("  sample: {} bits unsigned, {} fraction bits (LSB = 2^-{})", p.sample_bits(), p.guard_bits, p.guard_bits);
+    println!("  bound formula: |sample - exact| <= {}", cube3_vectors::trilin::BOUND_FORMULA);
+    println!("  per stage: z {bz} + x {bx} + y {by} = {} LSB = {} voxel units", t.bound_lsb(), t.bound_lsb() / (p.guard_bits as f64).exp2());
+    let cost = trilin_search_cost(&p);
+    let (_, wc) = bound_row(&t, true);
+    match wc {
+        Some(wc) => {
+            println!("  exhaustive search over all 2^{} inputs (separable search, {} steps):", wc.input_space_bits, cost);
+            println!("    max rtl - exact = {:+.6} LSB at {:?}", wc.max_err_lsb, wc.max_input);
+            println!("    min rtl - exact = {:+.6} LSB at {:?}", wc.min_err_lsb, wc.min_input);
+            let status = if (wc.max_abs_lsb() - t.bound_lsb()).abs() < 1e-12 {
+                "the bound is attained".to_string()
+            } else {
+                format!("worst case {:.6} LSB is below the bound by {:.6} LSB", wc.max_abs_lsb(), t.bound_lsb() - wc.max_abs_lsb())
+            };
+            println!("  worst |rtl - exact| = {:.6} LSB; {status}", wc.max_abs_lsb());
+        }
+        None => println!(
+            "  exhaustive search skipped: it takes {} steps, above the limit of 2^{} (try smaller widths)",
+            if cost == u128::MAX { "more than 2^120".to_string() } else { cost.to_string() },
+            bounds::MAX_SEARCH.trailing_zeros()
+        ),
+    }
+    Ok(())
+}
+
+fn manifests_in(dir: &Path) -> Result<Vec<PathBuf>, Fail> {
+    let rd = std::fs::read_dir(dir).map_err(|e| Fail(2, format!("{}: {e}", dir.display())))?;
+    let mut v: Vec<PathBuf> = rd
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.ends_with(".manifest.json")))
+        .collect();
+    v.sort();
+    if v.is_empty() {
+        return Err(Fail(2, format!("{}: no *.manifest.json vector sets found", dir.display())));
+    }
+    Ok(v)
+}
+
+fn cmd_hdl_sim(a: HdlSimArgs) -> Result<(), Fail> {
+    let sims: Vec<Sim> = a.sim.iter().map(|s| Sim::parse(s)).collect::<Result<_, _>>()?;
+    let in_ci = std::env::var("CI").is_ok_and(|v| v == "true");
+    let manifests = manifests_in(&a.vectors)?;
+    let work = a.work.unwrap_or_else(|| a.vectors.join("hdl-build"));
+    let mut rows = Vec::new();
+    let mut bad = 0;
+    for sim in sims {
+        if !sim.available() {
+            if in_ci {
+                return Err(Fail(2, format!("{} is not installed, and CI=true: HDL tests must run in CI", sim.name())));
+            }
+            println!("SKIP {}: not installed (apt-get install -y iverilog verilator)", sim.name());
+            rows.push((sim.name().to_string(), "-".to_string(), "skipped".to_string()));
+            continue;
+        }
+        for m in &manifests {
+            let name = Manifest::read(m)?.name;
+            let vcd = a.vcd.then(|| work.join(format!("{}_{name}.vcd", sim.name())));
+            if let Some(parent) = vcd.as_ref().and_then(|v| v.parent()) {
+                std::fs::create_dir_all(parent).map_err(|e| Fail(2, format!("{}: {e}", parent.display())))?;
+            }
+            let o = hdlsim::run(m, sim, &work, vcd.as_deref())?;
+            for l in o.log.lines().filter(|l| l.starts_with("MISMATCH")) {
+                println!("{l}");
+            }
+            let status = if o.ok() {
+                "ok".to_string()
+            } else {
+                bad += 1;
+                format!("FAIL (testbench {} failed, response check {} failed)", o.failed, o.response_failed)
+            };
+            rows.push((sim.name().to_string(), o.name.clone(), format!("{} passed, {} failed  {status}", o.passed, o.failed)));
+        }
+    }
+    println!("{:<10} {:<28} result", "simulator", "vector set");
+    for (s, n, r) in &rows {
+        println!("{s:<10} {n:<28} {r}");
+    }
+    if bad > 0 {
+        return Err(Fail(1, format!("{bad} simulation(s) failed")));
+    }
+    Ok(())
+}

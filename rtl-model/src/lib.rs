@@ -9,8 +9,10 @@
 //! | module | unit |
 //! |---|---|
 //! | [`fx`] | fixed-point core: formats, rounding and overflow modes |
+//! | [`port`] | port field descriptions (name, width, signedness, fraction bits) |
 //! | [`trilin`] | TRILIN: sheared tri-linear interpolation (§3, Fig. 4) |
 #![deny(missing_docs)]
 
 pub mod fx;
+pub mod port;
 pub mod trilin;

@@ -48,6 +48,7 @@
 //! a voxel unit. The exhaustive search of `cube3 bounds` shows it attained.
 
 use crate::fx::{lerp_raw, requantize, Format, Overflow, ParamError, Quant, QuantEvent};
+pub use crate::port::PortField;
 use serde::{Deserialize, Serialize};
 
 /// Default voxel width: Cube-3 stores 16-bit voxels (paper §1, §5).
@@ -142,19 +143,6 @@ impl Params {
         };
         format!("trilin_v{}_w{}_g{}_{}", self.voxel_bits, self.weight_bits, self.guard_bits, q)
     }
-}
-
-/// One port field: name, width and meaning of its raw bits.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct PortField {
-    /// Port name, as in the Verilog module.
-    pub name: &'static str,
-    /// Width in bits.
-    pub width: u32,
-    /// Two's complement when true.
-    pub signed: bool,
-    /// The field's value is its raw integer / 2^frac_bits.
-    pub frac_bits: u32,
 }
 
 /// Input port of TRILIN. Fields wider than their port are masked to the port
@@ -324,6 +312,22 @@ impl Trilin {
         let (v, ev) = requantize(acc, from_frac + wb, self.out, q, Overflow::Saturate);
         debug_assert!(!ev.overflow, "trilin: lerp overflow a={a} b={b} w={w}");
         (v, ev)
+    }
+
+    /// One Z-lerp (stage z): voxels `a` (front), `b` (back), weight `w`;
+    /// returns the `V + G`-bit stage output. Inputs must be in port range.
+    pub fn z_lerp(&self, a: u32, b: u32, w: u32) -> u32 {
+        self.lerp(a as i64, b as i64, w as i64, 0, self.params.z_quant).0 as u32
+    }
+
+    /// One X-lerp (stage x) of two stage-z outputs.
+    pub fn x_lerp(&self, a: u32, b: u32, w: u32) -> u32 {
+        self.lerp(a as i64, b as i64, w as i64, self.params.guard_bits, self.params.x_quant).0 as u32
+    }
+
+    /// The Y-lerp (stage y) of two stage-x outputs.
+    pub fn y_lerp(&self, a: u32, b: u32, w: u32) -> u32 {
+        self.lerp(a as i64, b as i64, w as i64, self.params.guard_bits, self.params.y_quant).0 as u32
     }
 
     /// Evaluate with every internal signal.

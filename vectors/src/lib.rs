@@ -1,1 +1,80 @@
+//! cube3-vectors: test-vector export, manifests, exhaustive bound searches
+//! and the HDL simulation runner.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`rng`] | SplitMix64, the seeded generator behind every random class |
+//! | [`word`] | packing port fields into one wide word; hex text |
+//! | [`manifest`] | manifest JSON, hex files, atomic writes, validated reads |
+//! | [`trilin`] | TRILIN vector classes |
+//! | [`bounds`] | exhaustive worst-case search for TRILIN's error bound |
+//! | [`check`] | comparing an RTL response file with the expected values |
+//! | [`hdlsim`] | running the reference Verilog under Icarus and Verilator |
+#![deny(missing_docs)]
 
+pub mod bounds;
+pub mod check;
+pub mod hdlsim;
+pub mod manifest;
+pub mod rng;
+pub mod trilin;
+pub mod word;
+
+use std::path::{Path, PathBuf};
+
+/// The tool name and version recorded in manifests.
+pub fn tool_version() -> String {
+    format!("cube3 {}", env!("CARGO_PKG_VERSION"))
+}
+
+/// Errors of the vector tools; each names the file and what is wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum VectorError {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// A file's content is malformed.
+    #[error("{path}:{line}: {msg}")]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line (0 when not tied to a line).
+        line: usize,
+        /// What is wrong.
+        msg: String,
+    },
+    /// A hex file holds the wrong number of vectors.
+    #[error("{path}: holds {found} vectors, the manifest says {expected}")]
+    Count {
+        /// The file.
+        path: PathBuf,
+        /// Vectors found.
+        found: usize,
+        /// Vectors expected.
+        expected: usize,
+    },
+    /// A field or word layout problem.
+    #[error("layout: {0}")]
+    Layout(String),
+    /// Bad parameters for a unit.
+    #[error(transparent)]
+    Param(#[from] cube3_rtl::fx::ParamError),
+    /// An unknown unit name.
+    #[error("unknown unit {0:?}: known units are {1}")]
+    UnknownUnit(String, String),
+    /// A simulator is missing or failed to build or run.
+    #[error("{0}")]
+    Sim(String),
+}
+
+impl VectorError {
+    /// An I/O error on `path`.
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
+        VectorError::Io { path: path.to_path_buf(), source }
+    }
+}

@@ -1,0 +1,207 @@
+//! Exhaustive worst-case search for the TRILIN error bound.
+//!
+//! Enumerating every input (`2^(8V + 3W)`: 2^41 at V = 4, W = 3) is out of
+//! reach, but the error separates. With `err = rtl − exact` and, for a lerp
+//! with weight `w = raw / 2^W`,
+//!
+//! ```text
+//! err_out = e_round + (1 − w)·err_a + w·err_b
+//! ```
+//!
+//! where `e_round` depends only on the two *rounded* inputs and the weight,
+//! and `err_a`, `err_b` come from disjoint voxels. So for every stage and
+//! every rounded value it suffices to keep the largest and smallest error
+//! with which that value can be produced; combining these tables stage by
+//! stage gives the exact maximum and minimum of `err` over **every** input,
+//! at a cost of `2^W·4^V + (4^W + 8^W)·4^(V+G)` steps instead of
+//! `2^(8V+3W)`. All arithmetic is exact (integers in units of
+//! `2^-(G+3W)`), the inputs that attain the extremes are reconstructed and
+//! re-evaluated through the rtl unit and the exact Eq. 2 as a self-check,
+//! and a test compares the search with brute-force enumeration at widths
+//! where that is possible.
+
+use cube3_golden::trilin::eval_exact_scaled;
+use cube3_rtl::fx::lerp_raw;
+use cube3_rtl::trilin::{Trilin, TrilinIn};
+
+/// Search cost below which vector generation includes the worst-case class.
+pub const CHEAP_SEARCH: u128 = 1 << 24;
+/// Search cost above which `cube3 bounds` does not attempt the search.
+pub const MAX_SEARCH: u128 = 1 << 32;
+
+/// Steps the search takes for `p` (see the module docs).
+pub fn trilin_search_cost(p: &cube3_rtl::trilin::Params) -> u128 {
+    let (v, w, g) = (p.voxel_bits as u128, p.weight_bits as u128, p.guard_bits as u128);
+    if 2 * (v + g) + 3 * w > 120 {
+        return u128::MAX;
+    }
+    (1u128 << (w + 2 * v)) + ((1u128 << (2 * w)) + (1u128 << (3 * w))) * (1u128 << (2 * (v + g)))
+}
+
+/// Result of the exhaustive search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorstCase {
+    /// Largest `rtl − exact` over every input, in output LSBs.
+    pub max_err_lsb: f64,
+    /// Smallest (most negative) `rtl − exact`, in output LSBs.
+    pub min_err_lsb: f64,
+    /// An input attaining `max_err_lsb`.
+    pub max_input: TrilinIn,
+    /// An input attaining `min_err_lsb`.
+    pub min_input: TrilinIn,
+    /// log2 of the number of inputs covered: `8V + 3W`.
+    pub input_space_bits: u32,
+}
+
+impl WorstCase {
+    /// Largest |rtl − exact| in output LSBs.
+    pub fn max_abs_lsb(&self) -> f64 {
+        self.max_err_lsb.max(-self.min_err_lsb)
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Extreme<T: Copy> {
+    max: i128,
+    max_from: T,
+    min: i128,
+    min_from: T,
+}
+
+fn put<T: Copy>(tab: &mut [Option<Extreme<T>>], idx: usize, hi: i128, hi_from: T, lo: i128, lo_from: T) {
+    match &mut tab[idx] {
+        None => tab[idx] = Some(Extreme { max: hi, max_from: hi_from, min: lo, min_from: lo_from }),
+        Some(e) => {
+            if hi > e.max {
+                e.max = hi;
+                e.max_from = hi_from;
+            }
+            if lo < e.min {
+                e.min = lo;
+                e.min_from = lo_from;
+            }
+        }
+    }
+}
+
+/// `((2^W − w)·a + w·b) / 2^W`, which is exact for the scaled errors here.
+fn mix(a: i128, b: i128, w: i128, wb: u32) -> i128 {
+    let s = ((1i128 << wb) - w) * a + w * b;
+    debug_assert_eq!(s % (1i128 << wb), 0, "inexact error mix");
+    s >> wb
+}
+
+/// Exact error `rtl − exact` of one input, in units of `2^-(G+3W)`.
+pub fn trilin_error_scaled(t: &Trilin, i: &TrilinIn) -> i128 {
+    let p = t.params();
+    let n = eval_exact_scaled(&i.voxels(), i.wz, i.wx, i.wy, p.weight_bits);
+    ((t.eval(i).sample as i128) << (3 * p.weight_bits)) - (n << p.guard_bits)
+}
+
+/// Exhaustive worst case of TRILIN at `t`'s parameters. The caller checks
+/// [`trilin_search_cost`] first; this takes as long as that says.
+pub fn trilin_worst_case(t: &Trilin) -> WorstCase {
+    trilin_worst_case_with_progress(t, &mut |_, _| {})
+}
+
+/// [`trilin_worst_case`], calling `progress(done, total)` after each value
+/// of `wz` (there are `2^W`).
+pub fn trilin_worst_case_with_progress(t: &Trilin, progress: &mut dyn FnMut(u64, u64)) -> WorstCase {
+    let p = *t.params();
+    let (v, wb, g) = (p.voxel_bits, p.weight_bits, p.guard_bits);
+    let n_states = 1usize << (v + g);
+    let vcount = 1u32 << v;
+    let wcount = 1u32 << wb;
+    let mut best_max: Option<(i128, TrilinIn)> = None;
+    let mut best_min: Option<(i128, TrilinIn)> = None;
+    for wz in 0..wcount {
+        // Stage z: rounded value → extreme errors and the voxel pair (a, b).
+        let mut s1: Vec<Option<Extreme<(u32, u32)>>> = vec![None; n_states];
+        for a in 0..vcount {
+            for b in 0..vcount {
+                let zr = t.z_lerp(a, b, wz);
+                let acc = lerp_raw(a as i64, b as i64, wz as i64, wb) as i128;
+                let err = ((zr as i128) << (3 * wb)) - (acc << (g + 2 * wb));
+                put(&mut s1, zr as usize, err, (a, b), err, (a, b));
+            }
+        }
+        let z_present: Vec<usize> = (0..n_states).filter(|&k| s1[k].is_some()).collect();
+        for wx in 0..wcount {
+            // Stage x: rounded value → extreme errors and the (z0, z1) pair.
+            let mut s2: Vec<Option<Extreme<(u32, u32)>>> = vec![None; n_states];
+            for &z0 in &z_present {
+                let e0 = s1[z0].expect("present");
+                for &z1 in &z_present {
+                    let e1 = s1[z1].expect("present");
+                    let xr = t.x_lerp(z0 as u32, z1 as u32, wx);
+                    let acc = lerp_raw(z0 as i64, z1 as i64, wx as i64, wb) as i128;
+                    let e = ((xr as i128) << (3 * wb)) - (acc << (2 * wb));
+                    let hi = e + mix(e0.max, e1.max, wx as i128, wb);
+                    let lo = e + mix(e0.min, e1.min, wx as i128, wb);
+                    put(&mut s2, xr as usize, hi, (z0 as u32, z1 as u32), lo, (z0 as u32, z1 as u32));
+                }
+            }
+            let x_present: Vec<usize> = (0..n_states).filter(|&k| s2[k].is_some()).collect();
+            // Rebuild a full input from the tables: `hi` picks the maximising chain.
+            let rebuild = |x0: usize, x1: usize, wy: u32, hi: bool| -> TrilinIn {
+                let zpair = |x: usize| {
+                    let e = s2[x].expect("present");
+                    if hi {
+                        e.max_from
+                    } else {
+                        e.min_from
+                    }
+                };
+                let vox = |z: u32| {
+                    let e = s1[z as usize].expect("present");
+                    if hi {
+                        e.max_from
+                    } else {
+                        e.min_from
+                    }
+                };
+                let (z00, z10) = zpair(x0);
+                let (z01, z11) = zpair(x1);
+                let (p000, p001) = vox(z00);
+                let (p100, p101) = vox(z10);
+                let (p010, p011) = vox(z01);
+                let (p110, p111) = vox(z11);
+                TrilinIn { p000, p100, p010, p110, p001, p101, p011, p111, wz, wx, wy }
+            };
+            for wy in 0..wcount {
+                for &x0 in &x_present {
+                    let e0 = s2[x0].expect("present");
+                    for &x1 in &x_present {
+                        let e1 = s2[x1].expect("present");
+                        let sr = t.y_lerp(x0 as u32, x1 as u32, wy);
+                        let acc = lerp_raw(x0 as i64, x1 as i64, wy as i64, wb) as i128;
+                        let e = ((sr as i128) << (3 * wb)) - (acc << (2 * wb));
+                        let hi = e + mix(e0.max, e1.max, wy as i128, wb);
+                        let lo = e + mix(e0.min, e1.min, wy as i128, wb);
+                        if best_max.as_ref().is_none_or(|b| hi > b.0) {
+                            best_max = Some((hi, rebuild(x0, x1, wy, true)));
+                        }
+                        if best_min.as_ref().is_none_or(|b| lo < b.0) {
+                            best_min = Some((lo, rebuild(x0, x1, wy, false)));
+                        }
+                    }
+                }
+            }
+        }
+        progress(wz as u64 + 1, wcount as u64);
+    }
+    let (max, max_input) = best_max.expect("non-empty input space");
+    let (min, min_input) = best_min.expect("non-empty input space");
+    // Self-check: the reconstructed inputs attain the extremes through the
+    // rtl unit and the exact Eq. 2.
+    assert_eq!(trilin_error_scaled(t, &max_input), max, "worst-case search: max input does not reproduce");
+    assert_eq!(trilin_error_scaled(t, &min_input), min, "worst-case search: min input does not reproduce");
+    let unit = ((3 * wb) as f64).exp2();
+    WorstCase {
+        max_err_lsb: max as f64 / unit,
+        min_err_lsb: min as f64 / unit,
+        max_input,
+        min_input,
+        input_space_bits: 8 * v + 3 * wb,
+    }
+}
