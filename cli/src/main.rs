@@ -12,10 +12,17 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Units this build knows, with a one-line description.
-const UNITS: &[(&str, &str)] = &[("trilin", "sheared tri-linear interpolation (paper §3, Fig. 4)")];
+const UNITS: &[(&str, &str)] = &[(
+    "trilin",
+    "sheared tri-linear interpolation (paper §3, Fig. 4)",
+)];
 
 #[derive(Parser)]
-#[command(name = "cube3", version, about = "Bit-exact model of the Cube-3 volume rendering units, golden models and test vectors")]
+#[command(
+    name = "cube3",
+    version,
+    about = "Bit-exact model of the Cube-3 volume rendering units, golden models and test vectors"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -60,7 +67,9 @@ struct TrilinArgs {
 impl TrilinArgs {
     fn unit(&self) -> Result<Trilin, VectorError> {
         let all = Quant::parse("quant", &self.quant)?;
-        let q = |name: &'static str, o: &Option<String>| o.as_deref().map_or(Ok(all), |s| Quant::parse(name, s));
+        let q = |name: &'static str, o: &Option<String>| {
+            o.as_deref().map_or(Ok(all), |s| Quant::parse(name, s))
+        };
         let p = Params {
             voxel_bits: self.voxel_bits,
             weight_bits: self.weight_bits,
@@ -172,24 +181,57 @@ fn known_units() -> String {
 }
 
 fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
-    if let Some(VectorsSub::Check { manifest, response, max }) = a.sub {
+    if let Some(VectorsSub::Check {
+        manifest,
+        response,
+        max,
+    }) = a.sub
+    {
         let r = cube3_vectors::check::check(&manifest, &response, max)?;
         for m in &r.first {
             println!("MISMATCH {} {m}", r.unit);
         }
-        println!("{}: {} vectors checked, {} passed, {} failed", r.name, r.count, r.count - r.failed, r.failed);
-        return if r.failed == 0 { Ok(()) } else { Err(Fail(1, format!("{} of {} vectors mismatch", r.failed, r.count))) };
+        println!(
+            "{}: {} vectors checked, {} passed, {} failed",
+            r.name,
+            r.count,
+            r.count - r.failed,
+            r.failed
+        );
+        return if r.failed == 0 {
+            Ok(())
+        } else {
+            Err(Fail(
+                1,
+                format!("{} of {} vectors mismatch", r.failed, r.count),
+            ))
+        };
     }
     if a.list {
         let t = Trilin::new(Params::default()).map_err(VectorError::from)?;
         let ports = |fs: Vec<cube3_rtl::port::PortField>| {
-            fs.iter().map(|f| format!("{}:{}", f.name, f.width)).collect::<Vec<_>>().join(" ")
+            fs.iter()
+                .map(|f| format!("{}:{}", f.name, f.width))
+                .collect::<Vec<_>>()
+                .join(" ")
         };
-        println!("{:<8} in: {}  out: {}", "trilin", ports(t.input_fields()), ports(t.output_fields()));
+        println!(
+            "{:<8} in: {}  out: {}",
+            "trilin",
+            ports(t.input_fields()),
+            ports(t.output_fields())
+        );
         return Ok(());
     }
-    let unit = a.unit.ok_or_else(|| Fail(2, format!("--unit is required (known units: {})", known_units())))?;
-    let out = a.out.ok_or_else(|| Fail(2, "--out DIR is required".to_string()))?;
+    let unit = a.unit.ok_or_else(|| {
+        Fail(
+            2,
+            format!("--unit is required (known units: {})", known_units()),
+        )
+    })?;
+    let out = a
+        .out
+        .ok_or_else(|| Fail(2, "--out DIR is required".to_string()))?;
     match unit.as_str() {
         "trilin" => {
             let t = a.trilin.unit()?;
@@ -197,16 +239,35 @@ fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
             let path = set.write(&out)?;
             let m = &set.manifest;
             println!("{}: {} vectors -> {}", m.name, m.count, path.display());
-            println!("  {:<12} {:>8} {:>8}   ties z/x/y", "class", "first", "count");
+            println!(
+                "  {:<12} {:>8} {:>8}   ties z/x/y",
+                "class", "first", "count"
+            );
             for c in &m.classes {
                 let cov = &m.coverage[&c.name];
                 let t = |s: &str| cov.get(s).map_or(0, |c| c.ties);
-                println!("  {:<12} {:>8} {:>8}   {}/{}/{}", c.name, c.first, c.count, t("z"), t("x"), t("y"));
+                println!(
+                    "  {:<12} {:>8} {:>8}   {}/{}/{}",
+                    c.name,
+                    c.first,
+                    c.count,
+                    t("z"),
+                    t("x"),
+                    t("y")
+                );
             }
-            println!("  bound: {} LSB on sample ({} bits, {} fraction)", t.bound_lsb(), t.params().sample_bits(), t.params().guard_bits);
+            println!(
+                "  bound: {} LSB on sample ({} bits, {} fraction)",
+                t.bound_lsb(),
+                t.params().sample_bits(),
+                t.params().guard_bits
+            );
             Ok(())
         }
-        u => Err(Fail(2, format!("unknown unit {u:?}: known units are {}", known_units()))),
+        u => Err(Fail(
+            2,
+            format!("unknown unit {u:?}: known units are {}", known_units()),
+        )),
     }
 }
 
@@ -239,11 +300,21 @@ fn bound_row(t: &Trilin, show_progress: bool) -> (f64, Option<bounds::WorstCase>
 
 fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
     if a.unit != "trilin" {
-        return Err(Fail(2, format!("unknown unit {:?}: known units are {}", a.unit, known_units())));
+        return Err(Fail(
+            2,
+            format!(
+                "unknown unit {:?}: known units are {}",
+                a.unit,
+                known_units()
+            ),
+        ));
     }
     if a.table {
         println!("TRILIN error bound |sample - exact| (output LSB = 2^-G), and the exhaustive worst case where the search is affordable");
-        println!("{:<24} {:>9} {:>11} {:>13} {:>12}  status", "params", "bound", "bound(vox)", "worst(LSB)", "inputs");
+        println!(
+            "{:<24} {:>9} {:>11} {:>13} {:>12}  status",
+            "params", "bound", "bound(vox)", "worst(LSB)", "inputs"
+        );
         let sets: &[(u32, u32, u32, Quant)] = &[
             (4, 3, 0, Quant::HalfUp),
             (4, 3, 2, Quant::HalfUp),
@@ -257,16 +328,31 @@ fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
             (12, 10, 6, Quant::HalfEven),
         ];
         for &(v, w, g, q) in sets {
-            let t = Trilin::new(Params { voxel_bits: v, weight_bits: w, guard_bits: g, z_quant: q, x_quant: q, y_quant: q })
-                .map_err(VectorError::from)?;
+            let t = Trilin::new(Params {
+                voxel_bits: v,
+                weight_bits: w,
+                guard_bits: g,
+                z_quant: q,
+                x_quant: q,
+                y_quant: q,
+            })
+            .map_err(VectorError::from)?;
             let (b, wc) = bound_row(&t, true);
             let (worst, space, status) = match &wc {
                 Some(wc) => (
                     format!("{:.6}", wc.max_abs_lsb()),
                     format!("2^{}", wc.input_space_bits),
-                    if (wc.max_abs_lsb() - b).abs() < 1e-12 { "attained" } else { "below bound" },
+                    if (wc.max_abs_lsb() - b).abs() < 1e-12 {
+                        "attained"
+                    } else {
+                        "below bound"
+                    },
                 ),
-                None => ("-".into(), format!("2^{}", 8 * v + 3 * w), "search too large"),
+                None => (
+                    "-".into(),
+                    format!("2^{}", 8 * v + 3 * w),
+                    "search too large",
+                ),
             };
             println!(
                 "{:<24} {:>9.6} {:>11.6} {:>13} {:>12}  {}",
@@ -282,11 +368,30 @@ fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
     }
     let t = a.trilin.unit()?;
     let p = *t.params();
-    let [bz, bx, by] = t.stage_bounds_lsb();
+    let [iz, ix, iy] = t.stage_intervals_lsb();
+    let [kz, kx, ky] = t.dropped_bits();
+    let (lo, hi) = t.error_interval_lsb();
     println!("unit trilin: {}", p.tag());
-    println!("  sample: {} bits unsigned, {} fraction bits (LSB = 2^-{})", p.sample_bits(), p.guard_bits, p.guard_bits);
-    println!("  bound formula: |sample - exact| <= {}", cube3_vectors::trilin::BOUND_FORMULA);
-    println!("  per stage: z {bz} + x {bx} + y {by} = {} LSB = {} voxel units", t.bound_lsb(), t.bound_lsb() / (p.guard_bits as f64).exp2());
+    println!(
+        "  sample: {} bits unsigned, {} fraction bits (LSB = 2^-{})",
+        p.sample_bits(),
+        p.guard_bits,
+        p.guard_bits
+    );
+    println!(
+        "  bound formula: |sample - exact| <= {}",
+        cube3_vectors::trilin::BOUND_FORMULA
+    );
+    println!("  bits dropped per stage: z {kz}, x {kx}, y {ky}");
+    println!(
+        "  rtl - exact per stage (LSB): z [{}, {}] + x [{}, {}] + y [{}, {}] = [{lo}, {hi}]",
+        iz.0, iz.1, ix.0, ix.1, iy.0, iy.1
+    );
+    println!(
+        "  bound: {} LSB = {} voxel units",
+        t.bound_lsb(),
+        t.bound_lsb() / (p.guard_bits as f64).exp2()
+    );
     let cost = trilin_search_cost(&p);
     let (_, wc) = bound_row(&t, true);
     match wc {
@@ -314,17 +419,28 @@ fn manifests_in(dir: &Path) -> Result<Vec<PathBuf>, Fail> {
     let rd = std::fs::read_dir(dir).map_err(|e| Fail(2, format!("{}: {e}", dir.display())))?;
     let mut v: Vec<PathBuf> = rd
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.ends_with(".manifest.json")))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.ends_with(".manifest.json"))
+        })
         .collect();
     v.sort();
     if v.is_empty() {
-        return Err(Fail(2, format!("{}: no *.manifest.json vector sets found", dir.display())));
+        return Err(Fail(
+            2,
+            format!("{}: no *.manifest.json vector sets found", dir.display()),
+        ));
     }
     Ok(v)
 }
 
 fn cmd_hdl_sim(a: HdlSimArgs) -> Result<(), Fail> {
-    let sims: Vec<Sim> = a.sim.iter().map(|s| Sim::parse(s)).collect::<Result<_, _>>()?;
+    let sims: Vec<Sim> = a
+        .sim
+        .iter()
+        .map(|s| Sim::parse(s))
+        .collect::<Result<_, _>>()?;
     let in_ci = std::env::var("CI").is_ok_and(|v| v == "true");
     let manifests = manifests_in(&a.vectors)?;
     let work = a.work.unwrap_or_else(|| a.vectors.join("hdl-build"));
@@ -333,17 +449,33 @@ fn cmd_hdl_sim(a: HdlSimArgs) -> Result<(), Fail> {
     for sim in sims {
         if !sim.available() {
             if in_ci {
-                return Err(Fail(2, format!("{} is not installed, and CI=true: HDL tests must run in CI", sim.name())));
+                return Err(Fail(
+                    2,
+                    format!(
+                        "{} is not installed, and CI=true: HDL tests must run in CI",
+                        sim.name()
+                    ),
+                ));
             }
-            println!("SKIP {}: not installed (apt-get install -y iverilog verilator)", sim.name());
-            rows.push((sim.name().to_string(), "-".to_string(), "skipped".to_string()));
+            println!(
+                "SKIP {}: not installed (apt-get install -y iverilog verilator)",
+                sim.name()
+            );
+            rows.push((
+                sim.name().to_string(),
+                "-".to_string(),
+                "skipped".to_string(),
+            ));
             continue;
         }
         for m in &manifests {
             let name = Manifest::read(m)?.name;
-            let vcd = a.vcd.then(|| work.join(format!("{}_{name}.vcd", sim.name())));
+            let vcd = a
+                .vcd
+                .then(|| work.join(format!("{}_{name}.vcd", sim.name())));
             if let Some(parent) = vcd.as_ref().and_then(|v| v.parent()) {
-                std::fs::create_dir_all(parent).map_err(|e| Fail(2, format!("{}: {e}", parent.display())))?;
+                std::fs::create_dir_all(parent)
+                    .map_err(|e| Fail(2, format!("{}: {e}", parent.display())))?;
             }
             let o = hdlsim::run(m, sim, &work, vcd.as_deref())?;
             for l in o.log.lines().filter(|l| l.starts_with("MISMATCH")) {
@@ -353,9 +485,16 @@ fn cmd_hdl_sim(a: HdlSimArgs) -> Result<(), Fail> {
                 "ok".to_string()
             } else {
                 bad += 1;
-                format!("FAIL (testbench {} failed, response check {} failed)", o.failed, o.response_failed)
+                format!(
+                    "FAIL (testbench {} failed, response check {} failed)",
+                    o.failed, o.response_failed
+                )
             };
-            rows.push((sim.name().to_string(), o.name.clone(), format!("{} passed, {} failed  {status}", o.passed, o.failed)));
+            rows.push((
+                sim.name().to_string(),
+                o.name.clone(),
+                format!("{} passed, {} failed  {status}", o.passed, o.failed),
+            ));
         }
     }
     println!("{:<10} {:<28} result", "simulator", "vector set");

@@ -58,7 +58,12 @@ mod tests {
     fn trilin_golden_exact_matches_f64() {
         let p = [10u32, 200, 3, 4000, 5, 60000, 7, 65535];
         let n = eval_exact_scaled(&p, 17, 200, 255, 8);
-        let f = eval(&p.map(|v| v as f64), 17.0 / 256.0, 200.0 / 256.0, 255.0 / 256.0);
+        let f = eval(
+            &p.map(|v| v as f64),
+            17.0 / 256.0,
+            200.0 / 256.0,
+            255.0 / 256.0,
+        );
         assert!((n as f64 / (1u64 << 24) as f64 - f).abs() < 1e-9);
     }
 }

@@ -61,7 +61,13 @@ pub enum ParamError {
 impl ParamError {
     /// Shorthand for [`ParamError::OutOfRange`] without extra explanation.
     pub fn range(name: &'static str, value: i64, min: i64, max: i64) -> Self {
-        ParamError::OutOfRange { name, value, min, max, why: String::new() }
+        ParamError::OutOfRange {
+            name,
+            value,
+            min,
+            max,
+            why: String::new(),
+        }
     }
 
     /// Check `min <= value <= max`, naming the parameter on failure.
@@ -90,7 +96,12 @@ pub enum Quant {
 
 impl Quant {
     /// All modes, in the order of their Verilog parameter code.
-    pub const ALL: [Quant; 4] = [Quant::Trunc, Quant::TowardZero, Quant::HalfUp, Quant::HalfEven];
+    pub const ALL: [Quant; 4] = [
+        Quant::Trunc,
+        Quant::TowardZero,
+        Quant::HalfUp,
+        Quant::HalfEven,
+    ];
     /// The allowed names, for error messages and `--help`.
     pub const NAMES: &'static str = "trunc, toward-zero, half-up, half-even";
 
@@ -117,11 +128,14 @@ impl Quant {
 
     /// Parse a mode name; `param` names the parameter in the error.
     pub fn parse(param: &'static str, s: &str) -> Result<Quant, ParamError> {
-        Quant::ALL.into_iter().find(|q| q.name() == s).ok_or_else(|| ParamError::UnknownMode {
-            name: param,
-            value: s.to_string(),
-            allowed: Quant::NAMES,
-        })
+        Quant::ALL
+            .into_iter()
+            .find(|q| q.name() == s)
+            .ok_or_else(|| ParamError::UnknownMode {
+                name: param,
+                value: s.to_string(),
+                allowed: Quant::NAMES,
+            })
     }
 
     /// True for the round-to-nearest modes.
@@ -129,17 +143,26 @@ impl Quant {
         matches!(self, Quant::HalfUp | Quant::HalfEven)
     }
 
-    /// Largest |rounded − exact| when `k >= 1` fraction bits are dropped from
-    /// a value with exact low bits, in LSBs of the result:
-    /// `1/2` for the nearest modes, `1 − 2^-k` for the truncating ones; `0`
-    /// when `k == 0`.
-    pub fn max_error_lsb(self, k: u32) -> f64 {
+    /// The range of `rounded − exact`, in LSBs of the result, when `k`
+    /// fraction bits are dropped from a **non-negative** value whose dropped
+    /// bits can take any pattern:
+    ///
+    /// | mode | interval |
+    /// |---|---|
+    /// | trunc, toward-zero | `[−(1 − 2^-k), 0]` |
+    /// | half-up | `[−(1/2 − 2^-k), +1/2]` |
+    /// | half-even | `[−1/2, +1/2]` |
+    ///
+    /// `[0, 0]` when `k == 0`. Both ends are attained.
+    pub fn error_interval_lsb(self, k: u32) -> (f64, f64) {
         if k == 0 {
-            0.0
-        } else if self.is_nearest() {
-            0.5
-        } else {
-            1.0 - (-(k as f64)).exp2()
+            return (0.0, 0.0);
+        }
+        let lsb = (-(k as f64)).exp2();
+        match self {
+            Quant::Trunc | Quant::TowardZero => (-(1.0 - lsb), 0.0),
+            Quant::HalfUp => (-(0.5 - lsb), 0.5),
+            Quant::HalfEven => (-0.5, 0.5),
         }
     }
 }
@@ -177,7 +200,11 @@ impl Overflow {
         match s {
             "wrap" => Ok(Overflow::Wrap),
             "saturate" => Ok(Overflow::Saturate),
-            _ => Err(ParamError::UnknownMode { name: param, value: s.into(), allowed: Self::NAMES }),
+            _ => Err(ParamError::UnknownMode {
+                name: param,
+                value: s.into(),
+                allowed: Self::NAMES,
+            }),
         }
     }
 }
@@ -195,14 +222,27 @@ pub struct Format {
 
 impl Format {
     /// A validated format; `name` is the parameter named in errors.
-    pub fn new(name: &'static str, width: u32, signed: bool, frac_bits: u32) -> Result<Format, ParamError> {
+    pub fn new(
+        name: &'static str,
+        width: u32,
+        signed: bool,
+        frac_bits: u32,
+    ) -> Result<Format, ParamError> {
         ParamError::check(name, width as i64, 1, MAX_WIDTH as i64)?;
-        Ok(Format { width, signed, frac_bits })
+        Ok(Format {
+            width,
+            signed,
+            frac_bits,
+        })
     }
 
     /// Unsigned format without validation, for widths already checked.
     pub(crate) const fn unsigned(width: u32, frac_bits: u32) -> Format {
-        Format { width, signed: false, frac_bits }
+        Format {
+            width,
+            signed: false,
+            frac_bits,
+        }
     }
 
     /// Smallest raw value.
@@ -294,7 +334,12 @@ pub fn shift_round(x: i64, k: u32, q: Quant) -> (i64, QuantEvent) {
         Quant::HalfUp => r >= half,
         Quant::HalfEven => r > half || (r == half && (t & 1) == 1),
     };
-    let ev = QuantEvent { inexact: r != 0, tie: r == half, rounded_up: up, overflow: false };
+    let ev = QuantEvent {
+        inexact: r != 0,
+        tie: r == half,
+        rounded_up: up,
+        overflow: false,
+    };
     (t + up as i64, ev)
 }
 
@@ -370,7 +415,12 @@ mod tests {
     #[test]
     fn fx_shift_round_ties() {
         // 2.5, 3.5, -2.5, -3.5 with one fraction bit.
-        let cases = [(5, [2, 2, 3, 2]), (7, [3, 3, 4, 4]), (-5, [-3, -2, -2, -2]), (-7, [-4, -3, -3, -4])];
+        let cases = [
+            (5, [2, 2, 3, 2]),
+            (7, [3, 3, 4, 4]),
+            (-5, [-3, -2, -2, -2]),
+            (-7, [-4, -3, -3, -4]),
+        ];
         for (x, want) in cases {
             for (q, w) in Quant::ALL.into_iter().zip(want) {
                 assert_eq!(shift_round(x, 1, q).0, w, "x = {x}/2, mode {q}");
@@ -382,26 +432,46 @@ mod tests {
     #[test]
     fn fx_requantize_overflow_modes() {
         let u4 = Format::unsigned(4, 0);
-        assert_eq!(requantize(17, 0, u4, Quant::Trunc, Overflow::Saturate).0, 15);
+        assert_eq!(
+            requantize(17, 0, u4, Quant::Trunc, Overflow::Saturate).0,
+            15
+        );
         assert_eq!(requantize(17, 0, u4, Quant::Trunc, Overflow::Wrap).0, 1);
         assert_eq!(requantize(-1, 0, u4, Quant::Trunc, Overflow::Saturate).0, 0);
-        let s4 = Format { width: 4, signed: true, frac_bits: 0 };
+        let s4 = Format {
+            width: 4,
+            signed: true,
+            frac_bits: 0,
+        };
         assert_eq!(requantize(8, 0, s4, Quant::Trunc, Overflow::Wrap).0, -8);
-        assert_eq!(requantize(-9, 0, s4, Quant::Trunc, Overflow::Saturate).0, -8);
-        assert!(requantize(-9, 0, s4, Quant::Trunc, Overflow::Saturate).1.overflow);
+        assert_eq!(
+            requantize(-9, 0, s4, Quant::Trunc, Overflow::Saturate).0,
+            -8
+        );
+        assert!(
+            requantize(-9, 0, s4, Quant::Trunc, Overflow::Saturate)
+                .1
+                .overflow
+        );
     }
 
     #[test]
     fn fx_format_rejects_widths() {
         assert!(Format::new("w", 0, false, 0).is_err());
-        let e = Format::new("voxel_bits", 40, false, 0).unwrap_err().to_string();
+        let e = Format::new("voxel_bits", 40, false, 0)
+            .unwrap_err()
+            .to_string();
         assert_eq!(e, "voxel_bits = 40 is out of range: allowed 1..=32");
         assert!(Format::new("w", 32, true, 0).is_ok());
     }
 
     #[test]
     fn fx_bits_roundtrip_signed() {
-        let f = Format { width: 5, signed: true, frac_bits: 2 };
+        let f = Format {
+            width: 5,
+            signed: true,
+            frac_bits: 2,
+        };
         for raw in f.min_raw()..=f.max_raw() {
             assert_eq!(f.from_bits(f.to_bits(raw)), raw);
         }

@@ -15,4 +15,3 @@ pub struct PortField {
     /// The field's value is its raw integer / 2^frac_bits.
     pub frac_bits: u32,
 }
-

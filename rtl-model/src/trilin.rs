@@ -34,18 +34,27 @@
 //!
 //! # Error bound
 //! Against the exact Eq. 2 value of the same inputs and weights, in output
-//! LSBs (`2^-G`):
+//! LSBs (`2^-G`), with `err = sample − exact`:
 //!
 //! ```text
-//! |sample − exact| ≤ m_z(W − G) + m_x(W) + m_y(W)
-//!   m(k) = 0            if k ≤ 0
-//!        = 1/2          for half-up and half-even
-//!        = 1 − 2^-k     for trunc and toward-zero (equal here: values ≥ 0)
+//! k_z = max(0, W − G)            f_z = min(G, W)         (bits really dropped,
+//! k_x = max(0, f_z + W − G)      f_x = min(G, f_z + W)    precision kept)
+//! k_y = max(0, f_x + W − G)
+//! err ∈ [L_z(k_z) + L_x(k_x) + L_y(k_y),  H_z(k_z) + H_x(k_x) + H_y(k_y)]
+//! |err| ≤ bound = max(ΣH, −ΣL)
+//!   k = 0:                  [L, H] = [0, 0]
+//!   trunc, toward-zero:     [L, H] = [−(1 − 2^-k), 0]     (equal here: values ≥ 0)
+//!   half-up:                [L, H] = [−(1/2 − 2^-k), 1/2]
+//!   half-even:              [L, H] = [−1/2, 1/2]
 //! ```
-//! Each rounding adds at most `m`; each later lerp is a convex combination,
-//! so earlier errors do not grow (derivation in `docs/trilin.md`). With the
-//! defaults (V = 16, W = 8, G = 4, half-up) the bound is 1.5 LSB = 0.09375 of
-//! a voxel unit. The exhaustive search of `cube3 bounds` shows it attained.
+//! Each rounding adds its interval; each later lerp is a convex combination,
+//! so earlier errors do not grow (derivation in `docs/trilin.md`). With
+//! `G < W` this is `3/2` LSB for the nearest modes and
+//! `3 − 2^-(W−G) − 2^(1−W)` for truncation. Defaults (V = 16, W = 8, G = 4,
+//! half-up): 1.5 LSB = 0.09375 of a voxel unit. The exhaustive search of
+//! `cube3 bounds` shows the bound attained for trunc, toward-zero and half-up
+//! at every small width tried; the gaps for half-even and mixed modes are
+//! explained in `docs/trilin.md`.
 
 use crate::fx::{lerp_raw, requantize, Format, Overflow, ParamError, Quant, QuantEvent};
 pub use crate::port::PortField;
@@ -105,7 +114,12 @@ impl Params {
     /// Check every width; the error names the parameter and its range.
     pub fn validate(&self) -> Result<(), ParamError> {
         ParamError::check("voxel_bits", self.voxel_bits as i64, 1, 32)?;
-        ParamError::check("weight_bits", self.weight_bits as i64, 1, MAX_WEIGHT_BITS as i64)?;
+        ParamError::check(
+            "weight_bits",
+            self.weight_bits as i64,
+            1,
+            MAX_WEIGHT_BITS as i64,
+        )?;
         let gmax = MAX_GUARD_BITS.min(32 - self.voxel_bits);
         if self.guard_bits > gmax {
             return Err(ParamError::OutOfRange {
@@ -141,7 +155,10 @@ impl Params {
         } else {
             format!("{}{}{}", s(self.z_quant), s(self.x_quant), s(self.y_quant))
         };
-        format!("trilin_v{}_w{}_g{}_{}", self.voxel_bits, self.weight_bits, self.guard_bits, q)
+        format!(
+            "trilin_v{}_w{}_g{}_{}",
+            self.voxel_bits, self.weight_bits, self.guard_bits, q
+        )
     }
 }
 
@@ -177,7 +194,9 @@ impl TrilinIn {
     /// The eight voxels in port order `p000 p100 p010 p110 p001 p101 p011 p111`
     /// (index `i + 2j + 4k`).
     pub fn voxels(&self) -> [u32; 8] {
-        [self.p000, self.p100, self.p010, self.p110, self.p001, self.p101, self.p011, self.p111]
+        [
+            self.p000, self.p100, self.p010, self.p110, self.p001, self.p101, self.p011, self.p111,
+        ]
     }
 
     /// Build from voxels in port order (index `i + 2j + 4k`) and weights.
@@ -200,12 +219,19 @@ impl TrilinIn {
     /// All fields in port order (voxels, then `wz wx wy`).
     pub fn to_fields(&self) -> [u32; 11] {
         let p = self.voxels();
-        [p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], self.wz, self.wx, self.wy]
+        [
+            p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], self.wz, self.wx, self.wy,
+        ]
     }
 
     /// Inverse of [`TrilinIn::to_fields`].
     pub fn from_fields(f: &[u32; 11]) -> Self {
-        Self::from_voxels([f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7]], f[8], f[9], f[10])
+        Self::from_voxels(
+            [f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7]],
+            f[8],
+            f[9],
+            f[10],
+        )
     }
 }
 
@@ -244,7 +270,10 @@ impl Trilin {
     /// Validate `params` and build the unit.
     pub fn new(params: Params) -> Result<Trilin, ParamError> {
         params.validate()?;
-        Ok(Trilin { params, out: Format::unsigned(params.sample_bits(), params.guard_bits) })
+        Ok(Trilin {
+            params,
+            out: Format::unsigned(params.sample_bits(), params.guard_bits),
+        })
     }
 
     /// The parameters.
@@ -256,8 +285,18 @@ impl Trilin {
     pub fn input_fields(&self) -> Vec<PortField> {
         let v = self.params.voxel_bits;
         let w = self.params.weight_bits;
-        let vox = |name| PortField { name, width: v, signed: false, frac_bits: 0 };
-        let wt = |name| PortField { name, width: w, signed: false, frac_bits: w };
+        let vox = |name| PortField {
+            name,
+            width: v,
+            signed: false,
+            frac_bits: 0,
+        };
+        let wt = |name| PortField {
+            name,
+            width: w,
+            signed: false,
+            frac_bits: w,
+        };
         vec![
             vox("p000"),
             vox("p100"),
@@ -283,22 +322,48 @@ impl Trilin {
         }]
     }
 
-    /// Worst-case |sample − exact| in output LSBs (see the module docs).
-    pub fn bound_lsb(&self) -> f64 {
-        let p = &self.params;
-        let kz = p.weight_bits.saturating_sub(p.guard_bits);
-        p.z_quant.max_error_lsb(kz) + p.x_quant.max_error_lsb(p.weight_bits) + p.y_quant.max_error_lsb(p.weight_bits)
+    /// Fraction bits each stage really drops, `[k_z, k_x, k_y]`.
+    ///
+    /// A stage's exact result has `f_in + W` significant fraction bits, where
+    /// `f_in` is the precision of its inputs (voxels: 0; a stage output:
+    /// `min(G, f_in + W)` of the stage before). Rounding to `G` drops
+    /// `k = max(0, f_in + W − G)` of them. With `G < W` this is
+    /// `[W − G, W, W]`; larger `G` makes later stages exact.
+    pub fn dropped_bits(&self) -> [u32; 3] {
+        let (w, g) = (self.params.weight_bits, self.params.guard_bits);
+        let kz = w.saturating_sub(g);
+        let fz = g.min(w);
+        let kx = (fz + w).saturating_sub(g);
+        let fx = g.min(fz + w);
+        let ky = (fx + w).saturating_sub(g);
+        [kz, kx, ky]
     }
 
-    /// Per-stage contribution to [`Trilin::bound_lsb`]: `[z, x, y]`.
-    pub fn stage_bounds_lsb(&self) -> [f64; 3] {
+    /// Per-stage range of `rounded − exact` in output LSBs, `[z, x, y]`
+    /// (see [`Quant::error_interval_lsb`]).
+    pub fn stage_intervals_lsb(&self) -> [(f64, f64); 3] {
         let p = &self.params;
-        let kz = p.weight_bits.saturating_sub(p.guard_bits);
+        let [kz, kx, ky] = self.dropped_bits();
         [
-            p.z_quant.max_error_lsb(kz),
-            p.x_quant.max_error_lsb(p.weight_bits),
-            p.y_quant.max_error_lsb(p.weight_bits),
+            p.z_quant.error_interval_lsb(kz),
+            p.x_quant.error_interval_lsb(kx),
+            p.y_quant.error_interval_lsb(ky),
         ]
+    }
+
+    /// The range `[lo, hi]` of `sample − exact` in output LSBs: the sums of
+    /// the stage intervals.
+    pub fn error_interval_lsb(&self) -> (f64, f64) {
+        self.stage_intervals_lsb()
+            .iter()
+            .fold((0.0, 0.0), |(l, h), &(a, b)| (l + a, h + b))
+    }
+
+    /// Worst-case |sample − exact| in output LSBs: `max(hi, −lo)` of
+    /// [`Trilin::error_interval_lsb`] (see the module docs).
+    pub fn bound_lsb(&self) -> f64 {
+        let (lo, hi) = self.error_interval_lsb();
+        hi.max(-lo)
     }
 
     /// One lerp and its round step. `a`, `b` carry `from_frac` fraction bits.
@@ -317,17 +382,32 @@ impl Trilin {
     /// One Z-lerp (stage z): voxels `a` (front), `b` (back), weight `w`;
     /// returns the `V + G`-bit stage output. Inputs must be in port range.
     pub fn z_lerp(&self, a: u32, b: u32, w: u32) -> u32 {
-        self.lerp(a as i64, b as i64, w as i64, 0, self.params.z_quant).0 as u32
+        self.lerp(a as i64, b as i64, w as i64, 0, self.params.z_quant)
+            .0 as u32
     }
 
     /// One X-lerp (stage x) of two stage-z outputs.
     pub fn x_lerp(&self, a: u32, b: u32, w: u32) -> u32 {
-        self.lerp(a as i64, b as i64, w as i64, self.params.guard_bits, self.params.x_quant).0 as u32
+        self.lerp(
+            a as i64,
+            b as i64,
+            w as i64,
+            self.params.guard_bits,
+            self.params.x_quant,
+        )
+        .0 as u32
     }
 
     /// The Y-lerp (stage y) of two stage-x outputs.
     pub fn y_lerp(&self, a: u32, b: u32, w: u32) -> u32 {
-        self.lerp(a as i64, b as i64, w as i64, self.params.guard_bits, self.params.y_quant).0 as u32
+        self.lerp(
+            a as i64,
+            b as i64,
+            w as i64,
+            self.params.guard_bits,
+            self.params.y_quant,
+        )
+        .0 as u32
     }
 
     /// Evaluate with every internal signal.
@@ -361,7 +441,9 @@ impl Trilin {
 
     /// Evaluate the unit, bit-exact.
     pub fn eval(&self, i: &TrilinIn) -> TrilinOut {
-        TrilinOut { sample: self.eval_trace(i).sample }
+        TrilinOut {
+            sample: self.eval_trace(i).sample,
+        }
     }
 }
 
@@ -371,13 +453,36 @@ mod tests {
 
     #[test]
     fn trilin_params_errors_name_the_parameter() {
-        let e = Trilin::new(Params { voxel_bits: 0, ..Default::default() }).unwrap_err();
-        assert_eq!(e.to_string(), "voxel_bits = 0 is out of range: allowed 1..=32");
-        let e = Trilin::new(Params { voxel_bits: 40, ..Default::default() }).unwrap_err();
-        assert_eq!(e.to_string(), "voxel_bits = 40 is out of range: allowed 1..=32");
-        let e = Trilin::new(Params { weight_bits: 25, ..Default::default() }).unwrap_err();
+        let e = Trilin::new(Params {
+            voxel_bits: 0,
+            ..Default::default()
+        })
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "voxel_bits = 0 is out of range: allowed 1..=32"
+        );
+        let e = Trilin::new(Params {
+            voxel_bits: 40,
+            ..Default::default()
+        })
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "voxel_bits = 40 is out of range: allowed 1..=32"
+        );
+        let e = Trilin::new(Params {
+            weight_bits: 25,
+            ..Default::default()
+        })
+        .unwrap_err();
         assert!(e.to_string().starts_with("weight_bits = 25"), "{e}");
-        let e = Trilin::new(Params { voxel_bits: 30, guard_bits: 4, ..Default::default() }).unwrap_err();
+        let e = Trilin::new(Params {
+            voxel_bits: 30,
+            guard_bits: 4,
+            ..Default::default()
+        })
+        .unwrap_err();
         assert!(e.to_string().contains("allowed 0..=2"), "{e}");
     }
 
@@ -393,7 +498,9 @@ mod tests {
         let t = Trilin::new(Params::default()).unwrap();
         for v in [0u32, 1, 0x7fff, 0xffff] {
             for w in [0u32, 1, 128, 255] {
-                let s = t.eval(&TrilinIn::from_voxels([v; 8], w, 255 - w, w ^ 0x55)).sample;
+                let s = t
+                    .eval(&TrilinIn::from_voxels([v; 8], w, 255 - w, w ^ 0x55))
+                    .sample;
                 assert_eq!(s, v << 4, "v={v:#x} w={w}");
             }
         }
@@ -409,7 +516,12 @@ mod tests {
     #[test]
     fn trilin_stage1_tie_rounds_per_mode() {
         // V=4 W=2 G=0: z = 0 + 2/4·(1 − 0) = 0.5, a tie in stage z.
-        for (q, want) in [(Quant::Trunc, 0), (Quant::TowardZero, 0), (Quant::HalfUp, 1), (Quant::HalfEven, 0)] {
+        for (q, want) in [
+            (Quant::Trunc, 0),
+            (Quant::TowardZero, 0),
+            (Quant::HalfUp, 1),
+            (Quant::HalfEven, 0),
+        ] {
             let t = Trilin::new(Params {
                 voxel_bits: 4,
                 weight_bits: 2,
@@ -427,7 +539,13 @@ mod tests {
 
     #[test]
     fn trilin_inputs_are_masked_to_port_width() {
-        let t = Trilin::new(Params { voxel_bits: 4, weight_bits: 2, guard_bits: 0, ..Default::default() }).unwrap();
+        let t = Trilin::new(Params {
+            voxel_bits: 4,
+            weight_bits: 2,
+            guard_bits: 0,
+            ..Default::default()
+        })
+        .unwrap();
         let a = t.eval(&TrilinIn::from_voxels([0x13; 8], 0x5, 0, 0));
         let b = t.eval(&TrilinIn::from_voxels([0x3; 8], 0x1, 0, 0));
         assert_eq!(a, b);

@@ -1,1 +1,56 @@
+//! Cross-crate tests for cube3 (rtl vs golden, error bounds, vectors, HDL
+//! simulation). The tests live in `tests/tests/`; this library holds the
+//! shared testers they use.
+#![deny(missing_docs)]
 
+use cube3_rtl::fx::Quant;
+use cube3_rtl::trilin::{Params, Trilin, TrilinIn};
+
+/// Every TRILIN parameter set with `V ≤ vmax`, `W ≤ wmax`, `G ≤ gmax` and all
+/// rounding modes (the same mode in every stage, plus two mixed sets).
+pub fn small_trilin_params(vmax: u32, wmax: u32, gmax: u32) -> Vec<Params> {
+    let mut out = Vec::new();
+    for v in 1..=vmax {
+        for w in 1..=wmax {
+            for g in 0..=gmax {
+                let mut qs: Vec<[Quant; 3]> = Quant::ALL.iter().map(|&q| [q; 3]).collect();
+                qs.push([Quant::Trunc, Quant::HalfEven, Quant::HalfUp]);
+                qs.push([Quant::HalfUp, Quant::Trunc, Quant::TowardZero]);
+                for [z, x, y] in qs {
+                    out.push(Params {
+                        voxel_bits: v,
+                        weight_bits: w,
+                        guard_bits: g,
+                        z_quant: z,
+                        x_quant: x,
+                        y_quant: y,
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Exact `rtl − exact` of every input by brute-force enumeration, in units
+/// of `2^-(G+3W)`: returns (min, max). Only for `8V + 3W ≤ 24`.
+pub fn trilin_brute_force_extremes(t: &Trilin) -> (i128, i128) {
+    let p = t.params();
+    let (v, w) = (p.voxel_bits, p.weight_bits);
+    let bits = 8 * v + 3 * w;
+    assert!(bits <= 24, "brute force over 2^{bits} inputs is too slow");
+    let (mut lo, mut hi) = (i128::MAX, i128::MIN);
+    for n in 0u64..(1 << bits) {
+        let mut f = [0u32; 11];
+        let mut rest = n;
+        for k in (0..11).rev() {
+            let width = if k >= 8 { w } else { v };
+            f[k] = (rest & ((1 << width) - 1)) as u32;
+            rest >>= width;
+        }
+        let e = cube3_vectors::bounds::trilin_error_scaled(t, &TrilinIn::from_fields(&f));
+        lo = lo.min(e);
+        hi = hi.max(e);
+    }
+    (lo, hi)
+}

@@ -31,7 +31,11 @@ pub const MAX_SEARCH: u128 = 1 << 32;
 
 /// Steps the search takes for `p` (see the module docs).
 pub fn trilin_search_cost(p: &cube3_rtl::trilin::Params) -> u128 {
-    let (v, w, g) = (p.voxel_bits as u128, p.weight_bits as u128, p.guard_bits as u128);
+    let (v, w, g) = (
+        p.voxel_bits as u128,
+        p.weight_bits as u128,
+        p.guard_bits as u128,
+    );
     if 2 * (v + g) + 3 * w > 120 {
         return u128::MAX;
     }
@@ -68,9 +72,23 @@ struct Extreme<T: Copy> {
     min_from: T,
 }
 
-fn put<T: Copy>(tab: &mut [Option<Extreme<T>>], idx: usize, hi: i128, hi_from: T, lo: i128, lo_from: T) {
+fn put<T: Copy>(
+    tab: &mut [Option<Extreme<T>>],
+    idx: usize,
+    hi: i128,
+    hi_from: T,
+    lo: i128,
+    lo_from: T,
+) {
     match &mut tab[idx] {
-        None => tab[idx] = Some(Extreme { max: hi, max_from: hi_from, min: lo, min_from: lo_from }),
+        None => {
+            tab[idx] = Some(Extreme {
+                max: hi,
+                max_from: hi_from,
+                min: lo,
+                min_from: lo_from,
+            })
+        }
         Some(e) => {
             if hi > e.max {
                 e.max = hi;
@@ -106,7 +124,10 @@ pub fn trilin_worst_case(t: &Trilin) -> WorstCase {
 
 /// [`trilin_worst_case`], calling `progress(done, total)` after each value
 /// of `wz` (there are `2^W`).
-pub fn trilin_worst_case_with_progress(t: &Trilin, progress: &mut dyn FnMut(u64, u64)) -> WorstCase {
+pub fn trilin_worst_case_with_progress(
+    t: &Trilin,
+    progress: &mut dyn FnMut(u64, u64),
+) -> WorstCase {
     let p = *t.params();
     let (v, wb, g) = (p.voxel_bits, p.weight_bits, p.guard_bits);
     let n_states = 1usize << (v + g);
@@ -138,7 +159,14 @@ pub fn trilin_worst_case_with_progress(t: &Trilin, progress: &mut dyn FnMut(u64,
                     let e = ((xr as i128) << (3 * wb)) - (acc << (2 * wb));
                     let hi = e + mix(e0.max, e1.max, wx as i128, wb);
                     let lo = e + mix(e0.min, e1.min, wx as i128, wb);
-                    put(&mut s2, xr as usize, hi, (z0 as u32, z1 as u32), lo, (z0 as u32, z1 as u32));
+                    put(
+                        &mut s2,
+                        xr as usize,
+                        hi,
+                        (z0 as u32, z1 as u32),
+                        lo,
+                        (z0 as u32, z1 as u32),
+                    );
                 }
             }
             let x_present: Vec<usize> = (0..n_states).filter(|&k| s2[k].is_some()).collect();
@@ -166,7 +194,19 @@ pub fn trilin_worst_case_with_progress(t: &Trilin, progress: &mut dyn FnMut(u64,
                 let (p100, p101) = vox(z10);
                 let (p010, p011) = vox(z01);
                 let (p110, p111) = vox(z11);
-                TrilinIn { p000, p100, p010, p110, p001, p101, p011, p111, wz, wx, wy }
+                TrilinIn {
+                    p000,
+                    p100,
+                    p010,
+                    p110,
+                    p001,
+                    p101,
+                    p011,
+                    p111,
+                    wz,
+                    wx,
+                    wy,
+                }
             };
             for wy in 0..wcount {
                 for &x0 in &x_present {
@@ -194,8 +234,16 @@ pub fn trilin_worst_case_with_progress(t: &Trilin, progress: &mut dyn FnMut(u64,
     let (min, min_input) = best_min.expect("non-empty input space");
     // Self-check: the reconstructed inputs attain the extremes through the
     // rtl unit and the exact Eq. 2.
-    assert_eq!(trilin_error_scaled(t, &max_input), max, "worst-case search: max input does not reproduce");
-    assert_eq!(trilin_error_scaled(t, &min_input), min, "worst-case search: min input does not reproduce");
+    assert_eq!(
+        trilin_error_scaled(t, &max_input),
+        max,
+        "worst-case search: max input does not reproduce"
+    );
+    assert_eq!(
+        trilin_error_scaled(t, &min_input),
+        min,
+        "worst-case search: min input does not reproduce"
+    );
     let unit = ((3 * wb) as f64).exp2();
     WorstCase {
         max_err_lsb: max as f64 / unit,

@@ -27,7 +27,11 @@ pub struct Mismatch {
 
 impl fmt::Display for Mismatch {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let ins: Vec<String> = self.inputs.iter().map(|(n, v)| format!("{n}={v:#x}")).collect();
+        let ins: Vec<String> = self
+            .inputs
+            .iter()
+            .map(|(n, v)| format!("{n}={v:#x}"))
+            .collect();
         write!(
             f,
             "vector {} ({}): {} | {} expected {:#x} got {:#x} (diff {:+} LSB)",
@@ -67,7 +71,11 @@ fn signed_value(f: &FieldSpec, raw: u64) -> i128 {
 
 /// Check `response` against the set described by `manifest`. Errors (not
 /// mismatches) for unreadable files, malformed lines or a wrong count.
-pub fn check(manifest: &Path, response: &Path, max_report: usize) -> Result<CheckReport, VectorError> {
+pub fn check(
+    manifest: &Path,
+    response: &Path,
+    max_report: usize,
+) -> Result<CheckReport, VectorError> {
     let m = Manifest::read(manifest)?;
     let dir = manifest.parent().unwrap_or(Path::new("."));
     let stim = read_hex(&dir.join(&m.stim.file), &m.stim, m.count)?;
@@ -87,7 +95,13 @@ pub fn check(manifest: &Path, response: &Path, max_report: usize) -> Result<Chec
                     first.push(Mismatch {
                         index: idx,
                         class: m.class_of(idx).to_string(),
-                        inputs: m.stim.fields.iter().map(|f| f.name.clone()).zip(sv).collect(),
+                        inputs: m
+                            .stim
+                            .fields
+                            .iter()
+                            .map(|f| f.name.clone())
+                            .zip(sv)
+                            .collect(),
                         field: f.name.clone(),
                         expected: ev[k],
                         actual: rv[k],
@@ -98,5 +112,11 @@ pub fn check(manifest: &Path, response: &Path, max_report: usize) -> Result<Chec
         }
         failed += bad as usize;
     }
-    Ok(CheckReport { unit: m.unit, name: m.name, count: m.count, failed, first })
+    Ok(CheckReport {
+        unit: m.unit,
+        name: m.name,
+        count: m.count,
+        failed,
+        first,
+    })
 }

@@ -51,7 +51,9 @@ impl Sim {
         match s {
             "icarus" | "iverilog" => Ok(Sim::Icarus),
             "verilator" => Ok(Sim::Verilator),
-            _ => Err(VectorError::Sim(format!("unknown simulator {s:?}: allowed icarus, verilator"))),
+            _ => Err(VectorError::Sim(format!(
+                "unknown simulator {s:?}: allowed icarus, verilator"
+            ))),
         }
     }
 
@@ -73,8 +75,14 @@ impl Sim {
 /// The testbench top module and the source files of a unit, testbench first.
 pub fn unit_sources(unit: &str) -> Result<(&'static str, Vec<&'static str>), VectorError> {
     match unit {
-        "trilin" => Ok(("tb_trilin", vec!["tb_trilin.v", "trilin.v", "c3_lerp.v", "c3_round.v"])),
-        _ => Err(VectorError::UnknownUnit(unit.to_string(), "trilin".to_string())),
+        "trilin" => Ok((
+            "tb_trilin",
+            vec!["tb_trilin.v", "trilin.v", "c3_lerp.v", "c3_round.v"],
+        )),
+        _ => Err(VectorError::UnknownUnit(
+            unit.to_string(),
+            "trilin".to_string(),
+        )),
     }
 }
 
@@ -82,9 +90,9 @@ pub fn unit_sources(unit: &str) -> Result<(&'static str, Vec<&'static str>), Vec
 pub fn param_overrides(m: &Manifest) -> Result<Vec<(String, i64)>, VectorError> {
     let p = &m.params;
     let int = |k: &str| {
-        p.get(k)
-            .and_then(|v| v.as_i64())
-            .ok_or_else(|| VectorError::Layout(format!("manifest params.{k} is missing or not an integer")))
+        p.get(k).and_then(|v| v.as_i64()).ok_or_else(|| {
+            VectorError::Layout(format!("manifest params.{k} is missing or not an integer"))
+        })
     };
     let quant = |k: &'static str| -> Result<i64, VectorError> {
         let s = p
@@ -102,7 +110,12 @@ pub fn param_overrides(m: &Manifest) -> Result<Vec<(String, i64)>, VectorError> 
             ("QX".to_string(), quant("x_quant")?),
             ("QY".to_string(), quant("y_quant")?),
         ],
-        u => return Err(VectorError::UnknownUnit(u.to_string(), "trilin".to_string())),
+        u => {
+            return Err(VectorError::UnknownUnit(
+                u.to_string(),
+                "trilin".to_string(),
+            ))
+        }
     };
     out.push(("DEPTH".to_string(), m.count as i64));
     Ok(out)
@@ -139,7 +152,9 @@ impl SimOutcome {
 }
 
 fn run_cmd(cmd: &mut Command, what: &str) -> Result<(bool, String), VectorError> {
-    let out = cmd.output().map_err(|e| VectorError::Sim(format!("{what}: cannot run {:?}: {e}", cmd.get_program())))?;
+    let out = cmd.output().map_err(|e| {
+        VectorError::Sim(format!("{what}: cannot run {:?}: {e}", cmd.get_program()))
+    })?;
     let mut log = String::from_utf8_lossy(&out.stdout).into_owned();
     log.push_str(&String::from_utf8_lossy(&out.stderr));
     Ok((out.status.success(), log))
@@ -157,7 +172,12 @@ pub fn parse_summary(log: &str) -> Option<(usize, usize)> {
 
 /// Simulate the set of `manifest` with `sim`, building in `work`. With
 /// `vcd`, the testbench dumps waveforms there.
-pub fn run(manifest: &Path, sim: Sim, work: &Path, vcd: Option<&Path>) -> Result<SimOutcome, VectorError> {
+pub fn run(
+    manifest: &Path,
+    sim: Sim,
+    work: &Path,
+    vcd: Option<&Path>,
+) -> Result<SimOutcome, VectorError> {
     let m = Manifest::read(manifest)?;
     let dir = manifest.parent().unwrap_or(Path::new("."));
     let abs = |p: PathBuf| std::fs::canonicalize(&p).map_err(|e| VectorError::io(&p, e));
@@ -208,14 +228,18 @@ pub fn run(manifest: &Path, sim: Sim, work: &Path, vcd: Option<&Path>) -> Result
             c.args(&srcs);
             let (ok, log) = run_cmd(&mut c, "iverilog")?;
             if !ok {
-                return Err(VectorError::Sim(format!("iverilog failed to build {top}:\n{log}")));
+                return Err(VectorError::Sim(format!(
+                    "iverilog failed to build {top}:\n{log}"
+                )));
             }
             run_cmd(Command::new("vvp").arg("-n").arg(&vvp).args(&plus), "vvp")?
         }
         Sim::Verilator => {
             let obj = build.join("obj");
             let mut c = Command::new("verilator");
-            c.args(["--binary", "-Wall", "--top-module", top, "-Mdir"]).arg(&obj).args(["-o", "Vtb"]);
+            c.args(["--binary", "-Wall", "--top-module", top, "-Mdir"])
+                .arg(&obj)
+                .args(["-o", "Vtb"]);
             if verilator_trace {
                 c.arg("--trace");
             }
@@ -225,13 +249,18 @@ pub fn run(manifest: &Path, sim: Sim, work: &Path, vcd: Option<&Path>) -> Result
             c.args(&srcs);
             let (ok, log) = run_cmd(&mut c, "verilator")?;
             if !ok {
-                return Err(VectorError::Sim(format!("verilator failed to build {top}:\n{log}")));
+                return Err(VectorError::Sim(format!(
+                    "verilator failed to build {top}:\n{log}"
+                )));
             }
             run_cmd(Command::new(obj.join("Vtb")).args(&plus), "Vtb")?
         }
     };
     let (passed, failed) = parse_summary(&log).ok_or_else(|| {
-        VectorError::Sim(format!("{} {top}: no 'N passed, M failed' line in the output:\n{log}", sim.name()))
+        VectorError::Sim(format!(
+            "{} {top}: no 'N passed, M failed' line in the output:\n{log}",
+            sim.name()
+        ))
     })?;
     if passed + failed != m.count {
         return Err(VectorError::Sim(format!(
@@ -244,7 +273,20 @@ pub fn run(manifest: &Path, sim: Sim, work: &Path, vcd: Option<&Path>) -> Result
     let response_failed = if response.exists() {
         check::check(manifest, &response, 0)?.failed
     } else {
-        return Err(VectorError::Sim(format!("{} {top}: wrote no response file\n{log}", sim.name())));
+        return Err(VectorError::Sim(format!(
+            "{} {top}: wrote no response file\n{log}",
+            sim.name()
+        )));
     };
-    Ok(SimOutcome { sim, unit: m.unit, name: m.name, passed, failed, exit_ok, response_failed, log, response })
+    Ok(SimOutcome {
+        sim,
+        unit: m.unit,
+        name: m.name,
+        passed,
+        failed,
+        exit_ok,
+        response_failed,
+        log,
+        response,
+    })
 }

@@ -75,6 +75,9 @@ pub enum VectorError {
 impl VectorError {
     /// An I/O error on `path`.
     pub fn io(path: &Path, source: std::io::Error) -> Self {
-        VectorError::Io { path: path.to_path_buf(), source }
+        VectorError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
     }
 }

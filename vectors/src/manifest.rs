@@ -50,10 +50,21 @@ impl FileSpec {
             .iter()
             .map(|p| {
                 lsb -= p.width;
-                FieldSpec { name: p.name.to_string(), width: p.width, signed: p.signed, lsb, frac_bits: p.frac_bits }
+                FieldSpec {
+                    name: p.name.to_string(),
+                    width: p.width,
+                    signed: p.signed,
+                    lsb,
+                    frac_bits: p.frac_bits,
+                }
             })
             .collect();
-        FileSpec { file, word_bits, hex_digits: Word::hex_digits(word_bits), fields }
+        FileSpec {
+            file,
+            word_bits,
+            hex_digits: Word::hex_digits(word_bits),
+            fields,
+        }
     }
 
     /// Pack one vector's field values (raw bit patterns, port order).
@@ -68,8 +79,9 @@ impl FileSpec {
         }
         let mut w = Word::zero(self.word_bits);
         for (f, &v) in self.fields.iter().zip(values) {
-            w.set(f.lsb, f.width, v)
-                .map_err(|e| VectorError::Layout(format!("field {} of {}: {e}", f.name, self.file)))?;
+            w.set(f.lsb, f.width, v).map_err(|e| {
+                VectorError::Layout(format!("field {} of {}: {e}", f.name, self.file))
+            })?;
         }
         Ok(w)
     }
@@ -86,7 +98,15 @@ impl FileSpec {
             .iter()
             .map(|f| {
                 let s = if f.signed { "s" } else { "u" };
-                format!("{}[{}:{}]{}{}.{}", f.name, f.lsb + f.width - 1, f.lsb, s, f.width - f.frac_bits.min(f.width), f.frac_bits)
+                format!(
+                    "{}[{}:{}]{}{}.{}",
+                    f.name,
+                    f.lsb + f.width - 1,
+                    f.lsb,
+                    s,
+                    f.width - f.frac_bits.min(f.width),
+                    f.frac_bits
+                )
             })
             .collect();
         format!(
@@ -163,15 +183,21 @@ impl Manifest {
     /// Read and validate a manifest file.
     pub fn read(path: &Path) -> Result<Manifest, VectorError> {
         let text = std::fs::read_to_string(path).map_err(|e| VectorError::io(path, e))?;
-        let m: Manifest = serde_json::from_str(&text)
-            .map_err(|e| VectorError::Format { path: path.to_path_buf(), line: e.line(), msg: e.to_string() })?;
+        let m: Manifest = serde_json::from_str(&text).map_err(|e| VectorError::Format {
+            path: path.to_path_buf(),
+            line: e.line(),
+            msg: e.to_string(),
+        })?;
         for spec in [&m.stim, &m.expect] {
             let sum: u32 = spec.fields.iter().map(|f| f.width).sum();
             if sum != spec.word_bits || spec.hex_digits != Word::hex_digits(spec.word_bits) {
                 return Err(VectorError::Format {
                     path: path.to_path_buf(),
                     line: 0,
-                    msg: format!("{}: field widths add to {sum} bits, word_bits says {}", spec.file, spec.word_bits),
+                    msg: format!(
+                        "{}: field widths add to {sum} bits, word_bits says {}",
+                        spec.file, spec.word_bits
+                    ),
                 });
             }
         }
@@ -215,7 +241,11 @@ pub fn read_hex(path: &Path, spec: &FileSpec, count: usize) -> Result<Vec<Word>,
         words.push(w);
     }
     if words.len() != count {
-        return Err(VectorError::Count { path: path.to_path_buf(), found: words.len(), expected: count });
+        return Err(VectorError::Count {
+            path: path.to_path_buf(),
+            found: words.len(),
+            expected: count,
+        });
     }
     Ok(words)
 }
@@ -239,7 +269,12 @@ pub struct VectorSet {
 }
 
 impl VectorSet {
-    fn hex_text(spec: &FileSpec, what: &str, title: &str, rows: &[Vec<u64>]) -> Result<String, VectorError> {
+    fn hex_text(
+        spec: &FileSpec,
+        what: &str,
+        title: &str,
+        rows: &[Vec<u64>],
+    ) -> Result<String, VectorError> {
         let mut s = spec.header(what, title, rows.len());
         s.reserve(rows.len() * (spec.hex_digits + 1));
         for r in rows {
@@ -257,7 +292,8 @@ impl VectorSet {
         let m = &self.manifest;
         let stim = Self::hex_text(&m.stim, "stimulus", &m.name, &self.stim)?;
         let expect = Self::hex_text(&m.expect, "expected", &m.name, &self.expect)?;
-        let mut json = serde_json::to_string_pretty(m).map_err(|e| VectorError::Layout(e.to_string()))?;
+        let mut json =
+            serde_json::to_string_pretty(m).map_err(|e| VectorError::Layout(e.to_string()))?;
         json.push('\n');
         std::fs::create_dir_all(dir).map_err(|e| VectorError::io(dir, e))?;
         let files = [
@@ -281,12 +317,16 @@ pub fn write_all_atomic(dir: &Path, files: &[(String, String)]) -> Result<(), Ve
             .suffix(".tmp")
             .tempfile_in(dir)
             .map_err(|e| VectorError::io(dir, e))?;
-        t.write_all(text.as_bytes()).map_err(|e| VectorError::io(t.path(), e))?;
-        t.as_file().sync_all().map_err(|e| VectorError::io(t.path(), e))?;
+        t.write_all(text.as_bytes())
+            .map_err(|e| VectorError::io(t.path(), e))?;
+        t.as_file()
+            .sync_all()
+            .map_err(|e| VectorError::io(t.path(), e))?;
         temps.push((t, dir.join(name)));
     }
     for (t, dest) in temps {
-        t.persist(&dest).map_err(|e| VectorError::io(&dest, e.error))?;
+        t.persist(&dest)
+            .map_err(|e| VectorError::io(&dest, e.error))?;
     }
     Ok(())
 }

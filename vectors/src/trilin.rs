@@ -23,8 +23,9 @@ use std::collections::BTreeMap;
 pub const EXHAUSTIVE_MAX_BITS: u32 = 20;
 
 /// The bound formula as written in manifests.
-pub const BOUND_FORMULA: &str =
-    "m_z(W-G) + m_x(W) + m_y(W); m(k<=0)=0, m=1/2 for half-up/half-even, m(k)=1-2^-k for trunc/toward-zero";
+pub const BOUND_FORMULA: &str = "max(H_z+H_x+H_y, -(L_z+L_x+L_y)) with k_z=max(0,W-G), f_z=min(G,W), \
+k_x=max(0,f_z+W-G), f_x=min(G,f_z+W), k_y=max(0,f_x+W-G); [L,H](k=0)=[0,0], trunc/toward-zero [-(1-2^-k),0], \
+half-up [-(1/2-2^-k),1/2], half-even [-1/2,1/2]";
 
 /// Corner-case stimuli for `t`'s parameters (deduplicated, in a fixed order).
 pub fn corner_cases(t: &Trilin) -> Vec<TrilinIn> {
@@ -52,7 +53,13 @@ pub fn corner_cases(t: &Trilin) -> Vec<TrilinIn> {
     }
     // A distinct voxel per corner, every weight extreme: selects each corner.
     let distinct: [u32; 8] = std::array::from_fn(|n| ((n as u64 * mask(v) / 7) & mask(v)) as u32);
-    let checker: [u32; 8] = std::array::from_fn(|n| if (n ^ (n >> 1) ^ (n >> 2)) & 1 == 1 { vmax } else { 0 });
+    let checker: [u32; 8] = std::array::from_fn(|n| {
+        if (n ^ (n >> 1) ^ (n >> 2)) & 1 == 1 {
+            vmax
+        } else {
+            0
+        }
+    });
     for vox in [distinct, checker] {
         for &a in &ws {
             for &b in &ws {
@@ -72,7 +79,11 @@ pub fn corner_cases(t: &Trilin) -> Vec<TrilinIn> {
     let alt = [alt_a, alt_b, alt_a, alt_b, alt_b, alt_a, alt_b, alt_a];
     let alt2 = alt.map(|x| x ^ vmax);
     for vox in [alt, alt2] {
-        for (a, b, c) in [(walt_a, walt_b, walt_a), (walt_b, walt_a, walt_b), (walt_a, walt_a, walt_a)] {
+        for (a, b, c) in [
+            (walt_a, walt_b, walt_a),
+            (walt_b, walt_a, walt_b),
+            (walt_a, walt_a, walt_a),
+        ] {
             out.push(TrilinIn::from_voxels(vox, a, b, c));
         }
     }
@@ -87,8 +98,18 @@ pub fn corner_cases(t: &Trilin) -> Vec<TrilinIn> {
                 let wz = tie as i64 + d;
                 if (0..=wmax as i64).contains(&wz) {
                     for &(wx, wy) in &[(0, 0), (half, half)] {
-                        out.push(TrilinIn::from_voxels([a, a, a, a, b, b, b, b], wz as u32, wx, wy));
-                        out.push(TrilinIn::from_voxels([b, b, b, b, a, a, a, a], wz as u32, wx, wy));
+                        out.push(TrilinIn::from_voxels(
+                            [a, a, a, a, b, b, b, b],
+                            wz as u32,
+                            wx,
+                            wy,
+                        ));
+                        out.push(TrilinIn::from_voxels(
+                            [b, b, b, b, a, a, a, a],
+                            wz as u32,
+                            wx,
+                            wy,
+                        ));
                     }
                 }
             }
@@ -113,6 +134,22 @@ pub fn corner_cases(t: &Trilin) -> Vec<TrilinIn> {
             out.push(TrilinIn::from_voxels([a, b, b, a, b, a, a, b], wt, wt, wt));
         }
     }
+    // Tie chain: each of the seven roundings sees an exact tie and every
+    // rounded-up error adds (z pairs 0→1, 0→3, 0→3, 0→5 with wz = 2^(W−G−1)
+    // give z = 1, 2, 2, 3 LSB, one half LSB high each; x and y then step by
+    // one LSB with weight one half). With half-up and G < W this attains
+    // the +3/2 LSB bound; its mirror (max − p) the negative side.
+    if vmax >= 5 && w > g {
+        let wz = 1u32 << (w - g - 1);
+        let chain = [0, 0, 0, 0, 1, 3, 3, 5];
+        out.push(TrilinIn::from_voxels(chain, wz, half, half));
+        out.push(TrilinIn::from_voxels(
+            chain.map(|x| vmax - x),
+            wz,
+            half,
+            half,
+        ));
+    }
     // Largest steps: 0 → max along each axis, weight just below one.
     for axis in 0..3 {
         let mut vox = [0u32; 8];
@@ -122,9 +159,18 @@ pub fn corner_cases(t: &Trilin) -> Vec<TrilinIn> {
             }
         }
         for &wt in &[1.min(wmax), wmax] {
-            let ww = [if axis == 2 { wt } else { 0 }, if axis == 0 { wt } else { 0 }, if axis == 1 { wt } else { 0 }];
+            let ww = [
+                if axis == 2 { wt } else { 0 },
+                if axis == 0 { wt } else { 0 },
+                if axis == 1 { wt } else { 0 },
+            ];
             out.push(TrilinIn::from_voxels(vox, ww[0], ww[1], ww[2]));
-            out.push(TrilinIn::from_voxels(vox.map(|x| vmax - x), ww[0], ww[1], ww[2]));
+            out.push(TrilinIn::from_voxels(
+                vox.map(|x| vmax - x),
+                ww[0],
+                ww[1],
+                ww[2],
+            ));
         }
     }
     let mut seen = std::collections::HashSet::new();
@@ -138,15 +184,29 @@ pub fn random_input(t: &Trilin, r: &mut SplitMix64) -> TrilinIn {
     let (v, w) = (p.voxel_bits, p.weight_bits);
     let vmax = mask(v);
     let wmax = mask(w);
-    let ext_v = [0, 1.min(vmax), vmax.saturating_sub(1), vmax, 1u64 << (v - 1)];
-    let ext_w = [0, 1.min(wmax), wmax.saturating_sub(1), wmax, 1u64 << (w - 1)];
+    let ext_v = [
+        0,
+        1.min(vmax),
+        vmax.saturating_sub(1),
+        vmax,
+        1u64 << (v - 1),
+    ];
+    let ext_w = [
+        0,
+        1.min(wmax),
+        wmax.saturating_sub(1),
+        wmax,
+        1u64 << (w - 1),
+    ];
     let weight = |r: &mut SplitMix64| if r.chance(1, 4) { r.pick(&ext_w) } else { r.bits(w) } as u32;
     let (wz, wx, wy) = (weight(r), weight(r), weight(r));
     let vox: [u32; 8] = if r.chance(1, 4) {
         // Smooth neighbourhood: a base value and small deltas, clamped.
         let base = r.bits(v) as i64;
         let spread = r.below(4) as i64 + 1;
-        std::array::from_fn(|_| (base + r.below(2 * spread as u64 + 1) as i64 - spread).clamp(0, vmax as i64) as u32)
+        std::array::from_fn(|_| {
+            (base + r.below(2 * spread as u64 + 1) as i64 - spread).clamp(0, vmax as i64) as u32
+        })
     } else {
         std::array::from_fn(|_| if r.chance(1, 4) { r.pick(&ext_v) } else { r.bits(v) } as u32)
     };
@@ -206,7 +266,11 @@ fn add_coverage(cov: &mut BTreeMap<String, StageCoverage>, t: &Trilin, i: &Trili
 }
 
 /// Build the vector set from named classes of stimuli.
-pub fn build_set(t: &Trilin, seed: u64, classes: Vec<(String, Vec<TrilinIn>)>) -> Result<VectorSet, VectorError> {
+pub fn build_set(
+    t: &Trilin,
+    seed: u64,
+    classes: Vec<(String, Vec<TrilinIn>)>,
+) -> Result<VectorSet, VectorError> {
     let unit = Trilin::NAME;
     let stim_spec = FileSpec::layout(format!("{unit}.stim.hex"), &t.input_fields());
     let expect_spec = FileSpec::layout(format!("{unit}.expect.hex"), &t.output_fields());
@@ -225,7 +289,11 @@ pub fn build_set(t: &Trilin, seed: u64, classes: Vec<(String, Vec<TrilinIn>)>) -
             expect.push(vec![t.eval(i).sample as u64]);
             add_coverage(cov, t, i);
         }
-        class_specs.push(ClassSpec { name, first, count: inputs.len() });
+        class_specs.push(ClassSpec {
+            name,
+            first,
+            count: inputs.len(),
+        });
     }
     let manifest = Manifest {
         unit: unit.to_string(),
@@ -241,7 +309,11 @@ pub fn build_set(t: &Trilin, seed: u64, classes: Vec<(String, Vec<TrilinIn>)>) -
         expect: expect_spec,
         coverage,
     };
-    Ok(VectorSet { manifest, stim, expect })
+    Ok(VectorSet {
+        manifest,
+        stim,
+        expect,
+    })
 }
 
 /// The standard set: corner, worst-case (when cheap), then exhaustive or
@@ -256,7 +328,10 @@ pub fn generate(t: &Trilin, count: usize, seed: u64) -> Result<VectorSet, Vector
         Some(all) => classes.push(("exhaustive".to_string(), all)),
         None => {
             let mut r = SplitMix64::new(seed);
-            classes.push(("random".to_string(), (0..count).map(|_| random_input(t, &mut r)).collect()));
+            classes.push((
+                "random".to_string(),
+                (0..count).map(|_| random_input(t, &mut r)).collect(),
+            ));
         }
     }
     build_set(t, seed, classes)

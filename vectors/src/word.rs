@@ -17,7 +17,10 @@ pub struct Word {
 impl Word {
     /// An all-zero word of `bits` bits.
     pub fn zero(bits: u32) -> Word {
-        Word { bits, limbs: vec![0; (bits as usize).div_ceil(64).max(1)] }
+        Word {
+            bits,
+            limbs: vec![0; (bits as usize).div_ceil(64).max(1)],
+        }
     }
 
     /// Width in bits.
@@ -37,7 +40,9 @@ impl Word {
             )));
         }
         if width < 64 && value >> width != 0 {
-            return Err(VectorError::Layout(format!("value {value:#x} does not fit {width} bits")));
+            return Err(VectorError::Layout(format!(
+                "value {value:#x} does not fit {width} bits"
+            )));
         }
         for b in 0..width {
             let pos = lsb + b;
@@ -81,15 +86,23 @@ impl Word {
     pub fn from_hex(text: &str, bits: u32) -> Result<Word, String> {
         let n = Self::hex_digits(bits);
         if text.len() != n {
-            return Err(format!("expected {n} hex digits, found {} characters", text.len()));
+            return Err(format!(
+                "expected {n} hex digits, found {} characters",
+                text.len()
+            ));
         }
         let mut w = Word::zero(bits);
         for (i, c) in text.chars().rev().enumerate() {
-            let nib = c.to_digit(16).ok_or_else(|| format!("{c:?} is not a hex digit"))? as u64;
+            let nib = c
+                .to_digit(16)
+                .ok_or_else(|| format!("{c:?} is not a hex digit"))? as u64;
             let pos = (i * 4) as u32;
             let width = 4.min(bits - pos);
             if nib >> width != 0 {
-                return Err(format!("bits above bit {} are set (the word is {bits} bits)", bits - 1));
+                return Err(format!(
+                    "bits above bit {} are set (the word is {bits} bits)",
+                    bits - 1
+                ));
             }
             w.set(pos, width, nib).map_err(|e| e.to_string())?;
         }
@@ -111,7 +124,10 @@ mod tests {
         assert_eq!(w.to_hex(), "f00");
         assert!(Word::from_hex("1f00", 12).is_err());
         assert!(Word::from_hex("g00", 12).is_err());
-        assert!(Word::from_hex("f00", 11).is_err(), "bit 11 of an 11-bit word");
+        assert!(
+            Word::from_hex("f00", 11).is_err(),
+            "bit 11 of an 11-bit word"
+        );
     }
 
     proptest! {
