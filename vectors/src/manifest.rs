@@ -92,12 +92,16 @@ impl FileSpec {
     }
 
     /// The `//` header lines naming the field map.
+    /// The header never contains `_` or `#` (some `$readmemh` readers and
+    /// scripts treat them specially even in comments).
     fn header(&self, what: &str, title: &str, count: usize) -> String {
+        let title = title.replace(['_', '#'], " ");
         let map: Vec<String> = self
             .fields
             .iter()
             .map(|f| {
                 let s = if f.signed { "s" } else { "u" };
+                let name = f.name.replace(['_', '#'], "-");
                 format!(
                     "{}[{}:{}]{}{}.{}",
                     f.name,

@@ -1,0 +1,135 @@
+//! The reference Verilog passes the exported vectors under Icarus and
+//! Verilator, and fails on a corrupted expected file. These tests run
+//! whenever the simulators are installed and must run when CI=true.
+
+use cube3_rtl::fx::Quant;
+use cube3_rtl::trilin::{Params, Trilin};
+use cube3_vectors::hdlsim::{self, Sim};
+use cube3_vectors::trilin::generate;
+use std::fs;
+use std::path::Path;
+
+fn sims() -> Vec<Sim> {
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true");
+    Sim::ALL
+        .into_iter()
+        .filter(|s| {
+            let ok = s.available();
+            assert!(
+                ok || !ci,
+                "{} is not installed and CI=true: HDL tests must run in CI",
+                s.name()
+            );
+            if !ok {
+                eprintln!("SKIP {}: not installed", s.name());
+            }
+            ok
+        })
+        .collect()
+}
+
+fn export(p: Params, count: usize, dir: &Path) -> std::path::PathBuf {
+    generate(&Trilin::new(p).unwrap(), count, 11)
+        .unwrap()
+        .write(dir)
+        .unwrap()
+}
+
+fn params_sets() -> Vec<Params> {
+    vec![
+        Params::default(),
+        // G ≥ W: the z stage shifts left; mixed rounding modes.
+        Params {
+            voxel_bits: 8,
+            weight_bits: 3,
+            guard_bits: 5,
+            z_quant: Quant::Trunc,
+            x_quant: Quant::HalfEven,
+            y_quant: Quant::TowardZero,
+        },
+        // Narrow and exhaustive (2^19 inputs would be slow here: 8·1 + 3·3 = 17 bits).
+        Params {
+            voxel_bits: 1,
+            weight_bits: 3,
+            guard_bits: 0,
+            z_quant: Quant::HalfEven,
+            x_quant: Quant::HalfEven,
+            y_quant: Quant::HalfEven,
+        },
+        // Widest voxels.
+        Params {
+            voxel_bits: 32,
+            weight_bits: 24,
+            guard_bits: 0,
+            z_quant: Quant::HalfUp,
+            x_quant: Quant::Trunc,
+            y_quant: Quant::HalfEven,
+        },
+    ]
+}
+
+#[test]
+fn trilin_hdl_passes_vectors() {
+    for sim in sims() {
+        for p in params_sets() {
+            let d = tempfile::tempdir().unwrap();
+            let m = export(p, 400, d.path());
+            let o = hdlsim::run(&m, sim, &d.path().join("build"), None).unwrap();
+            assert!(
+                o.ok(),
+                "{} {}: {} passed, {} failed\n{}",
+                sim.name(),
+                p.tag(),
+                o.passed,
+                o.failed,
+                o.log
+            );
+            assert!(o.passed > 400);
+        }
+    }
+}
+
+#[test]
+fn trilin_hdl_fails_on_corrupted_expect_line() {
+    for sim in sims() {
+        let d = tempfile::tempdir().unwrap();
+        let m = export(Params::default(), 50, d.path());
+        let path = d.path().join("trilin.expect.hex");
+        let text = fs::read_to_string(&path).unwrap();
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        let idx = lines.iter().position(|l| !l.starts_with("//")).unwrap() + 7;
+        let v = u64::from_str_radix(&lines[idx], 16).unwrap();
+        lines[idx] = format!("{:05x}", v ^ 0x10);
+        fs::write(&path, lines.join("\n") + "\n").unwrap();
+        let o = hdlsim::run(&m, sim, &d.path().join("build"), None).unwrap();
+        assert!(!o.ok(), "{}: a corrupted expect line passed", sim.name());
+        assert!(
+            !o.exit_ok,
+            "{}: the simulator exited 0 on a mismatch",
+            sim.name()
+        );
+        assert_eq!(o.failed, 1);
+        assert_eq!(o.response_failed, 1);
+        assert!(o.log.contains("MISMATCH trilin vector 7"), "{}", o.log);
+    }
+}
+
+#[test]
+fn trilin_hdl_rejects_malformed_line_before_simulating() {
+    for sim in sims() {
+        let d = tempfile::tempdir().unwrap();
+        let m = export(Params::default(), 10, d.path());
+        let path = d.path().join("trilin.stim.hex");
+        let text = fs::read_to_string(&path)
+            .unwrap()
+            .replacen("\n0", "\n0_", 1);
+        fs::write(&path, text).unwrap();
+        let e = hdlsim::run(&m, sim, &d.path().join("build"), None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("trilin.stim.hex") && e.contains("malformed"),
+            "{e}"
+        );
+    }
+}
