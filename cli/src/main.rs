@@ -136,7 +136,7 @@ struct BoundsArgs {
 
 #[derive(Args)]
 struct HdlSimArgs {
-    /// Directory with one or more `<unit>.manifest.json` sets.
+    /// Directory with `<unit>.manifest.json` sets, in it or in its immediate subdirectories.
     #[arg(long)]
     vectors: PathBuf,
     /// Simulators, comma separated: icarus, verilator.
@@ -298,6 +298,19 @@ fn bound_row(t: &Trilin, show_progress: bool) -> (f64, Option<bounds::WorstCase>
     (t.bound_lsb(), wc)
 }
 
+/// A TRILIN input as `name=0x..` pairs in port order.
+fn fmt_input(i: &trilin::TrilinIn) -> String {
+    const NAMES: [&str; 11] = [
+        "p000", "p100", "p010", "p110", "p001", "p101", "p011", "p111", "wz", "wx", "wy",
+    ];
+    NAMES
+        .iter()
+        .zip(i.to_fields())
+        .map(|(n, v)| format!("{n}={v:#x}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
     if a.unit != "trilin" {
         return Err(Fail(
@@ -311,12 +324,16 @@ fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
     }
     if a.table {
         println!("TRILIN error bound |sample - exact| (output LSB = 2^-G), and the exhaustive worst case where the search is affordable");
+        println!("  worst: exhaustive worst case over every input; corners: largest error of the corner vector class");
         println!(
-            "{:<24} {:>9} {:>11} {:>13} {:>12}  status",
-            "params", "bound", "bound(vox)", "worst(LSB)", "inputs"
+            "{:<22} {:>9} {:>11} {:>11} {:>11} {:>8}  status",
+            "params", "bound", "bound(vox)", "worst", "corners", "inputs"
         );
         let sets: &[(u32, u32, u32, Quant)] = &[
             (4, 3, 0, Quant::HalfUp),
+            (4, 3, 1, Quant::HalfEven),
+            (6, 4, 2, Quant::HalfUp),
+            (5, 4, 3, Quant::Trunc),
             (4, 3, 2, Quant::HalfUp),
             (4, 3, 2, Quant::HalfEven),
             (4, 3, 2, Quant::Trunc),
@@ -338,10 +355,15 @@ fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
             })
             .map_err(VectorError::from)?;
             let (b, wc) = bound_row(&t, true);
-            let (worst, space, status) = match &wc {
+            let corners = cube3_vectors::trilin::corner_cases(&t)
+                .iter()
+                .map(|i| bounds::trilin_error_scaled(&t, i).abs())
+                .max()
+                .unwrap_or(0) as f64
+                / ((3 * w) as f64).exp2();
+            let (worst, status) = match &wc {
                 Some(wc) => (
                     format!("{:.6}", wc.max_abs_lsb()),
-                    format!("2^{}", wc.input_space_bits),
                     if (wc.max_abs_lsb() - b).abs() < 1e-12 {
                         "attained"
                     } else {
@@ -350,17 +372,21 @@ fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
                 ),
                 None => (
                     "-".into(),
-                    format!("2^{}", 8 * v + 3 * w),
-                    "search too large",
+                    if (corners - b).abs() < 1e-12 {
+                        "attained by a corner vector"
+                    } else {
+                        "search too large"
+                    },
                 ),
             };
             println!(
-                "{:<24} {:>9.6} {:>11.6} {:>13} {:>12}  {}",
+                "{:<22} {:>9.6} {:>11.6} {:>11} {:>11.6} {:>8}  {}",
                 t.params().tag().trim_start_matches("trilin_"),
                 b,
                 b / (g as f64).exp2(),
                 worst,
-                space,
+                corners,
+                format!("2^{}", 8 * v + 3 * w),
                 status
             );
         }
@@ -397,8 +423,8 @@ fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
     match wc {
         Some(wc) => {
             println!("  exhaustive search over all 2^{} inputs (separable search, {} steps):", wc.input_space_bits, cost);
-            println!("    max rtl - exact = {:+.6} LSB at {:?}", wc.max_err_lsb, wc.max_input);
-            println!("    min rtl - exact = {:+.6} LSB at {:?}", wc.min_err_lsb, wc.min_input);
+            println!("    max rtl - exact = {:+.6} LSB at {}", wc.max_err_lsb, fmt_input(&wc.max_input));
+            println!("    min rtl - exact = {:+.6} LSB at {}", wc.min_err_lsb, fmt_input(&wc.min_input));
             let status = if (wc.max_abs_lsb() - t.bound_lsb()).abs() < 1e-12 {
                 "the bound is attained".to_string()
             } else {
@@ -415,21 +441,34 @@ fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
     Ok(())
 }
 
+/// The vector sets in `dir` and in its immediate subdirectories (one set
+/// per unit and directory), build directories excluded.
 fn manifests_in(dir: &Path) -> Result<Vec<PathBuf>, Fail> {
-    let rd = std::fs::read_dir(dir).map_err(|e| Fail(2, format!("{}: {e}", dir.display())))?;
-    let mut v: Vec<PathBuf> = rd
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.ends_with(".manifest.json"))
-        })
-        .collect();
+    let list = |d: &Path| -> Result<Vec<PathBuf>, Fail> {
+        let rd = std::fs::read_dir(d).map_err(|e| Fail(2, format!("{}: {e}", d.display())))?;
+        Ok(rd.filter_map(|e| e.ok().map(|e| e.path())).collect())
+    };
+    let is_manifest = |p: &PathBuf| {
+        p.file_name()
+            .and_then(|n| n.to_str())
+            .is_some_and(|n| n.ends_with(".manifest.json"))
+    };
+    let mut v = Vec::new();
+    for p in list(dir)? {
+        if p.is_dir() && p.file_name().is_some_and(|n| n != "hdl-build") {
+            v.extend(list(&p)?.into_iter().filter(is_manifest));
+        } else if is_manifest(&p) {
+            v.push(p);
+        }
+    }
     v.sort();
     if v.is_empty() {
         return Err(Fail(
             2,
-            format!("{}: no *.manifest.json vector sets found", dir.display()),
+            format!(
+                "{}: no *.manifest.json vector sets found (in it or its subdirectories)",
+                dir.display()
+            ),
         ));
     }
     Ok(v)

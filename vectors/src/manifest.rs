@@ -104,7 +104,7 @@ impl FileSpec {
                 let name = f.name.replace(['_', '#'], "-");
                 format!(
                     "{}[{}:{}]{}{}.{}",
-                    f.name,
+                    name,
                     f.lsb + f.width - 1,
                     f.lsb,
                     s,

@@ -1,0 +1,60 @@
+# cube3 — the front door. `make` runs the tests; `make demo` the main job.
+#
+#   make demo                 export TRILIN vectors, simulate them, print the bound table
+#   make test                 lint, tests (debug and release), HDL simulation
+#   make hdl-sim [VECTORS=DIR] [VCD=1] [SIMS=icarus,verilator]
+#   make bounds               the bound table (exhaustive search where affordable)
+
+CARGO ?= cargo
+OUT   ?= out
+SIMS  ?= icarus,verilator
+VCD   ?= 0
+BIN   := target/release/cube3
+# cargo-nextest when installed, cargo test otherwise.
+TEST  := $(shell $(CARGO) nextest --version >/dev/null 2>&1 && echo "nextest run --no-fail-fast" || echo "test --no-fail-fast")
+VCDFLAG := $(if $(filter 1,$(VCD)),--vcd,)
+
+.PHONY: default build demo test lint test-debug test-release hdl-sim bounds clean
+
+default: test
+
+build:
+	$(CARGO) build --release -p cube3-cli
+
+demo: build
+	rm -rf $(OUT)/demo
+	$(BIN) vectors --unit trilin --count 1000 --seed 1 --out $(OUT)/demo
+	$(BIN) hdl-sim --vectors $(OUT)/demo --sim $(SIMS) $(VCDFLAG)
+	$(BIN) bounds --table
+
+test: lint test-debug test-release hdl-sim
+
+lint:
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --all-targets -- -D warnings
+
+test-debug:
+	$(CARGO) $(TEST) --workspace
+
+test-release:
+	$(CARGO) $(TEST) --workspace --release
+
+# Without VECTORS: fresh vectors at the default and one non-default
+# parameter set, each simulated under every simulator.
+hdl-sim: build
+ifdef VECTORS
+	$(BIN) hdl-sim --vectors $(VECTORS) --sim $(SIMS) $(VCDFLAG)
+else
+	rm -rf $(OUT)/hdl-sim
+	$(BIN) vectors --unit trilin --count 2000 --seed 1 --out $(OUT)/hdl-sim/default
+	$(BIN) vectors --unit trilin --count 2000 --seed 2 --voxel-bits 12 --weight-bits 6 --guard-bits 2 \
+		--z-quant trunc --x-quant half-even --y-quant half-up --out $(OUT)/hdl-sim/v12_w6_g2_mixed
+	$(BIN) hdl-sim --vectors $(OUT)/hdl-sim --sim $(SIMS) $(VCDFLAG)
+endif
+
+bounds: build
+	$(BIN) bounds --table
+
+clean:
+	$(CARGO) clean
+	rm -rf $(OUT)
