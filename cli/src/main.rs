@@ -540,6 +540,8 @@ fn cmd_hdl_sim(a: HdlSimArgs) -> Result<(), Fail> {
     for (s, n, r) in &rows {
         println!("{s:<10} {n:<28} {r}");
     }
+    let ran = rows.iter().filter(|r| r.2 != "skipped").count();
+    println!("hdl-sim: {} passed, {} failed", ran - bad, bad);
     if bad > 0 {
         return Err(Fail(1, format!("{bad} simulation(s) failed")));
     }
