@@ -1,0 +1,181 @@
+//! RGB images in `[0, 1]`, the host-side warp, PNG files, and the paper's
+//! error measure.
+//!
+//! **Error measure** (paper §6.1, "relative Euclidean error in percentage"):
+//! the mean over pixels of the Euclidean distance of the RGB triples, as a
+//! percentage of the largest possible distance `√3` (white against black):
+//! `100 · mean(|a − b|) / √3`. The paper does not state its normalisation;
+//! [`ErrorMeasure`] also reports the alternative, the mean distance relative
+//! to the mean RGB length of the reference, `100 · mean|a − b| / mean|b|`.
+
+use crate::view::View;
+use crate::CoreError;
+use std::path::Path;
+
+/// An RGB image, row-major, values in `[0, 1]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rgb {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// Pixels, row-major.
+    pub data: Vec<[f64; 3]>,
+}
+
+impl Rgb {
+    /// A black image.
+    pub fn new(width: usize, height: usize) -> Rgb {
+        Rgb { width, height, data: vec![[0.0; 3]; width * height] }
+    }
+
+    /// Pixel at (column, row).
+    pub fn get(&self, x: usize, y: usize) -> [f64; 3] {
+        self.data[x + self.width * y]
+    }
+
+    /// The PNG bytes (8 bits per channel, rounded to nearest).
+    pub fn to_png_bytes(&self) -> Result<Vec<u8>, CoreError> {
+        let mut buf = Vec::with_capacity(self.data.len() * 3);
+        for p in &self.data {
+            for c in p {
+                buf.push((c.clamp(0.0, 1.0) * 255.0).round() as u8);
+            }
+        }
+        let img = image::RgbImage::from_raw(self.width as u32, self.height as u32, buf)
+            .ok_or_else(|| CoreError::Image("buffer size mismatch".into()))?;
+        let mut out = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut out, image::ImageFormat::Png).map_err(|e| CoreError::Image(e.to_string()))?;
+        Ok(out.into_inner())
+    }
+
+    /// Write a PNG atomically.
+    pub fn save_png(&self, path: &Path) -> Result<(), CoreError> {
+        crate::write_atomic(path, &self.to_png_bytes()?)
+    }
+
+    /// Read a PNG (any colour type; converted to RGB).
+    pub fn load_png(path: &Path) -> Result<Rgb, CoreError> {
+        let img = image::open(path).map_err(|e| CoreError::Image(format!("{}: {e}", path.display())))?.to_rgb8();
+        let (w, h) = img.dimensions();
+        let data = img.pixels().map(|p| [p[0] as f64 / 255.0, p[1] as f64 / 255.0, p[2] as f64 / 255.0]).collect();
+        Ok(Rgb { width: w as usize, height: h as usize, data })
+    }
+
+    /// Quantize to 8 bits per channel and back, as a PNG round trip would.
+    pub fn quantized(&self) -> Rgb {
+        let q = |c: f64| (c.clamp(0.0, 1.0) * 255.0).round() / 255.0;
+        Rgb { width: self.width, height: self.height, data: self.data.iter().map(|p| p.map(q)).collect() }
+    }
+}
+
+/// The paper's error measure between two images (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ErrorMeasure {
+    /// `100 · mean|a − b| / √3`: the measure we report as the paper's.
+    pub pct_of_max: f64,
+    /// `100 · mean|a − b| / mean|b|`: the alternative normalisation.
+    pub pct_of_reference: f64,
+    /// Largest per-pixel distance (RGB units in [0, 1]).
+    pub max_distance: f64,
+}
+
+/// Compare `a` against the reference `b` (same size).
+pub fn error_measure(a: &Rgb, b: &Rgb) -> Result<ErrorMeasure, CoreError> {
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(CoreError::Image(format!("sizes differ: {}x{} and {}x{}", a.width, a.height, b.width, b.height)));
+    }
+    let (mut sum, mut refsum, mut mx) = (0.0, 0.0, 0.0f64);
+    for (p, q) in a.data.iter().zip(&b.data) {
+        let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+        sum += d;
+        mx = mx.max(d);
+        refsum += (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+    }
+    let n = a.data.len().max(1) as f64;
+    Ok(ErrorMeasure {
+        pct_of_max: 100.0 * sum / n / 3f64.sqrt(),
+        pct_of_reference: if refsum > 0.0 { 100.0 * sum / refsum } else { 0.0 },
+        max_distance: mx,
+    })
+}
+
+/// Grey-scale difference image (Figure 12): per-pixel distance, scaled so
+/// the largest distance is white (returns the image and that scale).
+pub fn difference_image(a: &Rgb, b: &Rgb) -> Result<(Rgb, f64), CoreError> {
+    let m = error_measure(a, b)?;
+    let scale = if m.max_distance > 0.0 { 1.0 / m.max_distance } else { 1.0 };
+    let data = a
+        .data
+        .iter()
+        .zip(&b.data)
+        .map(|(p, q)| {
+            let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt() * scale;
+            [d; 3]
+        })
+        .collect();
+    Ok((Rgb { width: a.width, height: a.height, data }, scale))
+}
+
+/// Bilinear sample of a base-plane image (`w × h`, row-major) at continuous
+/// index `(i, j)`; outside is black.
+fn bilinear(base: &[[f64; 3]], w: usize, h: usize, i: f64, j: f64) -> [f64; 3] {
+    let (i0, j0) = (i.floor(), j.floor());
+    let (fi, fj) = (i - i0, j - j0);
+    let (i0, j0) = (i0 as i64, j0 as i64);
+    let px = |a: i64, b: i64| {
+        if a < 0 || b < 0 || a >= w as i64 || b >= h as i64 {
+            [0.0; 3]
+        } else {
+            base[a as usize + w * b as usize]
+        }
+    };
+    let (p00, p10, p01, p11) = (px(i0, j0), px(i0 + 1, j0), px(i0, j0 + 1), px(i0 + 1, j0 + 1));
+    std::array::from_fn(|c| {
+        let a = p00[c] + fi * (p10[c] - p00[c]);
+        let b = p01[c] + fi * (p11[c] - p01[c]);
+        a + fj * (b - a)
+    })
+}
+
+/// The host-side warp (§2, §5): resample a base-plane image of the view onto
+/// the image grid (bilinear, inverse affine map of [`View::warp_matrix`]).
+pub fn warp(view: &View, base: &[[f64; 3]], base_size: [usize; 2], size: [usize; 2], zoom: f64) -> Rgb {
+    let m = view.warp_matrix(size, zoom);
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let inv = [[m[1][1] / det, -m[0][1] / det], [-m[1][0] / det, m[0][0] / det]];
+    let mut out = Rgb::new(size[0], size[1]);
+    for y in 0..size[1] {
+        for x in 0..size[0] {
+            let (cx, cy) = (x as f64 - m[0][2], y as f64 - m[1][2]);
+            let i = inv[0][0] * cx + inv[0][1] * cy;
+            let j = inv[1][0] * cx + inv[1][1] * cy;
+            out.data[x + size[0] * y] = bilinear(base, base_size[0], base_size[1], i, j);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn error_measure_white_vs_black_is_100_pct() {
+        let a = Rgb { width: 2, height: 1, data: vec![[1.0; 3]; 2] };
+        let b = Rgb::new(2, 1);
+        let m = error_measure(&a, &b).unwrap();
+        assert!((m.pct_of_max - 100.0).abs() < 1e-12);
+        assert_eq!(error_measure(&b, &b).unwrap().pct_of_max, 0.0);
+        assert!(error_measure(&a, &Rgb::new(3, 1)).is_err());
+    }
+
+    #[test]
+    fn png_roundtrip() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("a.png");
+        let a = Rgb { width: 3, height: 2, data: vec![[0.0, 0.5, 1.0]; 6] };
+        a.save_png(&p).unwrap();
+        assert_eq!(Rgb::load_png(&p).unwrap(), a.quantized());
+    }
+}

@@ -1,0 +1,67 @@
+//! cube3-core: what the rtl model, the golden models and the tools share —
+//! volumes, scenes, view geometry, images — so the geometry lives in one
+//! place.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`volume`] | voxel grids, built-in data sets, raw and NIfTI-1 readers |
+//! | [`scene`] | the TOML scene file |
+//! | [`view`] | view direction, major axis, shear, base plane, warp matrix |
+//! | [`image`] | RGB images, PNG output, the paper's error measure |
+#![deny(missing_docs)]
+
+pub mod image;
+pub mod scene;
+pub mod view;
+pub mod volume;
+
+use std::path::{Path, PathBuf};
+
+/// Errors of the shared layer; each names the file or key at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum CoreError {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// A volume is malformed or out of range.
+    #[error("volume: {0}")]
+    Volume(String),
+    /// A scene file is malformed or has a bad value.
+    #[error("scene {path}: {msg}")]
+    Scene {
+        /// The scene file.
+        path: String,
+        /// What is wrong, naming the key.
+        msg: String,
+    },
+    /// A view is degenerate (NaN angle, …).
+    #[error("view: {0}")]
+    View(String),
+    /// An image problem.
+    #[error("image: {0}")]
+    Image(String),
+}
+
+impl CoreError {
+    /// An I/O error on `path`.
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
+        CoreError::Io { path: path.to_path_buf(), source }
+    }
+}
+
+/// Write `bytes` to `path` atomically: a temporary file in the same
+/// directory, renamed into place when complete.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CoreError> {
+    use std::io::Write;
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| CoreError::io(dir, e))?;
+    let mut t = tempfile::Builder::new().prefix(".cube3.").suffix(".tmp").tempfile_in(dir).map_err(|e| CoreError::io(dir, e))?;
+    t.write_all(bytes).map_err(|e| CoreError::io(path, e))?;
+    t.persist(path).map_err(|e| CoreError::io(path, e.error))?;
+    Ok(())
+}

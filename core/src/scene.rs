@@ -1,0 +1,450 @@
+//! The scene file (TOML): volume, view, image, projection, transfer function
+//! and unit widths. Unknown keys and out-of-range values are errors that name
+//! the key. See `scenes/*.toml` and `docs/scenes.md`.
+
+use crate::volume::{self, RawType, Volume};
+use crate::CoreError;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    volume: VolumeFile,
+    #[serde(default)]
+    view: ViewFile,
+    #[serde(default)]
+    image: ImageFile,
+    #[serde(default)]
+    render: RenderFile,
+    #[serde(default)]
+    transfer: TransferFile,
+    #[serde(default)]
+    widths: Widths,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct VolumeFile {
+    source: String,
+    dims: Option<[usize; 3]>,
+    bits: Option<u32>,
+    path: Option<String>,
+    voxel_type: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ViewFile {
+    #[serde(default)]
+    rotate: [f64; 3],
+}
+
+impl Default for ViewFile {
+    fn default() -> Self {
+        ViewFile { rotate: [0.0; 3] }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ImageFile {
+    #[serde(default = "default_size")]
+    size: [usize; 2],
+    #[serde(default = "one")]
+    zoom: f64,
+}
+
+fn default_size() -> [usize; 2] {
+    [256, 256]
+}
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for ImageFile {
+    fn default() -> Self {
+        ImageFile { size: default_size(), zoom: 1.0 }
+    }
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RenderFile {
+    projection: Option<String>,
+    threshold: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TransferFile {
+    opacity: Option<Vec<[f64; 2]>>,
+    color: Option<Vec<[f64; 4]>>,
+}
+
+/// Unit widths a scene may set; `None` means the unit's documented default.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Widths {
+    /// TRILIN voxel bits (default: the volume's bits).
+    pub voxel_bits: Option<u32>,
+    /// Weight bits of the template and TRILIN.
+    pub weight_bits: Option<u32>,
+    /// TRILIN guard bits.
+    pub guard_bits: Option<u32>,
+    /// Template shear fraction bits.
+    pub shear_bits: Option<u32>,
+    /// Opacity / colour fraction bits (1.0 = 2^alpha_bits).
+    pub alpha_bits: Option<u32>,
+    /// Classification LUT index bits.
+    pub lut_bits: Option<u32>,
+    /// Rounding of every unit: trunc, toward-zero, half-up, half-even.
+    pub quant: Option<String>,
+}
+
+/// Where the volume comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum VolumeSource {
+    /// Built-in volume-sampled sphere.
+    Sphere {
+        /// Extent.
+        dims: [usize; 3],
+        /// 8 or 16.
+        bits: u32,
+    },
+    /// Built-in Marschner–Lobb signal.
+    MarschnerLobb {
+        /// Extent.
+        dims: [usize; 3],
+        /// 8 or 16.
+        bits: u32,
+    },
+    /// Built-in CT-like head phantom.
+    Phantom {
+        /// Extent.
+        dims: [usize; 3],
+        /// 8 or 16.
+        bits: u32,
+    },
+    /// A headerless raw file.
+    Raw {
+        /// The file.
+        path: PathBuf,
+        /// Extent.
+        dims: [usize; 3],
+        /// Voxel type.
+        voxel_type: RawType,
+    },
+    /// A NIfTI-1 file.
+    Nifti {
+        /// The file.
+        path: PathBuf,
+    },
+}
+
+impl VolumeSource {
+    /// The source for a path given on the command line: `.nii`/`.nii.gz` is
+    /// NIfTI; anything else needs dims and type (raw).
+    pub fn from_path(path: &Path) -> Result<VolumeSource, CoreError> {
+        let s = path.to_string_lossy();
+        if s.ends_with(".nii") || s.ends_with(".nii.gz") {
+            Ok(VolumeSource::Nifti { path: path.to_path_buf() })
+        } else {
+            Err(CoreError::Volume(format!(
+                "{s}: only NIfTI-1 (.nii, .nii.gz) files can be given without dims; for raw data set [volume] source = \"raw\", path, dims, voxel_type in the scene"
+            )))
+        }
+    }
+
+    /// Load or build the volume.
+    pub fn load(&self) -> Result<Volume, CoreError> {
+        match self {
+            VolumeSource::Sphere { dims, bits } => volume::builtin::sphere(*dims, *bits),
+            VolumeSource::MarschnerLobb { dims, bits } => volume::builtin::marschner_lobb(*dims, *bits),
+            VolumeSource::Phantom { dims, bits } => volume::builtin::phantom(*dims, *bits),
+            VolumeSource::Raw { path, dims, voxel_type } => volume::load_raw(path, *dims, *voxel_type),
+            VolumeSource::Nifti { path } => volume::load_nifti(path),
+        }
+    }
+}
+
+/// How the samples of a ray become a pixel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Projection {
+    /// Front-to-back compositing, Eq. 1 (emission–absorption).
+    Composite,
+    /// Maximum intensity.
+    Mip,
+    /// Minimum intensity (over samples inside the volume).
+    MinIp,
+    /// Sum of samples, scaled by the number of slices ("x-ray").
+    Xray,
+    /// The first sample at or above a density threshold.
+    FirstOpaque {
+        /// Density threshold, in data units.
+        threshold: f64,
+    },
+}
+
+impl Projection {
+    /// The name used in scene files and reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Projection::Composite => "composite",
+            Projection::Mip => "mip",
+            Projection::MinIp => "minip",
+            Projection::Xray => "xray",
+            Projection::FirstOpaque { .. } => "first-opaque",
+        }
+    }
+
+    /// Whether the projection reads opacity and colour (the classification LUT).
+    pub fn needs_classification(&self) -> bool {
+        matches!(self, Projection::Composite)
+    }
+}
+
+/// Piecewise-linear transfer function over density (data units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Transfer {
+    /// `(density, alpha)` points, densities increasing, alpha in [0, 1].
+    pub opacity: Vec<[f64; 2]>,
+    /// `(density, r, g, b)` points, densities increasing, colours in [0, 1].
+    pub color: Vec<[f64; 4]>,
+}
+
+fn interp(points: &[[f64; 2]], x: f64) -> f64 {
+    if x <= points[0][0] {
+        return points[0][1];
+    }
+    for w in points.windows(2) {
+        if x <= w[1][0] {
+            let t = if w[1][0] > w[0][0] { (x - w[0][0]) / (w[1][0] - w[0][0]) } else { 1.0 };
+            return w[0][1] + t * (w[1][1] - w[0][1]);
+        }
+    }
+    points[points.len() - 1][1]
+}
+
+impl Transfer {
+    /// The paper's §6.1 function for data of `max` (255 for 8-bit): α = 0
+    /// below 80, a ramp to 0.75 at 100, 0.75 above; white.
+    pub fn paper(max: f64) -> Transfer {
+        let k = max / 255.0;
+        Transfer { opacity: vec![[0.0, 0.0], [80.0 * k, 0.0], [100.0 * k, 0.75], [max, 0.75]], color: vec![[0.0, 1.0, 1.0, 1.0]] }
+    }
+
+    /// Opacity at a density.
+    pub fn alpha(&self, d: f64) -> f64 {
+        interp(&self.opacity, d)
+    }
+
+    /// Colour at a density.
+    pub fn rgb(&self, d: f64) -> [f64; 3] {
+        let ch = |k: usize| {
+            let pts: Vec<[f64; 2]> = self.color.iter().map(|p| [p[0], p[k]]).collect();
+            interp(&pts, d)
+        };
+        [ch(1), ch(2), ch(3)]
+    }
+}
+
+/// A validated scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// Where the scene came from (file path or "built-in").
+    pub origin: String,
+    /// The volume.
+    pub volume: VolumeSource,
+    /// Rotation in degrees about x, then y, then z.
+    pub rotate: [f64; 3],
+    /// Output image size `[width, height]`.
+    pub size: [usize; 2],
+    /// Zoom (1: the volume diagonal fits the smaller image side).
+    pub zoom: f64,
+    /// Projection mode.
+    pub projection: Projection,
+    /// Transfer function.
+    pub transfer: Transfer,
+    /// Unit widths.
+    pub widths: Widths,
+}
+
+impl Scene {
+    /// The built-in default scene (`make demo`): the CT-like phantom at
+    /// 256×256×225, 8-bit, the paper's transfer function and view (70° about
+    /// x, 45° about y), 256×256 image, composite.
+    pub fn builtin_default() -> Scene {
+        Scene {
+            origin: "built-in".into(),
+            volume: VolumeSource::Phantom { dims: [256, 256, 225], bits: 8 },
+            rotate: [70.0, 45.0, 0.0],
+            size: [256, 256],
+            zoom: 1.0,
+            projection: Projection::Composite,
+            transfer: Transfer::paper(255.0),
+            widths: Widths::default(),
+        }
+    }
+
+    /// Read and validate a scene file.
+    pub fn load(path: &Path) -> Result<Scene, CoreError> {
+        let text = std::fs::read_to_string(path).map_err(|e| CoreError::io(path, e))?;
+        Scene::parse(&text, path)
+    }
+
+    /// Parse scene text; relative volume paths resolve against `path`'s directory.
+    pub fn parse(text: &str, path: &Path) -> Result<Scene, CoreError> {
+        let origin = path.display().to_string();
+        let err = |msg: String| CoreError::Scene { path: origin.clone(), msg };
+        let f: SceneFile = toml::from_str(text).map_err(|e| err(e.to_string().trim_end().to_string()))?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let v = &f.volume;
+        let dims = |default: [usize; 3]| -> Result<[usize; 3], CoreError> {
+            let d = v.dims.unwrap_or(default);
+            volume::check_dims(d).map_err(|e| err(format!("volume.dims: {e}")))?;
+            Ok(d)
+        };
+        let bits = match v.bits {
+            None => 8,
+            Some(b @ (8 | 16)) => b,
+            Some(b) => return Err(err(format!("volume.bits = {b}: allowed 8 or 16"))),
+        };
+        let needs_path = |what: &str| -> Result<PathBuf, CoreError> {
+            let p = v.path.as_ref().ok_or_else(|| err(format!("volume.path is required for source = \"{what}\"")))?;
+            Ok(base.join(p))
+        };
+        let volume = match v.source.as_str() {
+            "sphere" => VolumeSource::Sphere { dims: dims([64, 64, 64])?, bits },
+            "marschner-lobb" => VolumeSource::MarschnerLobb { dims: dims([64, 64, 64])?, bits },
+            "phantom" => VolumeSource::Phantom { dims: dims([256, 256, 225])?, bits },
+            "raw" => {
+                let d = v.dims.ok_or_else(|| err("volume.dims is required for source = \"raw\"".into()))?;
+                volume::check_dims(d).map_err(|e| err(format!("volume.dims: {e}")))?;
+                let t = v.voxel_type.as_deref().ok_or_else(|| err("volume.voxel_type is required for source = \"raw\" (u8, u16le, u16be)".into()))?;
+                VolumeSource::Raw { path: needs_path("raw")?, dims: d, voxel_type: RawType::parse(t).map_err(|e| err(format!("volume.voxel_type: {e}")))? }
+            }
+            "nifti" => VolumeSource::Nifti { path: needs_path("nifti")? },
+            s => {
+                return Err(err(format!(
+                    "volume.source = {s:?} is not known: allowed sphere, marschner-lobb, phantom, raw, nifti"
+                )))
+            }
+        };
+        for (k, a) in f.view.rotate.iter().enumerate() {
+            if !a.is_finite() {
+                return Err(err(format!("view.rotate[{k}] = {a} is not a finite angle")));
+            }
+        }
+        for (k, &s) in f.image.size.iter().enumerate() {
+            if s == 0 || s > 8192 {
+                return Err(err(format!("image.size[{k}] = {s} is out of range: allowed 1..=8192")));
+            }
+        }
+        if !(f.image.zoom.is_finite() && f.image.zoom > 0.0 && f.image.zoom <= 64.0) {
+            return Err(err(format!("image.zoom = {} is out of range: allowed (0, 64]", f.image.zoom)));
+        }
+        let max = ((1u32 << bits) - 1) as f64;
+        let projection = match f.render.projection.as_deref().unwrap_or("composite") {
+            "composite" => Projection::Composite,
+            "mip" => Projection::Mip,
+            "minip" => Projection::MinIp,
+            "xray" => Projection::Xray,
+            "first-opaque" => {
+                let t = f.render.threshold.ok_or_else(|| err("render.threshold is required for projection = \"first-opaque\"".into()))?;
+                if !t.is_finite() || t < 0.0 {
+                    return Err(err(format!("render.threshold = {t} must be a finite density ≥ 0")));
+                }
+                Projection::FirstOpaque { threshold: t }
+            }
+            p => return Err(err(format!("render.projection = {p:?} is not known: allowed composite, mip, minip, xray, first-opaque"))),
+        };
+        if f.render.threshold.is_some() && !matches!(projection, Projection::FirstOpaque { .. }) {
+            return Err(err("render.threshold is only used by projection = \"first-opaque\"".into()));
+        }
+        let mut transfer = Transfer::paper(max);
+        if let Some(o) = f.transfer.opacity {
+            check_points("transfer.opacity", o.iter().map(|p| (p[0], &p[1..])), &err)?;
+            transfer.opacity = o;
+        }
+        if let Some(c) = f.transfer.color {
+            check_points("transfer.color", c.iter().map(|p| (p[0], &p[1..])), &err)?;
+            transfer.color = c;
+        }
+        if let Some(q) = &f.widths.quant {
+            if !["trunc", "toward-zero", "half-up", "half-even"].contains(&q.as_str()) {
+                return Err(err(format!("widths.quant = {q:?} is not known: allowed trunc, toward-zero, half-up, half-even")));
+            }
+        }
+        Ok(Scene {
+            origin,
+            volume,
+            rotate: f.view.rotate,
+            size: f.image.size,
+            zoom: f.image.zoom,
+            projection,
+            transfer,
+            widths: f.widths,
+        })
+    }
+}
+
+fn check_points<'a>(
+    key: &str,
+    pts: impl Iterator<Item = (f64, &'a [f64])>,
+    err: &dyn Fn(String) -> CoreError,
+) -> Result<(), CoreError> {
+    let mut last = f64::NEG_INFINITY;
+    let mut n = 0;
+    for (i, (d, vals)) in pts.enumerate() {
+        if !d.is_finite() || d < last {
+            return Err(err(format!("{key}[{i}]: density {d} must be finite and not decrease")));
+        }
+        if let Some(v) = vals.iter().find(|v| !(0.0..=1.0).contains(*v)) {
+            return Err(err(format!("{key}[{i}]: value {v} is out of range: allowed 0..=1")));
+        }
+        last = d;
+        n += 1;
+    }
+    if n == 0 {
+        return Err(err(format!("{key} needs at least one point")));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(s: &str) -> Result<Scene, CoreError> {
+        Scene::parse(s, Path::new("test.toml"))
+    }
+
+    #[test]
+    fn scene_minimal_and_defaults() {
+        let s = parse("[volume]\nsource = \"sphere\"\n").unwrap();
+        assert_eq!(s.size, [256, 256]);
+        assert_eq!(s.projection, Projection::Composite);
+        assert_eq!(s.transfer.alpha(90.0), 0.375);
+    }
+
+    #[test]
+    fn scene_errors_name_the_key() {
+        let e = parse("[volume]\nsource = \"sphere\"\ncolour = 1\n").unwrap_err().to_string();
+        assert!(e.contains("colour"), "{e}");
+        let e = parse("[volume]\nsource = \"sphere\"\n[image]\nsize = [0, 10]\n").unwrap_err().to_string();
+        assert!(e.contains("image.size[0] = 0"), "{e}");
+        let e = parse("[volume]\nsource = \"cube\"\n").unwrap_err().to_string();
+        assert!(e.contains("volume.source"), "{e}");
+        let e = parse("[volume]\nsource = \"sphere\"\n[render]\nprojection = \"first-opaque\"\n").unwrap_err().to_string();
+        assert!(e.contains("render.threshold"), "{e}");
+        let e = parse("[volume]\nsource = \"sphere\"\n[transfer]\nopacity = [[0, 0], [10, 1.5]]\n").unwrap_err().to_string();
+        assert!(e.contains("transfer.opacity[1]"), "{e}");
+        let e = parse("[volume]\nsource = \"raw\"\npath = \"x.raw\"\n").unwrap_err().to_string();
+        assert!(e.contains("volume.dims is required"), "{e}");
+        let e = parse("[volume]\nsource = \"sphere\"\ndims = [0, 4, 4]\n").unwrap_err().to_string();
+        assert!(e.contains("volume.dims"), "{e}");
+        let e = parse("[volume]\nsource = \"sphere\"\n[widths]\nguard = 3\n").unwrap_err().to_string();
+        assert!(e.contains("guard"), "{e}");
+    }
+}

@@ -1,0 +1,296 @@
+//! View geometry for parallel projection (paper §2–3).
+//!
+//! Object space: voxel centres at integer `(x, y, z)`, the volume centre at
+//! `c = (dims − 1) / 2`. The object is rotated by `X` degrees about the x
+//! axis first, then `Y` about y, then `Z` about z (`world = Rz·Ry·Rx·(p − c)`);
+//! the viewer looks along world +z, image columns run along world +x and
+//! image rows along world −y.
+//!
+//! **Base plane.** The major axis is the object axis along which the view
+//! direction `d` has the largest component; its faces are the base plane.
+//! The other two axes, in increasing order, are `u` and `v`; `w` runs along
+//! the major axis. Each of `u, v, w` is reversed when `d` points to
+//! decreasing coordinates, so in these *permuted* coordinates the view
+//! direction is `(dx, dy, 1)·|d_w|` with shears `0 ≤ dx, dy ≤ 1`, and rays
+//! traverse slices `w = 0, 1, …` front to back. (Eq. 3 then needs only its
+//! first case.)
+//!
+//! **Rays.** The ray of base pixel `(bu, bv)` (integers) is
+//! `(bu + dx·w, bv + dy·w, w)`. Base pixels run over
+//! `bu ∈ [−ceil(dx·n_w), n_u)` and likewise for `v`, so every ray that meets
+//! the volume has one.
+//!
+//! **Offset.** The sample of slice `s` sits at `w = s + o`. As the paper says
+//! (§3), `o` is the major-axis offset of the first uniformly spaced sample
+//! (step 1 along `d`) of the ray through the image-plane centre after it
+//! enters the base plane; it is then halved until Eq. 3,
+//! `o ≤ min(1 − dx, 1 − dy)`, holds (0 when that minimum is 0, i.e. at 45°).
+//! The paper does not say how the offset is reduced: halving is our reading.
+
+use crate::CoreError;
+use glam::{DMat3, DVec3};
+
+/// A parallel view of a volume of given dims.
+#[derive(Debug, Clone, PartialEq)]
+pub struct View {
+    /// Rotation angles in degrees, about x, then y, then z.
+    pub rotate_deg: [f64; 3],
+    /// Volume extent `[nx, ny, nz]`.
+    pub dims: [usize; 3],
+    /// View direction in object space (unit).
+    pub dir: DVec3,
+    /// Image column axis in object space (unit).
+    pub e_col: DVec3,
+    /// Image row axis in object space (unit).
+    pub e_row: DVec3,
+    /// Object axis of `u`, `v`, `w` (`axes[2]` is the major axis).
+    pub axes: [usize; 3],
+    /// Whether `u`, `v`, `w` run against the object axis.
+    pub flip: [bool; 3],
+    /// Extents along `u`, `v`, `w`.
+    pub n: [usize; 3],
+    /// Shear per slice along `u`, in `[0, 1]`.
+    pub dx: f64,
+    /// Shear per slice along `v`, in `[0, 1]`.
+    pub dy: f64,
+    /// `|d_w|`: world distance per slice is `1 / |d_w|` (1 to √3).
+    pub dw: f64,
+    /// The major-axis offset before Eq. 3 is applied (paper §3).
+    pub offset_raw: f64,
+    /// The admissible offset (Eq. 3 applied).
+    pub offset: f64,
+}
+
+fn rot(axis: usize, deg: f64) -> DMat3 {
+    let a = deg.to_radians();
+    match axis {
+        0 => DMat3::from_rotation_x(a),
+        1 => DMat3::from_rotation_y(a),
+        _ => DMat3::from_rotation_z(a),
+    }
+}
+
+/// Largest offset Eq. 3 admits for shears `dx, dy ≥ 0`.
+pub fn eq3_max_offset(dx: f64, dy: f64) -> f64 {
+    (1.0 - dx).min(1.0 - dy).max(0.0)
+}
+
+/// Reduce an offset until it satisfies Eq. 3 (halving; 0 when nothing else is admissible).
+pub fn reduce_offset(o: f64, omax: f64) -> f64 {
+    if omax <= 0.0 {
+        return 0.0;
+    }
+    let mut o = o;
+    while o > omax {
+        o *= 0.5;
+    }
+    o
+}
+
+impl View {
+    /// The view for rotation angles (degrees) of a volume of `dims`.
+    pub fn new(rotate_deg: [f64; 3], dims: [usize; 3]) -> Result<View, CoreError> {
+        for (k, a) in rotate_deg.iter().enumerate() {
+            if !a.is_finite() {
+                return Err(CoreError::View(format!("rotate[{k}] = {a} is not a finite angle")));
+            }
+        }
+        if dims.contains(&0) {
+            return Err(CoreError::View(format!("dims {dims:?} has an empty axis")));
+        }
+        let r = rot(2, rotate_deg[2]) * rot(1, rotate_deg[1]) * rot(0, rotate_deg[0]);
+        let rt = r.transpose();
+        let dir = (rt * DVec3::Z).normalize();
+        let e_col = rt * DVec3::X;
+        let e_row = -(rt * DVec3::Y);
+        let da = dir.abs().to_array();
+        let major = if da[0] >= da[1] && da[0] >= da[2] {
+            0
+        } else if da[1] >= da[2] {
+            1
+        } else {
+            2
+        };
+        let others: Vec<usize> = (0..3).filter(|&a| a != major).collect();
+        let axes = [others[0], others[1], major];
+        let d = dir.to_array();
+        let flip = axes.map(|a| d[a] < 0.0);
+        let n = axes.map(|a| dims[a]);
+        let dw = da[major];
+        // Snap shears within 1e-12 of 0 or 1 (45° and axis views computed
+        // through sin/cos) so that Eq. 3 and the templates see them exactly.
+        let snap = |x: f64| {
+            let x = x.min(1.0);
+            if x > 1.0 - 1e-12 {
+                1.0
+            } else if x < 1e-12 {
+                0.0
+            } else {
+                x
+            }
+        };
+        let dx = snap(da[axes[0]] / dw);
+        let dy = snap(da[axes[1]] / dw);
+        let mut v = View { rotate_deg, dims, dir, e_col, e_row, axes, flip, n, dx, dy, dw, offset_raw: 0.0, offset: 0.0 };
+        // Offset: the ray through the image-plane centre, uniform unit steps
+        // from the image plane at distance D in front of the centre.
+        let c = v.centre();
+        let dist = v.image_plane_distance();
+        let start = c - dist * dir;
+        let w0 = v.to_perm(start).z;
+        let t = (-w0 / dw).ceil();
+        let o = (w0 + t * dw).clamp(0.0, 1.0);
+        v.offset_raw = if o >= 1.0 { 0.0 } else { o };
+        v.offset = reduce_offset(v.offset_raw, eq3_max_offset(dx, dy));
+        Ok(v)
+    }
+
+    /// Volume centre in object space.
+    pub fn centre(&self) -> DVec3 {
+        DVec3::new(self.dims[0] as f64 - 1.0, self.dims[1] as f64 - 1.0, self.dims[2] as f64 - 1.0) * 0.5
+    }
+
+    /// Length of the volume's diagonal, in voxels.
+    pub fn diagonal(&self) -> f64 {
+        let [a, b, c] = self.dims.map(|d| d as f64);
+        (a * a + b * b + c * c).sqrt()
+    }
+
+    /// Distance of the image plane in front of the centre: outside the volume.
+    pub fn image_plane_distance(&self) -> f64 {
+        self.diagonal() / 2.0 + 1.0
+    }
+
+    /// Object point → permuted `(u, v, w)`.
+    pub fn to_perm(&self, p: DVec3) -> DVec3 {
+        let p = p.to_array();
+        let q: [f64; 3] = std::array::from_fn(|k| {
+            let x = p[self.axes[k]];
+            if self.flip[k] {
+                self.n[k] as f64 - 1.0 - x
+            } else {
+                x
+            }
+        });
+        DVec3::from_array(q)
+    }
+
+    /// Permuted `(u, v, w)` → object point.
+    pub fn to_object(&self, q: DVec3) -> DVec3 {
+        let q = q.to_array();
+        let mut p = [0.0; 3];
+        for k in 0..3 {
+            p[self.axes[k]] = if self.flip[k] { self.n[k] as f64 - 1.0 - q[k] } else { q[k] };
+        }
+        DVec3::from_array(p)
+    }
+
+    /// Integer permuted coordinates → object voxel coordinates.
+    #[inline]
+    pub fn voxel_of(&self, u: i64, v: i64, w: i64) -> [i64; 3] {
+        let q = [u, v, w];
+        let mut p = [0i64; 3];
+        for k in 0..3 {
+            p[self.axes[k]] = if self.flip[k] { self.n[k] as i64 - 1 - q[k] } else { q[k] };
+        }
+        p
+    }
+
+    /// First base-plane column / row (`−ceil(dx·n_w)`, `−ceil(dy·n_w)`).
+    pub fn base_origin(&self) -> [i64; 2] {
+        [-((self.dx * self.n[2] as f64).ceil() as i64), -((self.dy * self.n[2] as f64).ceil() as i64)]
+    }
+
+    /// Base-plane image size `[width, height]`.
+    pub fn base_size(&self) -> [usize; 2] {
+        let o = self.base_origin();
+        [self.n[0] + (-o[0]) as usize, self.n[1] + (-o[1]) as usize]
+    }
+
+    /// The sample of slice `s` on the ray of base pixel `(bu, bv)` with
+    /// offset `o`, in object space.
+    pub fn sample_point(&self, bu: f64, bv: f64, s: f64, o: f64) -> DVec3 {
+        let w = s + o;
+        self.to_object(DVec3::new(bu + self.dx * w, bv + self.dy * w, w))
+    }
+
+    /// Pixels per voxel of an image of `size` with `zoom`: the diagonal fits
+    /// the smaller image side at zoom 1, at every angle.
+    pub fn pixels_per_voxel(&self, size: [usize; 2], zoom: f64) -> f64 {
+        zoom * size[0].min(size[1]) as f64 / self.diagonal()
+    }
+
+    /// Image coordinates (column, row; pixel centres at integers) of an
+    /// object point.
+    pub fn project(&self, p: DVec3, size: [usize; 2], zoom: f64) -> [f64; 2] {
+        let s = self.pixels_per_voxel(size, zoom);
+        let q = p - self.centre();
+        [q.dot(self.e_col) * s + size[0] as f64 / 2.0 - 0.5, q.dot(self.e_row) * s + size[1] as f64 / 2.0 - 0.5]
+    }
+
+    /// Object point on the image plane for image coordinates (column, row).
+    pub fn unproject(&self, px: f64, py: f64, size: [usize; 2], zoom: f64) -> DVec3 {
+        let s = self.pixels_per_voxel(size, zoom);
+        self.centre() + ((px + 0.5 - size[0] as f64 / 2.0) / s) * self.e_col + ((py + 0.5 - size[1] as f64 / 2.0) / s) * self.e_row
+            - self.image_plane_distance() * self.dir
+    }
+
+    /// The warp: base-plane index `(i, j)` (from [`View::base_origin`]) →
+    /// image coordinates, as `[[a, b, t0], [c, d, t1]]`:
+    /// `col = a·i + b·j + t0`, `row = c·i + d·j + t1`. Rays are parallel to
+    /// the view, so every point of a ray projects to the same pixel.
+    pub fn warp_matrix(&self, size: [usize; 2], zoom: f64) -> [[f64; 3]; 2] {
+        let o = self.base_origin();
+        let at = |i: f64, j: f64| self.project(self.to_object(DVec3::new(i + o[0] as f64, j + o[1] as f64, 0.0)), size, zoom);
+        let p0 = at(0.0, 0.0);
+        let pi = at(1.0, 0.0);
+        let pj = at(0.0, 1.0);
+        [[pi[0] - p0[0], pj[0] - p0[0], p0[0]], [pi[1] - p0[1], pj[1] - p0[1], p0[1]]]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn view_axis_aligned_has_no_shear() {
+        let v = View::new([0.0, 0.0, 0.0], [8, 8, 8]).unwrap();
+        assert_eq!(v.axes[2], 2);
+        assert_eq!((v.dx, v.dy), (0.0, 0.0));
+        assert_eq!(v.base_size(), [8, 8]);
+    }
+
+    #[test]
+    fn view_45_degrees_gives_offset_zero() {
+        let v = View::new([0.0, 45.0, 0.0], [16, 16, 16]).unwrap();
+        assert!((v.dx - 1.0).abs() < 1e-12 || (v.dy - 1.0).abs() < 1e-12);
+        assert_eq!(v.offset, 0.0);
+    }
+
+    #[test]
+    fn view_rejects_nan() {
+        assert!(View::new([f64::NAN, 0.0, 0.0], [4, 4, 4]).unwrap_err().to_string().contains("rotate[0]"));
+        assert!(View::new([0.0, f64::INFINITY, 0.0], [4, 4, 4]).is_err());
+    }
+
+    #[test]
+    fn view_offset_satisfies_eq3_at_all_angles() {
+        for a in 0..=90 {
+            let v = View::new([70.0, a as f64, 0.0], [32, 30, 28]).unwrap();
+            assert!(v.offset >= 0.0 && v.offset <= eq3_max_offset(v.dx, v.dy) + 1e-15, "angle {a}");
+            assert!(v.dx <= 1.0 && v.dy <= 1.0 && v.dx >= 0.0 && v.dy >= 0.0);
+        }
+    }
+
+    #[test]
+    fn view_perm_roundtrip_and_ray_direction() {
+        let v = View::new([70.0, 30.0, 10.0], [20, 24, 28]).unwrap();
+        let p = DVec3::new(3.5, 7.25, 11.0);
+        assert!((v.to_object(v.to_perm(p)) - p).length() < 1e-12);
+        // Points of one ray project to the same pixel.
+        let a = v.project(v.sample_point(3.0, 4.0, 0.0, 0.0), [64, 64], 1.0);
+        let b = v.project(v.sample_point(3.0, 4.0, 10.0, 0.3), [64, 64], 1.0);
+        assert!((a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,461 @@
+//! Volumes: a rectilinear grid of 8- or 16-bit voxels, built-in analytic
+//! data sets, and readers for raw and NIfTI-1 files.
+//!
+//! Voxel `(x, y, z)` is stored at `x + nx·(y + ny·z)`. Outside the grid a
+//! volume reads 0 (air), which is what the hardware's buffers are padded with.
+
+use crate::CoreError;
+use std::io::Read;
+use std::path::Path;
+
+/// Largest number of voxels a volume may have (2^31: 1290³, 4 GiB at 16 bits).
+pub const MAX_VOXELS: u64 = 1 << 31;
+/// Largest extent along one axis.
+pub const MAX_DIM: usize = 4096;
+
+/// A volume of unsigned voxels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Volume {
+    /// Extent `[nx, ny, nz]`, each 1..=4096.
+    pub dims: [usize; 3],
+    /// Bits per voxel of the data: 8 or 16 (values `0..2^bits`).
+    pub bits: u32,
+    /// Voxels, x fastest.
+    pub data: Vec<u16>,
+}
+
+/// Check a volume's dims before anything is allocated.
+pub fn check_dims(dims: [usize; 3]) -> Result<(), CoreError> {
+    for (a, &d) in ["x", "y", "z"].iter().zip(&dims) {
+        if d == 0 || d > MAX_DIM {
+            return Err(CoreError::Volume(format!("dims: {a} extent {d} is out of range: allowed 1..={MAX_DIM}")));
+        }
+    }
+    let n = dims.iter().map(|&d| d as u64).product::<u64>();
+    if n > MAX_VOXELS {
+        return Err(CoreError::Volume(format!("dims {dims:?}: {n} voxels is more than the limit of {MAX_VOXELS}")));
+    }
+    Ok(())
+}
+
+impl Volume {
+    /// An all-zero volume.
+    pub fn zeros(dims: [usize; 3], bits: u32) -> Result<Volume, CoreError> {
+        check_dims(dims)?;
+        if bits != 8 && bits != 16 {
+            return Err(CoreError::Volume(format!("bits = {bits}: allowed 8 or 16")));
+        }
+        Ok(Volume { dims, bits, data: vec![0; dims[0] * dims[1] * dims[2]] })
+    }
+
+    /// Largest voxel value the data type allows.
+    pub fn max_value(&self) -> u16 {
+        ((1u32 << self.bits) - 1) as u16
+    }
+
+    /// Voxel at integer coordinates; 0 outside the grid.
+    #[inline]
+    pub fn get(&self, x: i64, y: i64, z: i64) -> u16 {
+        let [nx, ny, nz] = self.dims;
+        if x < 0 || y < 0 || z < 0 || x >= nx as i64 || y >= ny as i64 || z >= nz as i64 {
+            return 0;
+        }
+        self.data[x as usize + nx * (y as usize + ny * z as usize)]
+    }
+
+    /// Fill from a function of the voxel centre `(x, y, z)` returning a value
+    /// in `[0, 1]`, scaled to the data type and rounded to nearest.
+    pub fn from_fn(dims: [usize; 3], bits: u32, f: impl Fn(f64, f64, f64) -> f64) -> Result<Volume, CoreError> {
+        let mut v = Volume::zeros(dims, bits)?;
+        let max = v.max_value() as f64;
+        let [nx, ny, _] = dims;
+        for (i, out) in v.data.iter_mut().enumerate() {
+            let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
+            *out = (f(x as f64, y as f64, z as f64).clamp(0.0, 1.0) * max).round() as u16;
+        }
+        Ok(v)
+    }
+}
+
+/// Built-in analytic volumes.
+pub mod builtin {
+    use super::*;
+
+    /// Centre and radius of the built-in sphere of a volume of `dims`:
+    /// centred, radius 0.4 of the smallest extent.
+    pub fn sphere_geometry(dims: [usize; 3]) -> ([f64; 3], f64) {
+        let c = dims.map(|d| (d as f64 - 1.0) / 2.0);
+        let r = 0.4 * *dims.iter().min().expect("3 dims") as f64;
+        (c, r)
+    }
+
+    /// A volume-sampled sphere (Wang & Kaufman's volume sampling, paper
+    /// ref. 19): density `clamp(0.5 − (|p − c| − r) / w, 0, 1)`, a linear
+    /// ramp of width `w = 2` voxels across the surface, so the 0.5 iso-surface
+    /// is the sphere of radius `r` and the gradient points along the normal.
+    pub fn sphere(dims: [usize; 3], bits: u32) -> Result<Volume, CoreError> {
+        let (c, r) = sphere_geometry(dims);
+        Volume::from_fn(dims, bits, |x, y, z| {
+            let d = ((x - c[0]).powi(2) + (y - c[1]).powi(2) + (z - c[2]).powi(2)).sqrt();
+            0.5 - (d - r) / 2.0
+        })
+    }
+
+    /// The Marschner–Lobb test signal (Marschner & Lobb 1994), `f_M = 6`,
+    /// `α = 0.25`, on `[-1, 1]³` mapped onto the grid.
+    pub fn marschner_lobb(dims: [usize; 3], bits: u32) -> Result<Volume, CoreError> {
+        let (fm, alpha) = (6.0f64, 0.25f64);
+        let s = dims.map(|d| 2.0 / (d.max(2) as f64 - 1.0));
+        Volume::from_fn(dims, bits, |x, y, z| {
+            let (x, y, z) = (x * s[0] - 1.0, y * s[1] - 1.0, z * s[2] - 1.0);
+            let r = (x * x + y * y).sqrt();
+            let rho = (2.0 * std::f64::consts::PI * fm * (std::f64::consts::FRAC_PI_2 * r).cos()).cos();
+            (1.0 - (std::f64::consts::FRAC_PI_2 * z).sin() + alpha * (1.0 + rho)) / (2.0 * (1.0 + alpha))
+        })
+    }
+
+    /// A CT-like head phantom of nested ellipsoids (values for 8-bit data,
+    /// scaled for 16-bit): air 0, skin/soft tissue 40–70 (below 80), skull
+    /// 150 (above 100), brain 60, ventricles 20, a dense "tooth" 220, and an
+    /// eye socket cut through the skull at the front. Axes: x left–right,
+    /// y back–front, z feet–head; fills 0.9 of each extent.
+    pub fn phantom(dims: [usize; 3], bits: u32) -> Result<Volume, CoreError> {
+        let c = dims.map(|d| (d as f64 - 1.0) / 2.0);
+        let h = dims.map(|d| 0.45 * d as f64);
+        let scale = if bits == 16 { 257.0 } else { 1.0 };
+        let max = ((1u32 << bits) - 1) as f64;
+        let mut v = Volume::zeros(dims, bits)?;
+        let [nx, ny, _] = dims;
+        // (centre, half axes) in units of the half extents; value (8-bit).
+        let inside = |p: [f64; 3], cen: [f64; 3], ax: [f64; 3]| {
+            ((p[0] - cen[0]) / ax[0]).powi(2) + ((p[1] - cen[1]) / ax[1]).powi(2) + ((p[2] - cen[2]) / ax[2]).powi(2) <= 1.0
+        };
+        for (i, out) in v.data.iter_mut().enumerate() {
+            let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
+            let p = [(x as f64 - c[0]) / h[0], (y as f64 - c[1]) / h[1], (z as f64 - c[2]) / h[2]];
+            let mut val: f64 = 0.0;
+            if inside(p, [0.0, 0.0, 0.0], [0.72, 0.92, 0.98]) {
+                val = 50.0; // skin and soft tissue
+            }
+            if inside(p, [0.0, 0.0, 0.05], [0.66, 0.86, 0.9]) {
+                val = 150.0; // skull
+            }
+            if inside(p, [0.0, 0.0, 0.05], [0.6, 0.8, 0.84]) {
+                val = 60.0; // brain
+            }
+            if inside(p, [-0.12, 0.05, 0.15], [0.08, 0.25, 0.18]) || inside(p, [0.12, 0.05, 0.15], [0.08, 0.25, 0.18]) {
+                val = 20.0; // ventricles
+            }
+            if inside(p, [-0.25, 0.78, 0.0], [0.14, 0.14, 0.12]) || inside(p, [0.25, 0.78, 0.0], [0.14, 0.14, 0.12]) {
+                val = 70.0; // eye sockets (soft tissue through the skull)
+            }
+            if inside(p, [0.0, 0.7, -0.6], [0.08, 0.08, 0.08]) {
+                val = 220.0; // a dense insert
+            }
+            *out = (val * scale).min(max) as u16;
+        }
+        Ok(v)
+    }
+}
+
+/// Voxel type of a raw file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RawType {
+    /// Unsigned 8-bit.
+    U8,
+    /// Unsigned 16-bit, little endian.
+    U16Le,
+    /// Unsigned 16-bit, big endian.
+    U16Be,
+}
+
+impl RawType {
+    /// Parse `u8`, `u16le`, `u16be`.
+    pub fn parse(s: &str) -> Result<RawType, CoreError> {
+        match s {
+            "u8" => Ok(RawType::U8),
+            "u16le" | "u16" => Ok(RawType::U16Le),
+            "u16be" => Ok(RawType::U16Be),
+            _ => Err(CoreError::Volume(format!("voxel type {s:?} is not known: allowed u8, u16le, u16be"))),
+        }
+    }
+
+    fn bytes(self) -> u64 {
+        match self {
+            RawType::U8 => 1,
+            _ => 2,
+        }
+    }
+}
+
+fn decode(bytes: &[u8], t: RawType) -> Vec<u16> {
+    match t {
+        RawType::U8 => bytes.iter().map(|&b| b as u16).collect(),
+        RawType::U16Le => bytes.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect(),
+        RawType::U16Be => bytes.chunks_exact(2).map(|c| u16::from_be_bytes([c[0], c[1]])).collect(),
+    }
+}
+
+/// Read a headerless raw volume of `dims` voxels of type `t`. The file must
+/// hold exactly that many bytes.
+pub fn load_raw(path: &Path, dims: [usize; 3], t: RawType) -> Result<Volume, CoreError> {
+    check_dims(dims)?;
+    let want = dims.iter().map(|&d| d as u64).product::<u64>() * t.bytes();
+    let len = std::fs::metadata(path).map_err(|e| CoreError::io(path, e))?.len();
+    if len != want {
+        return Err(CoreError::Volume(format!(
+            "{}: {} bytes, but dims {:?} of {:?} need {want} bytes ({})",
+            path.display(),
+            len,
+            dims,
+            t,
+            if len < want { "truncated file?" } else { "wrong dims or type?" }
+        )));
+    }
+    let bytes = std::fs::read(path).map_err(|e| CoreError::io(path, e))?;
+    Ok(Volume { dims, bits: if t == RawType::U8 { 8 } else { 16 }, data: decode(&bytes, t) })
+}
+
+/// Read a NIfTI-1 volume (`.nii` or `.nii.gz`), unsigned 8- or 16-bit (or
+/// signed 16-bit with no negative voxels), 3D (a 4th dimension of 1 is
+/// accepted). Spacing (`pixdim`) must be isotropic within 1 %: the
+/// renderer's rays step in voxels, so anisotropic data is rejected rather
+/// than shown distorted. The header is checked before the data is read, so
+/// absurd dims are never allocated and a truncated file is an error.
+pub fn load_nifti(path: &Path) -> Result<Volume, CoreError> {
+    let name = path.display().to_string();
+    let gz = name.ends_with(".gz");
+    let mut raw = Vec::new();
+    let file = std::fs::File::open(path).map_err(|e| CoreError::io(path, e))?;
+    // Read at most the header first.
+    let mut head = vec![0u8; 352];
+    let mut reader: Box<dyn Read> = if gz {
+        Box::new(flate2::read::GzDecoder::new(std::io::BufReader::new(file)))
+    } else {
+        Box::new(std::io::BufReader::new(file))
+    };
+    let got = read_up_to(&mut reader, &mut head).map_err(|e| CoreError::Volume(format!("{name}: {e}")))?;
+    if got < 348 {
+        return Err(CoreError::Volume(format!("{name}: {got} bytes: too short for a NIfTI-1 header (348 bytes)")));
+    }
+    let h = nifti_header(&head[..348]).map_err(|m| CoreError::Volume(format!("{name}: {m}")))?;
+    check_dims(h.dims)?;
+    let n = h.dims.iter().map(|&d| d as u64).product::<u64>();
+    let nbytes = n * h.bytes;
+    if h.vox_offset < 348 {
+        return Err(CoreError::Volume(format!("{name}: vox_offset {} is inside the header", h.vox_offset)));
+    }
+    raw.extend_from_slice(&head[..got]);
+    // Skip to vox_offset, then read exactly the voxels.
+    let need = h.vox_offset + nbytes;
+    let mut rest = Vec::new();
+    reader
+        .take(need.saturating_sub(got as u64))
+        .read_to_end(&mut rest)
+        .map_err(|e| CoreError::Volume(format!("{name}: {e}")))?;
+    raw.extend_from_slice(&rest);
+    if (raw.len() as u64) < need {
+        return Err(CoreError::Volume(format!(
+            "{name}: truncated: {} bytes, the header's dims {:?} need {need}",
+            raw.len(),
+            h.dims
+        )));
+    }
+    let body = &raw[h.vox_offset as usize..need as usize];
+    let data: Vec<u16> = match (h.datatype, h.little) {
+        (2, _) => body.iter().map(|&b| b as u16).collect(),
+        (512, true) => decode(body, RawType::U16Le),
+        (512, false) => decode(body, RawType::U16Be),
+        (4, little) => {
+            let v = decode(body, if little { RawType::U16Le } else { RawType::U16Be });
+            if v.iter().any(|&x| x & 0x8000 != 0) {
+                return Err(CoreError::Volume(format!("{name}: signed 16-bit data with negative voxels is not supported")));
+            }
+            v
+        }
+        _ => unreachable!("datatype checked in nifti_header"),
+    };
+    // Apply scl_slope / scl_inter only when they are the identity.
+    Ok(Volume { dims: h.dims, bits: if h.bytes == 1 { 8 } else { 16 }, data })
+}
+
+fn read_up_to(r: &mut dyn Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..])? {
+            0 => break,
+            k => n += k,
+        }
+    }
+    Ok(n)
+}
+
+struct NiftiHead {
+    dims: [usize; 3],
+    datatype: i16,
+    bytes: u64,
+    vox_offset: u64,
+    little: bool,
+}
+
+/// Parse the fields of a NIfTI-1 header this reader needs, validating them.
+fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
+    let le = i32::from_le_bytes([h[0], h[1], h[2], h[3]]);
+    let be = i32::from_be_bytes([h[0], h[1], h[2], h[3]]);
+    let little = match (le, be) {
+        (348, _) => true,
+        (_, 348) => false,
+        _ => return Err(format!("sizeof_hdr is {le}, not 348: not a NIfTI-1 file")),
+    };
+    let i16at = |o: usize| if little { i16::from_le_bytes([h[o], h[o + 1]]) } else { i16::from_be_bytes([h[o], h[o + 1]]) };
+    let f32at = |o: usize| {
+        let b = [h[o], h[o + 1], h[o + 2], h[o + 3]];
+        if little {
+            f32::from_le_bytes(b)
+        } else {
+            f32::from_be_bytes(b)
+        }
+    };
+    let magic = &h[344..348];
+    if magic != b"n+1\0" {
+        return Err(format!("magic {magic:?} is not \"n+1\": only single-file NIfTI-1 (.nii) is read"));
+    }
+    let ndim = i16at(40);
+    if !(3..=4).contains(&ndim) {
+        return Err(format!("dim[0] = {ndim}: a 3D volume is needed"));
+    }
+    let d: Vec<i16> = (1..=4).map(|k| i16at(40 + 2 * k)).collect();
+    if ndim == 4 && d[3] != 1 {
+        return Err(format!("dim[4] = {}: time series are not read from one file", d[3]));
+    }
+    if d[..3].iter().any(|&x| x < 1) {
+        return Err(format!("dims {:?} must be positive", &d[..3]));
+    }
+    let datatype = i16at(70);
+    let bitpix = i16at(72);
+    let bytes = match (datatype, bitpix) {
+        (2, 8) => 1,
+        (512, 16) | (4, 16) => 2,
+        _ => {
+            return Err(format!(
+                "datatype {datatype} / bitpix {bitpix} is not supported: allowed uint8 (2), uint16 (512), int16 (4)"
+            ))
+        }
+    };
+    let pix = [f32at(80), f32at(84), f32at(88)];
+    if pix.iter().any(|p| !p.is_finite()) {
+        return Err(format!("pixdim {pix:?} is not finite"));
+    }
+    let pos: Vec<f32> = pix.iter().map(|p| p.abs()).filter(|&p| p > 0.0).collect();
+    if pos.len() == 3 {
+        let (mn, mx) = pos.iter().fold((f32::MAX, 0f32), |(a, b), &p| (a.min(p), b.max(p)));
+        if mx > mn * 1.01 {
+            return Err(format!("spacing (pixdim) {pix:?} is anisotropic: resample to isotropic voxels first"));
+        }
+    }
+    let vox = f32at(108);
+    if !vox.is_finite() || vox < 0.0 {
+        return Err(format!("vox_offset {vox} is invalid"));
+    }
+    let slope = f32at(112);
+    let inter = f32at(116);
+    if !(slope == 0.0 || slope == 1.0) || inter != 0.0 {
+        return Err(format!("scl_slope {slope} / scl_inter {inter}: scaled data is not supported"));
+    }
+    Ok(NiftiHead { dims: [d[0] as usize, d[1] as usize, d[2] as usize], datatype, bytes, vox_offset: vox as u64, little })
+}
+
+/// Write a NIfTI-1 `.nii` file (uncompressed, little endian) — for tests and
+/// for exporting the built-in volumes.
+pub fn write_nifti(path: &Path, v: &Volume) -> Result<(), CoreError> {
+    let mut h = vec![0u8; 352];
+    h[0..4].copy_from_slice(&348i32.to_le_bytes());
+    let put16 = |h: &mut Vec<u8>, o: usize, x: i16| h[o..o + 2].copy_from_slice(&x.to_le_bytes());
+    let put32f = |h: &mut Vec<u8>, o: usize, x: f32| h[o..o + 4].copy_from_slice(&x.to_le_bytes());
+    put16(&mut h, 40, 3);
+    for k in 0..3 {
+        put16(&mut h, 42 + 2 * k, v.dims[k] as i16);
+    }
+    put16(&mut h, 48, 1);
+    let (dt, bp) = if v.bits == 8 { (2, 8) } else { (512, 16) };
+    put16(&mut h, 70, dt);
+    put16(&mut h, 72, bp);
+    for k in 0..4 {
+        put32f(&mut h, 76 + 4 * k, 1.0);
+    }
+    put32f(&mut h, 108, 352.0);
+    put32f(&mut h, 112, 1.0);
+    h[344..348].copy_from_slice(b"n+1\0");
+    for &x in &v.data {
+        if v.bits == 8 {
+            h.push(x as u8);
+        } else {
+            h.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    crate::write_atomic(path, &h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn volume_rejects_absurd_dims() {
+        assert!(Volume::zeros([0, 4, 4], 8).is_err());
+        assert!(Volume::zeros([5000, 4, 4], 8).is_err());
+        assert!(Volume::zeros([4096, 4096, 4096], 8).unwrap_err().to_string().contains("limit"));
+        assert!(Volume::zeros([4, 4, 4], 12).is_err());
+    }
+
+    #[test]
+    fn phantom_has_bone_and_air() {
+        let v = builtin::phantom([64, 64, 56], 8).unwrap();
+        assert_eq!(v.get(0, 0, 0), 0);
+        assert!(v.data.iter().any(|&x| x > 100));
+        assert!(v.data.iter().any(|&x| x > 0 && x < 80));
+    }
+
+    #[test]
+    fn raw_truncated_is_an_error() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("v.raw");
+        std::fs::write(&p, vec![7u8; 63]).unwrap();
+        let e = load_raw(&p, [4, 4, 4], RawType::U8).unwrap_err().to_string();
+        assert!(e.contains("truncated"), "{e}");
+        std::fs::write(&p, vec![7u8; 64]).unwrap();
+        assert_eq!(load_raw(&p, [4, 4, 4], RawType::U8).unwrap().get(3, 3, 3), 7);
+    }
+
+    #[test]
+    fn nifti_roundtrip_and_errors() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("v.nii");
+        let v = builtin::sphere([9, 8, 7], 16).unwrap();
+        write_nifti(&p, &v).unwrap();
+        assert_eq!(load_nifti(&p).unwrap(), v);
+        // gzip
+        let gz = d.path().join("v.nii.gz");
+        let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        std::io::Write::write_all(&mut enc, &std::fs::read(&p).unwrap()).unwrap();
+        std::fs::write(&gz, enc.finish().unwrap()).unwrap();
+        assert_eq!(load_nifti(&gz).unwrap(), v);
+        // truncated
+        let bytes = std::fs::read(&p).unwrap();
+        std::fs::write(&p, &bytes[..bytes.len() - 10]).unwrap();
+        assert!(load_nifti(&p).unwrap_err().to_string().contains("truncated"));
+        // absurd dims: rejected before allocating
+        let mut b = bytes.clone();
+        b[42..44].copy_from_slice(&30000i16.to_le_bytes());
+        std::fs::write(&p, &b).unwrap();
+        assert!(load_nifti(&p).unwrap_err().to_string().contains("out of range"));
+        // wrong header
+        std::fs::write(&p, vec![0u8; 400]).unwrap();
+        assert!(load_nifti(&p).unwrap_err().to_string().contains("not a NIfTI-1"));
+        // anisotropic spacing
+        let mut b = bytes.clone();
+        b[80..84].copy_from_slice(&2.0f32.to_le_bytes());
+        std::fs::write(&p, &b).unwrap();
+        assert!(load_nifti(&p).unwrap_err().to_string().contains("anisotropic"));
+    }
+}
