@@ -1,8 +1,10 @@
 //! `cube3` — the command line: parses, calls the crates, prints.
 
 use clap::{Args, Parser, Subcommand};
+use cube3_core::scene::{Scene, VolumeSource};
 use cube3_rtl::fx::Quant;
 use cube3_rtl::trilin::{self, Params, Trilin};
+use cube3_sim::Model;
 use cube3_vectors::bounds::{self, trilin_search_cost};
 use cube3_vectors::hdlsim::{self, Sim};
 use cube3_vectors::manifest::Manifest;
@@ -36,6 +38,74 @@ enum Cmd {
     Bounds(BoundsArgs),
     /// Run every vector set in a directory through the reference Verilog (Icarus, Verilator).
     HdlSim(HdlSimArgs),
+    /// Render a scene with one model to a PNG (and a JSON report).
+    Render(RenderArgs),
+    /// The paper's error measure between two images, and a difference image.
+    Diff(DiffArgs),
+    /// Milliseconds per frame and samples per second of each model.
+    Bench(BenchArgs),
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// Scene file (TOML); default: the built-in scene (phantom 256x256x225, 70/45 degrees).
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Volume file overriding the scene's (.nii or .nii.gz).
+    #[arg(long)]
+    volume: Option<PathBuf>,
+    /// Rotation X,Y,Z in degrees overriding the scene's.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    rotate: Option<Vec<f64>>,
+    /// Model: rtl, sheared-f64, true3d, volren.
+    #[arg(long, default_value = "rtl")]
+    model: String,
+    /// Output PNG.
+    #[arg(long)]
+    out: PathBuf,
+    /// JSON report: model, image, samples, seconds, units that ran.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Turn exact skipping off (for checking that it changes nothing).
+    #[arg(long)]
+    no_skip: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+#[derive(Args)]
+struct DiffArgs {
+    /// Image A (PNG).
+    a: PathBuf,
+    /// Image B, the reference (PNG).
+    b: PathBuf,
+    /// Grey-scale difference image (PNG), scaled so the largest difference is white.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Scene (default: the built-in scene with a 256^3 phantom).
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Frames per model (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    frames: usize,
+    /// Models, comma separated.
+    #[arg(
+        long,
+        default_value = "rtl,sheared-f64,true3d,volren",
+        value_delimiter = ','
+    )]
+    models: Vec<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
 }
 
 /// TRILIN parameters (defaults: the documented ones of `cube3_rtl::trilin`).
@@ -154,6 +224,18 @@ struct HdlSimArgs {
 /// 2: bad input or a tool that could not run).
 struct Fail(u8, String);
 
+impl From<cube3_sim::SimError> for Fail {
+    fn from(e: cube3_sim::SimError) -> Self {
+        Fail(2, e.to_string())
+    }
+}
+
+impl From<cube3_core::CoreError> for Fail {
+    fn from(e: cube3_core::CoreError) -> Self {
+        Fail(2, e.to_string())
+    }
+}
+
 impl From<VectorError> for Fail {
     fn from(e: VectorError) -> Self {
         Fail(2, e.to_string())
@@ -166,6 +248,9 @@ fn main() -> ExitCode {
         Cmd::Vectors(a) => cmd_vectors(a),
         Cmd::Bounds(a) => cmd_bounds(a),
         Cmd::HdlSim(a) => cmd_hdl_sim(a),
+        Cmd::Render(a) => cmd_render(a),
+        Cmd::Diff(a) => cmd_diff(a),
+        Cmd::Bench(a) => cmd_bench(a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
@@ -544,6 +629,168 @@ fn cmd_hdl_sim(a: HdlSimArgs) -> Result<(), Fail> {
     println!("hdl-sim: {} passed, {} failed", ran - bad, bad);
     if bad > 0 {
         return Err(Fail(1, format!("{bad} simulation(s) failed")));
+    }
+    Ok(())
+}
+
+fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, Fail> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        if t == 0 || t > 256 {
+            return Err(Fail(
+                2,
+                format!("--threads {t} is out of range: allowed 1..=256"),
+            ));
+        }
+        b = b.num_threads(t);
+    }
+    b.build().map_err(|e| Fail(2, format!("thread pool: {e}")))
+}
+
+fn load_scene(path: &Option<PathBuf>) -> Result<Scene, Fail> {
+    Ok(match path {
+        Some(p) => Scene::load(p)?,
+        None => Scene::builtin_default(),
+    })
+}
+
+fn cmd_render(a: RenderArgs) -> Result<(), Fail> {
+    let mut scene = load_scene(&a.scene)?;
+    if let Some(v) = &a.volume {
+        scene.volume = VolumeSource::from_path(v)?;
+    }
+    if let Some(r) = &a.rotate {
+        if r.len() != 3 {
+            return Err(Fail(
+                2,
+                format!("--rotate takes X,Y,Z (3 angles), got {} values", r.len()),
+            ));
+        }
+        for (k, x) in r.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(Fail(2, format!("--rotate: angle {k} = {x} is not finite")));
+            }
+        }
+        scene.rotate = [r[0], r[1], r[2]];
+    }
+    let model = Model::parse(&a.model)?;
+    let vol = scene.volume.load()?;
+    let pool = thread_pool(a.threads)?;
+    let r = pool.install(|| cube3_sim::render(&scene, &vol, model, !a.no_skip))?;
+    let json = serde_json::to_string_pretty(&r.report).map_err(|e| Fail(2, e.to_string()))? + "\n";
+    r.image.save_png(&a.out)?;
+    if let Some(p) = &a.report {
+        cube3_core::write_atomic(p, json.as_bytes())?;
+    }
+    println!(
+        "{} {}x{}: {} samples in {:.1} ms -> {}",
+        r.report.model,
+        r.report.image[0],
+        r.report.image[1],
+        r.report.samples,
+        r.report.seconds * 1e3,
+        a.out.display()
+    );
+    println!("  {:<10} {:>14}", "unit", "ops");
+    for (k, v) in &r.report.units {
+        println!("  {k:<10} {:>14}", v.ops);
+    }
+    Ok(())
+}
+
+fn cmd_diff(a: DiffArgs) -> Result<(), Fail> {
+    let ia = cube3_core::image::Rgb::load_png(&a.a)?;
+    let ib = cube3_core::image::Rgb::load_png(&a.b)?;
+    let m = cube3_core::image::error_measure(&ia, &ib)?;
+    println!(
+        "relative Euclidean RGB error: {:.4} % of the largest distance (mean |A-B| / sqrt(3))",
+        m.pct_of_max
+    );
+    println!(
+        "alternative normalisation:    {:.4} % of the reference's mean RGB length",
+        m.pct_of_reference
+    );
+    println!(
+        "largest pixel distance:       {:.4} (of sqrt(3) = 1.7321)",
+        m.max_distance
+    );
+    if let Some(out) = &a.out {
+        let (img, scale) = cube3_core::image::difference_image(&ia, &ib)?;
+        img.save_png(out)?;
+        println!(
+            "difference image (white = distance {:.4}) -> {}",
+            1.0 / scale,
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
+    let scene = match &a.scene {
+        Some(p) => Scene::load(p)?,
+        None => {
+            let mut s = Scene::builtin_default();
+            s.volume = VolumeSource::Phantom {
+                dims: [256, 256, 256],
+                bits: 8,
+            };
+            s
+        }
+    };
+    if a.frames == 0 {
+        return Err(Fail(2, "--frames must be at least 1".into()));
+    }
+    let models: Vec<Model> = a
+        .models
+        .iter()
+        .map(|m| Model::parse(m))
+        .collect::<Result<_, _>>()?;
+    let vol = scene.volume.load()?;
+    let pool = thread_pool(a.threads)?;
+    let mut rows = Vec::new();
+    for m in models {
+        let pb = progress_bar(a.frames as u64, m.name());
+        let mut times = Vec::new();
+        let mut samples = 0;
+        for _ in 0..a.frames {
+            let r = pool.install(|| cube3_sim::render(&scene, &vol, m, true))?;
+            times.push(r.report.seconds);
+            samples = r.report.samples;
+            pb.inc(1);
+        }
+        pb.finish_and_clear();
+        let t = median(&mut times);
+        rows.push((m.name(), t * 1e3, samples as f64 / t));
+    }
+    if a.json {
+        let models: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|(m, ms, sps)| serde_json::json!({"model": m, "ms_per_frame": ms, "samples_per_s": sps}))
+            .collect();
+        println!(
+            "{}",
+            serde_json::json!({ "threads": pool.current_num_threads(), "frames": a.frames, "models": models })
+        );
+    } else {
+        println!(
+            "{} {:?} volume, {}x{} image, {} threads, median of {} frames",
+            scene.origin,
+            vol.dims,
+            scene.size[0],
+            scene.size[1],
+            pool.current_num_threads(),
+            a.frames
+        );
+        println!("{:<12} {:>12} {:>16}", "model", "ms/frame", "Msamples/s");
+        for (m, ms, sps) in &rows {
+            println!("{m:<12} {ms:>12.1} {:>16.1}", sps / 1e6);
+        }
     }
     Ok(())
 }

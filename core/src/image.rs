@@ -26,7 +26,11 @@ pub struct Rgb {
 impl Rgb {
     /// A black image.
     pub fn new(width: usize, height: usize) -> Rgb {
-        Rgb { width, height, data: vec![[0.0; 3]; width * height] }
+        Rgb {
+            width,
+            height,
+            data: vec![[0.0; 3]; width * height],
+        }
     }
 
     /// Pixel at (column, row).
@@ -45,7 +49,8 @@ impl Rgb {
         let img = image::RgbImage::from_raw(self.width as u32, self.height as u32, buf)
             .ok_or_else(|| CoreError::Image("buffer size mismatch".into()))?;
         let mut out = std::io::Cursor::new(Vec::new());
-        img.write_to(&mut out, image::ImageFormat::Png).map_err(|e| CoreError::Image(e.to_string()))?;
+        img.write_to(&mut out, image::ImageFormat::Png)
+            .map_err(|e| CoreError::Image(e.to_string()))?;
         Ok(out.into_inner())
     }
 
@@ -56,16 +61,35 @@ impl Rgb {
 
     /// Read a PNG (any colour type; converted to RGB).
     pub fn load_png(path: &Path) -> Result<Rgb, CoreError> {
-        let img = image::open(path).map_err(|e| CoreError::Image(format!("{}: {e}", path.display())))?.to_rgb8();
+        let img = image::open(path)
+            .map_err(|e| CoreError::Image(format!("{}: {e}", path.display())))?
+            .to_rgb8();
         let (w, h) = img.dimensions();
-        let data = img.pixels().map(|p| [p[0] as f64 / 255.0, p[1] as f64 / 255.0, p[2] as f64 / 255.0]).collect();
-        Ok(Rgb { width: w as usize, height: h as usize, data })
+        let data = img
+            .pixels()
+            .map(|p| {
+                [
+                    p[0] as f64 / 255.0,
+                    p[1] as f64 / 255.0,
+                    p[2] as f64 / 255.0,
+                ]
+            })
+            .collect();
+        Ok(Rgb {
+            width: w as usize,
+            height: h as usize,
+            data,
+        })
     }
 
     /// Quantize to 8 bits per channel and back, as a PNG round trip would.
     pub fn quantized(&self) -> Rgb {
         let q = |c: f64| (c.clamp(0.0, 1.0) * 255.0).round() / 255.0;
-        Rgb { width: self.width, height: self.height, data: self.data.iter().map(|p| p.map(q)).collect() }
+        Rgb {
+            width: self.width,
+            height: self.height,
+            data: self.data.iter().map(|p| p.map(q)).collect(),
+        }
     }
 }
 
@@ -83,7 +107,10 @@ pub struct ErrorMeasure {
 /// Compare `a` against the reference `b` (same size).
 pub fn error_measure(a: &Rgb, b: &Rgb) -> Result<ErrorMeasure, CoreError> {
     if (a.width, a.height) != (b.width, b.height) {
-        return Err(CoreError::Image(format!("sizes differ: {}x{} and {}x{}", a.width, a.height, b.width, b.height)));
+        return Err(CoreError::Image(format!(
+            "sizes differ: {}x{} and {}x{}",
+            a.width, a.height, b.width, b.height
+        )));
     }
     let (mut sum, mut refsum, mut mx) = (0.0, 0.0, 0.0f64);
     for (p, q) in a.data.iter().zip(&b.data) {
@@ -95,7 +122,11 @@ pub fn error_measure(a: &Rgb, b: &Rgb) -> Result<ErrorMeasure, CoreError> {
     let n = a.data.len().max(1) as f64;
     Ok(ErrorMeasure {
         pct_of_max: 100.0 * sum / n / 3f64.sqrt(),
-        pct_of_reference: if refsum > 0.0 { 100.0 * sum / refsum } else { 0.0 },
+        pct_of_reference: if refsum > 0.0 {
+            100.0 * sum / refsum
+        } else {
+            0.0
+        },
         max_distance: mx,
     })
 }
@@ -104,17 +135,29 @@ pub fn error_measure(a: &Rgb, b: &Rgb) -> Result<ErrorMeasure, CoreError> {
 /// the largest distance is white (returns the image and that scale).
 pub fn difference_image(a: &Rgb, b: &Rgb) -> Result<(Rgb, f64), CoreError> {
     let m = error_measure(a, b)?;
-    let scale = if m.max_distance > 0.0 { 1.0 / m.max_distance } else { 1.0 };
+    let scale = if m.max_distance > 0.0 {
+        1.0 / m.max_distance
+    } else {
+        1.0
+    };
     let data = a
         .data
         .iter()
         .zip(&b.data)
         .map(|(p, q)| {
-            let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt() * scale;
+            let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+                * scale;
             [d; 3]
         })
         .collect();
-    Ok((Rgb { width: a.width, height: a.height, data }, scale))
+    Ok((
+        Rgb {
+            width: a.width,
+            height: a.height,
+            data,
+        },
+        scale,
+    ))
 }
 
 /// Bilinear sample of a base-plane image (`w × h`, row-major) at continuous
@@ -130,7 +173,12 @@ fn bilinear(base: &[[f64; 3]], w: usize, h: usize, i: f64, j: f64) -> [f64; 3] {
             base[a as usize + w * b as usize]
         }
     };
-    let (p00, p10, p01, p11) = (px(i0, j0), px(i0 + 1, j0), px(i0, j0 + 1), px(i0 + 1, j0 + 1));
+    let (p00, p10, p01, p11) = (
+        px(i0, j0),
+        px(i0 + 1, j0),
+        px(i0, j0 + 1),
+        px(i0 + 1, j0 + 1),
+    );
     std::array::from_fn(|c| {
         let a = p00[c] + fi * (p10[c] - p00[c]);
         let b = p01[c] + fi * (p11[c] - p01[c]);
@@ -140,10 +188,19 @@ fn bilinear(base: &[[f64; 3]], w: usize, h: usize, i: f64, j: f64) -> [f64; 3] {
 
 /// The host-side warp (§2, §5): resample a base-plane image of the view onto
 /// the image grid (bilinear, inverse affine map of [`View::warp_matrix`]).
-pub fn warp(view: &View, base: &[[f64; 3]], base_size: [usize; 2], size: [usize; 2], zoom: f64) -> Rgb {
+pub fn warp(
+    view: &View,
+    base: &[[f64; 3]],
+    base_size: [usize; 2],
+    size: [usize; 2],
+    zoom: f64,
+) -> Rgb {
     let m = view.warp_matrix(size, zoom);
     let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-    let inv = [[m[1][1] / det, -m[0][1] / det], [-m[1][0] / det, m[0][0] / det]];
+    let inv = [
+        [m[1][1] / det, -m[0][1] / det],
+        [-m[1][0] / det, m[0][0] / det],
+    ];
     let mut out = Rgb::new(size[0], size[1]);
     for y in 0..size[1] {
         for x in 0..size[0] {
@@ -162,7 +219,11 @@ mod tests {
 
     #[test]
     fn error_measure_white_vs_black_is_100_pct() {
-        let a = Rgb { width: 2, height: 1, data: vec![[1.0; 3]; 2] };
+        let a = Rgb {
+            width: 2,
+            height: 1,
+            data: vec![[1.0; 3]; 2],
+        };
         let b = Rgb::new(2, 1);
         let m = error_measure(&a, &b).unwrap();
         assert!((m.pct_of_max - 100.0).abs() < 1e-12);
@@ -174,7 +235,11 @@ mod tests {
     fn png_roundtrip() {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("a.png");
-        let a = Rgb { width: 3, height: 2, data: vec![[0.0, 0.5, 1.0]; 6] };
+        let a = Rgb {
+            width: 3,
+            height: 2,
+            data: vec![[0.0, 0.5, 1.0]; 6],
+        };
         a.save_png(&p).unwrap();
         assert_eq!(Rgb::load_png(&p).unwrap(), a.quantized());
     }

@@ -50,7 +50,10 @@ pub enum CoreError {
 impl CoreError {
     /// An I/O error on `path`.
     pub fn io(path: &Path, source: std::io::Error) -> Self {
-        CoreError::Io { path: path.to_path_buf(), source }
+        CoreError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
     }
 }
 
@@ -58,9 +61,16 @@ impl CoreError {
 /// directory, renamed into place when complete.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CoreError> {
     use std::io::Write;
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| CoreError::io(dir, e))?;
-    let mut t = tempfile::Builder::new().prefix(".cube3.").suffix(".tmp").tempfile_in(dir).map_err(|e| CoreError::io(dir, e))?;
+    let mut t = tempfile::Builder::new()
+        .prefix(".cube3.")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(|e| CoreError::io(dir, e))?;
     t.write_all(bytes).map_err(|e| CoreError::io(path, e))?;
     t.persist(path).map_err(|e| CoreError::io(path, e.error))?;
     Ok(())

@@ -64,7 +64,10 @@ fn one() -> f64 {
 
 impl Default for ImageFile {
     fn default() -> Self {
-        ImageFile { size: default_size(), zoom: 1.0 }
+        ImageFile {
+            size: default_size(),
+            zoom: 1.0,
+        }
     }
 }
 
@@ -148,7 +151,9 @@ impl VolumeSource {
     pub fn from_path(path: &Path) -> Result<VolumeSource, CoreError> {
         let s = path.to_string_lossy();
         if s.ends_with(".nii") || s.ends_with(".nii.gz") {
-            Ok(VolumeSource::Nifti { path: path.to_path_buf() })
+            Ok(VolumeSource::Nifti {
+                path: path.to_path_buf(),
+            })
         } else {
             Err(CoreError::Volume(format!(
                 "{s}: only NIfTI-1 (.nii, .nii.gz) files can be given without dims; for raw data set [volume] source = \"raw\", path, dims, voxel_type in the scene"
@@ -160,9 +165,15 @@ impl VolumeSource {
     pub fn load(&self) -> Result<Volume, CoreError> {
         match self {
             VolumeSource::Sphere { dims, bits } => volume::builtin::sphere(*dims, *bits),
-            VolumeSource::MarschnerLobb { dims, bits } => volume::builtin::marschner_lobb(*dims, *bits),
+            VolumeSource::MarschnerLobb { dims, bits } => {
+                volume::builtin::marschner_lobb(*dims, *bits)
+            }
             VolumeSource::Phantom { dims, bits } => volume::builtin::phantom(*dims, *bits),
-            VolumeSource::Raw { path, dims, voxel_type } => volume::load_raw(path, *dims, *voxel_type),
+            VolumeSource::Raw {
+                path,
+                dims,
+                voxel_type,
+            } => volume::load_raw(path, *dims, *voxel_type),
             VolumeSource::Nifti { path } => volume::load_nifti(path),
         }
     }
@@ -219,7 +230,11 @@ fn interp(points: &[[f64; 2]], x: f64) -> f64 {
     }
     for w in points.windows(2) {
         if x <= w[1][0] {
-            let t = if w[1][0] > w[0][0] { (x - w[0][0]) / (w[1][0] - w[0][0]) } else { 1.0 };
+            let t = if w[1][0] > w[0][0] {
+                (x - w[0][0]) / (w[1][0] - w[0][0])
+            } else {
+                1.0
+            };
             return w[0][1] + t * (w[1][1] - w[0][1]);
         }
     }
@@ -231,7 +246,10 @@ impl Transfer {
     /// below 80, a ramp to 0.75 at 100, 0.75 above; white.
     pub fn paper(max: f64) -> Transfer {
         let k = max / 255.0;
-        Transfer { opacity: vec![[0.0, 0.0], [80.0 * k, 0.0], [100.0 * k, 0.75], [max, 0.75]], color: vec![[0.0, 1.0, 1.0, 1.0]] }
+        Transfer {
+            opacity: vec![[0.0, 0.0], [80.0 * k, 0.0], [100.0 * k, 0.75], [max, 0.75]],
+            color: vec![[0.0, 1.0, 1.0, 1.0]],
+        }
     }
 
     /// Opacity at a density.
@@ -277,7 +295,10 @@ impl Scene {
     pub fn builtin_default() -> Scene {
         Scene {
             origin: "built-in".into(),
-            volume: VolumeSource::Phantom { dims: [256, 256, 225], bits: 8 },
+            volume: VolumeSource::Phantom {
+                dims: [256, 256, 225],
+                bits: 8,
+            },
             rotate: [70.0, 45.0, 0.0],
             size: [256, 256],
             zoom: 1.0,
@@ -296,8 +317,12 @@ impl Scene {
     /// Parse scene text; relative volume paths resolve against `path`'s directory.
     pub fn parse(text: &str, path: &Path) -> Result<Scene, CoreError> {
         let origin = path.display().to_string();
-        let err = |msg: String| CoreError::Scene { path: origin.clone(), msg };
-        let f: SceneFile = toml::from_str(text).map_err(|e| err(e.to_string().trim_end().to_string()))?;
+        let err = |msg: String| CoreError::Scene {
+            path: origin.clone(),
+            msg,
+        };
+        let f: SceneFile =
+            toml::from_str(text).map_err(|e| err(e.to_string().trim_end().to_string()))?;
         let base = path.parent().unwrap_or(Path::new("."));
         let v = &f.volume;
         let dims = |default: [usize; 3]| -> Result<[usize; 3], CoreError> {
@@ -311,7 +336,10 @@ impl Scene {
             Some(b) => return Err(err(format!("volume.bits = {b}: allowed 8 or 16"))),
         };
         let needs_path = |what: &str| -> Result<PathBuf, CoreError> {
-            let p = v.path.as_ref().ok_or_else(|| err(format!("volume.path is required for source = \"{what}\"")))?;
+            let p = v
+                .path
+                .as_ref()
+                .ok_or_else(|| err(format!("volume.path is required for source = \"{what}\"")))?;
             Ok(base.join(p))
         };
         let volume = match v.source.as_str() {
@@ -338,11 +366,16 @@ impl Scene {
         }
         for (k, &s) in f.image.size.iter().enumerate() {
             if s == 0 || s > 8192 {
-                return Err(err(format!("image.size[{k}] = {s} is out of range: allowed 1..=8192")));
+                return Err(err(format!(
+                    "image.size[{k}] = {s} is out of range: allowed 1..=8192"
+                )));
             }
         }
         if !(f.image.zoom.is_finite() && f.image.zoom > 0.0 && f.image.zoom <= 64.0) {
-            return Err(err(format!("image.zoom = {} is out of range: allowed (0, 64]", f.image.zoom)));
+            return Err(err(format!(
+                "image.zoom = {} is out of range: allowed (0, 64]",
+                f.image.zoom
+            )));
         }
         let max = ((1u32 << bits) - 1) as f64;
         let projection = match f.render.projection.as_deref().unwrap_or("composite") {
@@ -360,7 +393,9 @@ impl Scene {
             p => return Err(err(format!("render.projection = {p:?} is not known: allowed composite, mip, minip, xray, first-opaque"))),
         };
         if f.render.threshold.is_some() && !matches!(projection, Projection::FirstOpaque { .. }) {
-            return Err(err("render.threshold is only used by projection = \"first-opaque\"".into()));
+            return Err(err(
+                "render.threshold is only used by projection = \"first-opaque\"".into(),
+            ));
         }
         let mut transfer = Transfer::paper(max);
         if let Some(o) = f.transfer.opacity {
@@ -398,10 +433,14 @@ fn check_points<'a>(
     let mut n = 0;
     for (i, (d, vals)) in pts.enumerate() {
         if !d.is_finite() || d < last {
-            return Err(err(format!("{key}[{i}]: density {d} must be finite and not decrease")));
+            return Err(err(format!(
+                "{key}[{i}]: density {d} must be finite and not decrease"
+            )));
         }
         if let Some(v) = vals.iter().find(|v| !(0.0..=1.0).contains(*v)) {
-            return Err(err(format!("{key}[{i}]: value {v} is out of range: allowed 0..=1")));
+            return Err(err(format!(
+                "{key}[{i}]: value {v} is out of range: allowed 0..=1"
+            )));
         }
         last = d;
         n += 1;
@@ -430,21 +469,37 @@ mod tests {
 
     #[test]
     fn scene_errors_name_the_key() {
-        let e = parse("[volume]\nsource = \"sphere\"\ncolour = 1\n").unwrap_err().to_string();
+        let e = parse("[volume]\nsource = \"sphere\"\ncolour = 1\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("colour"), "{e}");
-        let e = parse("[volume]\nsource = \"sphere\"\n[image]\nsize = [0, 10]\n").unwrap_err().to_string();
+        let e = parse("[volume]\nsource = \"sphere\"\n[image]\nsize = [0, 10]\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("image.size[0] = 0"), "{e}");
-        let e = parse("[volume]\nsource = \"cube\"\n").unwrap_err().to_string();
+        let e = parse("[volume]\nsource = \"cube\"\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("volume.source"), "{e}");
-        let e = parse("[volume]\nsource = \"sphere\"\n[render]\nprojection = \"first-opaque\"\n").unwrap_err().to_string();
+        let e = parse("[volume]\nsource = \"sphere\"\n[render]\nprojection = \"first-opaque\"\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("render.threshold"), "{e}");
-        let e = parse("[volume]\nsource = \"sphere\"\n[transfer]\nopacity = [[0, 0], [10, 1.5]]\n").unwrap_err().to_string();
+        let e = parse("[volume]\nsource = \"sphere\"\n[transfer]\nopacity = [[0, 0], [10, 1.5]]\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("transfer.opacity[1]"), "{e}");
-        let e = parse("[volume]\nsource = \"raw\"\npath = \"x.raw\"\n").unwrap_err().to_string();
+        let e = parse("[volume]\nsource = \"raw\"\npath = \"x.raw\"\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("volume.dims is required"), "{e}");
-        let e = parse("[volume]\nsource = \"sphere\"\ndims = [0, 4, 4]\n").unwrap_err().to_string();
+        let e = parse("[volume]\nsource = \"sphere\"\ndims = [0, 4, 4]\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("volume.dims"), "{e}");
-        let e = parse("[volume]\nsource = \"sphere\"\n[widths]\nguard = 3\n").unwrap_err().to_string();
+        let e = parse("[volume]\nsource = \"sphere\"\n[widths]\nguard = 3\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("guard"), "{e}");
     }
 }

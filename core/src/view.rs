@@ -92,7 +92,9 @@ impl View {
     pub fn new(rotate_deg: [f64; 3], dims: [usize; 3]) -> Result<View, CoreError> {
         for (k, a) in rotate_deg.iter().enumerate() {
             if !a.is_finite() {
-                return Err(CoreError::View(format!("rotate[{k}] = {a} is not a finite angle")));
+                return Err(CoreError::View(format!(
+                    "rotate[{k}] = {a} is not a finite angle"
+                )));
             }
         }
         if dims.contains(&0) {
@@ -131,7 +133,21 @@ impl View {
         };
         let dx = snap(da[axes[0]] / dw);
         let dy = snap(da[axes[1]] / dw);
-        let mut v = View { rotate_deg, dims, dir, e_col, e_row, axes, flip, n, dx, dy, dw, offset_raw: 0.0, offset: 0.0 };
+        let mut v = View {
+            rotate_deg,
+            dims,
+            dir,
+            e_col,
+            e_row,
+            axes,
+            flip,
+            n,
+            dx,
+            dy,
+            dw,
+            offset_raw: 0.0,
+            offset: 0.0,
+        };
         // Offset: the ray through the image-plane centre, uniform unit steps
         // from the image plane at distance D in front of the centre.
         let c = v.centre();
@@ -147,7 +163,11 @@ impl View {
 
     /// Volume centre in object space.
     pub fn centre(&self) -> DVec3 {
-        DVec3::new(self.dims[0] as f64 - 1.0, self.dims[1] as f64 - 1.0, self.dims[2] as f64 - 1.0) * 0.5
+        DVec3::new(
+            self.dims[0] as f64 - 1.0,
+            self.dims[1] as f64 - 1.0,
+            self.dims[2] as f64 - 1.0,
+        ) * 0.5
     }
 
     /// Length of the volume's diagonal, in voxels.
@@ -180,7 +200,11 @@ impl View {
         let q = q.to_array();
         let mut p = [0.0; 3];
         for k in 0..3 {
-            p[self.axes[k]] = if self.flip[k] { self.n[k] as f64 - 1.0 - q[k] } else { q[k] };
+            p[self.axes[k]] = if self.flip[k] {
+                self.n[k] as f64 - 1.0 - q[k]
+            } else {
+                q[k]
+            };
         }
         DVec3::from_array(p)
     }
@@ -191,14 +215,21 @@ impl View {
         let q = [u, v, w];
         let mut p = [0i64; 3];
         for k in 0..3 {
-            p[self.axes[k]] = if self.flip[k] { self.n[k] as i64 - 1 - q[k] } else { q[k] };
+            p[self.axes[k]] = if self.flip[k] {
+                self.n[k] as i64 - 1 - q[k]
+            } else {
+                q[k]
+            };
         }
         p
     }
 
     /// First base-plane column / row (`−ceil(dx·n_w)`, `−ceil(dy·n_w)`).
     pub fn base_origin(&self) -> [i64; 2] {
-        [-((self.dx * self.n[2] as f64).ceil() as i64), -((self.dy * self.n[2] as f64).ceil() as i64)]
+        [
+            -((self.dx * self.n[2] as f64).ceil() as i64),
+            -((self.dy * self.n[2] as f64).ceil() as i64),
+        ]
     }
 
     /// Base-plane image size `[width, height]`.
@@ -225,13 +256,18 @@ impl View {
     pub fn project(&self, p: DVec3, size: [usize; 2], zoom: f64) -> [f64; 2] {
         let s = self.pixels_per_voxel(size, zoom);
         let q = p - self.centre();
-        [q.dot(self.e_col) * s + size[0] as f64 / 2.0 - 0.5, q.dot(self.e_row) * s + size[1] as f64 / 2.0 - 0.5]
+        [
+            q.dot(self.e_col) * s + size[0] as f64 / 2.0 - 0.5,
+            q.dot(self.e_row) * s + size[1] as f64 / 2.0 - 0.5,
+        ]
     }
 
     /// Object point on the image plane for image coordinates (column, row).
     pub fn unproject(&self, px: f64, py: f64, size: [usize; 2], zoom: f64) -> DVec3 {
         let s = self.pixels_per_voxel(size, zoom);
-        self.centre() + ((px + 0.5 - size[0] as f64 / 2.0) / s) * self.e_col + ((py + 0.5 - size[1] as f64 / 2.0) / s) * self.e_row
+        self.centre()
+            + ((px + 0.5 - size[0] as f64 / 2.0) / s) * self.e_col
+            + ((py + 0.5 - size[1] as f64 / 2.0) / s) * self.e_row
             - self.image_plane_distance() * self.dir
     }
 
@@ -241,11 +277,20 @@ impl View {
     /// the view, so every point of a ray projects to the same pixel.
     pub fn warp_matrix(&self, size: [usize; 2], zoom: f64) -> [[f64; 3]; 2] {
         let o = self.base_origin();
-        let at = |i: f64, j: f64| self.project(self.to_object(DVec3::new(i + o[0] as f64, j + o[1] as f64, 0.0)), size, zoom);
+        let at = |i: f64, j: f64| {
+            self.project(
+                self.to_object(DVec3::new(i + o[0] as f64, j + o[1] as f64, 0.0)),
+                size,
+                zoom,
+            )
+        };
         let p0 = at(0.0, 0.0);
         let pi = at(1.0, 0.0);
         let pj = at(0.0, 1.0);
-        [[pi[0] - p0[0], pj[0] - p0[0], p0[0]], [pi[1] - p0[1], pj[1] - p0[1], p0[1]]]
+        [
+            [pi[0] - p0[0], pj[0] - p0[0], p0[0]],
+            [pi[1] - p0[1], pj[1] - p0[1], p0[1]],
+        ]
     }
 }
 
@@ -270,7 +315,10 @@ mod tests {
 
     #[test]
     fn view_rejects_nan() {
-        assert!(View::new([f64::NAN, 0.0, 0.0], [4, 4, 4]).unwrap_err().to_string().contains("rotate[0]"));
+        assert!(View::new([f64::NAN, 0.0, 0.0], [4, 4, 4])
+            .unwrap_err()
+            .to_string()
+            .contains("rotate[0]"));
         assert!(View::new([0.0, f64::INFINITY, 0.0], [4, 4, 4]).is_err());
     }
 
@@ -278,7 +326,10 @@ mod tests {
     fn view_offset_satisfies_eq3_at_all_angles() {
         for a in 0..=90 {
             let v = View::new([70.0, a as f64, 0.0], [32, 30, 28]).unwrap();
-            assert!(v.offset >= 0.0 && v.offset <= eq3_max_offset(v.dx, v.dy) + 1e-15, "angle {a}");
+            assert!(
+                v.offset >= 0.0 && v.offset <= eq3_max_offset(v.dx, v.dy) + 1e-15,
+                "angle {a}"
+            );
             assert!(v.dx <= 1.0 && v.dy <= 1.0 && v.dx >= 0.0 && v.dy >= 0.0);
         }
     }

@@ -28,12 +28,16 @@ pub struct Volume {
 pub fn check_dims(dims: [usize; 3]) -> Result<(), CoreError> {
     for (a, &d) in ["x", "y", "z"].iter().zip(&dims) {
         if d == 0 || d > MAX_DIM {
-            return Err(CoreError::Volume(format!("dims: {a} extent {d} is out of range: allowed 1..={MAX_DIM}")));
+            return Err(CoreError::Volume(format!(
+                "dims: {a} extent {d} is out of range: allowed 1..={MAX_DIM}"
+            )));
         }
     }
     let n = dims.iter().map(|&d| d as u64).product::<u64>();
     if n > MAX_VOXELS {
-        return Err(CoreError::Volume(format!("dims {dims:?}: {n} voxels is more than the limit of {MAX_VOXELS}")));
+        return Err(CoreError::Volume(format!(
+            "dims {dims:?}: {n} voxels is more than the limit of {MAX_VOXELS}"
+        )));
     }
     Ok(())
 }
@@ -45,7 +49,11 @@ impl Volume {
         if bits != 8 && bits != 16 {
             return Err(CoreError::Volume(format!("bits = {bits}: allowed 8 or 16")));
         }
-        Ok(Volume { dims, bits, data: vec![0; dims[0] * dims[1] * dims[2]] })
+        Ok(Volume {
+            dims,
+            bits,
+            data: vec![0; dims[0] * dims[1] * dims[2]],
+        })
     }
 
     /// Largest voxel value the data type allows.
@@ -65,7 +73,11 @@ impl Volume {
 
     /// Fill from a function of the voxel centre `(x, y, z)` returning a value
     /// in `[0, 1]`, scaled to the data type and rounded to nearest.
-    pub fn from_fn(dims: [usize; 3], bits: u32, f: impl Fn(f64, f64, f64) -> f64) -> Result<Volume, CoreError> {
+    pub fn from_fn(
+        dims: [usize; 3],
+        bits: u32,
+        f: impl Fn(f64, f64, f64) -> f64,
+    ) -> Result<Volume, CoreError> {
         let mut v = Volume::zeros(dims, bits)?;
         let max = v.max_value() as f64;
         let [nx, ny, _] = dims;
@@ -109,8 +121,10 @@ pub mod builtin {
         Volume::from_fn(dims, bits, |x, y, z| {
             let (x, y, z) = (x * s[0] - 1.0, y * s[1] - 1.0, z * s[2] - 1.0);
             let r = (x * x + y * y).sqrt();
-            let rho = (2.0 * std::f64::consts::PI * fm * (std::f64::consts::FRAC_PI_2 * r).cos()).cos();
-            (1.0 - (std::f64::consts::FRAC_PI_2 * z).sin() + alpha * (1.0 + rho)) / (2.0 * (1.0 + alpha))
+            let rho =
+                (2.0 * std::f64::consts::PI * fm * (std::f64::consts::FRAC_PI_2 * r).cos()).cos();
+            (1.0 - (std::f64::consts::FRAC_PI_2 * z).sin() + alpha * (1.0 + rho))
+                / (2.0 * (1.0 + alpha))
         })
     }
 
@@ -128,11 +142,18 @@ pub mod builtin {
         let [nx, ny, _] = dims;
         // (centre, half axes) in units of the half extents; value (8-bit).
         let inside = |p: [f64; 3], cen: [f64; 3], ax: [f64; 3]| {
-            ((p[0] - cen[0]) / ax[0]).powi(2) + ((p[1] - cen[1]) / ax[1]).powi(2) + ((p[2] - cen[2]) / ax[2]).powi(2) <= 1.0
+            ((p[0] - cen[0]) / ax[0]).powi(2)
+                + ((p[1] - cen[1]) / ax[1]).powi(2)
+                + ((p[2] - cen[2]) / ax[2]).powi(2)
+                <= 1.0
         };
         for (i, out) in v.data.iter_mut().enumerate() {
             let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
-            let p = [(x as f64 - c[0]) / h[0], (y as f64 - c[1]) / h[1], (z as f64 - c[2]) / h[2]];
+            let p = [
+                (x as f64 - c[0]) / h[0],
+                (y as f64 - c[1]) / h[1],
+                (z as f64 - c[2]) / h[2],
+            ];
             let mut val: f64 = 0.0;
             if inside(p, [0.0, 0.0, 0.0], [0.72, 0.92, 0.98]) {
                 val = 50.0; // skin and soft tissue
@@ -143,10 +164,14 @@ pub mod builtin {
             if inside(p, [0.0, 0.0, 0.05], [0.6, 0.8, 0.84]) {
                 val = 60.0; // brain
             }
-            if inside(p, [-0.12, 0.05, 0.15], [0.08, 0.25, 0.18]) || inside(p, [0.12, 0.05, 0.15], [0.08, 0.25, 0.18]) {
+            if inside(p, [-0.12, 0.05, 0.15], [0.08, 0.25, 0.18])
+                || inside(p, [0.12, 0.05, 0.15], [0.08, 0.25, 0.18])
+            {
                 val = 20.0; // ventricles
             }
-            if inside(p, [-0.25, 0.78, 0.0], [0.14, 0.14, 0.12]) || inside(p, [0.25, 0.78, 0.0], [0.14, 0.14, 0.12]) {
+            if inside(p, [-0.25, 0.78, 0.0], [0.14, 0.14, 0.12])
+                || inside(p, [0.25, 0.78, 0.0], [0.14, 0.14, 0.12])
+            {
                 val = 70.0; // eye sockets (soft tissue through the skull)
             }
             if inside(p, [0.0, 0.7, -0.6], [0.08, 0.08, 0.08]) {
@@ -176,7 +201,9 @@ impl RawType {
             "u8" => Ok(RawType::U8),
             "u16le" | "u16" => Ok(RawType::U16Le),
             "u16be" => Ok(RawType::U16Be),
-            _ => Err(CoreError::Volume(format!("voxel type {s:?} is not known: allowed u8, u16le, u16be"))),
+            _ => Err(CoreError::Volume(format!(
+                "voxel type {s:?} is not known: allowed u8, u16le, u16be"
+            ))),
         }
     }
 
@@ -191,8 +218,14 @@ impl RawType {
 fn decode(bytes: &[u8], t: RawType) -> Vec<u16> {
     match t {
         RawType::U8 => bytes.iter().map(|&b| b as u16).collect(),
-        RawType::U16Le => bytes.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect(),
-        RawType::U16Be => bytes.chunks_exact(2).map(|c| u16::from_be_bytes([c[0], c[1]])).collect(),
+        RawType::U16Le => bytes
+            .chunks_exact(2)
+            .map(|c| u16::from_le_bytes([c[0], c[1]]))
+            .collect(),
+        RawType::U16Be => bytes
+            .chunks_exact(2)
+            .map(|c| u16::from_be_bytes([c[0], c[1]]))
+            .collect(),
     }
 }
 
@@ -201,7 +234,9 @@ fn decode(bytes: &[u8], t: RawType) -> Vec<u16> {
 pub fn load_raw(path: &Path, dims: [usize; 3], t: RawType) -> Result<Volume, CoreError> {
     check_dims(dims)?;
     let want = dims.iter().map(|&d| d as u64).product::<u64>() * t.bytes();
-    let len = std::fs::metadata(path).map_err(|e| CoreError::io(path, e))?.len();
+    let len = std::fs::metadata(path)
+        .map_err(|e| CoreError::io(path, e))?
+        .len();
     if len != want {
         return Err(CoreError::Volume(format!(
             "{}: {} bytes, but dims {:?} of {:?} need {want} bytes ({})",
@@ -209,11 +244,19 @@ pub fn load_raw(path: &Path, dims: [usize; 3], t: RawType) -> Result<Volume, Cor
             len,
             dims,
             t,
-            if len < want { "truncated file?" } else { "wrong dims or type?" }
+            if len < want {
+                "truncated file?"
+            } else {
+                "wrong dims or type?"
+            }
         )));
     }
     let bytes = std::fs::read(path).map_err(|e| CoreError::io(path, e))?;
-    Ok(Volume { dims, bits: if t == RawType::U8 { 8 } else { 16 }, data: decode(&bytes, t) })
+    Ok(Volume {
+        dims,
+        bits: if t == RawType::U8 { 8 } else { 16 },
+        data: decode(&bytes, t),
+    })
 }
 
 /// Read a NIfTI-1 volume (`.nii` or `.nii.gz`), unsigned 8- or 16-bit (or
@@ -234,16 +277,22 @@ pub fn load_nifti(path: &Path) -> Result<Volume, CoreError> {
     } else {
         Box::new(std::io::BufReader::new(file))
     };
-    let got = read_up_to(&mut reader, &mut head).map_err(|e| CoreError::Volume(format!("{name}: {e}")))?;
+    let got = read_up_to(&mut reader, &mut head)
+        .map_err(|e| CoreError::Volume(format!("{name}: {e}")))?;
     if got < 348 {
-        return Err(CoreError::Volume(format!("{name}: {got} bytes: too short for a NIfTI-1 header (348 bytes)")));
+        return Err(CoreError::Volume(format!(
+            "{name}: {got} bytes: too short for a NIfTI-1 header (348 bytes)"
+        )));
     }
     let h = nifti_header(&head[..348]).map_err(|m| CoreError::Volume(format!("{name}: {m}")))?;
     check_dims(h.dims)?;
     let n = h.dims.iter().map(|&d| d as u64).product::<u64>();
     let nbytes = n * h.bytes;
     if h.vox_offset < 348 {
-        return Err(CoreError::Volume(format!("{name}: vox_offset {} is inside the header", h.vox_offset)));
+        return Err(CoreError::Volume(format!(
+            "{name}: vox_offset {} is inside the header",
+            h.vox_offset
+        )));
     }
     raw.extend_from_slice(&head[..got]);
     // Skip to vox_offset, then read exactly the voxels.
@@ -267,16 +316,29 @@ pub fn load_nifti(path: &Path) -> Result<Volume, CoreError> {
         (512, true) => decode(body, RawType::U16Le),
         (512, false) => decode(body, RawType::U16Be),
         (4, little) => {
-            let v = decode(body, if little { RawType::U16Le } else { RawType::U16Be });
+            let v = decode(
+                body,
+                if little {
+                    RawType::U16Le
+                } else {
+                    RawType::U16Be
+                },
+            );
             if v.iter().any(|&x| x & 0x8000 != 0) {
-                return Err(CoreError::Volume(format!("{name}: signed 16-bit data with negative voxels is not supported")));
+                return Err(CoreError::Volume(format!(
+                    "{name}: signed 16-bit data with negative voxels is not supported"
+                )));
             }
             v
         }
         _ => unreachable!("datatype checked in nifti_header"),
     };
     // Apply scl_slope / scl_inter only when they are the identity.
-    Ok(Volume { dims: h.dims, bits: if h.bytes == 1 { 8 } else { 16 }, data })
+    Ok(Volume {
+        dims: h.dims,
+        bits: if h.bytes == 1 { 8 } else { 16 },
+        data,
+    })
 }
 
 fn read_up_to(r: &mut dyn Read, buf: &mut [u8]) -> std::io::Result<usize> {
@@ -307,7 +369,13 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
         (_, 348) => false,
         _ => return Err(format!("sizeof_hdr is {le}, not 348: not a NIfTI-1 file")),
     };
-    let i16at = |o: usize| if little { i16::from_le_bytes([h[o], h[o + 1]]) } else { i16::from_be_bytes([h[o], h[o + 1]]) };
+    let i16at = |o: usize| {
+        if little {
+            i16::from_le_bytes([h[o], h[o + 1]])
+        } else {
+            i16::from_be_bytes([h[o], h[o + 1]])
+        }
+    };
     let f32at = |o: usize| {
         let b = [h[o], h[o + 1], h[o + 2], h[o + 3]];
         if little {
@@ -318,7 +386,9 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
     };
     let magic = &h[344..348];
     if magic != b"n+1\0" {
-        return Err(format!("magic {magic:?} is not \"n+1\": only single-file NIfTI-1 (.nii) is read"));
+        return Err(format!(
+            "magic {magic:?} is not \"n+1\": only single-file NIfTI-1 (.nii) is read"
+        ));
     }
     let ndim = i16at(40);
     if !(3..=4).contains(&ndim) {
@@ -326,7 +396,10 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
     }
     let d: Vec<i16> = (1..=4).map(|k| i16at(40 + 2 * k)).collect();
     if ndim == 4 && d[3] != 1 {
-        return Err(format!("dim[4] = {}: time series are not read from one file", d[3]));
+        return Err(format!(
+            "dim[4] = {}: time series are not read from one file",
+            d[3]
+        ));
     }
     if d[..3].iter().any(|&x| x < 1) {
         return Err(format!("dims {:?} must be positive", &d[..3]));
@@ -348,9 +421,13 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
     }
     let pos: Vec<f32> = pix.iter().map(|p| p.abs()).filter(|&p| p > 0.0).collect();
     if pos.len() == 3 {
-        let (mn, mx) = pos.iter().fold((f32::MAX, 0f32), |(a, b), &p| (a.min(p), b.max(p)));
+        let (mn, mx) = pos
+            .iter()
+            .fold((f32::MAX, 0f32), |(a, b), &p| (a.min(p), b.max(p)));
         if mx > mn * 1.01 {
-            return Err(format!("spacing (pixdim) {pix:?} is anisotropic: resample to isotropic voxels first"));
+            return Err(format!(
+                "spacing (pixdim) {pix:?} is anisotropic: resample to isotropic voxels first"
+            ));
         }
     }
     let vox = f32at(108);
@@ -360,9 +437,17 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
     let slope = f32at(112);
     let inter = f32at(116);
     if !(slope == 0.0 || slope == 1.0) || inter != 0.0 {
-        return Err(format!("scl_slope {slope} / scl_inter {inter}: scaled data is not supported"));
+        return Err(format!(
+            "scl_slope {slope} / scl_inter {inter}: scaled data is not supported"
+        ));
     }
-    Ok(NiftiHead { dims: [d[0] as usize, d[1] as usize, d[2] as usize], datatype, bytes, vox_offset: vox as u64, little })
+    Ok(NiftiHead {
+        dims: [d[0] as usize, d[1] as usize, d[2] as usize],
+        datatype,
+        bytes,
+        vox_offset: vox as u64,
+        little,
+    })
 }
 
 /// Write a NIfTI-1 `.nii` file (uncompressed, little endian) — for tests and
@@ -404,7 +489,10 @@ mod tests {
     fn volume_rejects_absurd_dims() {
         assert!(Volume::zeros([0, 4, 4], 8).is_err());
         assert!(Volume::zeros([5000, 4, 4], 8).is_err());
-        assert!(Volume::zeros([4096, 4096, 4096], 8).unwrap_err().to_string().contains("limit"));
+        assert!(Volume::zeros([4096, 4096, 4096], 8)
+            .unwrap_err()
+            .to_string()
+            .contains("limit"));
         assert!(Volume::zeros([4, 4, 4], 12).is_err());
     }
 
@@ -421,10 +509,15 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("v.raw");
         std::fs::write(&p, vec![7u8; 63]).unwrap();
-        let e = load_raw(&p, [4, 4, 4], RawType::U8).unwrap_err().to_string();
+        let e = load_raw(&p, [4, 4, 4], RawType::U8)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("truncated"), "{e}");
         std::fs::write(&p, vec![7u8; 64]).unwrap();
-        assert_eq!(load_raw(&p, [4, 4, 4], RawType::U8).unwrap().get(3, 3, 3), 7);
+        assert_eq!(
+            load_raw(&p, [4, 4, 4], RawType::U8).unwrap().get(3, 3, 3),
+            7
+        );
     }
 
     #[test]
@@ -443,19 +536,31 @@ mod tests {
         // truncated
         let bytes = std::fs::read(&p).unwrap();
         std::fs::write(&p, &bytes[..bytes.len() - 10]).unwrap();
-        assert!(load_nifti(&p).unwrap_err().to_string().contains("truncated"));
+        assert!(load_nifti(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("truncated"));
         // absurd dims: rejected before allocating
         let mut b = bytes.clone();
         b[42..44].copy_from_slice(&30000i16.to_le_bytes());
         std::fs::write(&p, &b).unwrap();
-        assert!(load_nifti(&p).unwrap_err().to_string().contains("out of range"));
+        assert!(load_nifti(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("out of range"));
         // wrong header
         std::fs::write(&p, vec![0u8; 400]).unwrap();
-        assert!(load_nifti(&p).unwrap_err().to_string().contains("not a NIfTI-1"));
+        assert!(load_nifti(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("not a NIfTI-1"));
         // anisotropic spacing
         let mut b = bytes.clone();
         b[80..84].copy_from_slice(&2.0f32.to_le_bytes());
         std::fs::write(&p, &b).unwrap();
-        assert!(load_nifti(&p).unwrap_err().to_string().contains("anisotropic"));
+        assert!(load_nifti(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("anisotropic"));
     }
 }

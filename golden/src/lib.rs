@@ -7,6 +7,10 @@
 //! | module | twin of |
 //! |---|---|
 //! | [`trilin`] | `cube3_rtl::trilin` |
+//! | [`template`] | `cube3_rtl::template` |
+//! | [`render`] | `cube3_rtl::frame` (and the VolRen / True3D models of §6) |
 #![deny(missing_docs)]
 
+pub mod render;
+pub mod template;
 pub mod trilin;

@@ -11,8 +11,16 @@
 //! | [`fx`] | fixed-point core: formats, rounding and overflow modes |
 //! | [`port`] | port field descriptions (name, width, signedness, fraction bits) |
 //! | [`trilin`] | TRILIN: sheared tri-linear interpolation (§3, Fig. 4) |
+//! | [`template`] | TEMPLATE: discrete-ray steps and weights of a parallel view (§2–3) |
+//! | [`classify`] | CLASSIFY: opacity and colour LUT by density |
+//! | [`rpc`] | RPC: compositing tree (Eq. 1) and the other projection trees |
+//! | [`frame`] | one frame through the pipeline the scene calls for |
 #![deny(missing_docs)]
 
+pub mod classify;
+pub mod frame;
 pub mod fx;
 pub mod port;
+pub mod rpc;
+pub mod template;
 pub mod trilin;

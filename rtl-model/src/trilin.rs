@@ -447,6 +447,103 @@ impl Trilin {
     }
 }
 
+/// Rounding of a non-negative accumulator by `k` bits (`k ≤ 0`: exact left
+/// shift), the row kernels' copy of [`crate::fx::shift_round`] for `acc ≥ 0`.
+macro_rules! round_nonneg {
+    ($t:ty, $acc:expr, $k:expr, $q:expr) => {{
+        let acc: $t = $acc;
+        let k: i32 = $k;
+        if k <= 0 {
+            acc << (-k)
+        } else {
+            let t = acc >> k;
+            let r = acc & (((1 as $t) << k) - 1);
+            let h = (1 as $t) << (k - 1);
+            match $q {
+                Quant::Trunc | Quant::TowardZero => t,
+                Quant::HalfUp => (acc + h) >> k,
+                Quant::HalfEven => t + ((r > h) | ((r == h) & (t & 1 == 1))) as $t,
+            }
+        }
+    }};
+}
+
+macro_rules! row_kernel {
+    ($name:ident, $t:ty) => {
+        #[allow(clippy::too_many_arguments)]
+        fn $name(
+            &self,
+            f0: &[u16],
+            f1: &[u16],
+            b0: &[u16],
+            b1: &[u16],
+            wz: u32,
+            wx: u32,
+            wy: u32,
+            out: &mut [u32],
+        ) {
+            let p = &self.params;
+            let wb = p.weight_bits as i32;
+            let g = p.guard_bits as i32;
+            let (kz, kxy) = (wb - g, wb);
+            let (wz, wx, wy) = (wz as $t, wx as $t, wy as $t);
+            let (qz, qx, qy) = (p.z_quant, p.x_quant, p.y_quant);
+            let n = out.len();
+            let (f0, f1, b0, b1) = (&f0[..n + 1], &f1[..n + 1], &b0[..n + 1], &b1[..n + 1]);
+            let lerp = |a: $t, b: $t, w: $t, k: i32, q: Quant| -> $t {
+                let acc = (a << wb) + w * (b - a);
+                round_nonneg!($t, acc, k, q)
+            };
+            for r in 0..n {
+                let z00 = lerp(f0[r] as $t, b0[r] as $t, wz, kz, qz);
+                let z10 = lerp(f0[r + 1] as $t, b0[r + 1] as $t, wz, kz, qz);
+                let z01 = lerp(f1[r] as $t, b1[r] as $t, wz, kz, qz);
+                let z11 = lerp(f1[r + 1] as $t, b1[r + 1] as $t, wz, kz, qz);
+                let x0 = lerp(z00, z10, wx, kxy, qx);
+                let x1 = lerp(z01, z11, wx, kxy, qx);
+                out[r] = lerp(x0, x1, wy, kxy, qy) as u32;
+            }
+        }
+    };
+}
+
+impl Trilin {
+    row_kernel!(row_i32, i32);
+    row_kernel!(row_i64, i64);
+
+    /// Evaluate a row of samples of one projection-ray-plane pair, as the
+    /// frame pipeline feeds the unit: for `r` in `0..out.len()`,
+    /// `p000 = f0[r], p100 = f0[r+1], p010 = f1[r], p110 = f1[r+1]` (front
+    /// plane; `f1` is the neighbouring plane's row) and `p001 = b0[r], …` (back
+    /// plane), with the same weights for the whole row. Bit-identical to
+    /// [`Trilin::eval`] (tested); needs `voxel_bits ≤ 16` and rows of
+    /// `out.len() + 1` voxels.
+    #[allow(clippy::too_many_arguments)]
+    pub fn eval_row(
+        &self,
+        f0: &[u16],
+        f1: &[u16],
+        b0: &[u16],
+        b1: &[u16],
+        wz: u32,
+        wx: u32,
+        wy: u32,
+        out: &mut [u32],
+    ) {
+        assert!(
+            self.params.voxel_bits <= 16,
+            "eval_row: voxel_bits {} > 16",
+            self.params.voxel_bits
+        );
+        // i32 holds the accumulator when V + G + W + 1 ≤ 31 bits.
+        if self.params.sample_bits() + self.params.weight_bits < 31 {
+            self.row_i32(f0, f1, b0, b1, wz, wx, wy, out)
+        } else {
+            self.row_i64(f0, f1, b0, b1, wz, wx, wy, out)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -534,6 +631,61 @@ mod tests {
             let tr = t.eval_trace(&TrilinIn::from_voxels([0, 0, 0, 0, 1, 1, 1, 1], 2, 0, 0));
             assert_eq!(tr.sample, want, "mode {q}");
             assert!(tr.events[0].tie);
+        }
+    }
+
+    #[test]
+    fn trilin_eval_row_matches_eval() {
+        let mut r = 99u64;
+        let mut next = |m: u32| {
+            r = r
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((r >> 33) as u32) & m
+        };
+        for (v, w, g) in [
+            (8, 8, 4),
+            (16, 8, 4),
+            (16, 12, 8),
+            (12, 3, 6),
+            (1, 1, 0),
+            (16, 16, 16),
+        ] {
+            for q in Quant::ALL {
+                let t = Trilin::new(Params {
+                    voxel_bits: v,
+                    weight_bits: w,
+                    guard_bits: g,
+                    z_quant: q,
+                    x_quant: q,
+                    y_quant: Quant::HalfEven,
+                })
+                .unwrap();
+                let vm = (1u32 << v) - 1;
+                let wm = (1u32 << w) - 1;
+                let rows: Vec<Vec<u16>> = (0..4)
+                    .map(|_| (0..33).map(|_| next(vm) as u16).collect())
+                    .collect();
+                let (wz, wx, wy) = (next(wm), next(wm), next(wm));
+                let mut out = vec![0u32; 32];
+                t.eval_row(&rows[0], &rows[1], &rows[2], &rows[3], wz, wx, wy, &mut out);
+                for k in 0..32 {
+                    let i = TrilinIn {
+                        p000: rows[0][k] as u32,
+                        p100: rows[0][k + 1] as u32,
+                        p010: rows[1][k] as u32,
+                        p110: rows[1][k + 1] as u32,
+                        p001: rows[2][k] as u32,
+                        p101: rows[2][k + 1] as u32,
+                        p011: rows[3][k] as u32,
+                        p111: rows[3][k + 1] as u32,
+                        wz,
+                        wx,
+                        wy,
+                    };
+                    assert_eq!(out[k], t.eval(&i).sample, "{} k={k}", t.params().tag());
+                }
+            }
         }
     }
 

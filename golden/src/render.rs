@@ -1,0 +1,265 @@
+//! The three golden renderers of the paper's §6, in f64:
+//!
+//! - **VolRen**: image-order rays from the image plane, uniform steps of one
+//!   voxel along the view direction, exact 8-neighbour trilinear (Eq. 2),
+//!   front-to-back compositing.
+//! - **True3D**: the discrete rays and sample positions of the sheared model
+//!   (`(bu + dx(s+o), bv + dy(s+o), s + o)`), exact 8-neighbour trilinear.
+//! - **Sheared3D-f64**: the rtl algorithm in f64 — sheared tri-linear
+//!   interpolation between the four discrete rays (Z-lerps with `o`, then X,
+//!   then Y) with the f64 template.
+//!
+//! All share the classification (the f64 transfer function at the exact
+//! sample density, no opacity correction for the sampling distance, as in
+//! the paper) and the projection modes. Compositing is front to back.
+//! The discrete-ray models return base-plane images for the host warp.
+
+use crate::template;
+use cube3_core::image::Rgb;
+use cube3_core::scene::{Projection, Transfer};
+use cube3_core::view::View;
+use cube3_core::volume::Volume;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Classification and projection shared by the golden models.
+#[derive(Debug, Clone)]
+pub struct Shading<'a> {
+    /// Transfer function (data units).
+    pub transfer: &'a Transfer,
+    /// Projection mode.
+    pub projection: Projection,
+    /// Largest data value (255 or 65535).
+    pub max: f64,
+}
+
+/// Accumulates one ray's samples (front to back).
+struct RayAcc {
+    a: f64,
+    c: [f64; 3],
+    v: f64,
+    hit: bool,
+    n: usize,
+}
+
+impl RayAcc {
+    fn new(p: &Projection) -> RayAcc {
+        let v = if matches!(p, Projection::MinIp) {
+            f64::INFINITY
+        } else {
+            0.0
+        };
+        RayAcc {
+            a: 0.0,
+            c: [0.0; 3],
+            v,
+            hit: false,
+            n: 0,
+        }
+    }
+
+    /// Add a sample; `inside` tells whether its neighbourhood is inside the volume.
+    /// Returns false once further samples cannot change the result.
+    fn add(&mut self, sh: &Shading, d: f64, inside: bool) -> bool {
+        self.n += 1;
+        match sh.projection {
+            Projection::Composite => {
+                let a = sh.transfer.alpha(d);
+                if a > 0.0 {
+                    let rgb = sh.transfer.rgb(d);
+                    let t = 1.0 - self.a;
+                    for (c, x) in self.c.iter_mut().zip(rgb) {
+                        *c += t * a * x;
+                    }
+                    self.a += t * a;
+                }
+                self.a < 1.0
+            }
+            Projection::Mip => {
+                self.v = self.v.max(d);
+                true
+            }
+            Projection::MinIp => {
+                if inside {
+                    self.v = self.v.min(d);
+                }
+                true
+            }
+            Projection::Xray => {
+                self.v += d;
+                true
+            }
+            Projection::FirstOpaque { threshold } => {
+                if !self.hit && d >= threshold {
+                    self.hit = true;
+                    self.v = d;
+                }
+                !self.hit
+            }
+        }
+    }
+
+    fn rgb(&self, sh: &Shading, slices: usize) -> [f64; 3] {
+        match sh.projection {
+            Projection::Composite => self.c,
+            Projection::MinIp if self.v.is_infinite() => [0.0; 3],
+            Projection::Xray => [(self.v / (slices as f64 * sh.max)).min(1.0); 3],
+            _ => [(self.v / sh.max).min(1.0); 3],
+        }
+    }
+}
+
+/// Exact trilinear (Eq. 2) at an object-space point; 0 outside. Also
+/// whether the whole neighbourhood is inside the grid.
+pub fn trilinear(vol: &Volume, p: DVec3) -> (f64, bool) {
+    let f = p.floor();
+    let (x, y, z) = (f.x as i64, f.y as i64, f.z as i64);
+    let (a, b, c) = (p.x - f.x, p.y - f.y, p.z - f.z);
+    let g = |i, j, k| vol.get(x + i, y + j, z + k) as f64;
+    let l = |p0: f64, p1: f64, t: f64| p0 + t * (p1 - p0);
+    let v = l(
+        l(
+            l(g(0, 0, 0), g(1, 0, 0), a),
+            l(g(0, 1, 0), g(1, 1, 0), a),
+            b,
+        ),
+        l(
+            l(g(0, 0, 1), g(1, 0, 1), a),
+            l(g(0, 1, 1), g(1, 1, 1), a),
+            b,
+        ),
+        c,
+    );
+    let [nx, ny, nz] = vol.dims.map(|d| d as i64);
+    let inside = x >= 0 && y >= 0 && z >= 0 && x + 1 < nx && y + 1 < ny && z + 1 < nz;
+    (v, inside)
+}
+
+/// Image-order ray casting (VolRen). Returns the image and the sample count.
+pub fn volren(vol: &Volume, view: &View, sh: &Shading, size: [usize; 2], zoom: f64) -> (Rgb, u64) {
+    let d = view.dir;
+    let steps = (2.0 * view.image_plane_distance()).ceil() as usize + 1;
+    let lo = DVec3::splat(-1.0);
+    let hi = DVec3::new(vol.dims[0] as f64, vol.dims[1] as f64, vol.dims[2] as f64);
+    let rows: Vec<(Vec<[f64; 3]>, u64)> = (0..size[1])
+        .into_par_iter()
+        .map(|py| {
+            let mut row = Vec::with_capacity(size[0]);
+            let mut n = 0u64;
+            for px in 0..size[0] {
+                let q = view.unproject(px as f64, py as f64, size, zoom);
+                let mut acc = RayAcc::new(&sh.projection);
+                for t in 0..steps {
+                    let p = q + t as f64 * d;
+                    if p.cmplt(lo).any() || p.cmpgt(hi).any() {
+                        continue;
+                    }
+                    let (v, inside) = trilinear(vol, p);
+                    n += 1;
+                    if !acc.add(sh, v, inside) {
+                        break;
+                    }
+                }
+                row.push(acc.rgb(sh, view.n[2]));
+            }
+            (row, n)
+        })
+        .collect();
+    let mut img = Rgb::new(size[0], size[1]);
+    let mut n = 0;
+    for (y, (row, k)) in rows.into_iter().enumerate() {
+        img.data[y * size[0]..(y + 1) * size[0]].copy_from_slice(&row);
+        n += k;
+    }
+    (img, n)
+}
+
+/// Which discrete-ray golden model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiscreteModel {
+    /// Exact 8-neighbourhood at the discrete model's sample positions.
+    True3D,
+    /// Sheared tri-linear interpolation between the discrete rays, in f64.
+    Sheared3D,
+}
+
+/// A discrete-ray golden model: base-plane image (size from
+/// [`View::base_size`]) and the sample count.
+pub fn discrete(
+    vol: &Volume,
+    view: &View,
+    sh: &Shading,
+    model: DiscreteModel,
+) -> (Vec<[f64; 3]>, u64) {
+    let o = view.offset;
+    let nw = view.n[2];
+    let tp = template::eval(view.dx, view.dy, o, nw);
+    let [wb, hb] = view.base_size();
+    let [u0, v0] = view.base_origin();
+    let n = view.n;
+    let voxel = |u: i64, v: i64, w: i64| {
+        if u < 0 || v < 0 || w < 0 || u >= n[0] as i64 || v >= n[1] as i64 || w >= n[2] as i64 {
+            0.0
+        } else {
+            let p = view.voxel_of(u, v, w);
+            vol.get(p[0], p[1], p[2]) as f64
+        }
+    };
+    let rows: Vec<(Vec<[f64; 3]>, u64)> = (0..hb)
+        .into_par_iter()
+        .map(|j| {
+            let bv = v0 + j as i64;
+            let mut row = Vec::with_capacity(wb);
+            let mut count = 0u64;
+            for i in 0..wb {
+                let bu = u0 + i as i64;
+                let mut acc = RayAcc::new(&sh.projection);
+                for s in 0..nw {
+                    let (a, b) = (tp[s], tp[s + 1]);
+                    // Skip samples whose neighbourhood is entirely outside (value 0).
+                    let (ulo, uhi) = (bu + a.x, bu + 1 + b.x);
+                    let (vlo, vhi) = (bv + a.y, bv + 1 + b.y);
+                    let inside = ulo >= 0
+                        && uhi < n[0] as i64
+                        && vlo >= 0
+                        && vhi < n[1] as i64
+                        && s + 1 < nw;
+                    let val = if uhi < 0 || ulo >= n[0] as i64 || vhi < 0 || vlo >= n[1] as i64 {
+                        0.0
+                    } else {
+                        count += 1;
+                        match model {
+                            DiscreteModel::Sheared3D => {
+                                let s = s as i64;
+                                let z = |di: i64, dj: i64| {
+                                    let f = voxel(bu + di + a.x, bv + dj + a.y, s);
+                                    let k = voxel(bu + di + b.x, bv + dj + b.y, s + 1);
+                                    f + o * (k - f)
+                                };
+                                let x0 = z(0, 0) + a.wx * (z(1, 0) - z(0, 0));
+                                let x1 = z(0, 1) + a.wx * (z(1, 1) - z(0, 1));
+                                x0 + a.wy * (x1 - x0)
+                            }
+                            DiscreteModel::True3D => {
+                                let p = view.sample_point(bu as f64, bv as f64, s as f64, o);
+                                trilinear(vol, p).0
+                            }
+                        }
+                    };
+                    if !acc.add(sh, val, inside) {
+                        break;
+                    }
+                }
+                row.push(acc.rgb(sh, nw));
+            }
+            (row, count)
+        })
+        .collect();
+    let mut base = Vec::with_capacity(wb * hb);
+    let mut count = 0;
+    for (r, c) in rows {
+        base.extend(r);
+        count += c;
+    }
+    (base, count)
+}

@@ -1,0 +1,239 @@
+//! cube3-sim: renders a scene with any of the four models and reports what
+//! each unit did.
+//!
+//! | model | what |
+//! |---|---|
+//! | `rtl` | the bit-exact pipeline of `cube3_rtl::frame`, assembled from the scene |
+//! | `sheared-f64` | the same algorithm in f64 (`cube3_golden::render`, Sheared3D) |
+//! | `true3d` | discrete rays, exact 8-neighbour trilinear |
+//! | `volren` | image-order ray casting, uniform steps |
+//!
+//! The discrete-ray models produce base-plane images that the host warp
+//! (`cube3_core::image::warp`) maps onto the image grid; VolRen renders the
+//! image grid directly.
+#![deny(missing_docs)]
+
+use cube3_core::image::{warp, Rgb};
+use cube3_core::scene::{Projection, Scene};
+use cube3_core::view::View;
+use cube3_core::volume::Volume;
+use cube3_golden::render::{self as golden, DiscreteModel, Shading};
+use cube3_rtl::classify::{self, Classify};
+use cube3_rtl::frame::{Ops, Pipeline, RtlProjection};
+use cube3_rtl::fx::{ParamError, Quant};
+use cube3_rtl::template::{self, TemplateUnit};
+use cube3_rtl::trilin::{self, Trilin};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+/// Errors of the frame driver.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// A unit parameter is out of range.
+    #[error("widths: {0}")]
+    Param(#[from] ParamError),
+    /// A scene / volume / view problem.
+    #[error(transparent)]
+    Core(#[from] cube3_core::CoreError),
+    /// Anything else, said plainly.
+    #[error("{0}")]
+    Other(String),
+}
+
+/// The four models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Model {
+    /// Bit-exact fixed point.
+    Rtl,
+    /// Sheared3D in f64.
+    ShearedF64,
+    /// True3D (f64).
+    True3D,
+    /// VolRen (f64).
+    VolRen,
+}
+
+impl Model {
+    /// All models, rtl first.
+    pub const ALL: [Model; 4] = [Model::Rtl, Model::ShearedF64, Model::True3D, Model::VolRen];
+
+    /// Name on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Rtl => "rtl",
+            Model::ShearedF64 => "sheared-f64",
+            Model::True3D => "true3d",
+            Model::VolRen => "volren",
+        }
+    }
+
+    /// Parse a model name.
+    pub fn parse(s: &str) -> Result<Model, SimError> {
+        Model::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                SimError::Other(format!(
+                    "unknown model {s:?}: allowed rtl, sheared-f64, true3d, volren"
+                ))
+            })
+    }
+}
+
+/// The rtl pipeline a scene calls for.
+pub fn pipeline(scene: &Scene, vol: &Volume, skip: bool) -> Result<Pipeline, SimError> {
+    let w = &scene.widths;
+    let voxel_bits = w.voxel_bits.unwrap_or(vol.bits);
+    if voxel_bits < vol.bits || voxel_bits > 16 {
+        return Err(SimError::Other(format!(
+            "widths.voxel_bits = {voxel_bits} is out of range for {}-bit data: allowed {}..=16",
+            vol.bits, vol.bits
+        )));
+    }
+    let quant = match &w.quant {
+        Some(q) => Quant::parse("widths.quant", q)?,
+        None => trilin::DEFAULT_QUANT,
+    };
+    let tp = trilin::Params {
+        voxel_bits,
+        weight_bits: w.weight_bits.unwrap_or(trilin::DEFAULT_WEIGHT_BITS),
+        guard_bits: w.guard_bits.unwrap_or(trilin::DEFAULT_GUARD_BITS),
+        z_quant: quant,
+        x_quant: quant,
+        y_quant: quant,
+    };
+    let trilin = Trilin::new(tp)?;
+    let template = TemplateUnit::new(template::Params {
+        shear_bits: w.shear_bits.unwrap_or(template::DEFAULT_SHEAR_BITS),
+        weight_bits: tp.weight_bits,
+    })?;
+    let g = tp.guard_bits;
+    let projection = match scene.projection {
+        Projection::Composite => {
+            let sample_bits = tp.voxel_bits + g;
+            let params = classify::Params {
+                sample_bits,
+                sample_frac: g,
+                lut_bits: w
+                    .lut_bits
+                    .unwrap_or(classify::DEFAULT_LUT_BITS.min(sample_bits)),
+                alpha_bits: w.alpha_bits.unwrap_or(classify::DEFAULT_ALPHA_BITS),
+            };
+            let t = scene.transfer.clone();
+            let t2 = scene.transfer.clone();
+            RtlProjection::Composite {
+                classify: Classify::new(params, move |d| t.alpha(d), move |d| t2.rgb(d))?,
+                quant,
+            }
+        }
+        Projection::Mip => RtlProjection::Mip,
+        Projection::MinIp => RtlProjection::MinIp,
+        Projection::Xray => RtlProjection::Xray,
+        Projection::FirstOpaque { threshold } => RtlProjection::FirstOpaque {
+            threshold: (threshold * (g as f64).exp2()).ceil().min(u32::MAX as f64) as u32,
+        },
+    };
+    Ok(Pipeline {
+        template,
+        trilin,
+        projection,
+        skip,
+    })
+}
+
+/// One unit's entry in the report.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct UnitOps {
+    /// Operations the unit performed.
+    pub ops: u64,
+}
+
+/// The render report (`--report`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Model name.
+    pub model: String,
+    /// Output image `[width, height]`.
+    pub image: [usize; 2],
+    /// Samples computed (interpolations).
+    pub samples: u64,
+    /// Wall-clock seconds of the frame (volume arrival excluded).
+    pub seconds: f64,
+    /// Units that ran, with their operation counts.
+    pub units: BTreeMap<String, UnitOps>,
+    /// The view: major axis, shears, offset.
+    pub view: serde_json::Value,
+}
+
+/// A rendered frame.
+#[derive(Debug, Clone)]
+pub struct Rendered {
+    /// The image on the view grid.
+    pub image: Rgb,
+    /// What ran and what it cost.
+    pub report: Report,
+    /// Raw rtl roots (rtl model only), for bit-exact comparisons.
+    pub raw: Option<Vec<[u64; 4]>>,
+}
+
+/// Render `scene` (with its volume already loaded) with `model`.
+pub fn render(scene: &Scene, vol: &Volume, model: Model, skip: bool) -> Result<Rendered, SimError> {
+    let view = View::new(scene.rotate, vol.dims)?;
+    let t0 = Instant::now();
+    let sh = Shading {
+        transfer: &scene.transfer,
+        projection: scene.projection,
+        max: vol.max_value() as f64,
+    };
+    let base_size = view.base_size();
+    let mut units = BTreeMap::new();
+    let (image, samples, raw) = match model {
+        Model::Rtl => {
+            let p = pipeline(scene, vol, skip)?;
+            let f = p.render(vol, &view);
+            let img = warp(&view, &f.base.pixels, f.base.size, scene.size, scene.zoom);
+            let Ops { units: u, .. } = &f.ops;
+            for (k, v) in u {
+                units.insert(k.to_string(), UnitOps { ops: *v });
+            }
+            let samples = *u.get("trilin").unwrap_or(&0);
+            (img, samples, Some(f.base.raw))
+        }
+        Model::ShearedF64 | Model::True3D => {
+            let m = if model == Model::True3D {
+                DiscreteModel::True3D
+            } else {
+                DiscreteModel::Sheared3D
+            };
+            let (base, n) = golden::discrete(vol, &view, &sh, m);
+            (
+                warp(&view, &base, base_size, scene.size, scene.zoom),
+                n,
+                None,
+            )
+        }
+        Model::VolRen => {
+            let (img, n) = golden::volren(vol, &view, &sh, scene.size, scene.zoom);
+            (img, n, None)
+        }
+    };
+    let seconds = t0.elapsed().as_secs_f64();
+    let axes = ["x", "y", "z"];
+    let report = Report {
+        model: model.name().to_string(),
+        image: scene.size,
+        samples,
+        seconds,
+        units,
+        view: serde_json::json!({
+            "rotate_deg": scene.rotate,
+            "major_axis": axes[view.axes[2]],
+            "dx": view.dx,
+            "dy": view.dy,
+            "offset": view.offset,
+            "base_plane": base_size,
+        }),
+    };
+    Ok(Rendered { image, report, raw })
+}
