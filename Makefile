@@ -1,6 +1,7 @@
 # cube3 — the front door. `make` runs the tests; `make demo` the main job.
 #
-#   make demo                 export TRILIN vectors, simulate them, print the bound table
+#   make demo                 render the default scene with every model (errors, times, difference
+#                             images), export TRILIN vectors, simulate them, print the bound table
 #   make test                 lint, tests (debug and release), HDL simulation
 #   make hdl-sim [VECTORS=DIR] [VCD=1] [SIMS=icarus,verilator]
 #   make bounds               the bound table (exhaustive search where affordable)
@@ -23,8 +24,9 @@ build:
 
 demo: build
 	rm -rf $(OUT)/demo
-	$(BIN) vectors --unit trilin --count 1000 --seed 1 --out $(OUT)/demo
-	$(BIN) hdl-sim --vectors $(OUT)/demo --sim $(SIMS) $(VCDFLAG)
+	$(BIN) demo --out $(OUT)/demo
+	$(BIN) vectors --unit trilin --count 1000 --seed 1 --out $(OUT)/demo/vectors
+	$(BIN) hdl-sim --vectors $(OUT)/demo/vectors --sim $(SIMS) $(VCDFLAG)
 	$(BIN) bounds --table
 
 test: lint test-debug test-release hdl-sim

@@ -115,6 +115,16 @@ impl Classify {
         self.lut[0] == [0; 4]
     }
 
+    /// The smallest sample whose table entry is not all zero (every sample
+    /// below it classifies as fully transparent); `u32::MAX` when none is.
+    pub fn first_visible_sample(&self) -> u32 {
+        match self.lut.iter().position(|e| *e != [0; 4]) {
+            None => u32::MAX,
+            Some(k) if self.shift >= 0 => (k as u32) << self.shift,
+            Some(k) => (k as u32).div_ceil(1 << -self.shift),
+        }
+    }
+
     /// The table.
     pub fn table(&self) -> &[Rgba] {
         &self.lut

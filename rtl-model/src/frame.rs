@@ -19,7 +19,7 @@
 //! transparent child or an opaque left child are not evaluated; the result
 //! is bit-identical with `skip = false` (tested).
 
-use crate::classify::{Classify, Rgba};
+use crate::classify::Classify;
 use crate::fx::Quant;
 use crate::rpc::{self, TreeOps};
 use crate::template::{Template, TemplateUnit};
@@ -113,9 +113,34 @@ pub struct Frame {
     pub template: Template,
 }
 
+/// The volume with x and y exchanged: `t[y + ny·(x + nx·z)] = v[x + nx·(y + ny·z)]`.
+fn transpose_xy(vol: &Volume) -> Vec<u16> {
+    let [nx, ny, _] = vol.dims;
+    let mut t = vec![0u16; vol.data.len()];
+    const T: usize = 32;
+    t.par_chunks_mut(nx * ny).enumerate().for_each(|(z, dst)| {
+        let src = &vol.data[z * nx * ny..(z + 1) * nx * ny];
+        for y0 in (0..ny).step_by(T) {
+            for x0 in (0..nx).step_by(T) {
+                for y in y0..(y0 + T).min(ny) {
+                    for x in x0..(x0 + T).min(nx) {
+                        dst[y + ny * x] = src[x + nx * y];
+                    }
+                }
+            }
+        }
+    });
+    t
+}
+
+/// Rays per block in the projection trees.
+const BLOCK: usize = 16;
+
 /// Geometry shared by the PRPs of one frame.
 struct Geo<'a> {
-    vol: &'a Volume,
+    /// Voxels, laid out with `strides` (object x, y, z).
+    data: &'a [u16],
+    strides: [i64; 3],
     view: &'a View,
     tp: &'a Template,
     u0: i64,
@@ -125,12 +150,16 @@ struct Geo<'a> {
 }
 
 impl Geo<'_> {
-    /// Fetch the PRP of base row `j` into `buf` (`(nw + 1) × (wb + 1)`).
+    /// Fetch the PRP of base row `j` into `buf` (`(nw + 1) × (wb + 1)`):
+    /// beam `s` is row `v = bv + Y[s]` of slice `s`, read from
+    /// `u = u0 + r + X[s]` on; 0 outside the volume.
     fn fetch(&self, j: usize, buf: &mut [u16], ops: &mut Ops) {
         let cols = self.wb + 1;
         buf.fill(0);
         let bv = self.v0 + j as i64;
         let n = self.view.n;
+        let idx =
+            |p: [i64; 3]| p[0] * self.strides[0] + p[1] * self.strides[1] + p[2] * self.strides[2];
         let mut fetched = 0u64;
         for s in 0..self.nw {
             let st = self.tp.steps[s];
@@ -138,22 +167,23 @@ impl Geo<'_> {
             if v < 0 || v >= n[1] as i64 {
                 continue;
             }
-            // Columns r with 0 ≤ u0 + r + X[s] < n_u.
             let off = self.u0 + st.x as i64;
             let lo = (-off).max(0) as usize;
             let hi = ((n[0] as i64 - off).min(cols as i64)).max(0) as usize;
             if lo >= hi {
                 continue;
             }
+            let p0 = idx(self.view.voxel_of(off, v, s as i64));
+            let stride = idx(self.view.voxel_of(off + 1, v, s as i64)) - p0;
             let row = &mut buf[s * cols..(s + 1) * cols];
-            let first = self.view.voxel_of(off + lo as i64, v, s as i64);
-            let next = self.view.voxel_of(off + lo as i64 + 1, v, s as i64);
-            let idx = |p: [i64; 3]| {
-                p[0] + self.vol.dims[0] as i64 * (p[1] + self.vol.dims[1] as i64 * p[2])
-            };
-            let (i0, stride) = (idx(first), idx(next) - idx(first));
-            for (k, out) in row[lo..hi].iter_mut().enumerate() {
-                *out = self.vol.data[(i0 + stride * k as i64) as usize];
+            if stride == 1 {
+                row[lo..hi].copy_from_slice(
+                    &self.data[(p0 + lo as i64) as usize..(p0 + hi as i64) as usize],
+                );
+            } else {
+                for (r, out) in row.iter_mut().enumerate().take(hi).skip(lo) {
+                    *out = self.data[(p0 + stride * r as i64) as usize];
+                }
             }
             fetched += (hi - lo) as u64;
         }
@@ -209,8 +239,22 @@ impl Pipeline {
         let [wb, hb] = view.base_size();
         let [u0, v0] = view.base_origin();
         let nw = view.n[2];
+        // The beams of a PRP run along u. When u is not the volume's
+        // contiguous axis (major axis x, u = y), the frame first copies the
+        // voxels with x and y exchanged (a blocked transpose, counted in the
+        // frame's time), so that every beam is a contiguous run, as the CFB's
+        // skewed memory delivers a beam in one access.
+        let [nx, ny, _] = vol.dims;
+        let transposed;
+        let (data, strides): (&[u16], [i64; 3]) = if view.axes[0] == 1 && nx > 1 {
+            transposed = transpose_xy(vol);
+            (&transposed, [ny as i64, 1, (nx * ny) as i64])
+        } else {
+            (&vol.data, [1, nx as i64, (nx * ny) as i64])
+        };
         let geo = Geo {
-            vol,
+            data,
+            strides,
             view,
             tp: &tp,
             u0,
@@ -308,6 +352,11 @@ impl Pipeline {
     }
 
     /// The projection tree of every ray of one PRP; appends `wb` roots.
+    ///
+    /// Rays are processed in blocks of [`BLOCK`]: the tree is reduced level by
+    /// level over rows of a block (node `k` of a level combines rows `2k` and
+    /// `2k + 1`, the same association as a per-ray tree), which keeps the
+    /// working set in cache and the inner loops over adjacent rays.
     fn project_plane(
         &self,
         geo: &Geo,
@@ -322,92 +371,157 @@ impl Pipeline {
         match &self.projection {
             RtlProjection::Composite { classify, quant } => {
                 let a = classify.params().alpha_bits;
-                let mut leaves = vec![[0u32; 4]; npad];
-                let skip_zero = self.skip && classify.zero_is_transparent();
+                let one = 1u32 << a;
+                let skip = self.skip;
+                let skip_zero = skip && classify.zero_is_transparent();
                 let mut lookups = 0u64;
-                for r in 0..wb {
-                    for s in 0..nw {
-                        let x = samples[s * wb + r];
-                        leaves[s] = if skip_zero && x == 0 {
-                            [0; 4]
+                // Rows of a block live in `store`; a level is a list of row
+                // handles, `None` for a row that is transparent in every ray of
+                // the block (an identity node: the other child passes through
+                // unchanged, exactly). Without `skip` every row is stored and
+                // every node evaluated.
+                let first_visible = classify.first_visible_sample();
+                let mut store = vec![[0u32; 4]; npad * BLOCK];
+                let mut level: Vec<Option<usize>> = vec![None; npad];
+                for r0 in (0..wb).step_by(BLOCK) {
+                    let bw = BLOCK.min(wb - r0);
+                    for (s, slot) in level.iter_mut().enumerate() {
+                        let dst = &mut store[s * BLOCK..s * BLOCK + bw];
+                        let mut any = false;
+                        let row = if s < nw {
+                            &samples[s * wb + r0..s * wb + r0 + bw]
                         } else {
-                            lookups += 1;
-                            classify.eval(x)
+                            &samples[..0]
                         };
+                        // Rows whose samples all lie below the first non-transparent
+                        // LUT entry are transparent: no lookups, no writes.
+                        if skip && row.iter().all(|&x| x < first_visible) {
+                            *slot = None;
+                            continue;
+                        }
+                        if s < nw {
+                            for (d, &x) in dst.iter_mut().zip(row) {
+                                *d = if skip_zero && x == 0 {
+                                    [0; 4]
+                                } else {
+                                    lookups += 1;
+                                    classify.eval(x)
+                                };
+                                any |= d[0] != 0 || d[1] != 0 || d[2] != 0 || d[3] != 0;
+                            }
+                        } else {
+                            dst.fill([0; 4]);
+                        }
+                        *slot = if any || !skip { Some(s) } else { None };
                     }
-                    leaves[nw..].fill([0; 4]);
-                    let root: Rgba =
-                        rpc::composite_tree(&mut leaves, a, *quant, self.skip, &mut tree);
-                    out.push(root.map(|v| v as u64));
+                    let mut n = npad;
+                    while n > 1 {
+                        for p in 0..n / 2 {
+                            level[p] = match (level[2 * p], level[2 * p + 1]) {
+                                (None, None) => {
+                                    tree.skipped += bw as u64;
+                                    None
+                                }
+                                (Some(l), None) | (None, Some(l)) => {
+                                    tree.skipped += bw as u64;
+                                    Some(l)
+                                }
+                                (Some(l), Some(r)) => {
+                                    let (lo, hi) = store.split_at_mut(r * BLOCK);
+                                    let (lrow, rrow) =
+                                        (&mut lo[l * BLOCK..l * BLOCK + bw], &hi[..bw]);
+                                    for (x, &y) in lrow.iter_mut().zip(rrow) {
+                                        if skip && (x[0] == one || y == [0; 4]) {
+                                            tree.skipped += 1;
+                                        } else if skip && *x == [0; 4] {
+                                            tree.skipped += 1;
+                                            *x = y;
+                                        } else {
+                                            tree.nodes += 1;
+                                            *x = rpc::composite_node(*x, y, a, *quant);
+                                        }
+                                    }
+                                    Some(l)
+                                }
+                            };
+                        }
+                        n /= 2;
+                    }
+                    match level[0] {
+                        Some(l) => out.extend(
+                            store[l * BLOCK..l * BLOCK + bw]
+                                .iter()
+                                .map(|v| v.map(|x| x as u64)),
+                        ),
+                        None => out.extend(std::iter::repeat_n([0u64; 4], bw)),
+                    }
                 }
                 ops.count("classify", lookups);
             }
-            RtlProjection::Mip
-            | RtlProjection::MinIp
-            | RtlProjection::Xray
-            | RtlProjection::FirstOpaque { .. } => {
-                let mut leaves = vec![0u64; npad];
-                for r in 0..wb {
-                    let root = match &self.projection {
-                        RtlProjection::Mip => {
-                            (0..npad).for_each(|s| {
-                                leaves[s] = if s < nw {
-                                    samples[s * wb + r] as u64
-                                } else {
-                                    0
-                                }
-                            });
-                            rpc::reduce_tree(&mut leaves, |a, b| a.max(b), &mut tree)
+            proj => {
+                // MIP, MinIP, x-ray and first opaque are associative: a
+                // front-to-back fold over the rows gives the tree's root bit
+                // for bit, with the rows read contiguously. The RPC still
+                // performs npad − 1 node operations per ray.
+                let thr = if let RtlProjection::FirstOpaque { threshold } = proj {
+                    *threshold as u64
+                } else {
+                    0
+                };
+                let mut acc = vec![0u64; wb];
+                let fold = |acc: &mut [u64], op: &dyn Fn(u64, u64) -> u64| {
+                    for s in 0..nw {
+                        for (a, &x) in acc.iter_mut().zip(&samples[s * wb..(s + 1) * wb]) {
+                            *a = op(*a, x as u64);
                         }
-                        RtlProjection::MinIp => {
-                            (0..npad).for_each(|s| {
-                                leaves[s] = if s < nw && geo.inside(j, s, r) {
-                                    samples[s * wb + r] as u64
-                                } else {
-                                    u64::MAX
-                                }
-                            });
-                            let m = rpc::reduce_tree(&mut leaves, |a, b| a.min(b), &mut tree);
-                            if m == u64::MAX {
-                                0
-                            } else {
-                                m
+                    }
+                };
+                match proj {
+                    RtlProjection::Mip => {
+                        for s in 0..nw {
+                            for (a, &x) in acc.iter_mut().zip(&samples[s * wb..(s + 1) * wb]) {
+                                *a = (*a).max(x as u64);
                             }
                         }
-                        RtlProjection::Xray => {
-                            (0..npad).for_each(|s| {
-                                leaves[s] = if s < nw {
-                                    samples[s * wb + r] as u64
-                                } else {
-                                    0
-                                }
-                            });
-                            rpc::reduce_tree(&mut leaves, |a, b| a + b, &mut tree)
-                        }
-                        RtlProjection::FirstOpaque { threshold } => {
-                            let t = *threshold as u64;
-                            (0..npad).for_each(|s| {
-                                leaves[s] = if s < nw {
-                                    samples[s * wb + r] as u64
-                                } else {
-                                    0
-                                }
-                            });
-                            let v = rpc::reduce_tree(
-                                &mut leaves,
-                                |a, b| if a >= t { a } else { b },
-                                &mut tree,
-                            );
-                            if v >= t {
-                                v
-                            } else {
-                                0
+                    }
+                    RtlProjection::Xray => {
+                        for s in 0..nw {
+                            for (a, &x) in acc.iter_mut().zip(&samples[s * wb..(s + 1) * wb]) {
+                                *a += x as u64;
                             }
                         }
-                        RtlProjection::Composite { .. } => unreachable!(),
-                    };
-                    out.push([root, 0, 0, 0]);
+                    }
+                    RtlProjection::MinIp => {
+                        acc.fill(u64::MAX);
+                        for s in 0..nw {
+                            for (r, a) in acc.iter_mut().enumerate() {
+                                if geo.inside(j, s, r) {
+                                    *a = (*a).min(samples[s * wb + r] as u64);
+                                }
+                            }
+                        }
+                        acc.iter_mut()
+                            .filter(|a| **a == u64::MAX)
+                            .for_each(|a| *a = 0);
+                    }
+                    _ => {
+                        acc.fill(u64::MAX);
+                        fold(&mut acc, &|a, x| {
+                            if a != u64::MAX {
+                                a
+                            } else if x >= thr {
+                                x
+                            } else {
+                                u64::MAX
+                            }
+                        });
+                        acc.iter_mut()
+                            .filter(|a| **a == u64::MAX)
+                            .for_each(|a| *a = 0);
+                    }
                 }
+                tree.nodes += ((npad - 1) * wb) as u64;
+                out.extend(acc.iter().map(|&v| [v, 0, 0, 0]));
             }
         }
         ops.count("rpc", tree.nodes);

@@ -507,9 +507,113 @@ macro_rules! row_kernel {
     };
 }
 
+/// Branch-free round step for the i32 row kernel: `((acc << sl) + bias) >> sr`
+/// with the mode fixed at compile time (`Q` = [`Quant::code`]).
+#[inline(always)]
+fn round_fast<const Q: u32>(acc: i32, sl: u32, sr: u32, half: i32, mask: i32) -> i32 {
+    let a = acc << sl;
+    match Q {
+        0 | 1 => a >> sr,
+        2 => (a + half) >> sr,
+        _ => {
+            let t = a >> sr;
+            let r = a & mask;
+            t + ((r > half) as i32 | ((r == half) as i32 & t & 1 & (sr > 0) as i32))
+        }
+    }
+}
+
 impl Trilin {
     row_kernel!(row_i32, i32);
     row_kernel!(row_i64, i64);
+
+    /// [`Trilin::row_fast`] compiled for AVX2 (same integer operations, so
+    /// the same bits; chosen at run time when the CPU has AVX2).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    fn row_fast_avx2<const Q: u32>(
+        &self,
+        f0: &[u16],
+        f1: &[u16],
+        b0: &[u16],
+        b1: &[u16],
+        wz: u32,
+        wx: u32,
+        wy: u32,
+        out: &mut [u32],
+    ) {
+        self.row_fast::<Q>(f0, f1, b0, b1, wz, wx, wy, out)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn row_dispatch<const Q: u32>(
+        &self,
+        f0: &[u16],
+        f1: &[u16],
+        b0: &[u16],
+        b1: &[u16],
+        wz: u32,
+        wx: u32,
+        wy: u32,
+        out: &mut [u32],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                unsafe { self.row_fast_avx2::<Q>(f0, f1, b0, b1, wz, wx, wy, out) };
+                return;
+            }
+        }
+        self.row_fast::<Q>(f0, f1, b0, b1, wz, wx, wy, out)
+    }
+
+    /// The i32 kernel with one rounding mode for all stages, resolved at
+    /// compile time so the loop vectorizes.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn row_fast<const Q: u32>(
+        &self,
+        f0: &[u16],
+        f1: &[u16],
+        b0: &[u16],
+        b1: &[u16],
+        wz: u32,
+        wx: u32,
+        wy: u32,
+        out: &mut [u32],
+    ) {
+        let p = &self.params;
+        let (wb, g) = (p.weight_bits as i32, p.guard_bits as i32);
+        let stage = |k: i32| {
+            let (sl, sr) = ((-k).max(0) as u32, k.max(0) as u32);
+            let half = if sr > 0 { 1i32 << (sr - 1) } else { 0 };
+            let mask = if sr > 0 { (1i32 << sr) - 1 } else { 0 };
+            (sl, sr, half, mask)
+        };
+        let (zl, zr, zh, zm) = stage(wb - g);
+        let (xl, xr, xh, xm) = stage(wb);
+        let wbu = wb as u32;
+        let (wz, wx, wy) = (wz as i32, wx as i32, wy as i32);
+        let n = out.len();
+        let (f0, f1, b0, b1) = (&f0[..n + 1], &f1[..n + 1], &b0[..n + 1], &b1[..n + 1]);
+        for r in 0..n {
+            let lz = |a: u16, b: u16| {
+                let (a, b) = (a as i32, b as i32);
+                round_fast::<Q>((a << wbu) + wz * (b - a), zl, zr, zh, zm)
+            };
+            let lx =
+                |a: i32, b: i32, w: i32| round_fast::<Q>((a << wbu) + w * (b - a), xl, xr, xh, xm);
+            let z00 = lz(f0[r], b0[r]);
+            let z10 = lz(f0[r + 1], b0[r + 1]);
+            let z01 = lz(f1[r], b1[r]);
+            let z11 = lz(f1[r + 1], b1[r + 1]);
+            let x0 = lx(z00, z10, wx);
+            let x1 = lx(z01, z11, wx);
+            out[r] = lx(x0, x1, wy) as u32;
+        }
+    }
 
     /// Evaluate a row of samples of one projection-ray-plane pair, as the
     /// frame pipeline feeds the unit: for `r` in `0..out.len()`,
@@ -536,8 +640,19 @@ impl Trilin {
             self.params.voxel_bits
         );
         // i32 holds the accumulator when V + G + W + 1 ≤ 31 bits.
-        if self.params.sample_bits() + self.params.weight_bits < 31 {
-            self.row_i32(f0, f1, b0, b1, wz, wx, wy, out)
+        let p = &self.params;
+        if p.sample_bits() + p.weight_bits < 31 {
+            if p.z_quant == p.x_quant && p.x_quant == p.y_quant {
+                match p.z_quant {
+                    Quant::Trunc | Quant::TowardZero => {
+                        self.row_dispatch::<0>(f0, f1, b0, b1, wz, wx, wy, out)
+                    }
+                    Quant::HalfUp => self.row_dispatch::<2>(f0, f1, b0, b1, wz, wx, wy, out),
+                    Quant::HalfEven => self.row_dispatch::<3>(f0, f1, b0, b1, wz, wx, wy, out),
+                }
+            } else {
+                self.row_i32(f0, f1, b0, b1, wz, wx, wy, out)
+            }
         } else {
             self.row_i64(f0, f1, b0, b1, wz, wx, wy, out)
         }
@@ -669,6 +784,26 @@ mod tests {
                 let (wz, wx, wy) = (next(wm), next(wm), next(wm));
                 let mut out = vec![0u32; 32];
                 t.eval_row(&rows[0], &rows[1], &rows[2], &rows[3], wz, wx, wy, &mut out);
+                // The portable (non-AVX2) builds of the kernels give the same bits.
+                let mut out2 = out.clone();
+                let fits = t.params().sample_bits() + w < 31;
+                if fits {
+                    match q {
+                        Quant::Trunc | Quant::TowardZero => t.row_fast::<0>(
+                            &rows[0], &rows[1], &rows[2], &rows[3], wz, wx, wy, &mut out2,
+                        ),
+                        Quant::HalfUp => t.row_fast::<2>(
+                            &rows[0], &rows[1], &rows[2], &rows[3], wz, wx, wy, &mut out2,
+                        ),
+                        Quant::HalfEven => t.row_fast::<3>(
+                            &rows[0], &rows[1], &rows[2], &rows[3], wz, wx, wy, &mut out2,
+                        ),
+                    }
+                }
+                if q == Quant::HalfEven {
+                    // y stage is half-even too only for this q; compare when the modes agree.
+                    assert_eq!(out, out2, "{}", t.params().tag());
+                }
                 for k in 0..32 {
                     let i = TrilinIn {
                         p000: rows[0][k] as u32,
