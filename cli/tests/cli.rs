@@ -196,3 +196,146 @@ fn cli_vectors_list_names_units_with_widths() {
         "{line}"
     );
 }
+
+fn tiny_scene(dir: &std::path::Path, extra: &str) -> std::path::PathBuf {
+    let p = dir.join(format!("tiny{}.toml", extra.len()));
+    fs::write(
+        &p,
+        format!("[volume]\nsource = \"phantom\"\ndims = [20, 18, 16]\n[view]\nrotate = [70, 45, 0]\n[image]\nsize = [32, 32]\n{extra}"),
+    )
+    .unwrap();
+    p
+}
+
+#[test]
+fn cli_render_writes_image_and_report() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = tiny_scene(d.path(), "[render]\nprojection = \"mip\"\n");
+    let png = d.path().join("a.png");
+    let rep = d.path().join("a.json");
+    let o = cube3(&[
+        "render",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--model",
+        "rtl",
+        "--out",
+        png.to_str().unwrap(),
+        "--report",
+        rep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&fs::read_to_string(&rep).unwrap()).unwrap();
+    assert_eq!(r["model"], "rtl");
+    assert_eq!(r["image"], serde_json::json!([32, 32]));
+    assert!(r["samples"].as_u64().unwrap() > 0);
+    assert!(r["seconds"].as_f64().unwrap() > 0.0);
+    let units = r["units"].as_object().unwrap();
+    assert!(units.contains_key("trilin") && units.contains_key("rpc"));
+    assert!(
+        !units.contains_key("classify"),
+        "MIP runs no classification: {units:?}"
+    );
+    // Every model renders; diff against volren prints the measure.
+    for m in ["sheared-f64", "true3d", "volren"] {
+        let p = d.path().join(format!("{m}.png"));
+        let o = cube3(&[
+            "render",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--model",
+            m,
+            "--out",
+            p.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{m}: {}", stderr(&o));
+    }
+    let diff = d.path().join("d.png");
+    let o = cube3(&[
+        "diff",
+        png.to_str().unwrap(),
+        d.path().join("volren.png").to_str().unwrap(),
+        "--out",
+        diff.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("relative Euclidean RGB error"));
+    assert!(diff.exists());
+}
+
+#[test]
+fn cli_render_bad_input_is_a_clear_error_and_writes_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let png = d.path().join("out.png");
+    let p = png.to_str().unwrap();
+    let scene = tiny_scene(d.path(), "");
+    let s = scene.to_str().unwrap();
+    let o = cube3(&["render", "--scene", s, "--rotate", "nan,0,0", "--out", p]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not finite"), "{}", stderr(&o));
+    let o = cube3(&["render", "--scene", s, "--model", "raytracer", "--out", p]);
+    assert!(stderr(&o).contains("unknown model"), "{}", stderr(&o));
+    let bad = tiny_scene(d.path(), "[render]\nprojektion = \"mip\"\n");
+    let o = cube3(&["render", "--scene", bad.to_str().unwrap(), "--out", p]);
+    assert!(stderr(&o).contains("projektion"), "{}", stderr(&o));
+    // A truncated raw volume.
+    let raw = d.path().join("v.raw");
+    fs::write(&raw, vec![1u8; 100]).unwrap();
+    let rs = d.path().join("raw.toml");
+    fs::write(
+        &rs,
+        "[volume]\nsource = \"raw\"\npath = \"v.raw\"\ndims = [8, 8, 8]\nvoxel_type = \"u8\"\n",
+    )
+    .unwrap();
+    let o = cube3(&["render", "--scene", rs.to_str().unwrap(), "--out", p]);
+    assert!(stderr(&o).contains("truncated"), "{}", stderr(&o));
+    let o = cube3(&[
+        "render",
+        "--scene",
+        s,
+        "--volume",
+        "/nonexistent/head.nii",
+        "--out",
+        p,
+    ]);
+    assert!(
+        stderr(&o).contains("/nonexistent/head.nii"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!png.exists(), "an output image was written on error");
+    let o = cube3(&["render", "--scene", "/nonexistent/scene.toml", "--out", p]);
+    assert!(
+        stderr(&o).contains("/nonexistent/scene.toml"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn cli_bench_json_has_a_row_per_model() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = tiny_scene(d.path(), "");
+    let o = cube3(&[
+        "bench",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--frames",
+        "1",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    let models: Vec<&str> = v["models"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["model"].as_str().unwrap())
+        .collect();
+    assert_eq!(models, ["rtl", "sheared-f64", "true3d", "volren"]);
+    for m in v["models"].as_array().unwrap() {
+        assert!(
+            m["ms_per_frame"].as_f64().unwrap() > 0.0 && m["samples_per_s"].as_f64().unwrap() > 0.0
+        );
+    }
+}

@@ -60,7 +60,12 @@ pub fn composite_node(l: Rgba, r: Rgba, a_bits: u32, q: Quant) -> Rgba {
             tq + (rem > half || (rem == half && tq & 1 == 1)) as u32
         }
     };
-    [l[0] + round(t * r[0]), l[1] + round(t * r[1]), l[2] + round(t * r[2]), l[3] + round(t * r[3])]
+    [
+        l[0] + round(t * r[0]),
+        l[1] + round(t * r[1]),
+        l[2] + round(t * r[2]),
+        l[3] + round(t * r[3]),
+    ]
 }
 
 /// Eq. 1 through the generic fixed-point core, for the test that the fast
@@ -68,7 +73,12 @@ pub fn composite_node(l: Rgba, r: Rgba, a_bits: u32, q: Quant) -> Rgba {
 pub fn composite_node_reference(l: Rgba, r: Rgba, a_bits: u32, q: Quant) -> Rgba {
     let t = (1u32 << a_bits) - l[0];
     let mix = |cl: u32, cr: u32| cl + shift_round(t as i64 * cr as i64, a_bits, q).0 as u32;
-    [mix(l[0], r[0]), mix(l[1], r[1]), mix(l[2], r[2]), mix(l[3], r[3])]
+    [
+        mix(l[0], r[0]),
+        mix(l[1], r[1]),
+        mix(l[2], r[2]),
+        mix(l[3], r[3]),
+    ]
 }
 
 /// Counters of what a tree evaluation did.
@@ -138,14 +148,20 @@ mod tests {
             let one = 1u32 << a;
             for _ in 0..20000 {
                 let mut v = || {
-                    r = r.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    r = r
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
                     ((r >> 33) % (one as u64 + 1)) as u32
                 };
                 let (la, ra) = (v(), v());
                 let l = [la, v().min(la), v().min(la), v().min(la)];
                 let rr = [ra, v().min(ra), v().min(ra), v().min(ra)];
                 for q in Quant::ALL {
-                    assert_eq!(composite_node(l, rr, a, q), composite_node_reference(l, rr, a, q), "A={a} {q}");
+                    assert_eq!(
+                        composite_node(l, rr, a, q),
+                        composite_node_reference(l, rr, a, q),
+                        "A={a} {q}"
+                    );
                 }
             }
         }
