@@ -255,6 +255,14 @@ impl From<VectorError> for Fail {
 }
 
 fn main() -> ExitCode {
+    // Like any Unix filter, end quietly when the reader of stdout goes away
+    // (`cube3 … | head`) instead of panicking on a broken pipe.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread
+    // starts; no handler is installed.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let r = match cli.cmd {
         Cmd::Vectors(a) => cmd_vectors(a),
