@@ -451,15 +451,7 @@ fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
             (12, 10, 6, Quant::HalfEven),
         ];
         for &(v, w, g, q) in sets {
-            let t = Trilin::new(Params {
-                voxel_bits: v,
-                weight_bits: w,
-                guard_bits: g,
-                z_quant: q,
-                x_quant: q,
-                y_quant: q,
-            })
-            .map_err(VectorError::from)?;
+            let t = Trilin::new(Params::uniform(v, w, g, q)).map_err(VectorError::from)?;
             let (b, wc) = bound_row(&t, true);
             let corners = cube3_vectors::trilin::corner_cases(&t)
                 .iter()

@@ -111,6 +111,18 @@ impl Default for Params {
 }
 
 impl Params {
+    /// A parameter set with the same rounding mode in every stage.
+    pub fn uniform(voxel_bits: u32, weight_bits: u32, guard_bits: u32, q: Quant) -> Params {
+        Params {
+            voxel_bits,
+            weight_bits,
+            guard_bits,
+            z_quant: q,
+            x_quant: q,
+            y_quant: q,
+        }
+    }
+
     /// Check every width; the error names the parameter and its range.
     pub fn validate(&self) -> Result<(), ParamError> {
         ParamError::check("voxel_bits", self.voxel_bits as i64, 1, 32)?;
