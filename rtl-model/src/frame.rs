@@ -136,6 +136,40 @@ fn transpose_xy(vol: &Volume) -> Vec<u16> {
 /// Rays per block in the projection trees.
 const BLOCK: usize = 16;
 
+fn wb_blocks(wb: usize) -> usize {
+    wb.div_ceil(BLOCK)
+}
+
+/// Per-worker buffers of a frame.
+struct Scratch {
+    /// PRP buffer of the current base row, `(nw + 1) × (wb + 1)`.
+    cur: Vec<u16>,
+    /// PRP buffer of the next base row.
+    up: Vec<u16>,
+    /// Interpolated plane, `nw × wb` (`npad` rows allocated).
+    samples: Vec<u32>,
+    /// Largest sample per (slice, block of rays).
+    bmax: Vec<u32>,
+    /// Tree rows of one block of rays.
+    store: Vec<[u32; 4]>,
+    /// Tree level: row handles (`None`: transparent in every ray of the block).
+    level: Vec<Option<usize>>,
+}
+
+impl Scratch {
+    fn new(nw: usize, wb: usize, npad: usize, nb: usize) -> Scratch {
+        let cols = wb + 1;
+        Scratch {
+            cur: vec![0; (nw + 1) * cols],
+            up: vec![0; (nw + 1) * cols],
+            samples: vec![0; npad * wb],
+            bmax: vec![0; nw * nb],
+            store: vec![[0; 4]; npad * BLOCK],
+            level: vec![None; npad],
+        }
+    }
+}
+
 /// Geometry shared by the PRPs of one frame.
 struct Geo<'a> {
     /// Voxels, laid out with `strides` (object x, y, z).
@@ -264,26 +298,27 @@ impl Pipeline {
         };
         let npad = nw.next_power_of_two();
         // PRPs in chunks; each chunk slides a pair of buffers down its rows.
+        // Scratch buffers are allocated once per worker job, not per chunk.
         let chunk = 8usize;
+        let nb = wb.div_ceil(BLOCK);
         let results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
             .into_par_iter()
-            .map(|c| {
-                let mut ops = Ops::default();
-                let rows = (c * chunk)..((c + 1) * chunk).min(hb);
-                let cols = wb + 1;
-                let mut cur = vec![0u16; (nw + 1) * cols];
-                let mut up = vec![0u16; (nw + 1) * cols];
-                geo.fetch(rows.start, &mut cur, &mut ops);
-                let mut out = Vec::with_capacity(rows.len() * wb);
-                let mut samples = vec![0u32; npad * wb];
-                for j in rows {
-                    geo.fetch(j + 1, &mut up, &mut ops);
-                    self.interpolate_plane(&geo, j, &cur, &up, &mut samples, &mut ops);
-                    self.project_plane(&geo, j, &samples, npad, &mut out, &mut ops);
-                    std::mem::swap(&mut cur, &mut up);
-                }
-                (out, ops)
-            })
+            .map_init(
+                || Scratch::new(nw, wb, npad, nb),
+                |sc, c| {
+                    let mut ops = Ops::default();
+                    let rows = (c * chunk)..((c + 1) * chunk).min(hb);
+                    geo.fetch(rows.start, &mut sc.cur, &mut ops);
+                    let mut out = Vec::with_capacity(rows.len() * wb);
+                    for j in rows {
+                        geo.fetch(j + 1, &mut sc.up, &mut ops);
+                        self.interpolate_plane(&geo, j, sc, &mut ops);
+                        self.project_plane(&geo, j, sc, npad, &mut out, &mut ops);
+                        std::mem::swap(&mut sc.cur, &mut sc.up);
+                    }
+                    (out, ops)
+                },
+            )
             .collect();
         let mut raw = Vec::with_capacity(wb * hb);
         let mut ops = Ops::default();
@@ -305,15 +340,9 @@ impl Pipeline {
     }
 
     /// TRILIN over one PRP pair: `samples[s * wb + r]`.
-    fn interpolate_plane(
-        &self,
-        geo: &Geo,
-        j: usize,
-        cur: &[u16],
-        up: &[u16],
-        samples: &mut [u32],
-        ops: &mut Ops,
-    ) {
+    fn interpolate_plane(&self, geo: &Geo, j: usize, sc: &mut Scratch, ops: &mut Ops) {
+        let (cur, up, samples, bmax) = (&sc.cur, &sc.up, &mut sc.samples, &mut sc.bmax);
+        let nb = wb_blocks(geo.wb);
         let (wb, nw) = (geo.wb, geo.nw);
         let cols = wb + 1;
         let mut evaluated = 0u64;
@@ -346,6 +375,14 @@ impl Pipeline {
                 );
                 evaluated += (hi - lo) as u64;
             }
+            // Largest sample of each block of rays, for the RPC's skipping.
+            for (b, m) in bmax[s * nb..(s + 1) * nb].iter_mut().enumerate() {
+                *m = row[b * BLOCK..((b + 1) * BLOCK).min(wb)]
+                    .iter()
+                    .copied()
+                    .max()
+                    .unwrap_or(0);
+            }
         }
         ops.count("trilin", evaluated);
         ops.samples_skipped += (nw * wb) as u64 - evaluated;
@@ -361,11 +398,13 @@ impl Pipeline {
         &self,
         geo: &Geo,
         j: usize,
-        samples: &[u32],
+        sc: &mut Scratch,
         npad: usize,
         out: &mut Vec<[u64; 4]>,
         ops: &mut Ops,
     ) {
+        let (samples, bmax, store, level) = (&sc.samples, &sc.bmax, &mut sc.store, &mut sc.level);
+        let nb = wb_blocks(geo.wb);
         let (wb, nw) = (geo.wb, geo.nw);
         let mut tree = TreeOps::default();
         match &self.projection {
@@ -381,8 +420,6 @@ impl Pipeline {
                 // unchanged, exactly). Without `skip` every row is stored and
                 // every node evaluated.
                 let first_visible = classify.first_visible_sample();
-                let mut store = vec![[0u32; 4]; npad * BLOCK];
-                let mut level: Vec<Option<usize>> = vec![None; npad];
                 for r0 in (0..wb).step_by(BLOCK) {
                     let bw = BLOCK.min(wb - r0);
                     for (s, slot) in level.iter_mut().enumerate() {
@@ -395,7 +432,7 @@ impl Pipeline {
                         };
                         // Rows whose samples all lie below the first non-transparent
                         // LUT entry are transparent: no lookups, no writes.
-                        if skip && row.iter().all(|&x| x < first_visible) {
+                        if skip && (s >= nw || bmax[s * nb + r0 / BLOCK] < first_visible) {
                             *slot = None;
                             continue;
                         }
