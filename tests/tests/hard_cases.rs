@@ -1,0 +1,162 @@
+//! Hard cases stay numerically stable: 45° views, saturating opacity,
+//! extreme voxel values, degenerate volumes.
+
+use cube3_core::scene::{Projection, Scene, Transfer, VolumeSource};
+use cube3_core::view::View;
+use cube3_core::volume::{builtin, Volume};
+use cube3_golden::render::{discrete, DiscreteModel, Shading};
+use cube3_sim::{pipeline, render, Model};
+
+fn scene(rotate: [f64; 3], projection: Projection) -> Scene {
+    let mut s = Scene::builtin_default();
+    s.volume = VolumeSource::Phantom {
+        dims: [1, 1, 1],
+        bits: 8,
+    };
+    s.rotate = rotate;
+    s.projection = projection;
+    s.size = [48, 48];
+    s
+}
+
+/// At exactly 45° the shear is 1, Eq. 3 forces o = 0, and sheared
+/// interpolation reduces to the same bilinear interpolation True3D does:
+/// the two agree to rounding (the paper's zero error at 45°).
+#[test]
+fn hard_45_degrees_sheared_equals_true3d() {
+    let vol = builtin::phantom([24, 24, 24], 8).unwrap();
+    for rot in [
+        [0.0, 45.0, 0.0],
+        [45.0, 0.0, 0.0],
+        [0.0, -45.0, 0.0],
+        [0.0, 135.0, 0.0],
+    ] {
+        let s = scene(rot, Projection::Composite);
+        let view = View::new(rot, vol.dims).unwrap();
+        assert_eq!(view.offset, 0.0, "{rot:?}");
+        assert!(
+            view.dx == 1.0 || view.dy == 1.0,
+            "{rot:?}: shear {} {}",
+            view.dx,
+            view.dy
+        );
+        let sh = Shading {
+            transfer: &s.transfer,
+            projection: s.projection,
+            max: 255.0,
+        };
+        let (a, _) = discrete(&vol, &view, &sh, DiscreteModel::Sheared3D);
+        let (b, _) = discrete(&vol, &view, &sh, DiscreteModel::True3D);
+        let worst = a
+            .iter()
+            .zip(&b)
+            .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs()))
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-9,
+            "{rot:?}: Sheared3D and True3D differ by {worst}"
+        );
+    }
+}
+
+/// Opacity 1 everywhere: every ray saturates at exactly 1.0 (2^A) on its
+/// first sample, no channel exceeds it, and the colour is the first
+/// sample's colour exactly.
+#[test]
+fn hard_saturating_opacity_is_exact() {
+    let vol = builtin::phantom([20, 20, 20], 8).unwrap();
+    let mut s = scene([70.0, 30.0, 0.0], Projection::Composite);
+    s.transfer = Transfer {
+        opacity: vec![[0.0, 1.0]],
+        color: vec![[0.0, 0.25, 0.5, 1.0]],
+    };
+    let view = View::new(s.rotate, vol.dims).unwrap();
+    for skip in [true, false] {
+        let f = pipeline(&s, &vol, skip).unwrap().render(&vol, &view);
+        for r in &f.base.raw {
+            assert_eq!(*r, [4096, 1024, 2048, 4096], "skip {skip}");
+        }
+    }
+}
+
+/// Largest voxel values at 8 and 16 bits: no stage overflows, MIP returns
+/// exactly the maximum, and compositing stays within [0, 1].
+#[test]
+fn hard_extreme_values() {
+    for bits in [8u32, 16] {
+        let mut v = Volume::zeros([10, 9, 8], bits).unwrap();
+        let max = v.max_value();
+        v.data.fill(max);
+        for rot in [[0.0, 0.0, 0.0], [70.0, 45.0, 0.0], [33.0, 61.0, 17.0]] {
+            let mut s = scene(rot, Projection::Mip);
+            s.volume = VolumeSource::Phantom { dims: v.dims, bits };
+            let view = View::new(rot, v.dims).unwrap();
+            let p = pipeline(&s, &v, true).unwrap();
+            let g = p.trilin.params().guard_bits;
+            let f = p.render(&v, &view);
+            let top = f.base.raw.iter().map(|r| r[0]).max().unwrap();
+            assert_eq!(top, (max as u64) << g, "{bits}-bit {rot:?}");
+            s.projection = Projection::Composite;
+            s.transfer = Transfer::paper(max as f64);
+            let r = render(&s, &v, Model::Rtl, true).unwrap();
+            assert!(r
+                .image
+                .data
+                .iter()
+                .all(|p| p.iter().all(|c| (0.0..=1.0).contains(c))));
+            let raw = r.raw.unwrap();
+            assert!(raw.iter().all(|p| p[0] <= 4096 && p[1] <= p[0]));
+        }
+    }
+}
+
+/// Degenerate volumes render without panics: an empty volume is black in
+/// every model; slabs one voxel thick along any axis at oblique angles.
+#[test]
+fn hard_degenerate_volumes() {
+    let empty = Volume::zeros([12, 12, 12], 8).unwrap();
+    for m in Model::ALL {
+        let mut s = scene([70.0, 45.0, 0.0], Projection::Composite);
+        s.volume = VolumeSource::Phantom {
+            dims: empty.dims,
+            bits: 8,
+        };
+        let r = render(&s, &empty, m, true).unwrap();
+        assert!(
+            r.image.data.iter().all(|p| *p == [0.0; 3]),
+            "{}: empty volume not black",
+            m.name()
+        );
+    }
+    for dims in [[16, 16, 1], [1, 16, 16], [16, 1, 16], [1, 1, 20], [2, 1, 1]] {
+        let mut v = Volume::zeros(dims, 8).unwrap();
+        v.data.fill(200);
+        for rot in [
+            [0.0, 0.0, 0.0],
+            [70.0, 45.0, 0.0],
+            [0.0, 90.0, 0.0],
+            [89.0, 1.0, 45.0],
+        ] {
+            for p in [
+                Projection::Composite,
+                Projection::Mip,
+                Projection::MinIp,
+                Projection::Xray,
+            ] {
+                let mut s = scene(rot, p);
+                s.volume = VolumeSource::Phantom { dims, bits: 8 };
+                for m in Model::ALL {
+                    let r = render(&s, &v, m, true).unwrap();
+                    assert!(
+                        r.image
+                            .data
+                            .iter()
+                            .all(|px| px.iter().all(|c| c.is_finite() && (0.0..=1.0).contains(c))),
+                        "{dims:?} {rot:?} {p:?} {}",
+                        m.name()
+                    );
+                }
+            }
+        }
+    }
+}
