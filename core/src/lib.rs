@@ -7,9 +7,11 @@
 //! | [`volume`] | voxel grids, built-in data sets, raw and NIfTI-1 readers |
 //! | [`scene`] | the TOML scene file |
 //! | [`view`] | view direction, major axis, shear, base plane, warp matrix |
+//! | [`gradient`] | ABC gradient stencil geometry: differences → object-space gradient |
 //! | [`image`] | RGB images, PNG output, the paper's error measure |
 #![deny(missing_docs)]
 
+pub mod gradient;
 pub mod image;
 pub mod scene;
 pub mod view;

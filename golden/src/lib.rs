@@ -7,10 +7,12 @@
 //! | module | twin of |
 //! |---|---|
 //! | [`trilin`] | `cube3_rtl::trilin` |
+//! | [`abc`] | `cube3_rtl::abc` |
 //! | [`template`] | `cube3_rtl::template` |
 //! | [`render`] | `cube3_rtl::frame` (and the VolRen / True3D models of §6) |
 #![deny(missing_docs)]
 
+pub mod abc;
 pub mod render;
 pub mod template;
 pub mod trilin;

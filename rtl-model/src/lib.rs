@@ -12,11 +12,13 @@
 //! | [`port`] | port field descriptions (name, width, signedness, fraction bits) |
 //! | [`trilin`] | TRILIN: sheared tri-linear interpolation (§3, Fig. 4) |
 //! | [`template`] | TEMPLATE: discrete-ray steps and weights of a parallel view (§2–3) |
+//! | [`abc`] | ABC: 6-, 26- and 10-neighbourhood gradient differences (§4) |
 //! | [`classify`] | CLASSIFY: opacity and colour LUT by density |
 //! | [`rpc`] | RPC: compositing tree (Eq. 1) and the other projection trees |
 //! | [`frame`] | one frame through the pipeline the scene calls for |
 #![deny(missing_docs)]
 
+pub mod abc;
 pub mod classify;
 pub mod frame;
 pub mod fx;
