@@ -46,6 +46,22 @@ enum Cmd {
     Bench(BenchArgs),
     /// Render the default scene with every model, write difference images, print errors and times.
     Demo(DemoArgs),
+    /// The paper's section 6 experiments.
+    #[command(subcommand)]
+    Experiment(ExperimentCmd),
+}
+
+#[derive(Subcommand)]
+enum ExperimentCmd {
+    /// Figures 14-15: 6/26/10-neighbourhood gradients against the analytic normal of a sphere.
+    Gradients {
+        /// Output directory (gradients.csv, gradients.png, gradients_maps.png).
+        #[arg(long)]
+        out: PathBuf,
+        /// Extent of the cubic sphere volume.
+        #[arg(long, default_value_t = 128)]
+        size: usize,
+    },
 }
 
 #[derive(Args)]
@@ -272,6 +288,7 @@ fn main() -> ExitCode {
         Cmd::Diff(a) => cmd_diff(a),
         Cmd::Bench(a) => cmd_bench(a),
         Cmd::Demo(a) => cmd_demo(a),
+        Cmd::Experiment(ExperimentCmd::Gradients { out, size }) => cmd_gradients(&out, size),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
@@ -878,5 +895,119 @@ fn cmd_demo(a: DemoArgs) -> Result<(), Fail> {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    Ok(())
+}
+
+fn cmd_gradients(out: &Path, size: usize) -> Result<(), Fail> {
+    use cube3_sim::experiment::{band, gradients_at};
+    let dims = [size; 3];
+    let vol = cube3_core::volume::builtin::sphere(dims, 8)?;
+    let (c, r) = cube3_core::volume::builtin::sphere_geometry(dims);
+    let centre = glam::DVec3::from_array(c);
+    let threshold = 0.5 * vol.max_value() as f64;
+    std::fs::create_dir_all(out).map_err(|e| Fail(2, format!("{}: {e}", out.display())))?;
+    let angles: Vec<f64> = (0..=18).map(|k| 5.0 * k as f64).collect();
+    let pb = progress_bar(angles.len() as u64, "angles");
+    let mut rows = Vec::new();
+    let mut maps = Vec::new();
+    for &a in &angles {
+        let (row, map) = gradients_at(&vol, centre, threshold, a);
+        if (30.0..=60.0).contains(&a) {
+            maps.push((a, map));
+        }
+        rows.push(row);
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    let mut csv = String::from(
+        "angle,err6_deg,err26_deg,err10_deg,err6_naive_deg,err26_naive_deg,points,major_axis\n",
+    );
+    for r in &rows {
+        csv += &format!(
+            "{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{}\n",
+            r.angle,
+            r.err_deg[0],
+            r.err_deg[1],
+            r.err_deg[2],
+            r.naive_deg[0],
+            r.naive_deg[1],
+            r.points,
+            ["x", "y", "z"][r.major]
+        );
+    }
+    cube3_core::write_atomic(&out.join("gradients.csv"), csv.as_bytes())?;
+    let mut series: Vec<cube3_sim::plot::Series> = [
+        (0, "6-neighbourhood"),
+        (1, "26-neighbourhood"),
+        (2, "10-neighbourhood"),
+    ]
+    .iter()
+    .map(|&(k, n)| {
+        (
+            n.to_string(),
+            rows.iter().map(|r| (r.angle, r.err_deg[k])).collect(),
+        )
+    })
+    .collect();
+    for (k, n) in [(0, "6, slant-blind"), (1, "26, slant-blind")] {
+        series.push((
+            n.to_string(),
+            rows.iter().map(|r| (r.angle, r.naive_deg[k])).collect(),
+        ));
+    }
+    cube3_sim::plot::line_chart(
+        &out.join("gradients.png"),
+        &format!("ABC gradients vs analytic normal, sphere r={r:.0} in {size}^3"),
+        "rotation about the vertical axis (degrees)",
+        "mean angular error (degrees)",
+        &series,
+    )
+    .map_err(|e| Fail(2, format!("plot: {e}")))?;
+    // Figure 14: rows 10 (top) and 26 (bottom), columns 30..60.
+    let cw = maps.iter().map(|m| m.1.size[0]).max().unwrap_or(1);
+    let ch = maps.iter().map(|m| m.1.size[1]).max().unwrap_or(1);
+    let mut img = cube3_core::image::Rgb::new(cw * maps.len(), ch * 2);
+    let grey = [0.25, 0.5, 0.75, 1.0];
+    for (col, (_, m)) in maps.iter().enumerate() {
+        for (row, k) in [(0usize, 2usize), (1, 1)] {
+            for y in 0..m.size[1] {
+                for x in 0..m.size[0] {
+                    let e = m.err[x + m.size[0] * y][k];
+                    if e.is_finite() {
+                        img.data[(col * cw + x) + img.width * (row * ch + y)] = [grey[band(e)]; 3];
+                    }
+                }
+            }
+        }
+    }
+    img.save_png(&out.join("gradients_maps.png"))?;
+    println!(
+        "{:>6} {:>8} {:>8} {:>8} {:>10} {:>10} {:>8} {:>6}",
+        "angle", "err6", "err26", "err10", "6 blind", "26 blind", "points", "major"
+    );
+    for r in &rows {
+        println!(
+            "{:>6} {:>8.3} {:>8.3} {:>8.3} {:>10.3} {:>10.3} {:>8} {:>6}",
+            r.angle,
+            r.err_deg[0],
+            r.err_deg[1],
+            r.err_deg[2],
+            r.naive_deg[0],
+            r.naive_deg[1],
+            r.points,
+            ["x", "y", "z"][r.major]
+        );
+    }
+    let mean = |k: usize| rows.iter().map(|r| r.err_deg[k]).sum::<f64>() / rows.len() as f64;
+    let nmean = |k: usize| rows.iter().map(|r| r.naive_deg[k]).sum::<f64>() / rows.len() as f64;
+    println!(
+        "mean over angles: 6 {:.3}, 26 {:.3}, 10 {:.3}; slant-blind 6 {:.3}, 26 {:.3} degrees (paper: 10 clearly lowest; 26 a little above 6)",
+        mean(0),
+        mean(1),
+        mean(2),
+        nmean(0),
+        nmean(1)
+    );
+    println!("wrote {}/gradients.csv, gradients.png, gradients_maps.png (Figure 14: top 10, bottom 26, 30..60 degrees; bands <8.5, <20, <31.5, above)", out.display());
     Ok(())
 }

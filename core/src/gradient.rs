@@ -83,6 +83,19 @@ impl Stencil {
         }
     }
 
+    /// The slant-blind reading of a method: the three differences taken as
+    /// the gradient's u, v, w components (as if the along-ray samples were
+    /// orthogonal). For comparison with the paper's curves only.
+    pub fn naive(method: Method) -> Stencil {
+        let k = if method == Method::N26 { 8.0 } else { 2.0 };
+        Stencil {
+            method,
+            m: DMat3::from_diagonal(DVec3::splat(k)),
+            t_u: 0.0,
+            t_v: 0.0,
+        }
+    }
+
     /// The gradient in the permuted frame from the three differences.
     pub fn gradient_perm(&self, d: [f64; 3]) -> DVec3 {
         self.m.inverse() * DVec3::from_array(d)

@@ -174,6 +174,44 @@ pub fn volren(vol: &Volume, view: &View, sh: &Shading, size: [usize; 2], zoom: f
     (img, n)
 }
 
+/// Voxel at permuted integer coordinates; 0 outside.
+fn voxel_perm(vol: &Volume, view: &View, u: i64, v: i64, w: i64) -> f64 {
+    let n = view.n;
+    if u < 0 || v < 0 || w < 0 || u >= n[0] as i64 || v >= n[1] as i64 || w >= n[2] as i64 {
+        0.0
+    } else {
+        let p = view.voxel_of(u, v, w);
+        vol.get(p[0], p[1], p[2]) as f64
+    }
+}
+
+/// Sheared3D-f64 sample `s` of the ray of base pixel `(bu, bv)`: Z-lerps
+/// with `o` along the four discrete rays, then X with `wx[s]`, then Y with
+/// `wy[s]` (the f64 template `tp` from [`crate::template::eval`]). Slices
+/// outside `0..n_w` read 0.
+pub fn sheared_sample(
+    vol: &Volume,
+    view: &View,
+    tp: &[template::Step],
+    o: f64,
+    bu: i64,
+    bv: i64,
+    s: i64,
+) -> f64 {
+    if s < 0 || s as usize >= view.n[2] {
+        return 0.0;
+    }
+    let (a, b) = (tp[s as usize], tp[s as usize + 1]);
+    let z = |di: i64, dj: i64| {
+        let f = voxel_perm(vol, view, bu + di + a.x, bv + dj + a.y, s);
+        let k = voxel_perm(vol, view, bu + di + b.x, bv + dj + b.y, s + 1);
+        f + o * (k - f)
+    };
+    let x0 = z(0, 0) + a.wx * (z(1, 0) - z(0, 0));
+    let x1 = z(0, 1) + a.wx * (z(1, 1) - z(0, 1));
+    x0 + a.wy * (x1 - x0)
+}
+
 /// Which discrete-ray golden model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DiscreteModel {
@@ -197,14 +235,6 @@ pub fn discrete(
     let [wb, hb] = view.base_size();
     let [u0, v0] = view.base_origin();
     let n = view.n;
-    let voxel = |u: i64, v: i64, w: i64| {
-        if u < 0 || v < 0 || w < 0 || u >= n[0] as i64 || v >= n[1] as i64 || w >= n[2] as i64 {
-            0.0
-        } else {
-            let p = view.voxel_of(u, v, w);
-            vol.get(p[0], p[1], p[2]) as f64
-        }
-    };
     let rows: Vec<(Vec<[f64; 3]>, u64)> = (0..hb)
         .into_par_iter()
         .map(|j| {
@@ -230,15 +260,7 @@ pub fn discrete(
                         count += 1;
                         match model {
                             DiscreteModel::Sheared3D => {
-                                let s = s as i64;
-                                let z = |di: i64, dj: i64| {
-                                    let f = voxel(bu + di + a.x, bv + dj + a.y, s);
-                                    let k = voxel(bu + di + b.x, bv + dj + b.y, s + 1);
-                                    f + o * (k - f)
-                                };
-                                let x0 = z(0, 0) + a.wx * (z(1, 0) - z(0, 0));
-                                let x1 = z(0, 1) + a.wx * (z(1, 1) - z(0, 1));
-                                x0 + a.wy * (x1 - x0)
+                                sheared_sample(vol, view, &tp, o, bu, bv, s as i64)
                             }
                             DiscreteModel::True3D => {
                                 let p = view.sample_point(bu as f64, bv as f64, s as f64, o);

@@ -13,6 +13,9 @@
 //! image grid directly.
 #![deny(missing_docs)]
 
+pub mod experiment;
+pub mod plot;
+
 use cube3_core::image::{warp, Rgb};
 use cube3_core::scene::{Projection, Scene};
 use cube3_core::view::View;
