@@ -113,31 +113,48 @@ pub struct Frame {
     pub template: Template,
 }
 
-/// The volume with x and y exchanged: `t[y + ny·(x + nx·z)] = v[x + nx·(y + ny·z)]`.
-fn transpose_xy(vol: &Volume) -> Vec<u16> {
+/// The volume with x and y exchanged: `t[y + ny·(x + nx·z)] = v[x + nx·(y + ny·z)]`,
+/// written into `t` (resized as needed).
+fn transpose_xy(vol: &Volume, t: &mut Vec<u16>) {
     let [nx, ny, _] = vol.dims;
-    let mut t = vec![0u16; vol.data.len()];
-    const T: usize = 32;
+    t.resize(vol.data.len(), 0);
+    const T: usize = 64;
     t.par_chunks_mut(nx * ny).enumerate().for_each(|(z, dst)| {
         let src = &vol.data[z * nx * ny..(z + 1) * nx * ny];
-        for y0 in (0..ny).step_by(T) {
-            for x0 in (0..nx).step_by(T) {
-                for y in y0..(y0 + T).min(ny) {
-                    for x in x0..(x0 + T).min(nx) {
-                        dst[y + ny * x] = src[x + nx * y];
+        for x0 in (0..nx).step_by(T) {
+            for y0 in (0..ny).step_by(T) {
+                for x in x0..(x0 + T).min(nx) {
+                    let d = &mut dst[ny * x..ny * x + ny];
+                    for y in y0..(y0 + T).min(ny) {
+                        d[y] = src[x + nx * y];
                     }
                 }
             }
         }
     });
-    t
 }
+
+/// The transpose buffer, kept between frames so its pages are not faulted
+/// in again every frame (its contents are rewritten every frame: nothing
+/// computed from a volume carries over).
+static TRANSPOSE_BUF: std::sync::Mutex<Vec<u16>> = std::sync::Mutex::new(Vec::new());
 
 /// Rays per block in the projection trees.
 const BLOCK: usize = 16;
 
 fn wb_blocks(wb: usize) -> usize {
     wb.div_ceil(BLOCK)
+}
+
+/// Largest voxel of columns `16b ..= 16b + 16` (the voxels the samples of
+/// block `b` read) of every buffer row.
+fn beam_maxima(buf: &[u16], cols: usize, out: &mut [u16]) {
+    let nb = wb_blocks(cols - 1);
+    for (row, m) in buf.chunks_exact(cols).zip(out.chunks_exact_mut(nb)) {
+        for (b, x) in m.iter_mut().enumerate() {
+            *x = row[b * BLOCK..(b * BLOCK + BLOCK + 1).min(cols)].iter().fold(0, |a, &v| a.max(v));
+        }
+    }
 }
 
 /// Per-worker buffers of a frame.
@@ -154,6 +171,10 @@ struct Scratch {
     store: Vec<[u32; 4]>,
     /// Tree level: row handles (`None`: transparent in every ray of the block).
     level: Vec<Option<usize>>,
+    /// Largest voxel of each (buffer row, block of 17 columns) of `cur`.
+    cur_max: Vec<u16>,
+    /// The same for `up`.
+    up_max: Vec<u16>,
 }
 
 impl Scratch {
@@ -166,6 +187,8 @@ impl Scratch {
             bmax: vec![0; nw * nb],
             store: vec![[0; 4]; npad * BLOCK],
             level: vec![None; npad],
+            cur_max: vec![0; (nw + 1) * nb],
+            up_max: vec![0; (nw + 1) * nb],
         }
     }
 }
@@ -279,10 +302,11 @@ impl Pipeline {
         // frame's time), so that every beam is a contiguous run, as the CFB's
         // skewed memory delivers a beam in one access.
         let [nx, ny, _] = vol.dims;
-        let transposed;
+        let mut guard = None;
         let (data, strides): (&[u16], [i64; 3]) = if view.axes[0] == 1 && nx > 1 {
-            transposed = transpose_xy(vol);
-            (&transposed, [ny as i64, 1, (nx * ny) as i64])
+            let mut buf = TRANSPOSE_BUF.lock().map(|mut g| std::mem::take(&mut *g)).unwrap_or_default();
+            transpose_xy(vol, &mut buf);
+            (&*guard.insert(buf), [ny as i64, 1, (nx * ny) as i64])
         } else {
             (&vol.data, [1, nx as i64, (nx * ny) as i64])
         };
@@ -301,6 +325,18 @@ impl Pipeline {
         // Scratch buffers are allocated once per worker job, not per chunk.
         let chunk = 8usize;
         let nb = wb.div_ceil(BLOCK);
+        // Compositing with skipping: a sample never exceeds the largest of
+        // its eight voxels (times 2^G), so where every voxel a block of rays
+        // reads is below the first visible density, the block's samples
+        // classify as transparent whatever their value: TRILIN is not run
+        // there and the samples are 0 (also transparent). Exact.
+        let g = self.trilin.params().guard_bits;
+        let vis: Option<u32> = match &self.projection {
+            RtlProjection::Composite { classify, .. } if self.skip => {
+                Some(classify.first_visible_sample()).filter(|&t| t > 0 && t != u32::MAX).map(|t| t.div_ceil(1 << g))
+            }
+            _ => None,
+        };
         let results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
             .into_par_iter()
             .map_init(
@@ -309,12 +345,19 @@ impl Pipeline {
                     let mut ops = Ops::default();
                     let rows = (c * chunk)..((c + 1) * chunk).min(hb);
                     geo.fetch(rows.start, &mut sc.cur, &mut ops);
+                    if vis.is_some() {
+                        beam_maxima(&sc.cur, wb + 1, &mut sc.cur_max);
+                    }
                     let mut out = Vec::with_capacity(rows.len() * wb);
                     for j in rows {
                         geo.fetch(j + 1, &mut sc.up, &mut ops);
-                        self.interpolate_plane(&geo, j, sc, &mut ops);
+                        if vis.is_some() {
+                            beam_maxima(&sc.up, wb + 1, &mut sc.up_max);
+                        }
+                        self.interpolate_plane(&geo, j, sc, vis, &mut ops);
                         self.project_plane(&geo, j, sc, npad, &mut out, &mut ops);
                         std::mem::swap(&mut sc.cur, &mut sc.up);
+                        std::mem::swap(&mut sc.cur_max, &mut sc.up_max);
                     }
                     (out, ops)
                 },
@@ -328,6 +371,11 @@ impl Pipeline {
             ops.add(&o);
         }
         let pixels = raw.iter().map(|p| self.to_rgb(p, vol, nw)).collect();
+        if let Some(buf) = guard {
+            if let Ok(mut pool) = TRANSPOSE_BUF.lock() {
+                *pool = buf;
+            }
+        }
         Frame {
             base: BaseImage {
                 size: [wb, hb],
@@ -340,8 +388,11 @@ impl Pipeline {
     }
 
     /// TRILIN over one PRP pair: `samples[s * wb + r]`.
-    fn interpolate_plane(&self, geo: &Geo, j: usize, sc: &mut Scratch, ops: &mut Ops) {
+    /// `vis`: with `Some(t)`, blocks whose voxels are all below `t` (data
+    /// units) are not interpolated (see [`Pipeline::render`]).
+    fn interpolate_plane(&self, geo: &Geo, j: usize, sc: &mut Scratch, vis: Option<u32>, ops: &mut Ops) {
         let (cur, up, samples, bmax) = (&sc.cur, &sc.up, &mut sc.samples, &mut sc.bmax);
+        let (cmax, umax) = (&sc.cur_max, &sc.up_max);
         let nb = wb_blocks(geo.wb);
         let (wb, nw) = (geo.wb, geo.nw);
         let cols = wb + 1;
@@ -357,31 +408,44 @@ impl Pipeline {
             };
             row[..lo].fill(0);
             row[hi..].fill(0);
-            if lo < hi {
-                let st = geo.tp.steps[s];
-                let f0 = &cur[s * cols + lo..(s + 1) * cols];
-                let f1 = &up[s * cols + lo..(s + 1) * cols];
-                let b0 = &cur[(s + 1) * cols + lo..(s + 2) * cols];
-                let b1 = &up[(s + 1) * cols + lo..(s + 2) * cols];
-                self.trilin.eval_row(
-                    f0,
-                    f1,
-                    b0,
-                    b1,
-                    geo.tp.offset,
-                    st.wx,
-                    st.wy,
-                    &mut row[lo..hi],
-                );
-                evaluated += (hi - lo) as u64;
+            let st = geo.tp.steps[s];
+            let mut run = |a: usize, b: usize, row: &mut [u32]| {
+                let f0 = &cur[s * cols + a..(s + 1) * cols];
+                let f1 = &up[s * cols + a..(s + 1) * cols];
+                let b0 = &cur[(s + 1) * cols + a..(s + 2) * cols];
+                let b1 = &up[(s + 1) * cols + a..(s + 2) * cols];
+                self.trilin.eval_row(f0, f1, b0, b1, geo.tp.offset, st.wx, st.wy, &mut row[a..b]);
+                evaluated += (b - a) as u64;
+            };
+            match vis {
+                _ if lo >= hi => {}
+                None => run(lo, hi, row),
+                Some(t) => {
+                    // Runs of blocks that may hold a visible sample.
+                    let live = |b: usize| {
+                        let m = cmax[s * nb + b].max(cmax[(s + 1) * nb + b]).max(umax[s * nb + b]).max(umax[(s + 1) * nb + b]);
+                        m as u32 >= t
+                    };
+                    let mut b = lo / BLOCK;
+                    while b * BLOCK < hi {
+                        let start = b;
+                        let is_live = live(b);
+                        while b * BLOCK < hi && live(b) == is_live {
+                            b += 1;
+                        }
+                        let (a, e) = ((start * BLOCK).max(lo), (b * BLOCK).min(hi));
+                        if is_live {
+                            run(a, e, row);
+                        } else {
+                            row[a..e].fill(0);
+                        }
+                    }
+                }
             }
             // Largest sample of each block of rays, for the RPC's skipping.
             for (b, m) in bmax[s * nb..(s + 1) * nb].iter_mut().enumerate() {
-                *m = row[b * BLOCK..((b + 1) * BLOCK).min(wb)]
-                    .iter()
-                    .copied()
-                    .max()
-                    .unwrap_or(0);
+                let (a, e) = (b * BLOCK, ((b + 1) * BLOCK).min(wb));
+                *m = if e <= lo || a >= hi { 0 } else { row[a..e].iter().fold(0, |x, &v| x.max(v)) };
             }
         }
         ops.count("trilin", evaluated);
