@@ -152,7 +152,9 @@ fn beam_maxima(buf: &[u16], cols: usize, out: &mut [u16]) {
     let nb = wb_blocks(cols - 1);
     for (row, m) in buf.chunks_exact(cols).zip(out.chunks_exact_mut(nb)) {
         for (b, x) in m.iter_mut().enumerate() {
-            *x = row[b * BLOCK..(b * BLOCK + BLOCK + 1).min(cols)].iter().fold(0, |a, &v| a.max(v));
+            *x = row[b * BLOCK..(b * BLOCK + BLOCK + 1).min(cols)]
+                .iter()
+                .fold(0, |a, &v| a.max(v));
         }
     }
 }
@@ -212,7 +214,6 @@ impl Geo<'_> {
     /// `u = u0 + r + X[s]` on; 0 outside the volume.
     fn fetch(&self, j: usize, buf: &mut [u16], ops: &mut Ops) {
         let cols = self.wb + 1;
-        buf.fill(0);
         let bv = self.v0 + j as i64;
         let n = self.view.n;
         let idx =
@@ -221,18 +222,23 @@ impl Geo<'_> {
         for s in 0..self.nw {
             let st = self.tp.steps[s];
             let v = bv + st.y as i64;
+            let row = &mut buf[s * cols..(s + 1) * cols];
             if v < 0 || v >= n[1] as i64 {
+                row.fill(0);
                 continue;
             }
             let off = self.u0 + st.x as i64;
             let lo = (-off).max(0) as usize;
             let hi = ((n[0] as i64 - off).min(cols as i64)).max(0) as usize;
             if lo >= hi {
+                row.fill(0);
                 continue;
             }
+            // Only the columns outside the volume are cleared.
+            row[..lo].fill(0);
+            row[hi..].fill(0);
             let p0 = idx(self.view.voxel_of(off, v, s as i64));
             let stride = idx(self.view.voxel_of(off + 1, v, s as i64)) - p0;
-            let row = &mut buf[s * cols..(s + 1) * cols];
             if stride == 1 {
                 row[lo..hi].copy_from_slice(
                     &self.data[(p0 + lo as i64) as usize..(p0 + hi as i64) as usize],
@@ -244,6 +250,8 @@ impl Geo<'_> {
             }
             fetched += (hi - lo) as u64;
         }
+        // The row behind the last slice (the back plane of the last sample).
+        buf[self.nw * cols..(self.nw + 1) * cols].fill(0);
         ops.count("prp_fetch", fetched);
     }
 
@@ -304,7 +312,10 @@ impl Pipeline {
         let [nx, ny, _] = vol.dims;
         let mut guard = None;
         let (data, strides): (&[u16], [i64; 3]) = if view.axes[0] == 1 && nx > 1 {
-            let mut buf = TRANSPOSE_BUF.lock().map(|mut g| std::mem::take(&mut *g)).unwrap_or_default();
+            let mut buf = TRANSPOSE_BUF
+                .lock()
+                .map(|mut g| std::mem::take(&mut *g))
+                .unwrap_or_default();
             transpose_xy(vol, &mut buf);
             (&*guard.insert(buf), [ny as i64, 1, (nx * ny) as i64])
         } else {
@@ -333,7 +344,9 @@ impl Pipeline {
         let g = self.trilin.params().guard_bits;
         let vis: Option<u32> = match &self.projection {
             RtlProjection::Composite { classify, .. } if self.skip => {
-                Some(classify.first_visible_sample()).filter(|&t| t > 0 && t != u32::MAX).map(|t| t.div_ceil(1 << g))
+                Some(classify.first_visible_sample())
+                    .filter(|&t| t > 0 && t != u32::MAX)
+                    .map(|t| t.div_ceil(1 << g))
             }
             _ => None,
         };
@@ -390,7 +403,14 @@ impl Pipeline {
     /// TRILIN over one PRP pair: `samples[s * wb + r]`.
     /// `vis`: with `Some(t)`, blocks whose voxels are all below `t` (data
     /// units) are not interpolated (see [`Pipeline::render`]).
-    fn interpolate_plane(&self, geo: &Geo, j: usize, sc: &mut Scratch, vis: Option<u32>, ops: &mut Ops) {
+    fn interpolate_plane(
+        &self,
+        geo: &Geo,
+        j: usize,
+        sc: &mut Scratch,
+        vis: Option<u32>,
+        ops: &mut Ops,
+    ) {
         let (cur, up, samples, bmax) = (&sc.cur, &sc.up, &mut sc.samples, &mut sc.bmax);
         let (cmax, umax) = (&sc.cur_max, &sc.up_max);
         let nb = wb_blocks(geo.wb);
@@ -414,7 +434,8 @@ impl Pipeline {
                 let f1 = &up[s * cols + a..(s + 1) * cols];
                 let b0 = &cur[(s + 1) * cols + a..(s + 2) * cols];
                 let b1 = &up[(s + 1) * cols + a..(s + 2) * cols];
-                self.trilin.eval_row(f0, f1, b0, b1, geo.tp.offset, st.wx, st.wy, &mut row[a..b]);
+                self.trilin
+                    .eval_row(f0, f1, b0, b1, geo.tp.offset, st.wx, st.wy, &mut row[a..b]);
                 evaluated += (b - a) as u64;
             };
             match vis {
@@ -423,7 +444,10 @@ impl Pipeline {
                 Some(t) => {
                     // Runs of blocks that may hold a visible sample.
                     let live = |b: usize| {
-                        let m = cmax[s * nb + b].max(cmax[(s + 1) * nb + b]).max(umax[s * nb + b]).max(umax[(s + 1) * nb + b]);
+                        let m = cmax[s * nb + b]
+                            .max(cmax[(s + 1) * nb + b])
+                            .max(umax[s * nb + b])
+                            .max(umax[(s + 1) * nb + b]);
                         m as u32 >= t
                     };
                     let mut b = lo / BLOCK;
@@ -445,7 +469,11 @@ impl Pipeline {
             // Largest sample of each block of rays, for the RPC's skipping.
             for (b, m) in bmax[s * nb..(s + 1) * nb].iter_mut().enumerate() {
                 let (a, e) = (b * BLOCK, ((b + 1) * BLOCK).min(wb));
-                *m = if e <= lo || a >= hi { 0 } else { row[a..e].iter().fold(0, |x, &v| x.max(v)) };
+                *m = if e <= lo || a >= hi {
+                    0
+                } else {
+                    row[a..e].iter().fold(0, |x, &v| x.max(v))
+                };
             }
         }
         ops.count("trilin", evaluated);
