@@ -159,7 +159,8 @@ pub struct Report {
     pub model: String,
     /// Output image `[width, height]`.
     pub image: [usize; 2],
-    /// Samples computed (interpolations).
+    /// Ray samples of the frame (rtl: evaluated by TRILIN plus skipped
+    /// exactly; golden models: interpolations computed).
     pub samples: u64,
     /// Wall-clock seconds of the frame (volume arrival excluded).
     pub seconds: f64,
@@ -200,7 +201,9 @@ pub fn render(scene: &Scene, vol: &Volume, model: Model, skip: bool) -> Result<R
             for (k, v) in u {
                 units.insert(k.to_string(), UnitOps { ops: *v });
             }
-            let samples = *u.get("trilin").unwrap_or(&0);
+            // Every ray sample of the frame: those TRILIN evaluated and those
+            // it skipped exactly (outside the volume or provably transparent).
+            let samples = *u.get("trilin").unwrap_or(&0) + f.ops.samples_skipped;
             (img, samples, Some(f.base.raw))
         }
         Model::ShearedF64 | Model::True3D => {
