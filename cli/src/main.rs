@@ -202,6 +202,44 @@ struct VectorsArgs {
     list: bool,
     #[command(flatten)]
     trilin: TrilinArgs,
+    /// ABC units: sample width S (the TRILIN V + G).
+    #[arg(long, default_value_t = 20)]
+    sample_bits: u32,
+    /// ABC units: sample fraction bits G.
+    #[arg(long, default_value_t = 4)]
+    sample_frac: u32,
+    /// rpc_node: fraction bits A of opacity and colour (1.0 = 2^A).
+    #[arg(long, default_value_t = cube3_rtl::classify::DEFAULT_ALPHA_BITS)]
+    alpha_bits: u32,
+}
+
+impl VectorsArgs {
+    /// The generic unit model named `unit` with these arguments.
+    fn unit_model(&self, unit: &str) -> Result<Box<dyn cube3_vectors::unit::UnitModel>, Fail> {
+        let q = Quant::parse("quant", &self.trilin.quant).map_err(VectorError::from)?;
+        Ok(match unit {
+            "abc6" | "abc26" | "abc10" => {
+                let n = unit[3..].parse().expect("known names");
+                let p = cube3_rtl::abc::Params {
+                    sample_bits: self.sample_bits,
+                    sample_frac: self.sample_frac,
+                    weight_bits: self.trilin.weight_bits,
+                    quant: q,
+                };
+                Box::new(cube3_vectors::unit::AbcUnit::new(n, p).map_err(VectorError::from)?)
+            }
+            "rpc_node" => Box::new(
+                cube3_vectors::unit::RpcNodeUnit::new(self.alpha_bits, q)
+                    .map_err(VectorError::from)?,
+            ),
+            u => {
+                return Err(Fail(
+                    2,
+                    format!("unknown unit {u:?}: known units are {}", known_units()),
+                ))
+            }
+        })
+    }
 }
 
 #[derive(Subcommand)]
@@ -344,9 +382,18 @@ fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
             ports(t.input_fields()),
             ports(t.output_fields())
         );
+        for u in cube3_vectors::unit::UNITS {
+            let m = a.unit_model(u)?;
+            println!(
+                "{:<8} in: {}  out: {}",
+                u,
+                ports(m.inputs()),
+                ports(m.outputs())
+            );
+        }
         return Ok(());
     }
-    let unit = a.unit.ok_or_else(|| {
+    let unit = a.unit.clone().ok_or_else(|| {
         Fail(
             2,
             format!("--unit is required (known units: {})", known_units()),
@@ -354,6 +401,7 @@ fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
     })?;
     let out = a
         .out
+        .clone()
         .ok_or_else(|| Fail(2, "--out DIR is required".to_string()))?;
     match unit.as_str() {
         "trilin" => {
@@ -387,10 +435,18 @@ fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
             );
             Ok(())
         }
-        u => Err(Fail(
-            2,
-            format!("unknown unit {u:?}: known units are {}", known_units()),
-        )),
+        u => {
+            let m = a.unit_model(u)?;
+            let set = cube3_vectors::unit::generate(m.as_ref(), a.count, a.seed)?;
+            let path = set.write(&out)?;
+            let mf = &set.manifest;
+            println!("{}: {} vectors -> {}", mf.name, mf.count, path.display());
+            for c in &mf.classes {
+                println!("  {:<12} {:>8} {:>8}", c.name, c.first, c.count);
+            }
+            println!("  bound (LSB): {:?}", mf.bound_lsb);
+            Ok(())
+        }
     }
 }
 

@@ -7,6 +7,7 @@
 //! | [`word`] | packing port fields into one wide word; hex text |
 //! | [`manifest`] | manifest JSON, hex files, atomic writes, validated reads |
 //! | [`trilin`] | TRILIN vector classes |
+//! | [`unit`] | vector sets of the other units (ABC, RPC node) through one interface |
 //! | [`bounds`] | exhaustive worst-case search for TRILIN's error bound |
 //! | [`check`] | comparing an RTL response file with the expected values |
 //! | [`hdlsim`] | running the reference Verilog under Icarus and Verilator |
@@ -18,6 +19,7 @@ pub mod hdlsim;
 pub mod manifest;
 pub mod rng;
 pub mod trilin;
+pub mod unit;
 pub mod word;
 
 use std::path::{Path, PathBuf};

@@ -1,0 +1,165 @@
+//! Vector sets of the ABC units and the RPC node: contract, determinism,
+//! twin bounds, and the reference Verilog under both simulators.
+
+use cube3_rtl::abc::Params as AbcParams;
+use cube3_rtl::fx::Quant;
+use cube3_vectors::hdlsim::{self, Sim};
+use cube3_vectors::manifest::Manifest;
+use cube3_vectors::unit::{generate, AbcUnit, RpcNodeUnit, UnitModel};
+use std::fs;
+
+fn units() -> Vec<Box<dyn UnitModel>> {
+    let abc = |n, s, g, w, q| {
+        Box::new(
+            AbcUnit::new(
+                n,
+                AbcParams {
+                    sample_bits: s,
+                    sample_frac: g,
+                    weight_bits: w,
+                    quant: q,
+                },
+            )
+            .unwrap(),
+        ) as Box<dyn UnitModel>
+    };
+    vec![
+        abc(6, 20, 4, 8, Quant::HalfUp),
+        abc(6, 3, 1, 8, Quant::HalfUp), // 18 input bits: exhaustive
+        abc(26, 20, 4, 8, Quant::HalfUp),
+        abc(26, 9, 3, 8, Quant::HalfUp),
+        abc(10, 20, 4, 8, Quant::HalfUp),
+        abc(10, 12, 4, 5, Quant::HalfEven),
+        abc(10, 7, 0, 3, Quant::Trunc),
+        Box::new(RpcNodeUnit::new(12, Quant::HalfUp).unwrap()),
+        Box::new(RpcNodeUnit::new(1, Quant::HalfEven).unwrap()), // 16 input bits: exhaustive
+        Box::new(RpcNodeUnit::new(15, Quant::Trunc).unwrap()),
+    ]
+}
+
+fn sims() -> Vec<Sim> {
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true");
+    Sim::ALL
+        .into_iter()
+        .filter(|s| {
+            let ok = s.available();
+            assert!(ok || !ci, "{} is not installed and CI=true", s.name());
+            ok
+        })
+        .collect()
+}
+
+#[test]
+fn unit_vectors_contract_and_determinism() {
+    for u in units() {
+        let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let pa = generate(u.as_ref(), 200, 9)
+            .unwrap()
+            .write(a.path())
+            .unwrap();
+        generate(u.as_ref(), 200, 9)
+            .unwrap()
+            .write(b.path())
+            .unwrap();
+        let m = Manifest::read(&pa).unwrap();
+        assert_eq!(m.unit, u.name());
+        assert_eq!(m.classes[0].name, "corner");
+        assert!(m
+            .classes
+            .iter()
+            .any(|c| c.name == "random" || c.name == "exhaustive"));
+        for f in m.expect.fields.iter().map(|f| f.name.as_str()) {
+            assert!(m.bound_lsb.contains_key(f), "{}: no bound for {f}", m.name);
+        }
+        for f in fs::read_dir(a.path()).unwrap() {
+            let f = f.unwrap().file_name();
+            assert_eq!(
+                fs::read(a.path().join(&f)).unwrap(),
+                fs::read(b.path().join(&f)).unwrap(),
+                "{:?} differs",
+                f
+            );
+        }
+    }
+}
+
+/// The RPC node against Eq. 1 in f64: within its stated bound per output.
+#[test]
+fn rpc_node_within_bound_of_f64_eq1() {
+    for u in [
+        RpcNodeUnit::new(12, Quant::HalfUp).unwrap(),
+        RpcNodeUnit::new(8, Quant::Trunc).unwrap(),
+        RpcNodeUnit::new(15, Quant::HalfEven).unwrap(),
+    ] {
+        let set = generate(&u, 5000, 3).unwrap();
+        let one = (u.alpha_bits as f64).exp2();
+        let bound = u.bound_lsb()["a"];
+        for (x, y) in set.stim.iter().zip(&set.expect) {
+            let t = 1.0 - x[0] as f64 / one;
+            for k in 0..4 {
+                let exact = x[k] as f64 / one + t * x[4 + k] as f64 / one;
+                let got = y[k] as f64 / one;
+                assert!(
+                    ((got - exact) * one).abs() <= bound + 1e-9,
+                    "{}: {x:?} -> {y:?}, channel {k}",
+                    u.tag()
+                );
+                assert!(y[k] <= 1 << u.alpha_bits);
+            }
+            assert!(
+                y[1..].iter().all(|&c| c <= y[0]),
+                "premultiplied colour exceeds alpha: {y:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn unit_vectors_pass_both_simulators_and_fail_on_corruption() {
+    for sim in sims() {
+        for u in units() {
+            let d = tempfile::tempdir().unwrap();
+            let m = generate(u.as_ref(), 300, 5)
+                .unwrap()
+                .write(d.path())
+                .unwrap();
+            let o = hdlsim::run(&m, sim, &d.path().join("build"), None).unwrap();
+            assert!(
+                o.ok(),
+                "{} {}: {} passed, {} failed\n{}",
+                sim.name(),
+                u.tag(),
+                o.passed,
+                o.failed,
+                o.log
+            );
+        }
+        // A corrupted expected line fails.
+        let u = AbcUnit::new(
+            10,
+            AbcParams {
+                sample_bits: 20,
+                sample_frac: 4,
+                weight_bits: 8,
+                quant: Quant::HalfUp,
+            },
+        )
+        .unwrap();
+        let d = tempfile::tempdir().unwrap();
+        let m = generate(&u, 50, 5).unwrap().write(d.path()).unwrap();
+        let path = d.path().join("abc10.expect.hex");
+        let text = fs::read_to_string(&path).unwrap();
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        let idx = lines.iter().position(|l| !l.starts_with("//")).unwrap() + 4;
+        let c = lines[idx].pop().unwrap();
+        lines[idx].push(if c == '0' { '1' } else { '0' });
+        fs::write(&path, lines.join("\n") + "\n").unwrap();
+        let o = hdlsim::run(&m, sim, &d.path().join("build"), None).unwrap();
+        assert!(
+            !o.ok() && !o.exit_ok && o.failed == 1,
+            "{}: corrupted abc10 expect passed",
+            sim.name()
+        );
+        assert!(o.log.contains("MISMATCH abc10 vector 4"), "{}", o.log);
+    }
+}

@@ -1,0 +1,563 @@
+//! Vector sets for the units other than TRILIN, through one interface.
+//!
+//! A [`UnitModel`] says what a unit's ports are, evaluates the bit-exact
+//! model on raw port values, and lists its corner cases and a biased random
+//! stimulus; [`generate`] turns that into a [`VectorSet`] with the same file
+//! and manifest contract as TRILIN's (`docs/vectors.md`). Units:
+//!
+//! | unit | model | Verilog |
+//! |---|---|---|
+//! | `abc6` | `cube3_rtl::abc::Abc::eval6` | `vectors/hdl/abc6.v` |
+//! | `abc26` | `Abc::eval26` | `vectors/hdl/abc26.v` |
+//! | `abc10` | `Abc::eval10` | `vectors/hdl/abc10.v` (uses `c3_lerp`) |
+//! | `rpc_node` | `cube3_rtl::rpc::composite_node` (one Eq. 1 node) | `vectors/hdl/rpc_node.v` (uses `c3_round`) |
+
+use crate::manifest::{ClassSpec, FileSpec, Manifest, VectorSet};
+use crate::rng::SplitMix64;
+use crate::VectorError;
+use cube3_rtl::abc::{Abc, Abc10In, Abc26In, Abc6In, Params as AbcParams};
+use cube3_rtl::fx::{mask, ParamError, Quant};
+use cube3_rtl::port::PortField;
+use cube3_rtl::rpc::composite_node;
+use std::collections::BTreeMap;
+
+/// Largest input space (bits) enumerated as the `exhaustive` class.
+pub const EXHAUSTIVE_MAX_BITS: u32 = 20;
+
+/// A unit as the vector tools see it.
+pub trait UnitModel {
+    /// Unit name (`abc6`, …), also the Verilog module and file stem.
+    fn name(&self) -> &'static str;
+    /// Set name with the parameters, e.g. `abc6_s20_g4`.
+    fn tag(&self) -> String;
+    /// Parameters for the manifest.
+    fn params_json(&self) -> serde_json::Value;
+    /// Verilog parameter overrides (name, value).
+    fn verilog_params(&self) -> Vec<(String, i64)>;
+    /// Extra Verilog files the module instantiates.
+    fn verilog_deps(&self) -> Vec<&'static str>;
+    /// Input ports in packing order.
+    fn inputs(&self) -> Vec<PortField>;
+    /// Output ports in packing order.
+    fn outputs(&self) -> Vec<PortField>;
+    /// Evaluate on raw input bit patterns; raw output bit patterns (two's
+    /// complement in the port width for signed ports).
+    fn eval(&self, x: &[u64]) -> Vec<u64>;
+    /// Worst-case |output − f64 twin| per output, in LSBs.
+    fn bound_lsb(&self) -> BTreeMap<String, f64>;
+    /// The bound as a formula.
+    fn bound_formula(&self) -> String;
+    /// Whether an input vector is in the unit's domain.
+    fn valid(&self, _x: &[u64]) -> bool {
+        true
+    }
+    /// Corner-case stimuli.
+    fn corner(&self) -> Vec<Vec<u64>> {
+        generic_corners(&self.inputs())
+    }
+    /// One random stimulus biased toward extremes.
+    fn random(&self, r: &mut SplitMix64) -> Vec<u64> {
+        self.inputs().iter().map(|f| biased(r, f.width)).collect()
+    }
+}
+
+/// A field value: a quarter of the time 0, 1, max − 1, max or half.
+pub fn biased(r: &mut SplitMix64, width: u32) -> u64 {
+    let max = mask(width);
+    if r.chance(1, 4) {
+        r.pick(&[0, 1.min(max), max.saturating_sub(1), max, 1 << (width - 1)])
+    } else {
+        r.bits(width)
+    }
+}
+
+/// All zero, all max, alternating patterns, each field at max alone, and
+/// every field at half and half ± 1.
+pub fn generic_corners(fields: &[PortField]) -> Vec<Vec<u64>> {
+    let m: Vec<u64> = fields.iter().map(|f| mask(f.width)).collect();
+    let mut out = vec![vec![0; fields.len()], m.clone()];
+    out.push(
+        m.iter()
+            .enumerate()
+            .map(|(k, &x)| {
+                if k % 2 == 0 {
+                    x & 0xaaaa_aaaa
+                } else {
+                    x & 0x5555_5555
+                }
+            })
+            .collect(),
+    );
+    out.push(
+        m.iter()
+            .enumerate()
+            .map(|(k, &x)| {
+                if k % 2 == 0 {
+                    x & 0x5555_5555
+                } else {
+                    x & 0xaaaa_aaaa
+                }
+            })
+            .collect(),
+    );
+    for k in 0..fields.len() {
+        let mut v = vec![0; fields.len()];
+        v[k] = m[k];
+        out.push(v.clone());
+        let mut w = m.clone();
+        w[k] = 0;
+        out.push(w);
+    }
+    for d in [-1i64, 0, 1] {
+        out.push(
+            fields
+                .iter()
+                .map(|f| ((1i64 << (f.width - 1)) + d).clamp(0, mask(f.width) as i64) as u64)
+                .collect(),
+        );
+    }
+    out
+}
+
+fn two(width: u32, v: i64) -> u64 {
+    (v as u64) & mask(width)
+}
+
+fn quant_code(q: Quant) -> i64 {
+    q.code() as i64
+}
+
+/// ABC units: `abc6`, `abc26`, `abc10`.
+#[derive(Debug, Clone, Copy)]
+pub struct AbcUnit {
+    /// Which neighbourhood: 6, 26 or 10.
+    pub n: u32,
+    /// The unit.
+    pub abc: Abc,
+}
+
+impl AbcUnit {
+    /// Build one of the three ABC units.
+    pub fn new(n: u32, p: AbcParams) -> Result<AbcUnit, ParamError> {
+        if ![6, 10, 26].contains(&n) {
+            return Err(ParamError::range("neighbourhood", n as i64, 6, 26));
+        }
+        Ok(AbcUnit {
+            n,
+            abc: Abc::new(p)?,
+        })
+    }
+
+    fn out_bits(&self) -> u32 {
+        self.abc.params().sample_bits + if self.n == 26 { 5 } else { 1 }
+    }
+}
+
+/// Names of the 26 neighbours: `p<i><j><k>` with digits 0..2 for offsets −1..1.
+pub fn abc26_names() -> Vec<&'static str> {
+    const ALL: [&str; 27] = [
+        "p000", "p100", "p200", "p010", "p110", "p210", "p020", "p120", "p220", "p001", "p101",
+        "p201", "p011", "p111", "p211", "p021", "p121", "p221", "p002", "p102", "p202", "p012",
+        "p112", "p212", "p022", "p122", "p222",
+    ];
+    ALL.iter()
+        .enumerate()
+        .filter(|(k, _)| *k != 13)
+        .map(|(_, n)| *n)
+        .collect()
+}
+
+impl UnitModel for AbcUnit {
+    fn name(&self) -> &'static str {
+        match self.n {
+            6 => "abc6",
+            26 => "abc26",
+            _ => "abc10",
+        }
+    }
+    fn tag(&self) -> String {
+        let p = self.abc.params();
+        let q = match p.quant {
+            Quant::Trunc => "tr",
+            Quant::TowardZero => "tz",
+            Quant::HalfUp => "hu",
+            Quant::HalfEven => "he",
+        };
+        if self.n == 10 {
+            format!(
+                "abc10_s{}_g{}_w{}_{q}",
+                p.sample_bits, p.sample_frac, p.weight_bits
+            )
+        } else {
+            format!("{}_s{}_g{}", self.name(), p.sample_bits, p.sample_frac)
+        }
+    }
+    fn params_json(&self) -> serde_json::Value {
+        let p = self.abc.params();
+        serde_json::json!({"sample_bits": p.sample_bits, "sample_frac": p.sample_frac, "weight_bits": p.weight_bits, "quant": p.quant.name()})
+    }
+    fn verilog_params(&self) -> Vec<(String, i64)> {
+        let p = self.abc.params();
+        let mut v = vec![("S".to_string(), p.sample_bits as i64)];
+        if self.n == 10 {
+            v.push(("W".to_string(), p.weight_bits as i64));
+            v.push(("Q".to_string(), quant_code(p.quant)));
+        }
+        v
+    }
+    fn verilog_deps(&self) -> Vec<&'static str> {
+        if self.n == 10 {
+            vec!["c3_lerp.v", "c3_round.v"]
+        } else {
+            vec![]
+        }
+    }
+    fn inputs(&self) -> Vec<PortField> {
+        let p = self.abc.params();
+        let s = |name| PortField {
+            name,
+            width: p.sample_bits,
+            signed: false,
+            frac_bits: p.sample_frac,
+        };
+        let w = |name| PortField {
+            name,
+            width: p.weight_bits,
+            signed: false,
+            frac_bits: p.weight_bits,
+        };
+        match self.n {
+            6 => ["um", "up", "vm", "vp", "rm", "rp"]
+                .into_iter()
+                .map(s)
+                .collect(),
+            26 => abc26_names().into_iter().map(s).collect(),
+            _ => {
+                let mut v: Vec<PortField> = [
+                    "rm", "rp", "um0", "um1", "up0", "up1", "vm0", "vm1", "vp0", "vp1",
+                ]
+                .into_iter()
+                .map(s)
+                .collect();
+                v.push(w("wu"));
+                v.push(w("wv"));
+                v
+            }
+        }
+    }
+    fn outputs(&self) -> Vec<PortField> {
+        let frac = self.abc.out_frac(self.n == 26);
+        let width = self.out_bits();
+        ["du", "dv", "dr"]
+            .into_iter()
+            .map(|name| PortField {
+                name,
+                width,
+                signed: true,
+                frac_bits: frac,
+            })
+            .collect()
+    }
+    fn eval(&self, x: &[u64]) -> Vec<u64> {
+        let v: Vec<u32> = x.iter().map(|&a| a as u32).collect();
+        let o = match self.n {
+            6 => self.abc.eval6(&Abc6In {
+                um: v[0],
+                up: v[1],
+                vm: v[2],
+                vp: v[3],
+                rm: v[4],
+                rp: v[5],
+            }),
+            26 => {
+                let mut p = [0u32; 27];
+                let mut k = 0;
+                for (n, slot) in p.iter_mut().enumerate() {
+                    if n != 13 {
+                        *slot = v[k];
+                        k += 1;
+                    }
+                }
+                self.abc.eval26(&Abc26In { p })
+            }
+            _ => self.abc.eval10(&Abc10In {
+                rm: v[0],
+                rp: v[1],
+                um: [v[2], v[3]],
+                up: [v[4], v[5]],
+                vm: [v[6], v[7]],
+                vp: [v[8], v[9]],
+                wu: v[10],
+                wv: v[11],
+            }),
+        };
+        let w = self.out_bits();
+        vec![two(w, o.du), two(w, o.dv), two(w, o.dr)]
+    }
+    fn bound_lsb(&self) -> BTreeMap<String, f64> {
+        let b = if self.n == 10 {
+            self.abc.bound10_lsb()
+        } else {
+            0.0
+        };
+        BTreeMap::from([("du".into(), b), ("dv".into(), b), ("dr".into(), 0.0)])
+    }
+    fn bound_formula(&self) -> String {
+        if self.n == 10 {
+            "du, dv: H - L of the rounding interval of quant with W dropped bits; dr: 0 (exact)"
+                .into()
+        } else {
+            "0 (exact)".into()
+        }
+    }
+}
+
+/// One Eq. 1 compositing node of the RPC.
+#[derive(Debug, Clone, Copy)]
+pub struct RpcNodeUnit {
+    /// A: fraction bits (1.0 = 2^A), 1..=15.
+    pub alpha_bits: u32,
+    /// Rounding of the node.
+    pub quant: Quant,
+}
+
+impl RpcNodeUnit {
+    /// Build the unit.
+    pub fn new(alpha_bits: u32, quant: Quant) -> Result<RpcNodeUnit, ParamError> {
+        ParamError::check("alpha_bits", alpha_bits as i64, 1, 15)?;
+        Ok(RpcNodeUnit { alpha_bits, quant })
+    }
+    fn sample(&self, r: &mut SplitMix64) -> [u64; 4] {
+        let one = 1u64 << self.alpha_bits;
+        let a = if r.chance(1, 4) {
+            r.pick(&[0, 1, one - 1, one])
+        } else {
+            r.below(one + 1)
+        };
+        let c = |r: &mut SplitMix64| {
+            if r.chance(1, 4) {
+                r.pick(&[0, a])
+            } else {
+                r.below(a + 1)
+            }
+        };
+        [a, c(r), c(r), c(r)]
+    }
+}
+
+impl UnitModel for RpcNodeUnit {
+    fn name(&self) -> &'static str {
+        "rpc_node"
+    }
+    fn tag(&self) -> String {
+        format!(
+            "rpc_node_a{}_{}",
+            self.alpha_bits,
+            self.quant.name().replace('-', "")
+        )
+    }
+    fn params_json(&self) -> serde_json::Value {
+        serde_json::json!({"alpha_bits": self.alpha_bits, "quant": self.quant.name()})
+    }
+    fn verilog_params(&self) -> Vec<(String, i64)> {
+        vec![
+            ("A".into(), self.alpha_bits as i64),
+            ("Q".into(), quant_code(self.quant)),
+        ]
+    }
+    fn verilog_deps(&self) -> Vec<&'static str> {
+        vec!["c3_round.v"]
+    }
+    fn inputs(&self) -> Vec<PortField> {
+        let f = |name| PortField {
+            name,
+            width: self.alpha_bits + 1,
+            signed: false,
+            frac_bits: self.alpha_bits,
+        };
+        ["la", "lr", "lg", "lb", "ra", "rr", "rg", "rb"]
+            .into_iter()
+            .map(f)
+            .collect()
+    }
+    fn outputs(&self) -> Vec<PortField> {
+        let f = |name| PortField {
+            name,
+            width: self.alpha_bits + 1,
+            signed: false,
+            frac_bits: self.alpha_bits,
+        };
+        ["a", "r", "g", "b"].into_iter().map(f).collect()
+    }
+    fn eval(&self, x: &[u64]) -> Vec<u64> {
+        let l = [x[0] as u32, x[1] as u32, x[2] as u32, x[3] as u32];
+        let r = [x[4] as u32, x[5] as u32, x[6] as u32, x[7] as u32];
+        composite_node(l, r, self.alpha_bits, self.quant)
+            .iter()
+            .map(|&v| v as u64)
+            .collect()
+    }
+    fn bound_lsb(&self) -> BTreeMap<String, f64> {
+        let (l, h) = self.quant.error_interval_lsb(self.alpha_bits);
+        let b = h.max(-l);
+        ["a", "r", "g", "b"]
+            .into_iter()
+            .map(|k| (k.to_string(), b))
+            .collect()
+    }
+    fn bound_formula(&self) -> String {
+        "max(H, -L) of the rounding interval of quant with A dropped bits (one rounding of t*C_R/2^A)".into()
+    }
+    fn valid(&self, x: &[u64]) -> bool {
+        let one = 1u64 << self.alpha_bits;
+        x[0] <= one
+            && x[4] <= one
+            && x[1..4].iter().all(|&c| c <= x[0])
+            && x[5..8].iter().all(|&c| c <= x[4])
+    }
+    fn corner(&self) -> Vec<Vec<u64>> {
+        let one = 1u64 << self.alpha_bits;
+        let h = one / 2;
+        let picks = [
+            [0, 0, 0, 0],
+            [one, one, one, one],
+            [one, 0, h, one],
+            [h, h, 0, 1],
+            [1, 1, 0, 0],
+            [one - 1, one - 1, h, 0],
+        ];
+        let mut v = Vec::new();
+        for l in picks {
+            for r in picks {
+                v.push([l, r].concat());
+            }
+        }
+        // Ties: t·c ≡ 2^(A−1) (mod 2^A), e.g. t = 2^A − α_L = 1, c odd… t = half, c = 1.
+        if self.alpha_bits >= 1 {
+            v.push(vec![one - h, 0, 0, 0, 1, 1, 1, 1]);
+            v.push(vec![one - h, one - h, 0, 1, 3, 3, 1, 2]);
+        }
+        v.retain(|x| self.valid(x));
+        v
+    }
+    fn random(&self, r: &mut SplitMix64) -> Vec<u64> {
+        let (a, b) = (self.sample(r), self.sample(r));
+        [a, b].concat()
+    }
+}
+
+/// Every input vector of `u` in counting order (last field fastest), valid ones only.
+fn exhaustive(u: &dyn UnitModel) -> Option<Vec<Vec<u64>>> {
+    let f = u.inputs();
+    let bits: u32 = f.iter().map(|p| p.width).sum();
+    if bits > EXHAUSTIVE_MAX_BITS {
+        return None;
+    }
+    let mut out = Vec::new();
+    for n in 0u64..(1 << bits) {
+        let mut v = vec![0u64; f.len()];
+        let mut rest = n;
+        for k in (0..f.len()).rev() {
+            v[k] = rest & mask(f[k].width);
+            rest >>= f[k].width;
+        }
+        if u.valid(&v) {
+            out.push(v);
+        }
+    }
+    Some(out)
+}
+
+/// The standard set of a unit: corner, then exhaustive (small input spaces)
+/// or `count` random vectors from `seed`.
+pub fn generate(u: &dyn UnitModel, count: usize, seed: u64) -> Result<VectorSet, VectorError> {
+    let mut classes = vec![("corner".to_string(), u.corner())];
+    match exhaustive(u) {
+        Some(all) => classes.push(("exhaustive".into(), all)),
+        None => {
+            let mut r = SplitMix64::new(seed);
+            classes.push((
+                "random".into(),
+                (0..count).map(|_| u.random(&mut r)).collect(),
+            ));
+        }
+    }
+    let name = u.name();
+    let stim_spec = FileSpec::layout(format!("{name}.stim.hex"), &u.inputs());
+    let expect_spec = FileSpec::layout(format!("{name}.expect.hex"), &u.outputs());
+    let (mut stim, mut expect, mut specs) = (Vec::new(), Vec::new(), Vec::new());
+    let mut seen = std::collections::HashSet::new();
+    for (cname, vecs) in classes {
+        let first = stim.len();
+        for v in vecs {
+            if cname == "corner" && !seen.insert(v.clone()) {
+                continue;
+            }
+            expect.push(u.eval(&v));
+            stim.push(v);
+        }
+        if stim.len() > first {
+            specs.push(ClassSpec {
+                name: cname,
+                first,
+                count: stim.len() - first,
+            });
+        }
+    }
+    let manifest = Manifest {
+        unit: name.to_string(),
+        name: u.tag(),
+        version: crate::tool_version(),
+        params: u.params_json(),
+        seed,
+        count: stim.len(),
+        bound_lsb: u.bound_lsb(),
+        bound_formula: u.bound_formula(),
+        classes: specs,
+        stim: stim_spec,
+        expect: expect_spec,
+        coverage: BTreeMap::new(),
+    };
+    Ok(VectorSet {
+        manifest,
+        stim,
+        expect,
+    })
+}
+
+/// Rebuild a unit from a manifest's `unit` and `params`.
+pub fn from_manifest(unit: &str, p: &serde_json::Value) -> Result<Box<dyn UnitModel>, VectorError> {
+    let int = |k: &str| {
+        p.get(k)
+            .and_then(|v| v.as_u64())
+            .map(|v| v as u32)
+            .ok_or_else(|| VectorError::Layout(format!("manifest params.{k} is missing")))
+    };
+    let quant = |k: &'static str| -> Result<Quant, VectorError> {
+        let s = p
+            .get(k)
+            .and_then(|v| v.as_str())
+            .ok_or_else(|| VectorError::Layout(format!("manifest params.{k} is missing")))?;
+        Ok(Quant::parse(k, s)?)
+    };
+    match unit {
+        "abc6" | "abc26" | "abc10" => {
+            let n = unit[3..].parse().expect("known unit names");
+            let ap = AbcParams {
+                sample_bits: int("sample_bits")?,
+                sample_frac: int("sample_frac")?,
+                weight_bits: int("weight_bits")?,
+                quant: quant("quant")?,
+            };
+            Ok(Box::new(AbcUnit::new(n, ap)?))
+        }
+        "rpc_node" => Ok(Box::new(RpcNodeUnit::new(
+            int("alpha_bits")?,
+            quant("quant")?,
+        )?)),
+        u => Err(VectorError::UnknownUnit(u.to_string(), UNITS.join(", "))),
+    }
+}
+
+/// Units with a generic vector set (TRILIN has its own generator).
+pub const UNITS: [&str; 4] = ["abc6", "abc26", "abc10", "rpc_node"];
