@@ -14,10 +14,22 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Units this build knows, with a one-line description.
-const UNITS: &[(&str, &str)] = &[(
-    "trilin",
-    "sheared tri-linear interpolation (paper §3, Fig. 4)",
-)];
+const UNITS: &[(&str, &str)] = &[
+    (
+        "trilin",
+        "sheared tri-linear interpolation (paper §3, Fig. 4)",
+    ),
+    ("abc6", "ABC gradient, 6-neighbourhood (§4)"),
+    ("abc26", "ABC gradient, 26-neighbourhood (§4, Eq. 4)"),
+    ("abc10", "ABC gradient, 10-neighbourhood (§4, Fig. 10)"),
+    ("rpc_node", "one RPC compositing node (Eq. 1)"),
+    ("rpc_tree", "an RPC compositing tree of n leaves"),
+    ("template", "one step of the discrete-ray template (DDA)"),
+    (
+        "cfb_addr",
+        "skewed CFB memory: module and address of a voxel",
+    ),
+];
 
 #[derive(Parser)]
 #[command(
@@ -208,9 +220,21 @@ struct VectorsArgs {
     /// ABC units: sample fraction bits G.
     #[arg(long, default_value_t = 4)]
     sample_frac: u32,
-    /// rpc_node: fraction bits A of opacity and colour (1.0 = 2^A).
+    /// rpc_node, rpc_tree: fraction bits A of opacity and colour (1.0 = 2^A).
     #[arg(long, default_value_t = cube3_rtl::classify::DEFAULT_ALPHA_BITS)]
     alpha_bits: u32,
+    /// rpc_tree: leaves (a power of two, 2..=32).
+    #[arg(long, default_value_t = 8)]
+    leaves: u32,
+    /// template: shear fraction bits S.
+    #[arg(long, default_value_t = cube3_rtl::template::DEFAULT_SHEAR_BITS)]
+    shear_bits: u32,
+    /// template: slice index bits N (slices 0..2^N).
+    #[arg(long, default_value_t = 9)]
+    slice_bits: u32,
+    /// cfb_addr: volume extent n = number of memory modules (2..=4096).
+    #[arg(long, default_value_t = 256)]
+    modules: u32,
 }
 
 impl VectorsArgs {
@@ -232,6 +256,25 @@ impl VectorsArgs {
                 cube3_vectors::unit::RpcNodeUnit::new(self.alpha_bits, q)
                     .map_err(VectorError::from)?,
             ),
+            "rpc_tree" => Box::new(
+                cube3_vectors::unit::RpcTreeUnit::new(self.alpha_bits, q, self.leaves)
+                    .map_err(VectorError::from)?,
+            ),
+            "template" => {
+                let p = cube3_rtl::template::Params {
+                    shear_bits: self.shear_bits,
+                    weight_bits: self.trilin.weight_bits,
+                };
+                let unit = cube3_rtl::template::TemplateUnit::new(p).map_err(VectorError::from)?;
+                let slice_bits = cube3_vectors::unit::checked_slice_bits(self.slice_bits)
+                    .map_err(VectorError::from)?;
+                Box::new(cube3_vectors::unit::TemplateUnitModel { unit, slice_bits })
+            }
+            "cfb_addr" => {
+                let cfb = cube3_rtl::cfb::CfbAddr::new(cube3_rtl::cfb::Params { n: self.modules })
+                    .map_err(VectorError::from)?;
+                Box::new(cube3_vectors::unit::CfbUnit { cfb })
+            }
             u => {
                 return Err(Fail(
                     2,

@@ -14,11 +14,13 @@
 //! | [`template`] | TEMPLATE: discrete-ray steps and weights of a parallel view (§2–3) |
 //! | [`abc`] | ABC: 6-, 26- and 10-neighbourhood gradient differences (§4) |
 //! | [`classify`] | CLASSIFY: opacity and colour LUT by density |
+//! | [`cfb`] | CFB_ADDR: skewed memory module and address of a voxel (§5) |
 //! | [`rpc`] | RPC: compositing tree (Eq. 1) and the other projection trees |
 //! | [`frame`] | one frame through the pipeline the scene calls for |
 #![deny(missing_docs)]
 
 pub mod abc;
+pub mod cfb;
 pub mod classify;
 pub mod frame;
 pub mod fx;

@@ -2,10 +2,14 @@
 //! twin bounds, and the reference Verilog under both simulators.
 
 use cube3_rtl::abc::Params as AbcParams;
+use cube3_rtl::cfb::{CfbAddr, Params as CfbParams};
 use cube3_rtl::fx::Quant;
+use cube3_rtl::template::{Params as TemplateParams, TemplateUnit};
 use cube3_vectors::hdlsim::{self, Sim};
 use cube3_vectors::manifest::Manifest;
-use cube3_vectors::unit::{generate, AbcUnit, RpcNodeUnit, UnitModel};
+use cube3_vectors::unit::{
+    generate, AbcUnit, CfbUnit, RpcNodeUnit, RpcTreeUnit, TemplateUnitModel, UnitModel,
+};
 use std::fs;
 
 fn units() -> Vec<Box<dyn UnitModel>> {
@@ -34,6 +38,27 @@ fn units() -> Vec<Box<dyn UnitModel>> {
         Box::new(RpcNodeUnit::new(12, Quant::HalfUp).unwrap()),
         Box::new(RpcNodeUnit::new(1, Quant::HalfEven).unwrap()), // 16 input bits: exhaustive
         Box::new(RpcNodeUnit::new(15, Quant::Trunc).unwrap()),
+        Box::new(RpcTreeUnit::new(12, Quant::HalfUp, 8).unwrap()),
+        Box::new(RpcTreeUnit::new(4, Quant::HalfEven, 2).unwrap()),
+        Box::new(RpcTreeUnit::new(10, Quant::Trunc, 32).unwrap()),
+        Box::new(TemplateUnitModel {
+            unit: TemplateUnit::new(TemplateParams::default()).unwrap(),
+            slice_bits: 9,
+        }),
+        Box::new(TemplateUnitModel {
+            unit: TemplateUnit::new(TemplateParams {
+                shear_bits: 6,
+                weight_bits: 3,
+            })
+            .unwrap(),
+            slice_bits: 4,
+        }),
+        Box::new(CfbUnit {
+            cfb: CfbAddr::new(CfbParams { n: 256 }).unwrap(),
+        }),
+        Box::new(CfbUnit {
+            cfb: CfbAddr::new(CfbParams { n: 7 }).unwrap(),
+        }), // 9 input bits: exhaustive
     ]
 }
 
@@ -115,6 +140,7 @@ fn rpc_node_within_bound_of_f64_eq1() {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "simulator-bound (~90 s); runs in make test's release pass and in make hdl-sim")]
 fn unit_vectors_pass_both_simulators_and_fail_on_corruption() {
     for sim in sims() {
         for u in units() {
@@ -161,5 +187,39 @@ fn unit_vectors_pass_both_simulators_and_fail_on_corruption() {
             sim.name()
         );
         assert!(o.log.contains("MISMATCH abc10 vector 4"), "{}", o.log);
+    }
+}
+
+/// The RPC tree's root against front-to-back Eq. 1 in f64 on the same
+/// leaves: within the tree bound of `cube3_rtl::rpc`.
+#[test]
+fn rpc_tree_within_bound_of_f64() {
+    for u in [
+        RpcTreeUnit::new(12, Quant::HalfUp, 8).unwrap(),
+        RpcTreeUnit::new(12, Quant::Trunc, 32).unwrap(),
+    ] {
+        let set = generate(&u, 2000, 4).unwrap();
+        let one = (u.node.alpha_bits as f64).exp2();
+        let b = u.bound_lsb();
+        for (x, y) in set.stim.iter().zip(&set.expect) {
+            let (mut a, mut c) = (0.0f64, [0.0f64; 3]);
+            for leaf in x.chunks_exact(4) {
+                let t = 1.0 - a;
+                for k in 0..3 {
+                    c[k] += t * leaf[k + 1] as f64 / one;
+                }
+                a += t * leaf[0] as f64 / one;
+            }
+            assert!(
+                (y[0] as f64 - a * one).abs() <= b["a"] + 1e-6,
+                "{}: alpha {} vs {}",
+                u.tag(),
+                y[0],
+                a * one
+            );
+            for k in 0..3 {
+                assert!((y[k + 1] as f64 - c[k] * one).abs() <= b["r"] + 1e-6);
+            }
+        }
     }
 }

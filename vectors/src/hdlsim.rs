@@ -27,6 +27,9 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("abc26.v", include_str!("../hdl/abc26.v")),
     ("abc10.v", include_str!("../hdl/abc10.v")),
     ("rpc_node.v", include_str!("../hdl/rpc_node.v")),
+    ("rpc_tree.v", include_str!("../hdl/rpc_tree.v")),
+    ("template.v", include_str!("../hdl/template.v")),
+    ("cfb_addr.v", include_str!("../hdl/cfb_addr.v")),
 ];
 
 /// The testbench for a generic unit, generated from its manifest: loads the
@@ -35,7 +38,12 @@ pub const SOURCES: &[(&str, &str)] = &[
 /// first mismatches decoded by field, writes the response file, and ends
 /// with `N passed, M failed` (fatal on any mismatch). `DEPTH` is set by the
 /// runner.
-pub fn generic_testbench(m: &Manifest, module: &str, params: &[(String, i64)]) -> String {
+pub fn generic_testbench(
+    m: &Manifest,
+    module: &str,
+    params: &[(String, i64)],
+    buses: &[(&str, Vec<String>)],
+) -> String {
     let sw = m.stim.word_bits;
     let ow = m.expect.word_bits;
     let mut t = String::new();
@@ -65,19 +73,23 @@ pub fn generic_testbench(m: &Manifest, module: &str, params: &[(String, i64)]) -
     t += "    reg [8*1024-1:0] stim_file, exp_file, resp_file, vcd_file;\n    integer i, fails;\n";
     let ps: Vec<String> = params.iter().map(|(k, v)| format!(".{k}({v})")).collect();
     t += &format!("    {module} #({}) dut (\n", ps.join(", "));
+    let slice = |f: &crate::manifest::FieldSpec| format!("cur[{}:{}]", f.lsb + f.width - 1, f.lsb);
+    let in_bus = |name: &str| buses.iter().any(|(_, fs)| fs.iter().any(|f| f == name));
     let mut conns: Vec<String> = m
         .stim
         .fields
         .iter()
-        .map(|f| {
-            format!(
-                "        .{}(cur[{}:{}])",
-                f.name,
-                f.lsb + f.width - 1,
-                f.lsb
-            )
-        })
+        .filter(|f| !in_bus(&f.name))
+        .map(|f| format!("        .{}({})", f.name, slice(f)))
         .collect();
+    for (port, names) in buses {
+        let parts: Vec<String> = names
+            .iter()
+            .filter_map(|n| m.stim.fields.iter().find(|f| &f.name == n))
+            .map(slice)
+            .collect();
+        conns.push(format!("        .{port}({{{}}})", parts.join(", ")));
+    }
     conns.extend(
         m.expect
             .fields
@@ -158,7 +170,7 @@ fn sources_for(
     let module = u.name();
     let mut srcs = vec![(
         format!("tb_{module}.v"),
-        generic_testbench(m, module, &u.verilog_params()),
+        generic_testbench(m, module, &u.verilog_params(), &u.bus_ports()),
     )];
     srcs.push((format!("{module}.v"), text(&format!("{module}.v"))?));
     for d in u.verilog_deps() {

@@ -11,14 +11,19 @@
 //! | `abc26` | `Abc::eval26` | `vectors/hdl/abc26.v` |
 //! | `abc10` | `Abc::eval10` | `vectors/hdl/abc10.v` (uses `c3_lerp`) |
 //! | `rpc_node` | `cube3_rtl::rpc::composite_node` (one Eq. 1 node) | `vectors/hdl/rpc_node.v` (uses `c3_round`) |
+//! | `rpc_tree` | `cube3_rtl::rpc::composite_tree` (n leaves) | `vectors/hdl/rpc_tree.v` (a heap of `rpc_node`s) |
+//! | `template` | one step of `cube3_rtl::template::TemplateUnit` | `vectors/hdl/template.v` |
+//! | `cfb_addr` | `cube3_rtl::cfb::CfbAddr` | `vectors/hdl/cfb_addr.v` |
 
 use crate::manifest::{ClassSpec, FileSpec, Manifest, VectorSet};
 use crate::rng::SplitMix64;
 use crate::VectorError;
 use cube3_rtl::abc::{Abc, Abc10In, Abc26In, Abc6In, Params as AbcParams};
+use cube3_rtl::cfb::{CfbAddr, Params as CfbParams};
 use cube3_rtl::fx::{mask, ParamError, Quant};
 use cube3_rtl::port::PortField;
 use cube3_rtl::rpc::composite_node;
+use cube3_rtl::template::{Params as TemplateParams, TemplateUnit};
 use std::collections::BTreeMap;
 
 /// Largest input space (bits) enumerated as the `exhaustive` class.
@@ -58,6 +63,11 @@ pub trait UnitModel {
     /// One random stimulus biased toward extremes.
     fn random(&self, r: &mut SplitMix64) -> Vec<u64> {
         self.inputs().iter().map(|f| biased(r, f.width)).collect()
+    }
+    /// Module ports that take a concatenation of input fields (MSB first)
+    /// instead of one field each: `(port, field names)`. Empty: one port per field.
+    fn bus_ports(&self) -> Vec<(&'static str, Vec<String>)> {
+        Vec::new()
     }
 }
 
@@ -446,6 +456,435 @@ impl UnitModel for RpcNodeUnit {
     }
 }
 
+/// CFB_ADDR: skewed memory module and address.
+#[derive(Debug, Clone, Copy)]
+pub struct CfbUnit {
+    /// The unit.
+    pub cfb: CfbAddr,
+}
+
+impl UnitModel for CfbUnit {
+    fn name(&self) -> &'static str {
+        "cfb_addr"
+    }
+    fn tag(&self) -> String {
+        format!("cfb_addr_n{}", self.cfb.n())
+    }
+    fn params_json(&self) -> serde_json::Value {
+        serde_json::json!({"n": self.cfb.n()})
+    }
+    fn verilog_params(&self) -> Vec<(String, i64)> {
+        vec![
+            ("NMOD".into(), self.cfb.n() as i64),
+            ("B".into(), self.cfb.coord_bits() as i64),
+        ]
+    }
+    fn verilog_deps(&self) -> Vec<&'static str> {
+        vec![]
+    }
+    fn inputs(&self) -> Vec<PortField> {
+        let b = self.cfb.coord_bits();
+        ["x", "y", "z"]
+            .into_iter()
+            .map(|name| PortField {
+                name,
+                width: b,
+                signed: false,
+                frac_bits: 0,
+            })
+            .collect()
+    }
+    fn outputs(&self) -> Vec<PortField> {
+        let b = self.cfb.coord_bits();
+        vec![
+            PortField {
+                name: "bank",
+                width: b,
+                signed: false,
+                frac_bits: 0,
+            },
+            PortField {
+                name: "address",
+                width: 2 * b,
+                signed: false,
+                frac_bits: 0,
+            },
+        ]
+    }
+    fn eval(&self, x: &[u64]) -> Vec<u64> {
+        let (k, a) = self.cfb.eval(x[0] as u32, x[1] as u32, x[2] as u32);
+        vec![k as u64, a as u64]
+    }
+    fn bound_lsb(&self) -> BTreeMap<String, f64> {
+        BTreeMap::from([("bank".into(), 0.0), ("address".into(), 0.0)])
+    }
+    fn bound_formula(&self) -> String {
+        "0 (exact integer unit)".into()
+    }
+    fn valid(&self, x: &[u64]) -> bool {
+        x.iter().all(|&c| c < self.cfb.n() as u64)
+    }
+    fn corner(&self) -> Vec<Vec<u64>> {
+        let n = self.cfb.n() as u64;
+        let vals = [0, 1, n / 2, n - 2, n - 1];
+        let mut v = Vec::new();
+        for &a in &vals {
+            for &b in &vals {
+                for &c in &vals {
+                    v.push(vec![a, b, c]);
+                }
+            }
+        }
+        v.retain(|x| self.valid(x));
+        v
+    }
+    fn random(&self, r: &mut SplitMix64) -> Vec<u64> {
+        let n = self.cfb.n() as u64;
+        (0..3)
+            .map(|_| {
+                if r.chance(1, 4) {
+                    r.pick(&[0, n - 1])
+                } else {
+                    r.below(n)
+                }
+            })
+            .collect()
+    }
+}
+
+/// RPC_TREE: a whole compositing tree of `leaves` Eq. 1 nodes' inputs.
+#[derive(Debug, Clone, Copy)]
+pub struct RpcTreeUnit {
+    /// The node.
+    pub node: RpcNodeUnit,
+    /// Leaves, a power of two 2..=32.
+    pub leaves: u32,
+}
+
+const LEAF_FIELDS: [[&str; 4]; 32] = {
+    const fn leaf(i: usize) -> [&'static str; 4] {
+        const A: [&str; 32] = [
+            "l0a", "l1a", "l2a", "l3a", "l4a", "l5a", "l6a", "l7a", "l8a", "l9a", "l10a", "l11a",
+            "l12a", "l13a", "l14a", "l15a", "l16a", "l17a", "l18a", "l19a", "l20a", "l21a", "l22a",
+            "l23a", "l24a", "l25a", "l26a", "l27a", "l28a", "l29a", "l30a", "l31a",
+        ];
+        const R: [&str; 32] = [
+            "l0r", "l1r", "l2r", "l3r", "l4r", "l5r", "l6r", "l7r", "l8r", "l9r", "l10r", "l11r",
+            "l12r", "l13r", "l14r", "l15r", "l16r", "l17r", "l18r", "l19r", "l20r", "l21r", "l22r",
+            "l23r", "l24r", "l25r", "l26r", "l27r", "l28r", "l29r", "l30r", "l31r",
+        ];
+        const G: [&str; 32] = [
+            "l0g", "l1g", "l2g", "l3g", "l4g", "l5g", "l6g", "l7g", "l8g", "l9g", "l10g", "l11g",
+            "l12g", "l13g", "l14g", "l15g", "l16g", "l17g", "l18g", "l19g", "l20g", "l21g", "l22g",
+            "l23g", "l24g", "l25g", "l26g", "l27g", "l28g", "l29g", "l30g", "l31g",
+        ];
+        const B: [&str; 32] = [
+            "l0b", "l1b", "l2b", "l3b", "l4b", "l5b", "l6b", "l7b", "l8b", "l9b", "l10b", "l11b",
+            "l12b", "l13b", "l14b", "l15b", "l16b", "l17b", "l18b", "l19b", "l20b", "l21b", "l22b",
+            "l23b", "l24b", "l25b", "l26b", "l27b", "l28b", "l29b", "l30b", "l31b",
+        ];
+        [A[i], R[i], G[i], B[i]]
+    }
+    let mut t = [[""; 4]; 32];
+    let mut i = 0;
+    while i < 32 {
+        t[i] = leaf(i);
+        i += 1;
+    }
+    t
+};
+
+impl RpcTreeUnit {
+    /// Build the unit.
+    pub fn new(alpha_bits: u32, quant: Quant, leaves: u32) -> Result<RpcTreeUnit, ParamError> {
+        if !(2..=32).contains(&leaves) || !leaves.is_power_of_two() {
+            return Err(ParamError::OutOfRange {
+                name: "leaves",
+                value: leaves as i64,
+                min: 2,
+                max: 32,
+                why: "; a power of two".into(),
+            });
+        }
+        Ok(RpcTreeUnit {
+            node: RpcNodeUnit::new(alpha_bits, quant)?,
+            leaves,
+        })
+    }
+}
+
+impl UnitModel for RpcTreeUnit {
+    fn name(&self) -> &'static str {
+        "rpc_tree"
+    }
+    fn tag(&self) -> String {
+        format!(
+            "rpc_tree_n{}_a{}_{}",
+            self.leaves,
+            self.node.alpha_bits,
+            self.node.quant.name().replace('-', "")
+        )
+    }
+    fn params_json(&self) -> serde_json::Value {
+        serde_json::json!({"alpha_bits": self.node.alpha_bits, "quant": self.node.quant.name(), "leaves": self.leaves})
+    }
+    fn verilog_params(&self) -> Vec<(String, i64)> {
+        let mut v = self.node.verilog_params();
+        v.push(("N".into(), self.leaves as i64));
+        v
+    }
+    fn verilog_deps(&self) -> Vec<&'static str> {
+        vec!["rpc_node.v", "c3_round.v"]
+    }
+    fn inputs(&self) -> Vec<PortField> {
+        let w = self.node.alpha_bits + 1;
+        (0..self.leaves as usize)
+            .flat_map(|i| {
+                LEAF_FIELDS[i].map(|name| PortField {
+                    name,
+                    width: w,
+                    signed: false,
+                    frac_bits: w - 1,
+                })
+            })
+            .collect()
+    }
+    fn outputs(&self) -> Vec<PortField> {
+        self.node.outputs()
+    }
+    fn eval(&self, x: &[u64]) -> Vec<u64> {
+        let mut leaves: Vec<[u32; 4]> = x
+            .chunks_exact(4)
+            .map(|c| [c[0] as u32, c[1] as u32, c[2] as u32, c[3] as u32])
+            .collect();
+        let mut ops = cube3_rtl::rpc::TreeOps::default();
+        let root = cube3_rtl::rpc::composite_tree(
+            &mut leaves,
+            self.node.alpha_bits,
+            self.node.quant,
+            false,
+            &mut ops,
+        );
+        root.iter().map(|&v| v as u64).collect()
+    }
+    fn bound_lsb(&self) -> BTreeMap<String, f64> {
+        // docs: |α| ≤ (n − 1)·m, |C| ≤ D·2^(D−1)·m for n = 2^D leaves.
+        let m = self.node.bound_lsb()["a"];
+        let n = self.leaves as f64;
+        let d = n.log2();
+        let mut b = BTreeMap::from([("a".to_string(), (n - 1.0) * m)]);
+        for k in ["r", "g", "b"] {
+            b.insert(k.into(), d * (d - 1.0).exp2() * m);
+        }
+        b
+    }
+    fn bound_formula(&self) -> String {
+        "a: (n-1)*m, r/g/b: D*2^(D-1)*m for n = 2^D leaves, m = one node's rounding (cube3_rtl::rpc)".into()
+    }
+    fn valid(&self, x: &[u64]) -> bool {
+        x.chunks_exact(8).all(|c| self.node.valid(c)) && x.len() % 8 == 0
+    }
+    fn corner(&self) -> Vec<Vec<u64>> {
+        let one = 1u64 << self.node.alpha_bits;
+        let n = self.leaves as usize;
+        let transparent = [0, 0, 0, 0];
+        let opaque = [one, one, 0, one / 2];
+        let half = [one / 2, one / 4, one / 2, 0];
+        let mut v = vec![
+            transparent.repeat(n),
+            opaque.repeat(n),
+            half.repeat(n),
+            [opaque, transparent].concat().repeat(n / 2),
+            [transparent, half].concat().repeat(n / 2),
+        ];
+        // One visible leaf at each position.
+        for i in 0..n {
+            let mut x = transparent.repeat(n);
+            x[4 * i..4 * i + 4].copy_from_slice(&half);
+            v.push(x);
+        }
+        v
+    }
+    fn random(&self, r: &mut SplitMix64) -> Vec<u64> {
+        (0..self.leaves)
+            .flat_map(|_| {
+                if r.chance(1, 3) {
+                    vec![0, 0, 0, 0]
+                } else {
+                    self.node.random(r)[..4].to_vec()
+                }
+            })
+            .collect()
+    }
+    fn bus_ports(&self) -> Vec<(&'static str, Vec<String>)> {
+        vec![(
+            "leaves",
+            self.inputs().iter().map(|f| f.name.to_string()).collect(),
+        )]
+    }
+}
+
+/// TEMPLATE: one step of the discrete-ray template.
+#[derive(Debug, Clone, Copy)]
+pub struct TemplateUnitModel {
+    /// The unit.
+    pub unit: TemplateUnit,
+    /// N: slice index bits (slices `0..2^N`).
+    pub slice_bits: u32,
+}
+
+impl UnitModel for TemplateUnitModel {
+    fn name(&self) -> &'static str {
+        "template"
+    }
+    fn tag(&self) -> String {
+        let p = self.unit.params();
+        format!(
+            "template_s{}_w{}_n{}",
+            p.shear_bits, p.weight_bits, self.slice_bits
+        )
+    }
+    fn params_json(&self) -> serde_json::Value {
+        let p = self.unit.params();
+        serde_json::json!({"shear_bits": p.shear_bits, "weight_bits": p.weight_bits, "slice_bits": self.slice_bits})
+    }
+    fn verilog_params(&self) -> Vec<(String, i64)> {
+        let p = self.unit.params();
+        vec![
+            ("S".into(), p.shear_bits as i64),
+            ("W".into(), p.weight_bits as i64),
+            ("N".into(), self.slice_bits as i64),
+        ]
+    }
+    fn verilog_deps(&self) -> Vec<&'static str> {
+        vec![]
+    }
+    fn inputs(&self) -> Vec<PortField> {
+        let p = self.unit.params();
+        vec![
+            PortField {
+                name: "dx",
+                width: p.shear_bits + 1,
+                signed: false,
+                frac_bits: p.shear_bits,
+            },
+            PortField {
+                name: "dy",
+                width: p.shear_bits + 1,
+                signed: false,
+                frac_bits: p.shear_bits,
+            },
+            PortField {
+                name: "o_req",
+                width: p.weight_bits,
+                signed: false,
+                frac_bits: p.weight_bits,
+            },
+            PortField {
+                name: "s",
+                width: self.slice_bits,
+                signed: false,
+                frac_bits: 0,
+            },
+        ]
+    }
+    fn outputs(&self) -> Vec<PortField> {
+        let p = self.unit.params();
+        let n = self.slice_bits + 1;
+        vec![
+            PortField {
+                name: "x",
+                width: n,
+                signed: false,
+                frac_bits: 0,
+            },
+            PortField {
+                name: "y",
+                width: n,
+                signed: false,
+                frac_bits: 0,
+            },
+            PortField {
+                name: "wx",
+                width: p.weight_bits,
+                signed: false,
+                frac_bits: p.weight_bits,
+            },
+            PortField {
+                name: "wy",
+                width: p.weight_bits,
+                signed: false,
+                frac_bits: p.weight_bits,
+            },
+            PortField {
+                name: "o",
+                width: p.weight_bits,
+                signed: false,
+                frac_bits: p.weight_bits,
+            },
+        ]
+    }
+    fn eval(&self, x: &[u64]) -> Vec<u64> {
+        let s = x[3] as usize;
+        let t = self.unit.eval(x[0] as u32, x[1] as u32, x[2] as u32, s);
+        let st = t.steps[s];
+        vec![
+            st.x as u64,
+            st.y as u64,
+            st.wx as u64,
+            st.wy as u64,
+            t.offset as u64,
+        ]
+    }
+    fn bound_lsb(&self) -> BTreeMap<String, f64> {
+        ["x", "y", "wx", "wy", "o"]
+            .into_iter()
+            .map(|k| (k.to_string(), 0.0))
+            .collect()
+    }
+    fn bound_formula(&self) -> String {
+        "0 against the fixed-point DDA; against the f64 template the position error is (s+1)*2^-(S+1) + 2^-W voxels (cube3_rtl::template)".into()
+    }
+    fn valid(&self, x: &[u64]) -> bool {
+        let one = 1u64 << self.unit.params().shear_bits;
+        x[0] <= one && x[1] <= one
+    }
+    fn corner(&self) -> Vec<Vec<u64>> {
+        let p = self.unit.params();
+        let one = 1u64 << p.shear_bits;
+        let wmax = mask(p.weight_bits);
+        let smax = mask(self.slice_bits);
+        let mut v = Vec::new();
+        for &dx in &[0, 1, one / 2, one - 1, one] {
+            for &dy in &[0, one / 3, one] {
+                for &o in &[0, 1, wmax / 2, wmax] {
+                    for &s in &[0, 1, smax / 2, smax] {
+                        v.push(vec![dx, dy, o, s]);
+                    }
+                }
+            }
+        }
+        v
+    }
+    fn random(&self, r: &mut SplitMix64) -> Vec<u64> {
+        let p = self.unit.params();
+        let one = 1u64 << p.shear_bits;
+        let d = |r: &mut SplitMix64| {
+            if r.chance(1, 4) {
+                r.pick(&[0, one, one - 1])
+            } else {
+                r.below(one + 1)
+            }
+        };
+        vec![
+            d(r),
+            d(r),
+            biased(r, p.weight_bits),
+            biased(r, self.slice_bits),
+        ]
+    }
+}
+
 /// Every input vector of `u` in counting order (last field fastest), valid ones only.
 fn exhaustive(u: &dyn UnitModel) -> Option<Vec<Vec<u64>>> {
     let f = u.inputs();
@@ -555,9 +994,35 @@ pub fn from_manifest(unit: &str, p: &serde_json::Value) -> Result<Box<dyn UnitMo
             int("alpha_bits")?,
             quant("quant")?,
         )?)),
+        "rpc_tree" => Ok(Box::new(RpcTreeUnit::new(
+            int("alpha_bits")?,
+            quant("quant")?,
+            int("leaves")?,
+        )?)),
+        "cfb_addr" => Ok(Box::new(CfbUnit {
+            cfb: CfbAddr::new(CfbParams { n: int("n")? })?,
+        })),
+        "template" => {
+            let tp = TemplateParams {
+                shear_bits: int("shear_bits")?,
+                weight_bits: int("weight_bits")?,
+            };
+            Ok(Box::new(TemplateUnitModel {
+                unit: TemplateUnit::new(tp)?,
+                slice_bits: checked_slice_bits(int("slice_bits")?)?,
+            }))
+        }
         u => Err(VectorError::UnknownUnit(u.to_string(), UNITS.join(", "))),
     }
 }
 
 /// Units with a generic vector set (TRILIN has its own generator).
-pub const UNITS: [&str; 4] = ["abc6", "abc26", "abc10", "rpc_node"];
+pub const UNITS: [&str; 7] = [
+    "abc6", "abc26", "abc10", "rpc_node", "rpc_tree", "template", "cfb_addr",
+];
+
+/// Check the TEMPLATE's slice index width (1..=12).
+pub fn checked_slice_bits(n: u32) -> Result<u32, ParamError> {
+    ParamError::check("slice_bits", n as i64, 1, 12)?;
+    Ok(n)
+}
