@@ -140,7 +140,10 @@ fn rpc_node_within_bound_of_f64_eq1() {
 }
 
 #[test]
-#[cfg_attr(debug_assertions, ignore = "simulator-bound (~90 s); runs in make test's release pass and in make hdl-sim")]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "simulator-bound (~90 s); runs in make test's release pass and in make hdl-sim"
+)]
 fn unit_vectors_pass_both_simulators_and_fail_on_corruption() {
     for sim in sims() {
         for u in units() {

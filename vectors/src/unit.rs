@@ -682,7 +682,7 @@ impl UnitModel for RpcTreeUnit {
         "a: (n-1)*m, r/g/b: D*2^(D-1)*m for n = 2^D leaves, m = one node's rounding (cube3_rtl::rpc)".into()
     }
     fn valid(&self, x: &[u64]) -> bool {
-        x.chunks_exact(8).all(|c| self.node.valid(c)) && x.len() % 8 == 0
+        x.len().is_multiple_of(8) && x.chunks_exact(8).all(|c| self.node.valid(c))
     }
     fn corner(&self) -> Vec<Vec<u64>> {
         let one = 1u64 << self.node.alpha_bits;
