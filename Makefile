@@ -15,7 +15,7 @@ BIN   := target/release/cube3
 TEST  := $(shell $(CARGO) nextest --version >/dev/null 2>&1 && echo "nextest run --no-fail-fast" || echo "test --no-fail-fast")
 VCDFLAG := $(if $(filter 1,$(VCD)),--vcd,)
 
-.PHONY: default build demo test lint test-debug test-release hdl-sim bounds clean
+.PHONY: default build demo test lint test-debug test-release hdl-sim hdl-area bounds clean
 
 default: test
 
@@ -54,6 +54,10 @@ else
 	for u in abc6 abc26 abc10 rpc_node rpc_tree template cfb_addr; do $(BIN) vectors --unit $$u --count 1000 --seed 1 --out $(OUT)/hdl-sim/$$u || exit 1; done
 	$(BIN) hdl-sim --vectors $(OUT)/hdl-sim --sim $(SIMS) $(VCDFLAG)
 endif
+
+# What each bit costs in area (needs yosys): out/area.csv.
+hdl-area: build
+	$(BIN) hdl-area --out $(OUT)/area.csv --work $(OUT)/area-build
 
 bounds: build
 	$(BIN) bounds --table

@@ -61,6 +61,15 @@ enum Cmd {
     /// The paper's section 6 experiments.
     #[command(subcommand)]
     Experiment(ExperimentCmd),
+    /// Synthesize the reference Verilog with yosys at a few widths: cells and LUTs per unit.
+    HdlArea {
+        /// CSV output.
+        #[arg(long, default_value = "out/area.csv")]
+        out: PathBuf,
+        /// Build directory.
+        #[arg(long, default_value = "out/area-build")]
+        work: PathBuf,
+    },
 }
 
 #[derive(Subcommand)]
@@ -370,6 +379,7 @@ fn main() -> ExitCode {
         Cmd::Bench(a) => cmd_bench(a),
         Cmd::Demo(a) => cmd_demo(a),
         Cmd::Experiment(ExperimentCmd::Gradients { out, size }) => cmd_gradients(&out, size),
+        Cmd::HdlArea { out, work } => cmd_hdl_area(&out, &work),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
@@ -1108,5 +1118,44 @@ fn cmd_gradients(out: &Path, size: usize) -> Result<(), Fail> {
         nmean(1)
     );
     println!("wrote {}/gradients.csv, gradients.png, gradients_maps.png (Figure 14: top 10, bottom 26, 30..60 degrees; bands <8.5, <20, <31.5, above)", out.display());
+    Ok(())
+}
+
+fn cmd_hdl_area(out: &Path, work: &Path) -> Result<(), Fail> {
+    use cube3_vectors::hdlarea;
+    if !hdlarea::yosys_available() {
+        return Err(Fail(
+            2,
+            "yosys is not installed (apt-get install -y yosys)".into(),
+        ));
+    }
+    let configs = hdlarea::default_configs();
+    let pb = progress_bar(configs.len() as u64, "synthesizing");
+    let mut rows = Vec::new();
+    for (k, (m, files, params)) in configs.iter().enumerate() {
+        rows.push(hdlarea::synthesize(
+            &work.join(format!("{k:02}_{m}")),
+            m,
+            files,
+            params,
+        )?);
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    cube3_core::write_atomic(out, hdlarea::to_csv(&rows).as_bytes())?;
+    println!(
+        "{:<10} {:<22} {:>8} {:>8} {:>8}",
+        "unit", "params", "cells", "LUT4", "carry"
+    );
+    for r in &rows {
+        println!(
+            "{:<10} {:<22} {:>8} {:>8} {:>8}",
+            r.unit, r.params, r.cells, r.luts, r.carries
+        );
+    }
+    println!(
+        "yosys synth_ice40 (no DSP), combinational reference modules -> {}",
+        out.display()
+    );
     Ok(())
 }

@@ -133,3 +133,23 @@ fn trilin_hdl_rejects_malformed_line_before_simulating() {
         );
     }
 }
+
+/// yosys synthesizes a reference module and reports LUTs (runs when yosys
+/// is installed; CI installs it).
+#[test]
+fn hdl_area_synthesizes_abc6() {
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true");
+    if !cube3_vectors::hdlarea::yosys_available() {
+        assert!(!ci, "yosys is not installed and CI=true");
+        eprintln!("SKIP: yosys not installed");
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let small =
+        cube3_vectors::hdlarea::synthesize(d.path(), "abc6", &["abc6.v"], &[("S", 4)]).unwrap();
+    let big =
+        cube3_vectors::hdlarea::synthesize(&d.path().join("b"), "abc6", &["abc6.v"], &[("S", 16)])
+            .unwrap();
+    assert!(small.luts > 0 && big.luts > small.luts, "{small:?} {big:?}");
+    assert_eq!(small.params, "S=4");
+}

@@ -11,10 +11,12 @@
 //! | [`bounds`] | exhaustive worst-case search for TRILIN's error bound |
 //! | [`check`] | comparing an RTL response file with the expected values |
 //! | [`hdlsim`] | running the reference Verilog under Icarus and Verilator |
+//! | [`hdlarea`] | yosys synthesis of the reference modules: cells and LUTs per width |
 #![deny(missing_docs)]
 
 pub mod bounds;
 pub mod check;
+pub mod hdlarea;
 pub mod hdlsim;
 pub mod manifest;
 pub mod rng;
