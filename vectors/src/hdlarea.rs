@@ -24,8 +24,11 @@ pub struct AreaRow {
     pub ffs: u64,
 }
 
-/// The configurations `make hdl-area` synthesizes: (module, files, params).
-pub fn default_configs() -> Vec<(&'static str, Vec<&'static str>, Vec<(&'static str, i64)>)> {
+/// One configuration: module, its source files, parameter overrides.
+pub type Config = (&'static str, Vec<&'static str>, Vec<(&'static str, i64)>);
+
+/// The configurations `make hdl-area` synthesizes.
+pub fn default_configs() -> Vec<Config> {
     let tri = vec!["trilin.v", "c3_lerp.v", "c3_round.v"];
     let mut v = Vec::new();
     for (vb, w, g) in [(8, 8, 4), (12, 8, 4), (16, 8, 4), (16, 8, 0), (16, 12, 8)] {
