@@ -221,6 +221,10 @@ struct VectorsArgs {
     /// List the units, one a line, with their port widths at default params.
     #[arg(long)]
     list: bool,
+    /// Record the stimulus the unit sees while rendering this scene (trilin;
+    /// the unit's widths come from the scene).
+    #[arg(long)]
+    from_scene: Option<PathBuf>,
     #[command(flatten)]
     trilin: TrilinArgs,
     /// ABC units: sample width S (the TRILIN V + G).
@@ -458,8 +462,21 @@ fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
         .ok_or_else(|| Fail(2, "--out DIR is required".to_string()))?;
     match unit.as_str() {
         "trilin" => {
-            let t = a.trilin.unit()?;
-            let set = cube3_vectors::trilin::generate(&t, a.count, a.seed)?;
+            let (t, set) = match &a.from_scene {
+                Some(sp) => {
+                    let scene = Scene::load(sp)?;
+                    let vol = scene.volume.load()?;
+                    let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
+                    let p = cube3_sim::pipeline(&scene, &vol, true)?;
+                    let set = cube3_vectors::trilin::from_scene(&p, &vol, &view, a.count, a.seed)?;
+                    (p.trilin, set)
+                }
+                None => {
+                    let t = a.trilin.unit()?;
+                    let set = cube3_vectors::trilin::generate(&t, a.count, a.seed)?;
+                    (t, set)
+                }
+            };
             let path = set.write(&out)?;
             let m = &set.manifest;
             println!("{}: {} vectors -> {}", m.name, m.count, path.display());
@@ -489,6 +506,12 @@ fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
             Ok(())
         }
         u => {
+            if a.from_scene.is_some() {
+                return Err(Fail(
+                    2,
+                    format!("--from-scene is implemented for trilin only, not {u}"),
+                ));
+            }
             let m = a.unit_model(u)?;
             let set = cube3_vectors::unit::generate(m.as_ref(), a.count, a.seed)?;
             let path = set.write(&out)?;

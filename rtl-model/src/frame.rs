@@ -23,7 +23,7 @@ use crate::classify::Classify;
 use crate::fx::Quant;
 use crate::rpc::{self, TreeOps};
 use crate::template::{Template, TemplateUnit};
-use crate::trilin::Trilin;
+use crate::trilin::{Trilin, TrilinIn};
 use cube3_core::view::View;
 use cube3_core::volume::Volume;
 use rayon::prelude::*;
@@ -398,6 +398,102 @@ impl Pipeline {
             ops,
             template: tp,
         }
+    }
+
+    /// The template `render` uses for `view`.
+    pub fn template_for(&self, view: &View) -> Template {
+        let tu = &self.template;
+        tu.eval(
+            tu.quantize_shear(view.dx),
+            tu.quantize_shear(view.dy),
+            tu.quantize_offset(view.offset),
+            view.n[2],
+        )
+    }
+
+    /// Whether the frame runs TRILIN for sample `s` of ray `r` in PRP row `j`
+    /// (with skipping on and no visible-density skipping: its neighbourhood
+    /// touches the volume).
+    pub fn trilin_live(&self, view: &View, tp: &Template, j: usize, s: usize, r: usize) -> bool {
+        let [wb, hb] = view.base_size();
+        let [u0, v0] = view.base_origin();
+        // The live tests read no voxels.
+        let geo = Geo {
+            data: &[],
+            strides: [0; 3],
+            view,
+            tp,
+            u0,
+            v0,
+            wb,
+            nw: view.n[2],
+        };
+        if j >= hb || s >= view.n[2] || r >= wb || !geo.rows_live(j, s) {
+            return false;
+        }
+        let (lo, hi) = geo.live_range(s);
+        (lo..hi).contains(&r)
+    }
+
+    /// Capture the TRILIN stimulus of the samples `picks` (PRP row `j`,
+    /// slice `s`, ray `r`) from the frame's own PRP buffers — the words the
+    /// unit is fed while rendering — together with the sample the frame's
+    /// plane computation produces for them.
+    pub fn capture_trilin(
+        &self,
+        vol: &Volume,
+        view: &View,
+        picks: &[(usize, usize, usize)],
+    ) -> Vec<(TrilinIn, u32)> {
+        let tp = self.template_for(view);
+        let [wb, _] = view.base_size();
+        let [u0, v0] = view.base_origin();
+        let nw = view.n[2];
+        let [nx, ny, _] = vol.dims;
+        let geo = Geo {
+            data: &vol.data,
+            strides: [1, nx as i64, (nx * ny) as i64],
+            view,
+            tp: &tp,
+            u0,
+            v0,
+            wb,
+            nw,
+        };
+        let npad = nw.next_power_of_two();
+        let mut sc = Scratch::new(nw, wb, npad, wb_blocks(wb));
+        let mut ops = Ops::default();
+        let cols = wb + 1;
+        let mut order: Vec<usize> = (0..picks.len()).collect();
+        order.sort_by_key(|&k| picks[k]);
+        let mut out = vec![(TrilinIn::default(), 0u32); picks.len()];
+        let mut loaded = None;
+        for k in order {
+            let (j, s, r) = picks[k];
+            if loaded != Some(j) {
+                geo.fetch(j, &mut sc.cur, &mut ops);
+                geo.fetch(j + 1, &mut sc.up, &mut ops);
+                self.interpolate_plane(&geo, j, &mut sc, None, &mut ops);
+                loaded = Some(j);
+            }
+            let (f, b) = (s * cols + r, (s + 1) * cols + r);
+            let st = tp.steps[s];
+            let input = TrilinIn {
+                p000: sc.cur[f] as u32,
+                p100: sc.cur[f + 1] as u32,
+                p010: sc.up[f] as u32,
+                p110: sc.up[f + 1] as u32,
+                p001: sc.cur[b] as u32,
+                p101: sc.cur[b + 1] as u32,
+                p011: sc.up[b] as u32,
+                p111: sc.up[b + 1] as u32,
+                wz: tp.offset,
+                wx: st.wx,
+                wy: st.wy,
+            };
+            out[k] = (input, sc.samples[s * wb + r]);
+        }
+        out
     }
 
     /// TRILIN over one PRP pair: `samples[s * wb + r]`.

@@ -363,3 +363,46 @@ fn render_report_lists_only_units_that_ran() {
     assert!(r.report.units.contains_key("classify"));
     assert!(r.report.samples > 0);
 }
+
+/// Vectors captured from a frame are the frame's own TRILIN traffic: each
+/// stimulus reproduces the sample the frame computed, and the picks are the
+/// same for the same seed.
+#[test]
+fn render_captured_vectors_reproduce_frame_samples() {
+    for angle in [0.0, 30.0, 45.0, 80.0] {
+        let s = scene(
+            VolumeSource::Phantom {
+                dims: [24, 22, 20],
+                bits: 8,
+            },
+            [70.0, angle, 0.0],
+            Projection::Composite,
+        );
+        let vol = s.volume.load().unwrap();
+        let view = View::new(s.rotate, vol.dims).unwrap();
+        let p = pipeline(&s, &vol, true).unwrap();
+        let tp = p.template_for(&view);
+        let [wb, hb] = view.base_size();
+        let picks: Vec<(usize, usize, usize)> = (0..hb)
+            .step_by(3)
+            .flat_map(|j| {
+                (0..view.n[2])
+                    .step_by(2)
+                    .flat_map(move |s| (0..wb).step_by(5).map(move |r| (j, s, r)))
+            })
+            .filter(|&(j, s, r)| p.trilin_live(&view, &tp, j, s, r))
+            .collect();
+        assert!(picks.len() > 100);
+        let cap = p.capture_trilin(&vol, &view, &picks);
+        let mut nonzero = 0;
+        for (i, smp) in &cap {
+            assert_eq!(p.trilin.eval(i).sample, *smp, "angle {angle}: {i:?}");
+            nonzero += (*smp > 0) as usize;
+        }
+        assert!(nonzero > 10, "angle {angle}: captured only empty samples");
+        let a = cube3_vectors::trilin::from_scene(&p, &vol, &view, 300, 8).unwrap();
+        let b = cube3_vectors::trilin::from_scene(&p, &vol, &view, 300, 8).unwrap();
+        assert_eq!(a.stim, b.stim);
+        assert_eq!(a.manifest.classes[0].name, "scene");
+    }
+}

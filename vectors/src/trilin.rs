@@ -336,3 +336,56 @@ pub fn generate(t: &Trilin, count: usize, seed: u64) -> Result<VectorSet, Vector
     }
     build_set(t, seed, classes)
 }
+
+/// Vectors captured from a real frame: `count` TRILIN stimuli the frame's
+/// pipeline feeds the unit while rendering `view` of `vol`, sampled
+/// uniformly (with `seed`) over the samples the frame evaluates, read from
+/// the frame's own PRP buffers. One class, `scene`. The unit's parameters
+/// are the pipeline's (from the scene's widths).
+pub fn from_scene(
+    p: &cube3_rtl::frame::Pipeline,
+    vol: &cube3_core::volume::Volume,
+    view: &cube3_core::view::View,
+    count: usize,
+    seed: u64,
+) -> Result<VectorSet, VectorError> {
+    let tp = p.template_for(view);
+    let [wb, hb] = view.base_size();
+    let nw = view.n[2];
+    let mut r = SplitMix64::new(seed);
+    let mut picks = Vec::with_capacity(count);
+    let mut tries = 0u64;
+    while picks.len() < count {
+        tries += 1;
+        if tries > 1000 * count as u64 + 1000 {
+            return Err(VectorError::Layout(format!(
+                "the scene's frame evaluates too few samples to draw {count} (found {})",
+                picks.len()
+            )));
+        }
+        let (j, s, x) = (
+            r.below(hb as u64) as usize,
+            r.below(nw as u64) as usize,
+            r.below(wb as u64) as usize,
+        );
+        if p.trilin_live(view, &tp, j, s, x) {
+            picks.push((j, s, x));
+        }
+    }
+    let captured = p.capture_trilin(vol, view, &picks);
+    for (i, smp) in &captured {
+        debug_assert_eq!(
+            p.trilin.eval(i).sample,
+            *smp,
+            "captured stimulus does not reproduce the frame's sample"
+        );
+    }
+    build_set(
+        &p.trilin,
+        seed,
+        vec![(
+            "scene".to_string(),
+            captured.into_iter().map(|c| c.0).collect(),
+        )],
+    )
+}
