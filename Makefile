@@ -51,6 +51,7 @@ else
 	$(BIN) vectors --unit trilin --count 2000 --seed 1 --out $(OUT)/hdl-sim/default
 	$(BIN) vectors --unit trilin --count 2000 --seed 2 --voxel-bits 12 --weight-bits 6 --guard-bits 2 \
 		--z-quant trunc --x-quant half-even --y-quant half-up --out $(OUT)/hdl-sim/v12_w6_g2_mixed
+	$(BIN) vectors --unit trilin --internal --count 1000 --seed 3 --out $(OUT)/hdl-sim/trilin_internal
 	for u in abc6 abc26 abc10 rpc_node rpc_tree template cfb_addr; do $(BIN) vectors --unit $$u --count 1000 --seed 1 --out $(OUT)/hdl-sim/$$u || exit 1; done
 	$(BIN) hdl-sim --vectors $(OUT)/hdl-sim --sim $(SIMS) $(VCDFLAG)
 endif

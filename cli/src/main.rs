@@ -225,6 +225,9 @@ struct VectorsArgs {
     /// the unit's widths come from the scene).
     #[arg(long)]
     from_scene: Option<PathBuf>,
+    /// trilin: add the internal stage outputs (z00 z10 z01 z11 x0 x1) as expect fields.
+    #[arg(long)]
+    internal: bool,
     #[command(flatten)]
     trilin: TrilinArgs,
     /// ABC units: sample width S (the TRILIN V + G).
@@ -473,7 +476,8 @@ fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
                 }
                 None => {
                     let t = a.trilin.unit()?;
-                    let set = cube3_vectors::trilin::generate(&t, a.count, a.seed)?;
+                    let set =
+                        cube3_vectors::trilin::generate_with(&t, a.count, a.seed, a.internal)?;
                     (t, set)
                 }
             };

@@ -153,3 +153,47 @@ fn hdl_area_synthesizes_abc6() {
     assert!(small.luts > 0 && big.luts > small.luts, "{small:?} {big:?}");
     assert_eq!(small.params, "S=4");
 }
+
+/// With the internal stage outputs as expect fields, the testbench checks
+/// every stage, and a wrong stage value is reported as that stage.
+#[test]
+fn trilin_hdl_internal_stages() {
+    for sim in sims() {
+        let d = tempfile::tempdir().unwrap();
+        let t = Trilin::new(Params::default()).unwrap();
+        let m = cube3_vectors::trilin::generate_with(&t, 100, 4, true)
+            .unwrap()
+            .write(d.path())
+            .unwrap();
+        let o = hdlsim::run(&m, sim, &d.path().join("build"), None).unwrap();
+        assert!(o.ok(), "{}: {}", sim.name(), o.log);
+        let man = cube3_vectors::manifest::Manifest::read(&m).unwrap();
+        let names: Vec<&str> = man.expect.fields.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(names, ["z00", "z10", "z01", "z11", "x0", "x1", "sample"]);
+        // Flip the low bit of x1 in vector 3.
+        let x1 = man
+            .expect
+            .fields
+            .iter()
+            .find(|f| f.name == "x1")
+            .unwrap()
+            .lsb;
+        let path = d.path().join("trilin.expect.hex");
+        let text = fs::read_to_string(&path).unwrap();
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        let idx = lines.iter().position(|l| !l.starts_with("//")).unwrap() + 3;
+        let v = u128::from_str_radix(&lines[idx], 16).unwrap() ^ (1u128 << x1);
+        lines[idx] = format!("{v:0w$x}", w = man.expect.hex_digits);
+        fs::write(&path, lines.join("\n") + "\n").unwrap();
+        let o = hdlsim::run(&m, sim, &d.path().join("build2"), None).unwrap();
+        assert!(!o.ok() && o.failed == 1);
+        assert!(
+            o.log
+                .contains("MISMATCH trilin vector 3 stages expected/got"),
+            "{}",
+            o.log
+        );
+        let r = cube3_vectors::check::check(&m, &o.response, 5).unwrap();
+        assert_eq!(r.first[0].field, "x1");
+    }
+}

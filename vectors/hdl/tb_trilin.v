@@ -15,15 +15,26 @@ module tb_trilin;
     parameter QY     = 2;
     parameter DEPTH  = 1;   // vectors in the set
     parameter MAXERR = 10;  // mismatches printed in full
+    parameter INTERNAL = 0; // 1: the expect word also holds z00 z10 z01 z11 x0 x1 (before sample)
 
     localparam SW = 8 * V + 3 * W;  // stimulus word: p000 .. p111 wz wx wy, MSB first
-    localparam S  = V + G;          // expect word: sample
+    localparam S  = V + G;          // one stage output / the sample
+    localparam OW = (INTERNAL != 0) ? 7 * S : S;  // expect word
 
     reg [SW-1:0] stim [0:DEPTH-1];
-    reg [S-1:0]  expv [0:DEPTH-1];
-    reg [S-1:0]  resp [0:DEPTH-1];
+    reg [OW-1:0] expv [0:DEPTH-1];
+    reg [OW-1:0] resp [0:DEPTH-1];
     reg [SW-1:0] cur;
     wire [S-1:0] sample;
+    wire [OW-1:0] got;
+    generate
+        if (INTERNAL != 0) begin : g_internal
+            // The stage outputs, by hierarchical reference into the DUT.
+            assign got = {dut.z00, dut.z10, dut.z01, dut.z11, dut.x0, dut.x1, sample};
+        end else begin : g_sample
+            assign got = sample;
+        end
+    endgenerate
 
     reg [8*1024-1:0] stim_file, exp_file, resp_file, vcd_file;
     integer i, fails;
@@ -50,14 +61,19 @@ module tb_trilin;
         for (i = 0; i < DEPTH; i = i + 1) begin
             cur = stim[i];
             #1;
-            resp[i] = sample;
-            if (sample !== expv[i]) begin
+            resp[i] = got;
+            if (got !== expv[i]) begin
                 fails = fails + 1;
                 if (fails <= MAXERR)
                     $display("MISMATCH trilin vector %0d: p000=%h p100=%h p010=%h p110=%h p001=%h p101=%h p011=%h p111=%h wz=%h wx=%h wy=%h | sample expected %h got %h",
                              i, cur[SW-1-0*V -: V], cur[SW-1-1*V -: V], cur[SW-1-2*V -: V], cur[SW-1-3*V -: V],
                              cur[SW-1-4*V -: V], cur[SW-1-5*V -: V], cur[SW-1-6*V -: V], cur[SW-1-7*V -: V],
-                             cur[3*W-1 -: W], cur[2*W-1 -: W], cur[W-1 -: W], expv[i], sample);
+                             cur[3*W-1 -: W], cur[2*W-1 -: W], cur[W-1 -: W], expv[i][S-1:0], sample);
+                if ((INTERNAL != 0) && fails <= MAXERR)
+                    $display("MISMATCH trilin vector %0d stages expected/got: z00 %h/%h z10 %h/%h z01 %h/%h z11 %h/%h x0 %h/%h x1 %h/%h",
+                             i, expv[i][OW-1 -: S], got[OW-1 -: S], expv[i][OW-1-S -: S], got[OW-1-S -: S],
+                             expv[i][OW-1-2*S -: S], got[OW-1-2*S -: S], expv[i][OW-1-3*S -: S], got[OW-1-3*S -: S],
+                             expv[i][OW-1-4*S -: S], got[OW-1-4*S -: S], expv[i][OW-1-5*S -: S], got[OW-1-5*S -: S]);
             end
         end
         if ($value$plusargs("RESP=%s", resp_file)) $writememh(resp_file, resp, 0, DEPTH - 1);

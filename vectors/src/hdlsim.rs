@@ -275,6 +275,9 @@ pub fn param_overrides(m: &Manifest) -> Result<Vec<(String, i64)>, VectorError> 
             ))
         }
     };
+    if m.unit == "trilin" && m.params.get("internal").and_then(|v| v.as_bool()) == Some(true) {
+        out.push(("INTERNAL".to_string(), 1));
+    }
     out.push(("DEPTH".to_string(), m.count as i64));
     Ok(out)
 }

@@ -271,9 +271,29 @@ pub fn build_set(
     seed: u64,
     classes: Vec<(String, Vec<TrilinIn>)>,
 ) -> Result<VectorSet, VectorError> {
+    build_set_with(t, seed, classes, false)
+}
+
+/// [`build_set`], optionally with the internal stage outputs
+/// `z00 z10 z01 z11 x0 x1` as expect fields before `sample`, so that a
+/// mismatch points at a stage.
+pub fn build_set_with(
+    t: &Trilin,
+    seed: u64,
+    classes: Vec<(String, Vec<TrilinIn>)>,
+    internal: bool,
+) -> Result<VectorSet, VectorError> {
     let unit = Trilin::NAME;
     let stim_spec = FileSpec::layout(format!("{unit}.stim.hex"), &t.input_fields());
-    let expect_spec = FileSpec::layout(format!("{unit}.expect.hex"), &t.output_fields());
+    let mut out_fields = Vec::new();
+    if internal {
+        let f = t.output_fields()[0].clone();
+        for name in ["z00", "z10", "z01", "z11", "x0", "x1"] {
+            out_fields.push(cube3_rtl::port::PortField { name, ..f.clone() });
+        }
+    }
+    out_fields.extend(t.output_fields());
+    let expect_spec = FileSpec::layout(format!("{unit}.expect.hex"), &out_fields);
     let mut stim = Vec::new();
     let mut expect = Vec::new();
     let mut class_specs = Vec::new();
@@ -286,7 +306,14 @@ pub fn build_set(
         let cov = coverage.entry(name.clone()).or_insert_with(BTreeMap::new);
         for i in &inputs {
             stim.push(i.to_fields().iter().map(|&x| x as u64).collect());
-            expect.push(vec![t.eval(i).sample as u64]);
+            let tr = t.eval_trace(i);
+            let mut e: Vec<u64> = if internal {
+                tr.z.iter().chain(tr.x.iter()).map(|&v| v as u64).collect()
+            } else {
+                Vec::new()
+            };
+            e.push(tr.sample as u64);
+            expect.push(e);
             add_coverage(cov, t, i);
         }
         class_specs.push(ClassSpec {
@@ -299,10 +326,27 @@ pub fn build_set(
         unit: unit.to_string(),
         name: t.params().tag(),
         version: crate::tool_version(),
-        params: params_json(t.params()),
+        params: {
+            let mut p = params_json(t.params());
+            p["internal"] = serde_json::Value::Bool(internal);
+            p
+        },
         seed,
         count: stim.len(),
-        bound_lsb: BTreeMap::from([("sample".to_string(), t.bound_lsb())]),
+        bound_lsb: {
+            let mut b = BTreeMap::from([("sample".to_string(), t.bound_lsb())]);
+            if internal {
+                // Stage outputs: their own interval bound so far (z: stage z; x: z + x).
+                let [z, x, _] = t.stage_intervals_lsb();
+                for n in ["z00", "z10", "z01", "z11"] {
+                    b.insert(n.to_string(), z.1.max(-z.0));
+                }
+                for n in ["x0", "x1"] {
+                    b.insert(n.to_string(), (z.1 + x.1).max(-(z.0 + x.0)));
+                }
+            }
+            b
+        },
         bound_formula: BOUND_FORMULA.to_string(),
         classes: class_specs,
         stim: stim_spec,
@@ -319,6 +363,16 @@ pub fn build_set(
 /// The standard set: corner, worst-case (when cheap), then exhaustive or
 /// `count` random vectors from `seed`.
 pub fn generate(t: &Trilin, count: usize, seed: u64) -> Result<VectorSet, VectorError> {
+    generate_with(t, count, seed, false)
+}
+
+/// [`generate`], optionally with the internal stage outputs as expect fields.
+pub fn generate_with(
+    t: &Trilin,
+    count: usize,
+    seed: u64,
+    internal: bool,
+) -> Result<VectorSet, VectorError> {
     let mut classes = vec![("corner".to_string(), corner_cases(t))];
     if bounds::trilin_search_cost(t.params()) <= bounds::CHEAP_SEARCH {
         let wc = bounds::trilin_worst_case(t);
@@ -334,7 +388,7 @@ pub fn generate(t: &Trilin, count: usize, seed: u64) -> Result<VectorSet, Vector
             ));
         }
     }
-    build_set(t, seed, classes)
+    build_set_with(t, seed, classes, internal)
 }
 
 /// Vectors captured from a real frame: `count` TRILIN stimuli the frame's
