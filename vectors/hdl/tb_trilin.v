@@ -38,6 +38,9 @@ module tb_trilin;
 
     reg [8*1024-1:0] stim_file, exp_file, resp_file, vcd_file;
     integer i, fails;
+    /* verilator lint_off UNUSEDSIGNAL */
+    reg [8*S-1:0] e8, g8;
+    /* verilator lint_on UNUSEDSIGNAL */
 
     trilin #(.V(V), .W(W), .G(G), .QZ(QZ), .QX(QX), .QY(QY)) dut (
         .p000(cur[SW-1-0*V -: V]), .p100(cur[SW-1-1*V -: V]),
@@ -69,11 +72,15 @@ module tb_trilin;
                              i, cur[SW-1-0*V -: V], cur[SW-1-1*V -: V], cur[SW-1-2*V -: V], cur[SW-1-3*V -: V],
                              cur[SW-1-4*V -: V], cur[SW-1-5*V -: V], cur[SW-1-6*V -: V], cur[SW-1-7*V -: V],
                              cur[3*W-1 -: W], cur[2*W-1 -: W], cur[W-1 -: W], expv[i][S-1:0], sample);
-                if ((INTERNAL != 0) && fails <= MAXERR)
+                if ((INTERNAL != 0) && fails <= MAXERR) begin
+                    // Widened copies so the stage slices are in range for any OW.
+                    e8 = {{(8*S-OW){1'b0}}, expv[i]};
+                    g8 = {{(8*S-OW){1'b0}}, got};
                     $display("MISMATCH trilin vector %0d stages expected/got: z00 %h/%h z10 %h/%h z01 %h/%h z11 %h/%h x0 %h/%h x1 %h/%h",
-                             i, expv[i][OW-1 -: S], got[OW-1 -: S], expv[i][OW-1-S -: S], got[OW-1-S -: S],
-                             expv[i][OW-1-2*S -: S], got[OW-1-2*S -: S], expv[i][OW-1-3*S -: S], got[OW-1-3*S -: S],
-                             expv[i][OW-1-4*S -: S], got[OW-1-4*S -: S], expv[i][OW-1-5*S -: S], got[OW-1-5*S -: S]);
+                             i, e8[7*S-1 -: S], g8[7*S-1 -: S], e8[6*S-1 -: S], g8[6*S-1 -: S],
+                             e8[5*S-1 -: S], g8[5*S-1 -: S], e8[4*S-1 -: S], g8[4*S-1 -: S],
+                             e8[3*S-1 -: S], g8[3*S-1 -: S], e8[2*S-1 -: S], g8[2*S-1 -: S]);
+                end
             end
         end
         if ($value$plusargs("RESP=%s", resp_file)) $writememh(resp_file, resp, 0, DEPTH - 1);
