@@ -239,6 +239,9 @@ struct VectorsArgs {
     /// rpc_node, rpc_tree: fraction bits A of opacity and colour (1.0 = 2^A).
     #[arg(long, default_value_t = cube3_rtl::classify::DEFAULT_ALPHA_BITS)]
     alpha_bits: u32,
+    /// classify: LUT index bits L.
+    #[arg(long, default_value_t = cube3_rtl::classify::DEFAULT_LUT_BITS)]
+    lut_bits: u32,
     /// rpc_tree: leaves (a power of two, 2..=32).
     #[arg(long, default_value_t = 8)]
     leaves: u32,
@@ -285,6 +288,15 @@ impl VectorsArgs {
                 let slice_bits = cube3_vectors::unit::checked_slice_bits(self.slice_bits)
                     .map_err(VectorError::from)?;
                 Box::new(cube3_vectors::unit::TemplateUnitModel { unit, slice_bits })
+            }
+            "classify" => {
+                let p = cube3_rtl::classify::Params {
+                    sample_bits: self.sample_bits,
+                    sample_frac: self.sample_frac,
+                    lut_bits: self.lut_bits,
+                    alpha_bits: self.alpha_bits,
+                };
+                Box::new(cube3_vectors::unit::ClassifyUnit::new(p).map_err(VectorError::from)?)
             }
             "cfb_addr" => {
                 let cfb = cube3_rtl::cfb::CfbAddr::new(cube3_rtl::cfb::Params { n: self.modules })

@@ -3,12 +3,14 @@
 
 use cube3_rtl::abc::Params as AbcParams;
 use cube3_rtl::cfb::{CfbAddr, Params as CfbParams};
+use cube3_rtl::classify::Params as ClassifyParams;
 use cube3_rtl::fx::Quant;
 use cube3_rtl::template::{Params as TemplateParams, TemplateUnit};
 use cube3_vectors::hdlsim::{self, Sim};
 use cube3_vectors::manifest::Manifest;
 use cube3_vectors::unit::{
-    generate, AbcUnit, CfbUnit, RpcNodeUnit, RpcTreeUnit, TemplateUnitModel, UnitModel,
+    generate, AbcUnit, CfbUnit, ClassifyUnit, RpcNodeUnit, RpcTreeUnit, TemplateUnitModel,
+    UnitModel,
 };
 use std::fs;
 
@@ -59,6 +61,24 @@ fn units() -> Vec<Box<dyn UnitModel>> {
         Box::new(CfbUnit {
             cfb: CfbAddr::new(CfbParams { n: 7 }).unwrap(),
         }), // 9 input bits: exhaustive
+        Box::new(
+            ClassifyUnit::new(ClassifyParams {
+                sample_bits: 12,
+                sample_frac: 4,
+                lut_bits: 12,
+                alpha_bits: 12,
+            })
+            .unwrap(),
+        ),
+        Box::new(
+            ClassifyUnit::new(ClassifyParams {
+                sample_bits: 14,
+                sample_frac: 4,
+                lut_bits: 9,
+                alpha_bits: 8,
+            })
+            .unwrap(),
+        ),
     ]
 }
 
@@ -224,5 +244,36 @@ fn rpc_tree_within_bound_of_f64() {
                 assert!((y[k + 1] as f64 - c[k] * one).abs() <= b["r"] + 1e-6);
             }
         }
+    }
+}
+
+/// The CLASSIFY set carries its table; corrupting one table entry makes the
+/// simulation fail (the testbench reads the same table the model used).
+#[test]
+#[cfg_attr(debug_assertions, ignore = "simulator-bound; runs in the release pass")]
+fn classify_table_is_part_of_the_set() {
+    for sim in sims() {
+        let u = ClassifyUnit::new(ClassifyParams {
+            sample_bits: 12,
+            sample_frac: 4,
+            lut_bits: 12,
+            alpha_bits: 12,
+        })
+        .unwrap();
+        let d = tempfile::tempdir().unwrap();
+        let m = generate(&u, 10, 1).unwrap().write(d.path()).unwrap();
+        let man = Manifest::read(&m).unwrap();
+        assert_eq!(man.tables.len(), 1);
+        assert_eq!(man.tables[0].count, 4096);
+        let path = d.path().join("classify.lut.hex");
+        let text = fs::read_to_string(&path).unwrap();
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        // Entry for density 90 (sample 90·16 = 1440): visible, so it is exercised.
+        let idx = lines.iter().position(|l| !l.starts_with("//")).unwrap() + 1440;
+        let c = lines[idx].pop().unwrap();
+        lines[idx].push(if c == '0' { '1' } else { '0' });
+        fs::write(&path, lines.join("\n") + "\n").unwrap();
+        let o = hdlsim::run(&m, sim, &d.path().join("build"), None).unwrap();
+        assert!(!o.ok(), "{}: a corrupted table entry passed", sim.name());
     }
 }

@@ -30,6 +30,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("rpc_tree.v", include_str!("../hdl/rpc_tree.v")),
     ("template.v", include_str!("../hdl/template.v")),
     ("cfb_addr.v", include_str!("../hdl/cfb_addr.v")),
+    ("classify.v", include_str!("../hdl/classify.v")),
 ];
 
 /// The testbench for a generic unit, generated from its manifest: loads the
@@ -41,7 +42,7 @@ pub const SOURCES: &[(&str, &str)] = &[
 pub fn generic_testbench(
     m: &Manifest,
     module: &str,
-    params: &[(String, i64)],
+    params: &[(String, String)],
     buses: &[(&str, Vec<String>)],
 ) -> String {
     let sw = m.stim.word_bits;
@@ -150,6 +151,7 @@ pub fn generic_testbench(
 #[allow(clippy::type_complexity)]
 fn sources_for(
     m: &Manifest,
+    dir: &Path,
 ) -> Result<(String, Vec<(String, String)>, Vec<(String, i64)>), VectorError> {
     let text = |f: &str| {
         SOURCES
@@ -168,9 +170,23 @@ fn sources_for(
     }
     let u = crate::unit::from_manifest(&m.unit, &m.params)?;
     let module = u.name();
+    let mut vparams: Vec<(String, String)> = u
+        .verilog_params()
+        .into_iter()
+        .map(|(k, v)| (k, v.to_string()))
+        .collect();
+    for t in &m.tables {
+        let path = dir.join(&t.spec.file);
+        let abs = std::fs::canonicalize(&path).map_err(|e| VectorError::io(&path, e))?;
+        read_hex(&abs, &t.spec, t.count)?;
+        vparams.push((
+            format!("{}_FILE", t.name.to_uppercase()),
+            format!("\"{}\"", abs.display()),
+        ));
+    }
     let mut srcs = vec![(
         format!("tb_{module}.v"),
-        generic_testbench(m, module, &u.verilog_params(), &u.bus_ports()),
+        generic_testbench(m, module, &vparams, &u.bus_ports()),
     )];
     srcs.push((format!("{module}.v"), text(&format!("{module}.v"))?));
     for d in u.verilog_deps() {
@@ -349,7 +365,7 @@ pub fn run(
     read_hex(&stim, &m.stim, m.count)?;
     read_hex(&expect, &m.expect, m.count)?;
 
-    let (top, files, params) = sources_for(&m)?;
+    let (top, files, params) = sources_for(&m, dir)?;
     let top = top.as_str();
     let build = work.join(format!("{}_{}_n{}", sim.name(), m.name, m.count));
     std::fs::create_dir_all(&build).map_err(|e| VectorError::io(&build, e))?;

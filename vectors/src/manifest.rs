@@ -176,6 +176,21 @@ pub struct Manifest {
     pub expect: FileSpec,
     /// Coverage: class → stage → counts.
     pub coverage: BTreeMap<String, BTreeMap<String, StageCoverage>>,
+    /// Tables a unit's Verilog loads with `$readmemh` (e.g. CLASSIFY's LUT):
+    /// same hex format, one entry a line, in address order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tables: Vec<TableSpec>,
+}
+
+/// A table file of a vector set.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TableSpec {
+    /// Table name; the Verilog parameter `<NAME>_FILE` names the file.
+    pub name: String,
+    /// Layout of one entry.
+    pub spec: FileSpec,
+    /// Entries.
+    pub count: usize,
 }
 
 impl Manifest {
@@ -266,6 +281,8 @@ fn truncate(s: &str, n: usize) -> &str {
 pub struct VectorSet {
     /// The manifest (file names relative to the output directory).
     pub manifest: Manifest,
+    /// Table contents, one per `manifest.tables` entry: field values per entry.
+    pub tables: Vec<Vec<Vec<u64>>>,
     /// Stimulus field values, one row per vector.
     pub stim: Vec<Vec<u64>>,
     /// Expected field values, one row per vector.
@@ -300,11 +317,14 @@ impl VectorSet {
             serde_json::to_string_pretty(m).map_err(|e| VectorError::Layout(e.to_string()))?;
         json.push('\n');
         std::fs::create_dir_all(dir).map_err(|e| VectorError::io(dir, e))?;
-        let files = [
-            (m.stim.file.clone(), stim),
-            (m.expect.file.clone(), expect),
-            (Manifest::file_name(&m.unit), json),
-        ];
+        let mut files = vec![(m.stim.file.clone(), stim), (m.expect.file.clone(), expect)];
+        for (t, rows) in m.tables.iter().zip(&self.tables) {
+            files.push((
+                t.spec.file.clone(),
+                Self::hex_text(&t.spec, &format!("{} table", t.name), &m.name, rows)?,
+            ));
+        }
+        files.push((Manifest::file_name(&m.unit), json));
         write_all_atomic(dir, &files)?;
         Ok(dir.join(Manifest::file_name(&m.unit)))
     }

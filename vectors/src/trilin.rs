@@ -352,11 +352,13 @@ pub fn build_set_with(
         stim: stim_spec,
         expect: expect_spec,
         coverage,
+        tables: Vec::new(),
     };
     Ok(VectorSet {
         manifest,
         stim,
         expect,
+        tables: Vec::new(),
     })
 }
 

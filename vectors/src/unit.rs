@@ -14,12 +14,14 @@
 //! | `rpc_tree` | `cube3_rtl::rpc::composite_tree` (n leaves) | `vectors/hdl/rpc_tree.v` (a heap of `rpc_node`s) |
 //! | `template` | one step of `cube3_rtl::template::TemplateUnit` | `vectors/hdl/template.v` |
 //! | `cfb_addr` | `cube3_rtl::cfb::CfbAddr` | `vectors/hdl/cfb_addr.v` |
+//! | `classify` | `cube3_rtl::classify::Classify` (paper transfer function) | `vectors/hdl/classify.v` (LUT from `classify.lut.hex`) |
 
-use crate::manifest::{ClassSpec, FileSpec, Manifest, VectorSet};
+use crate::manifest::{ClassSpec, FileSpec, Manifest, TableSpec, VectorSet};
 use crate::rng::SplitMix64;
 use crate::VectorError;
 use cube3_rtl::abc::{Abc, Abc10In, Abc26In, Abc6In, Params as AbcParams};
 use cube3_rtl::cfb::{CfbAddr, Params as CfbParams};
+use cube3_rtl::classify::{Classify, Params as ClassifyParams};
 use cube3_rtl::fx::{mask, ParamError, Quant};
 use cube3_rtl::port::PortField;
 use cube3_rtl::rpc::composite_node;
@@ -28,6 +30,9 @@ use std::collections::BTreeMap;
 
 /// Largest input space (bits) enumerated as the `exhaustive` class.
 pub const EXHAUSTIVE_MAX_BITS: u32 = 20;
+
+/// A table a unit's Verilog loads: name, entry fields, entries (field values).
+pub type Table = (&'static str, Vec<PortField>, Vec<Vec<u64>>);
 
 /// A unit as the vector tools see it.
 pub trait UnitModel {
@@ -67,6 +72,10 @@ pub trait UnitModel {
     /// Module ports that take a concatenation of input fields (MSB first)
     /// instead of one field each: `(port, field names)`. Empty: one port per field.
     fn bus_ports(&self) -> Vec<(&'static str, Vec<String>)> {
+        Vec::new()
+    }
+    /// Tables the Verilog loads (`$readmemh`): name, entry fields, entries.
+    fn tables(&self) -> Vec<Table> {
         Vec::new()
     }
 }
@@ -885,6 +894,106 @@ impl UnitModel for TemplateUnitModel {
     }
 }
 
+/// CLASSIFY: the opacity / colour LUT, filled from the paper's §6.1
+/// transfer function for data of `2^(S−G)` levels (white).
+#[derive(Debug, Clone)]
+pub struct ClassifyUnit {
+    /// The unit with its table.
+    pub classify: Classify,
+}
+
+impl ClassifyUnit {
+    /// Build with the paper's transfer function.
+    pub fn new(p: ClassifyParams) -> Result<ClassifyUnit, ParamError> {
+        ParamError::check(
+            "sample_frac",
+            p.sample_frac as i64,
+            0,
+            p.sample_bits as i64 - 1,
+        )?;
+        let max = ((1u64 << (p.sample_bits - p.sample_frac)) - 1) as f64;
+        let tf = cube3_core::scene::Transfer::paper(max);
+        let tf2 = tf.clone();
+        Ok(ClassifyUnit {
+            classify: Classify::new(p, move |d| tf.alpha(d), move |d| tf2.rgb(d))?,
+        })
+    }
+}
+
+impl UnitModel for ClassifyUnit {
+    fn name(&self) -> &'static str {
+        "classify"
+    }
+    fn tag(&self) -> String {
+        let p = self.classify.params();
+        format!(
+            "classify_s{}_g{}_l{}_a{}",
+            p.sample_bits, p.sample_frac, p.lut_bits, p.alpha_bits
+        )
+    }
+    fn params_json(&self) -> serde_json::Value {
+        let p = self.classify.params();
+        serde_json::json!({"sample_bits": p.sample_bits, "sample_frac": p.sample_frac, "lut_bits": p.lut_bits, "alpha_bits": p.alpha_bits, "transfer": "paper"})
+    }
+    fn verilog_params(&self) -> Vec<(String, i64)> {
+        let p = self.classify.params();
+        vec![
+            ("S".into(), p.sample_bits as i64),
+            ("L".into(), p.lut_bits as i64),
+            ("A".into(), p.alpha_bits as i64),
+        ]
+    }
+    fn verilog_deps(&self) -> Vec<&'static str> {
+        vec![]
+    }
+    fn inputs(&self) -> Vec<PortField> {
+        let p = self.classify.params();
+        vec![PortField {
+            name: "sample",
+            width: p.sample_bits,
+            signed: false,
+            frac_bits: p.sample_frac,
+        }]
+    }
+    fn outputs(&self) -> Vec<PortField> {
+        let a = self.classify.params().alpha_bits;
+        ["a", "r", "g", "b"]
+            .into_iter()
+            .map(|name| PortField {
+                name,
+                width: a + 1,
+                signed: false,
+                frac_bits: a,
+            })
+            .collect()
+    }
+    fn eval(&self, x: &[u64]) -> Vec<u64> {
+        self.classify
+            .eval(x[0] as u32)
+            .iter()
+            .map(|&v| v as u64)
+            .collect()
+    }
+    fn bound_lsb(&self) -> BTreeMap<String, f64> {
+        ["a", "r", "g", "b"]
+            .into_iter()
+            .map(|k| (k.to_string(), 0.0))
+            .collect()
+    }
+    fn bound_formula(&self) -> String {
+        "0 against the table; the table against the f64 transfer function: slope * 2^(S-G-L) + 2^-(A+1) (cube3_rtl::classify)".into()
+    }
+    fn tables(&self) -> Vec<Table> {
+        let rows = self
+            .classify
+            .table()
+            .iter()
+            .map(|e| e.iter().map(|&v| v as u64).collect())
+            .collect();
+        vec![("lut", self.outputs(), rows)]
+    }
+}
+
 /// Every input vector of `u` in counting order (last field fastest), valid ones only.
 fn exhaustive(u: &dyn UnitModel) -> Option<Vec<Vec<u64>>> {
     let f = u.inputs();
@@ -943,6 +1052,21 @@ pub fn generate(u: &dyn UnitModel, count: usize, seed: u64) -> Result<VectorSet,
             });
         }
     }
+    let tables: Vec<(TableSpec, Vec<Vec<u64>>)> = u
+        .tables()
+        .into_iter()
+        .map(|(tname, fields, rows)| {
+            let spec = FileSpec::layout(format!("{name}.{tname}.hex"), &fields);
+            (
+                TableSpec {
+                    name: tname.to_string(),
+                    spec,
+                    count: rows.len(),
+                },
+                rows,
+            )
+        })
+        .collect();
     let manifest = Manifest {
         unit: name.to_string(),
         name: u.tag(),
@@ -956,11 +1080,13 @@ pub fn generate(u: &dyn UnitModel, count: usize, seed: u64) -> Result<VectorSet,
         stim: stim_spec,
         expect: expect_spec,
         coverage: BTreeMap::new(),
+        tables: tables.iter().map(|t| t.0.clone()).collect(),
     };
     Ok(VectorSet {
         manifest,
         stim,
         expect,
+        tables: tables.into_iter().map(|t| t.1).collect(),
     })
 }
 
@@ -999,6 +1125,15 @@ pub fn from_manifest(unit: &str, p: &serde_json::Value) -> Result<Box<dyn UnitMo
             quant("quant")?,
             int("leaves")?,
         )?)),
+        "classify" => {
+            let cp = ClassifyParams {
+                sample_bits: int("sample_bits")?,
+                sample_frac: int("sample_frac")?,
+                lut_bits: int("lut_bits")?,
+                alpha_bits: int("alpha_bits")?,
+            };
+            Ok(Box::new(ClassifyUnit::new(cp)?))
+        }
         "cfb_addr" => Ok(Box::new(CfbUnit {
             cfb: CfbAddr::new(CfbParams { n: int("n")? })?,
         })),
