@@ -208,7 +208,23 @@ struct Geo<'a> {
     nw: usize,
 }
 
-impl Geo<'_> {
+impl<'a> Geo<'a> {
+    /// The frame geometry of `view` over voxels `data` laid out with `strides`.
+    fn new(data: &'a [u16], strides: [i64; 3], view: &'a View, tp: &'a Template) -> Geo<'a> {
+        let [wb, _] = view.base_size();
+        let [u0, v0] = view.base_origin();
+        Geo {
+            data,
+            strides,
+            view,
+            tp,
+            u0,
+            v0,
+            wb,
+            nw: view.n[2],
+        }
+    }
+
     /// Fetch the PRP of base row `j` into `buf` (`(nw + 1) × (wb + 1)`):
     /// beam `s` is row `v = bv + Y[s]` of slice `s`, read from
     /// `u = u0 + r + X[s]` on; 0 outside the volume.
@@ -302,7 +318,6 @@ impl Pipeline {
             view.n[2],
         );
         let [wb, hb] = view.base_size();
-        let [u0, v0] = view.base_origin();
         let nw = view.n[2];
         // The beams of a PRP run along u. When u is not the volume's
         // contiguous axis (major axis x, u = y), the frame first copies the
@@ -321,16 +336,7 @@ impl Pipeline {
         } else {
             (&vol.data, [1, nx as i64, (nx * ny) as i64])
         };
-        let geo = Geo {
-            data,
-            strides,
-            view,
-            tp: &tp,
-            u0,
-            v0,
-            wb,
-            nw,
-        };
+        let geo = Geo::new(data, strides, view, &tp);
         let npad = nw.next_power_of_two();
         // PRPs in chunks; each chunk slides a pair of buffers down its rows.
         // Scratch buffers are allocated once per worker job, not per chunk.
@@ -416,18 +422,8 @@ impl Pipeline {
     /// touches the volume).
     pub fn trilin_live(&self, view: &View, tp: &Template, j: usize, s: usize, r: usize) -> bool {
         let [wb, hb] = view.base_size();
-        let [u0, v0] = view.base_origin();
         // The live tests read no voxels.
-        let geo = Geo {
-            data: &[],
-            strides: [0; 3],
-            view,
-            tp,
-            u0,
-            v0,
-            wb,
-            nw: view.n[2],
-        };
+        let geo = Geo::new(&[], [0; 3], view, tp);
         if j >= hb || s >= view.n[2] || r >= wb || !geo.rows_live(j, s) {
             return false;
         }
@@ -447,19 +443,9 @@ impl Pipeline {
     ) -> Vec<(TrilinIn, u32)> {
         let tp = self.template_for(view);
         let [wb, _] = view.base_size();
-        let [u0, v0] = view.base_origin();
         let nw = view.n[2];
         let [nx, ny, _] = vol.dims;
-        let geo = Geo {
-            data: &vol.data,
-            strides: [1, nx as i64, (nx * ny) as i64],
-            view,
-            tp: &tp,
-            u0,
-            v0,
-            wb,
-            nw,
-        };
+        let geo = Geo::new(&vol.data, [1, nx as i64, (nx * ny) as i64], view, &tp);
         let npad = nw.next_power_of_two();
         let mut sc = Scratch::new(nw, wb, npad, wb_blocks(wb));
         let mut ops = Ops::default();
