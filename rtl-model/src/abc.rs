@@ -170,6 +170,11 @@ impl Abc {
 
     /// The 10-neighbourhood's resampling lerp of one pair.
     pub fn resample(&self, pair: [u32; 2], w: u32) -> i64 {
+        self.resample_event(pair, w).0
+    }
+
+    /// [`Abc::resample`] with what its rounding did (for coverage).
+    pub fn resample_event(&self, pair: [u32; 2], w: u32) -> (i64, crate::fx::QuantEvent) {
         let wb = self.params.weight_bits;
         let w = (w as u64 & crate::fx::mask(wb)) as i64;
         let acc = lerp_raw(self.mask(pair[0]), self.mask(pair[1]), w, wb);
@@ -180,7 +185,6 @@ impl Abc {
             self.params.quant,
             Overflow::Saturate,
         )
-        .0
     }
 
     /// 10-neighbourhood: neighbours resampled orthogonally to the ray.

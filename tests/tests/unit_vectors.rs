@@ -113,6 +113,22 @@ fn unit_vectors_contract_and_determinism() {
             .classes
             .iter()
             .any(|c| c.name == "random" || c.name == "exhaustive"));
+        if ["abc10", "rpc_node"].contains(&m.unit.as_str()) {
+            let total: u64 = m
+                .coverage
+                .values()
+                .flat_map(|c| c.values())
+                .map(|c| c.roundings)
+                .sum();
+            let ties: u64 = m
+                .coverage
+                .values()
+                .flat_map(|c| c.values())
+                .map(|c| c.ties)
+                .sum();
+            assert!(total > 0, "{}: no rounding coverage recorded", m.name);
+            assert!(ties > 0, "{}: no rounding tie exercised", m.name);
+        }
         for f in m.expect.fields.iter().map(|f| f.name.as_str()) {
             assert!(m.bound_lsb.contains_key(f), "{}: no bound for {f}", m.name);
         }

@@ -256,13 +256,22 @@ fn add_coverage(cov: &mut BTreeMap<String, StageCoverage>, t: &Trilin, i: &Trili
             4 | 5 => "x",
             _ => "y",
         };
-        let c = cov.entry(stage.to_string()).or_default();
-        c.roundings += 1;
-        c.inexact += ev.inexact as u64;
-        c.ties += ev.tie as u64;
-        c.rounded_up += ev.rounded_up as u64;
-        c.overflow += ev.overflow as u64;
+        count_event(cov, stage, ev);
     }
+}
+
+/// Add one rounding's event to the coverage of `stage`.
+pub fn count_event(
+    cov: &mut BTreeMap<String, StageCoverage>,
+    stage: &str,
+    ev: &cube3_rtl::fx::QuantEvent,
+) {
+    let c = cov.entry(stage.to_string()).or_default();
+    c.roundings += 1;
+    c.inexact += ev.inexact as u64;
+    c.ties += ev.tie as u64;
+    c.rounded_up += ev.rounded_up as u64;
+    c.overflow += ev.overflow as u64;
 }
 
 /// Build the vector set from named classes of stimuli.

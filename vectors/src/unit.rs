@@ -22,7 +22,7 @@ use crate::VectorError;
 use cube3_rtl::abc::{Abc, Abc10In, Abc26In, Abc6In, Params as AbcParams};
 use cube3_rtl::cfb::{CfbAddr, Params as CfbParams};
 use cube3_rtl::classify::{Classify, Params as ClassifyParams};
-use cube3_rtl::fx::{mask, ParamError, Quant};
+use cube3_rtl::fx::{mask, shift_round, ParamError, Quant, QuantEvent};
 use cube3_rtl::port::PortField;
 use cube3_rtl::rpc::composite_node;
 use cube3_rtl::template::{Params as TemplateParams, TemplateUnit};
@@ -76,6 +76,11 @@ pub trait UnitModel {
     }
     /// Tables the Verilog loads (`$readmemh`): name, entry fields, entries.
     fn tables(&self) -> Vec<Table> {
+        Vec::new()
+    }
+    /// What the unit's roundings did for one input: (stage, event) pairs.
+    /// Empty for exact units.
+    fn rounding_events(&self, _x: &[u64]) -> Vec<(&'static str, QuantEvent)> {
         Vec::new()
     }
 }
@@ -321,6 +326,19 @@ impl UnitModel for AbcUnit {
         };
         BTreeMap::from([("du".into(), b), ("dv".into(), b), ("dr".into(), 0.0)])
     }
+    fn rounding_events(&self, x: &[u64]) -> Vec<(&'static str, QuantEvent)> {
+        if self.n != 10 {
+            return Vec::new();
+        }
+        let v: Vec<u32> = x.iter().map(|&a| a as u32).collect();
+        let ev = |a: usize, w: u32| self.abc.resample_event([v[a], v[a + 1]], w).1;
+        vec![
+            ("lerp_u", ev(2, v[10])),
+            ("lerp_u", ev(4, v[10])),
+            ("lerp_v", ev(6, v[11])),
+            ("lerp_v", ev(8, v[11])),
+        ]
+    }
     fn bound_formula(&self) -> String {
         if self.n == 10 {
             "du, dv: H - L of the rounding interval of quant with W dropped bits; dr: 0 (exact)"
@@ -426,6 +444,17 @@ impl UnitModel for RpcNodeUnit {
     }
     fn bound_formula(&self) -> String {
         "max(H, -L) of the rounding interval of quant with A dropped bits (one rounding of t*C_R/2^A)".into()
+    }
+    fn rounding_events(&self, x: &[u64]) -> Vec<(&'static str, QuantEvent)> {
+        let t = (1i64 << self.alpha_bits) - x[0] as i64;
+        (0..4)
+            .map(|k| {
+                (
+                    "node",
+                    shift_round(t * x[4 + k] as i64, self.alpha_bits, self.quant).1,
+                )
+            })
+            .collect()
     }
     fn valid(&self, x: &[u64]) -> bool {
         let one = 1u64 << self.alpha_bits;
@@ -1035,11 +1064,17 @@ pub fn generate(u: &dyn UnitModel, count: usize, seed: u64) -> Result<VectorSet,
     let expect_spec = FileSpec::layout(format!("{name}.expect.hex"), &u.outputs());
     let (mut stim, mut expect, mut specs) = (Vec::new(), Vec::new(), Vec::new());
     let mut seen = std::collections::HashSet::new();
+    let mut coverage: BTreeMap<String, BTreeMap<String, crate::manifest::StageCoverage>> =
+        BTreeMap::new();
     for (cname, vecs) in classes {
         let first = stim.len();
+        let cov = coverage.entry(cname.clone()).or_default();
         for v in vecs {
             if cname == "corner" && !seen.insert(v.clone()) {
                 continue;
+            }
+            for (stage, ev) in u.rounding_events(&v) {
+                crate::trilin::count_event(cov, stage, &ev);
             }
             expect.push(u.eval(&v));
             stim.push(v);
@@ -1079,7 +1114,10 @@ pub fn generate(u: &dyn UnitModel, count: usize, seed: u64) -> Result<VectorSet,
         classes: specs,
         stim: stim_spec,
         expect: expect_spec,
-        coverage: BTreeMap::new(),
+        coverage: coverage
+            .into_iter()
+            .filter(|(_, c)| !c.is_empty())
+            .collect(),
         tables: tables.iter().map(|t| t.0.clone()).collect(),
     };
     Ok(VectorSet {
