@@ -5,6 +5,7 @@
 
 use cube3_rtl::fx::Quant;
 use cube3_rtl::trilin::{Params, Trilin, TrilinIn};
+use cube3_vectors::hdlsim::Sim;
 
 /// Every TRILIN parameter set with `V ≤ vmax`, `W ≤ wmax`, `G ≤ gmax` and all
 /// rounding modes (the same mode in every stage, plus two mixed sets).
@@ -53,4 +54,26 @@ pub fn trilin_brute_force_extremes(t: &Trilin) -> (i128, i128) {
         hi = hi.max(e);
     }
     (lo, hi)
+}
+
+/// The simulators installed on this machine. Under `CI=true` a missing one
+/// is a test failure (HDL tests must run in CI); elsewhere it is skipped with
+/// a message.
+pub fn available_sims() -> Vec<Sim> {
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true");
+    Sim::ALL
+        .into_iter()
+        .filter(|s| {
+            let ok = s.available();
+            assert!(
+                ok || !ci,
+                "{} is not installed and CI=true: HDL tests must run in CI",
+                s.name()
+            );
+            if !ok {
+                eprintln!("SKIP {}: not installed", s.name());
+            }
+            ok
+        })
+        .collect()
 }

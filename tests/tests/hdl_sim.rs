@@ -10,22 +10,7 @@ use std::fs;
 use std::path::Path;
 
 fn sims() -> Vec<Sim> {
-    let ci = std::env::var("CI").is_ok_and(|v| v == "true");
-    Sim::ALL
-        .into_iter()
-        .filter(|s| {
-            let ok = s.available();
-            assert!(
-                ok || !ci,
-                "{} is not installed and CI=true: HDL tests must run in CI",
-                s.name()
-            );
-            if !ok {
-                eprintln!("SKIP {}: not installed", s.name());
-            }
-            ok
-        })
-        .collect()
+    cube3_tests::available_sims()
 }
 
 fn export(p: Params, count: usize, dir: &Path) -> std::path::PathBuf {

@@ -83,15 +83,7 @@ fn units() -> Vec<Box<dyn UnitModel>> {
 }
 
 fn sims() -> Vec<Sim> {
-    let ci = std::env::var("CI").is_ok_and(|v| v == "true");
-    Sim::ALL
-        .into_iter()
-        .filter(|s| {
-            let ok = s.available();
-            assert!(ok || !ci, "{} is not installed and CI=true", s.name());
-            ok
-        })
-        .collect()
+    cube3_tests::available_sims()
 }
 
 #[test]
