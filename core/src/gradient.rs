@@ -112,6 +112,28 @@ impl Stencil {
     }
 }
 
+/// A direction in object space expressed in the view's permuted frame
+/// (the inverse of [`Stencil::gradient_object`]'s axis map).
+pub fn object_to_perm(view: &View, v: DVec3) -> DVec3 {
+    let o = v.to_array();
+    let mut p = [0.0; 3];
+    for k in 0..3 {
+        let x = o[view.axes[k]];
+        p[k] = if view.flip[k] { -x } else { x };
+    }
+    DVec3::from_array(p)
+}
+
+/// The light and half-way unit vectors in object space for a light given in
+/// eye space (`x` right, `y` up, `z` towards the viewer): `L`, and
+/// `H = normalize(L + V)` with `V` the direction towards the viewer (`−dir`).
+pub fn light_dirs(view: &View, light_eye: [f64; 3]) -> (DVec3, DVec3) {
+    let [lx, ly, lz] = light_eye;
+    let l = (lx * view.e_col - ly * view.e_row - lz * view.dir).normalize_or_zero();
+    let h = (l - view.dir).normalize_or_zero();
+    (l, h)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -129,6 +151,18 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn perm_frame_round_trip_and_headlight() {
+        let view = View::new([70.0, 45.0, 0.0], [40, 50, 30]).unwrap();
+        let st = Stencil::new(Method::N6, view.dx, view.dy);
+        let v = DVec3::new(0.3, -0.7, 0.2);
+        let p = object_to_perm(&view, v);
+        let back = st.gradient_object(&view, (st.m * p).to_array());
+        assert!((back - v).length() < 1e-12);
+        let (l, h) = light_dirs(&view, [0.0, 0.0, 1.0]);
+        assert!((l + view.dir).length() < 1e-12 && (h - l).length() < 1e-12);
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! and unit widths. Unknown keys and out-of-range values are errors that name
 //! the key. See `scenes/*.toml` and `docs/scenes.md`.
 
+use crate::gradient::Method;
 use crate::volume::{self, RawType, Volume};
 use crate::CoreError;
 use serde::Deserialize;
@@ -21,6 +22,69 @@ struct SceneFile {
     transfer: TransferFile,
     #[serde(default)]
     widths: Widths,
+    #[serde(default)]
+    lighting: LightingFile,
+    #[serde(default)]
+    gradient: GradientFile,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LightingFile {
+    enabled: Option<bool>,
+    ambient: Option<f64>,
+    diffuse: Option<f64>,
+    specular: Option<f64>,
+    shininess: Option<u32>,
+    light: Option<[f64; 3]>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GradientFile {
+    method: Option<String>,
+    opacity: Option<[f64; 2]>,
+}
+
+/// Phong lighting of a composite scene (`[lighting]`; `docs/shade.md`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lighting {
+    /// Ambient coefficient, `[0, 1]` (default 0.2).
+    pub ambient: f64,
+    /// Diffuse coefficient (default 0.7).
+    pub diffuse: f64,
+    /// Specular coefficient (default 0.3).
+    pub specular: f64,
+    /// Specular exponent, 1..=128 (default 16).
+    pub shininess: u32,
+    /// Light direction in eye space: x right, y up, z towards the viewer
+    /// (default `[0.4, 0.5, 1]`).
+    pub light: [f64; 3],
+}
+
+impl Default for Lighting {
+    fn default() -> Self {
+        Lighting {
+            ambient: 0.2,
+            diffuse: 0.7,
+            specular: 0.3,
+            shininess: 16,
+            light: [0.4, 0.5, 1.0],
+        }
+    }
+}
+
+/// Gradient-modulated opacity: `α(d) · m(|g|)` with `m` a ramp from 0 at
+/// `|g| = lo` to 1 at `|g| = hi` (data units per voxel).
+pub fn gradient_modulation(ramp: [f64; 2], mag: f64) -> f64 {
+    let [lo, hi] = ramp;
+    if mag >= hi {
+        1.0
+    } else if mag <= lo {
+        0.0
+    } else {
+        (mag - lo) / (hi - lo)
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -103,6 +167,14 @@ pub struct Widths {
     pub lut_bits: Option<u32>,
     /// Rounding of every unit: trunc, toward-zero, half-up, half-even.
     pub quant: Option<String>,
+    /// SHADE rsqrt LUT index bits.
+    pub rsqrt_bits: Option<u32>,
+    /// SHADE transform coefficient fraction bits.
+    pub coef_frac: Option<u32>,
+    /// Gradient-magnitude index bits of the 2D opacity LUT.
+    pub mag_bits: Option<u32>,
+    /// ABC 10-neighbourhood resampling weight bits.
+    pub abc_weight_bits: Option<u32>,
 }
 
 /// Where the volume comes from.
@@ -286,6 +358,12 @@ pub struct Scene {
     pub transfer: Transfer,
     /// Unit widths.
     pub widths: Widths,
+    /// Phong lighting (`None`: unlit, emission–absorption only).
+    pub lighting: Option<Lighting>,
+    /// The gradient method when something reads a gradient (default 10).
+    pub gradient_method: Method,
+    /// Gradient-modulated opacity ramp `[lo, hi]` (data units per voxel).
+    pub gradient_opacity: Option<[f64; 2]>,
 }
 
 impl Scene {
@@ -305,7 +383,16 @@ impl Scene {
             projection: Projection::Composite,
             transfer: Transfer::paper(255.0),
             widths: Widths::default(),
+            lighting: Some(Lighting::default()),
+            gradient_method: Method::N10,
+            gradient_opacity: None,
         }
+    }
+
+    /// Whether any unit reads a gradient (so the pipeline has an ABC unit).
+    pub fn needs_gradient(&self) -> bool {
+        self.projection.needs_classification()
+            && (self.lighting.is_some() || self.gradient_opacity.is_some())
     }
 
     /// Read and validate a scene file.
@@ -411,6 +498,77 @@ impl Scene {
                 return Err(err(format!("widths.quant = {q:?} is not known: allowed trunc, toward-zero, half-up, half-even")));
             }
         }
+        let lf = &f.lighting;
+        let lighting = if lf.enabled.unwrap_or(false) {
+            if !projection.needs_classification() {
+                return Err(err(format!(
+                    "lighting.enabled = true needs render.projection = \"composite\" ({} reads no gradient)",
+                    projection.name()
+                )));
+            }
+            let d = Lighting::default();
+            let coef = |k: &str, v: Option<f64>, def: f64| -> Result<f64, CoreError> {
+                let v = v.unwrap_or(def);
+                if !(0.0..=1.0).contains(&v) {
+                    return Err(err(format!(
+                        "lighting.{k} = {v} is out of range: allowed 0..=1"
+                    )));
+                }
+                Ok(v)
+            };
+            let shininess = lf.shininess.unwrap_or(d.shininess);
+            if !(1..=128).contains(&shininess) {
+                return Err(err(format!(
+                    "lighting.shininess = {shininess} is out of range: allowed 1..=128"
+                )));
+            }
+            let light = lf.light.unwrap_or(d.light);
+            if light.iter().any(|x| !x.is_finite()) || light.iter().all(|&x| x == 0.0) {
+                return Err(err(format!(
+                    "lighting.light = {light:?} must be a finite, non-zero direction"
+                )));
+            }
+            Some(Lighting {
+                ambient: coef("ambient", lf.ambient, d.ambient)?,
+                diffuse: coef("diffuse", lf.diffuse, d.diffuse)?,
+                specular: coef("specular", lf.specular, d.specular)?,
+                shininess,
+                light,
+            })
+        } else {
+            if lf.ambient.is_some()
+                || lf.diffuse.is_some()
+                || lf.specular.is_some()
+                || lf.shininess.is_some()
+                || lf.light.is_some()
+            {
+                return Err(err(
+                    "lighting.* is set but lighting.enabled is not true".into()
+                ));
+            }
+            None
+        };
+        let gradient_method = match f.gradient.method.as_deref().unwrap_or("10") {
+            "6" => Method::N6,
+            "26" => Method::N26,
+            "10" => Method::N10,
+            m => {
+                return Err(err(format!(
+                    "gradient.method = {m:?} is not known: allowed \"6\", \"26\", \"10\""
+                )))
+            }
+        };
+        if let Some([lo, hi]) = f.gradient.opacity {
+            if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi > lo) {
+                return Err(err(format!("gradient.opacity = [{lo}, {hi}] must be a ramp 0 <= lo < hi (data units per voxel)")));
+            }
+            if !projection.needs_classification() {
+                return Err(err(format!(
+                    "gradient.opacity needs render.projection = \"composite\" ({} has no opacity)",
+                    projection.name()
+                )));
+            }
+        }
         Ok(Scene {
             origin,
             volume,
@@ -420,6 +578,9 @@ impl Scene {
             projection,
             transfer,
             widths: f.widths,
+            lighting,
+            gradient_method,
+            gradient_opacity: f.gradient.opacity,
         })
     }
 }
@@ -501,5 +662,26 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("guard"), "{e}");
+        let e = parse("[volume]\nsource = \"sphere\"\n[render]\nprojection = \"mip\"\n[lighting]\nenabled = true\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("lighting.enabled"), "{e}");
+        let e = parse("[volume]\nsource = \"sphere\"\n[lighting]\nenabled = true\nambient = 2\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("lighting.ambient = 2"), "{e}");
+        let e = parse("[volume]\nsource = \"sphere\"\n[gradient]\nmethod = \"8\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("gradient.method"), "{e}");
+        let e = parse("[volume]\nsource = \"sphere\"\n[gradient]\nopacity = [5, 1]\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("gradient.opacity"), "{e}");
+        let s = parse("[volume]\nsource = \"sphere\"\n[lighting]\nenabled = true\n[gradient]\nmethod = \"26\"\n").unwrap();
+        assert!(s.needs_gradient() && s.gradient_method == Method::N26);
+        assert!(!parse("[volume]\nsource = \"sphere\"\n")
+            .unwrap()
+            .needs_gradient());
     }
 }

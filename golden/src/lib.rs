@@ -9,10 +9,12 @@
 //! | [`trilin`] | `cube3_rtl::trilin` |
 //! | [`abc`] | `cube3_rtl::abc` |
 //! | [`template`] | `cube3_rtl::template` |
+//! | [`shade`] | `cube3_rtl::shade` |
 //! | [`render`] | `cube3_rtl::frame` (and the VolRen / True3D models of §6) |
 #![deny(missing_docs)]
 
 pub mod abc;
 pub mod render;
+pub mod shade;
 pub mod template;
 pub mod trilin;

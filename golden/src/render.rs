@@ -15,7 +15,10 @@
 //! The discrete-ray models return base-plane images for the host warp.
 
 use crate::template;
+use crate::{abc, shade};
+use cube3_core::gradient::{Method, Stencil};
 use cube3_core::image::Rgb;
+use cube3_core::scene::gradient_modulation;
 use cube3_core::scene::{Projection, Transfer};
 use cube3_core::view::View;
 use cube3_core::volume::Volume;
@@ -31,6 +34,21 @@ pub struct Shading<'a> {
     pub projection: Projection,
     /// Largest data value (255 or 65535).
     pub max: f64,
+    /// Gradient use (compositing only): `None` for emission–absorption.
+    pub gradient: Option<GoldenGradient>,
+}
+
+/// What the golden models do with a gradient: the same choices as the rtl
+/// pipeline's ABC / SHADE / 2D CLASSIFY, in f64.
+#[derive(Debug, Clone)]
+pub struct GoldenGradient {
+    /// Stencil of the discrete-ray models (VolRen always uses central
+    /// differences of trilinear values, §6).
+    pub method: Method,
+    /// Phong lighting: object-space unit `L`, `H`, `[ka, kd, ks]`, exponent.
+    pub lighting: Option<(DVec3, DVec3, [f64; 3], u32)>,
+    /// Gradient-modulated opacity ramp (data units per voxel).
+    pub opacity: Option<[f64; 2]>,
 }
 
 /// Accumulates one ray's samples (front to back).
@@ -58,18 +76,33 @@ impl RayAcc {
         }
     }
 
-    /// Add a sample; `inside` tells whether its neighbourhood is inside the volume.
+    /// Add a sample; `inside` tells whether its neighbourhood is inside the
+    /// volume; `grad` gives its object-space gradient (data units per voxel),
+    /// asked for only when a visible sample needs it.
     /// Returns false once further samples cannot change the result.
-    fn add(&mut self, sh: &Shading, d: f64, inside: bool) -> bool {
+    fn add(&mut self, sh: &Shading, d: f64, inside: bool, grad: impl FnOnce() -> DVec3) -> bool {
         self.n += 1;
         match sh.projection {
             Projection::Composite => {
-                let a = sh.transfer.alpha(d);
+                let mut a = sh.transfer.alpha(d);
                 if a > 0.0 {
                     let rgb = sh.transfer.rgb(d);
+                    let mut leaf = [a, a * rgb[0], a * rgb[1], a * rgb[2]];
+                    if let Some(gg) = &sh.gradient {
+                        let g = grad();
+                        if let Some(ramp) = gg.opacity {
+                            let m = gradient_modulation(ramp, g.length());
+                            leaf = leaf.map(|x| x * m);
+                            a = leaf[0];
+                        }
+                        if let Some((l, h, k, n)) = gg.lighting {
+                            leaf =
+                                shade::shade(g.to_array(), l.to_array(), h.to_array(), k, n, leaf);
+                        }
+                    }
                     let t = 1.0 - self.a;
-                    for (c, x) in self.c.iter_mut().zip(rgb) {
-                        *c += t * a * x;
+                    for (c, x) in self.c.iter_mut().zip(&leaf[1..]) {
+                        *c += t * x;
                     }
                     self.a += t * a;
                 }
@@ -156,7 +189,17 @@ pub fn volren(vol: &Volume, view: &View, sh: &Shading, size: [usize; 2], zoom: f
                     }
                     let (v, inside) = trilinear(vol, p);
                     n += 1;
-                    if !acc.add(sh, v, inside) {
+                    // VolRen's gradient: central differences of trilinear
+                    // values one voxel along each object axis (§6).
+                    let grad = || {
+                        let f = |q: DVec3| trilinear(vol, q).0;
+                        DVec3::new(
+                            f(p + DVec3::X) - f(p - DVec3::X),
+                            f(p + DVec3::Y) - f(p - DVec3::Y),
+                            f(p + DVec3::Z) - f(p - DVec3::Z),
+                        ) * 0.5
+                    };
+                    if !acc.add(sh, v, inside, grad) {
                         break;
                     }
                 }
@@ -210,6 +253,46 @@ pub fn sheared_sample(
     let x0 = z(0, 0) + a.wx * (z(1, 0) - z(0, 0));
     let x1 = z(0, 1) + a.wx * (z(1, 1) - z(0, 1));
     x0 + a.wy * (x1 - x0)
+}
+
+/// The ABC differences (f64 twin) of a sample from its neighbours
+/// `smp(du, dv, ds)` (ray, plane, slice offsets), as the rtl pipeline forms
+/// them.
+pub fn stencil_differences(
+    method: Method,
+    st: &Stencil,
+    smp: impl Fn(i64, i64, i64) -> f64,
+) -> [f64; 3] {
+    match method {
+        Method::N6 => abc::eval6(
+            smp(-1, 0, 0),
+            smp(1, 0, 0),
+            smp(0, -1, 0),
+            smp(0, 1, 0),
+            smp(0, 0, -1),
+            smp(0, 0, 1),
+        ),
+        Method::N26 => {
+            let p: [f64; 27] = std::array::from_fn(|n| {
+                smp(
+                    (n % 3) as i64 - 1,
+                    ((n / 3) % 3) as i64 - 1,
+                    (n / 9) as i64 - 1,
+                )
+            });
+            abc::eval26(&p)
+        }
+        Method::N10 => abc::eval10(
+            smp(0, 0, -1),
+            smp(0, 0, 1),
+            [smp(-1, 0, 0), smp(-1, 0, 1)],
+            [smp(1, 0, 0), smp(1, 0, -1)],
+            [smp(0, -1, 0), smp(0, -1, 1)],
+            [smp(0, 1, 0), smp(0, 1, -1)],
+            st.t_u,
+            st.t_v,
+        ),
+    }
 }
 
 /// Which discrete-ray golden model.
@@ -268,7 +351,40 @@ pub fn discrete(
                             }
                         }
                     };
-                    if !acc.add(sh, val, inside) {
+                    // The gradient from the neighbouring samples of the
+                    // same model (0 outside the base plane), with the ABC
+                    // stencil of the rtl pipeline.
+                    let grad = || {
+                        let gg = sh.gradient.as_ref().expect("asked only with a gradient");
+                        let smp = |di: i64, dj: i64, ds: i64| -> f64 {
+                            let (u, v, w) = (bu + di, bv + dj, s as i64 + ds);
+                            if u < u0
+                                || u >= u0 + wb as i64
+                                || v < v0
+                                || v >= v0 + hb as i64
+                                || w < 0
+                                || w >= nw as i64
+                            {
+                                return 0.0;
+                            }
+                            match model {
+                                DiscreteModel::Sheared3D => {
+                                    sheared_sample(vol, view, &tp, o, u, v, w)
+                                }
+                                DiscreteModel::True3D => {
+                                    trilinear(
+                                        vol,
+                                        view.sample_point(u as f64, v as f64, w as f64, o),
+                                    )
+                                    .0
+                                }
+                            }
+                        };
+                        let st = Stencil::new(gg.method, view.dx, view.dy);
+                        let d = stencil_differences(gg.method, &st, smp);
+                        st.gradient_object(view, d)
+                    };
+                    if !acc.add(sh, val, inside, grad) {
                         break;
                     }
                 }

@@ -50,7 +50,10 @@ pub type Rgba = [u32; 4];
 pub struct Classify {
     params: Params,
     shift: i32,
+    /// `2^M` gradient-magnitude bins × `2^L` density entries, bin-major.
     lut: Vec<Rgba>,
+    /// M: gradient-magnitude index bits (0: a 1D table by density).
+    mag_bits: u32,
 }
 
 impl Classify {
@@ -60,20 +63,38 @@ impl Classify {
         alpha: impl Fn(f64) -> f64,
         rgb: impl Fn(f64) -> [f64; 3],
     ) -> Result<Self, ParamError> {
+        Classify::new_modulated(params, 0, alpha, rgb, |_| 1.0)
+    }
+
+    /// A 2D table indexed by density and gradient-magnitude bin (§4:
+    /// opacity modulated by gradient magnitude): entry `(bin, d)` holds
+    /// `alpha(d) · modulation(bin)` and the colour premultiplied by it.
+    /// `mag_bits` (M, 0..=8) gives `2^M` bins; the bin comes from the
+    /// SHADE unit's magnitude comparator.
+    pub fn new_modulated(
+        params: Params,
+        mag_bits: u32,
+        alpha: impl Fn(f64) -> f64,
+        rgb: impl Fn(f64) -> [f64; 3],
+        modulation: impl Fn(usize) -> f64,
+    ) -> Result<Self, ParamError> {
+        ParamError::check("mag_bits", mag_bits as i64, 0, 8)?;
         ParamError::check("lut_bits", params.lut_bits as i64, 1, 16)?;
         ParamError::check("alpha_bits", params.alpha_bits as i64, 1, 15)?;
         ParamError::check("sample_bits", params.sample_bits as i64, 1, 32)?;
         let shift = params.sample_bits as i32 - params.lut_bits as i32;
         let one = (1u32 << params.alpha_bits) as f64;
-        let lut = (0..1u32 << params.lut_bits)
-            .map(|k| {
+        let entries = 1u32 << params.lut_bits;
+        let lut = (0..entries << mag_bits)
+            .map(|i| {
+                let (bin, k) = ((i / entries) as usize, i % entries);
                 let raw = if shift >= 0 {
                     (k as f64) * (shift as f64).exp2()
                 } else {
                     k as f64 / (-shift as f64).exp2()
                 };
                 let d = raw / (params.sample_frac as f64).exp2();
-                let a = alpha(d).clamp(0.0, 1.0);
+                let a = alpha(d).clamp(0.0, 1.0) * modulation(bin).clamp(0.0, 1.0);
                 let c = rgb(d);
                 let q = |x: f64| (x.clamp(0.0, 1.0) * one).round() as u32;
                 let aq = q(a);
@@ -85,7 +106,12 @@ impl Classify {
                 ]
             })
             .collect();
-        Ok(Classify { params, shift, lut })
+        Ok(Classify {
+            params,
+            shift,
+            lut,
+            mag_bits,
+        })
     }
 
     /// The parameters.
@@ -103,22 +129,46 @@ impl Classify {
         }
     }
 
-    /// Classify one sample.
+    /// Classify one sample (magnitude bin 0 of a 2D table; use
+    /// [`Classify::eval_bin`] there).
     #[inline(always)]
     pub fn eval(&self, sample: u32) -> Rgba {
         self.lut[self.index(sample)]
     }
 
+    /// Classify one sample with gradient-magnitude bin `bin` (clamped to the
+    /// last bin).
+    #[inline(always)]
+    pub fn eval_bin(&self, sample: u32, bin: usize) -> Rgba {
+        let b = bin.min((1 << self.mag_bits) - 1);
+        self.lut[(b << self.params.lut_bits) + self.index(sample)]
+    }
+
+    /// M: gradient-magnitude index bits (0 for a 1D table).
+    pub fn mag_bits(&self) -> u32 {
+        self.mag_bits
+    }
+
+    /// Whether `sample` is transparent in every magnitude bin.
+    #[inline(always)]
+    pub fn transparent_in_all_bins(&self, sample: u32) -> bool {
+        let i = self.index(sample);
+        (0..1usize << self.mag_bits).all(|b| self.lut[(b << self.params.lut_bits) + i][0] == 0)
+    }
+
     /// True when every sample of value 0 is fully transparent (so samples
     /// outside the volume may be skipped exactly).
     pub fn zero_is_transparent(&self) -> bool {
-        self.lut[0] == [0; 4]
+        self.transparent_in_all_bins(0)
     }
 
     /// The smallest sample whose table entry is not all zero (every sample
     /// below it classifies as fully transparent); `u32::MAX` when none is.
     pub fn first_visible_sample(&self) -> u32 {
-        match self.lut.iter().position(|e| *e != [0; 4]) {
+        let entries = 1usize << self.params.lut_bits;
+        let first = (0..entries)
+            .find(|&k| (0..1usize << self.mag_bits).any(|b| self.lut[b * entries + k] != [0; 4]));
+        match first {
             None => u32::MAX,
             Some(k) if self.shift >= 0 => (k as u32) << self.shift,
             Some(k) => (k as u32).div_ceil(1 << -self.shift),

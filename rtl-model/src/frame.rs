@@ -19,11 +19,14 @@
 //! transparent child or an opaque left child are not evaluated; the result
 //! is bit-identical with `skip = false` (tested).
 
+use crate::abc::{Abc, Abc10In, Abc26In, Abc6In};
 use crate::classify::Classify;
 use crate::fx::Quant;
 use crate::rpc::{self, TreeOps};
+use crate::shade::{Phong, Shade, ShadeView};
 use crate::template::{Template, TemplateUnit};
 use crate::trilin::{Trilin, TrilinIn};
+use cube3_core::gradient::{self, Method, Stencil};
 use cube3_core::view::View;
 use cube3_core::volume::Volume;
 use rayon::prelude::*;
@@ -63,6 +66,111 @@ pub struct Pipeline {
     pub projection: RtlProjection,
     /// Exact skipping on (see the module docs).
     pub skip: bool,
+    /// ABC (and SHADE) when something reads a gradient; `None` otherwise
+    /// (compositing only).
+    pub gradient: Option<GradientStage>,
+}
+
+/// The gradient units of a compositing pipeline: ABC, then SHADE's
+/// transform and magnitude, then (when lit) SHADE's Phong datapath. Opacity
+/// comes from a 2D CLASSIFY table when `mag_edges` is set.
+#[derive(Debug, Clone)]
+pub struct GradientStage {
+    /// The ABC unit.
+    pub abc: Abc,
+    /// Its neighbourhood.
+    pub method: Method,
+    /// The SHADE unit (transform, magnitude, Phong).
+    pub shade: Shade,
+    /// Phong coefficients and the eye-space light; `None`: unlit (the
+    /// gradient only modulates opacity).
+    pub lighting: Option<(Phong, [f64; 3])>,
+    /// Gradient-magnitude bin edges (data units per voxel, increasing) of
+    /// the 2D opacity table; `None`: opacity by density only.
+    pub mag_edges: Option<Vec<f64>>,
+}
+
+/// Per-frame constants of the gradient units (host side).
+struct GradView {
+    sv: ShadeView,
+    edges_sq: Vec<u128>,
+    wu: u32,
+    wv: u32,
+}
+
+impl GradientStage {
+    fn setup(&self, view: &View) -> GradView {
+        let st = Stencil::new(self.method, view.dx, view.dy);
+        let m = st.m.inverse();
+        let t = [0, 1, 2].map(|r| m.row(r).to_array());
+        let (phong, light) = self.lighting.unwrap_or((
+            Phong {
+                ambient: 0.0,
+                diffuse: 0.0,
+                specular: 0.0,
+                shininess: 1,
+            },
+            [0.0, 0.0, 1.0],
+        ));
+        let (l, h) = gradient::light_dirs(view, light);
+        let l = gradient::object_to_perm(view, l).to_array();
+        let h = gradient::object_to_perm(view, h).to_array();
+        let sv = self
+            .shade
+            .view(t, l, h, phong)
+            .expect("stencil coefficients are below 2 and the lighting was validated");
+        let w = self.abc.params().weight_bits;
+        let q = |x: f64| ((x * (w as f64).exp2()).round() as u32).min((1 << w) - 1);
+        GradView {
+            sv,
+            edges_sq: self
+                .mag_edges
+                .as_ref()
+                .map(|e| self.shade.edges_sq(e))
+                .unwrap_or_default(),
+            wu: q(st.t_u),
+            wv: q(st.t_v),
+        }
+    }
+
+    /// The ABC differences of sample `(s, r)` of the middle plane; `at(p, s,
+    /// r)` reads plane `p ∈ {0: below, 1: current, 2: above}` (0 outside).
+    #[inline]
+    fn differences(
+        &self,
+        gv: &GradView,
+        at: impl Fn(usize, i64, i64) -> u32,
+        s: i64,
+        r: i64,
+    ) -> [i64; 3] {
+        let o = match self.method {
+            Method::N6 => self.abc.eval6(&Abc6In {
+                um: at(1, s, r - 1),
+                up: at(1, s, r + 1),
+                vm: at(0, s, r),
+                vp: at(2, s, r),
+                rm: at(1, s - 1, r),
+                rp: at(1, s + 1, r),
+            }),
+            Method::N26 => self.abc.eval26(&Abc26In {
+                p: std::array::from_fn(|n| {
+                    let (i, j, k) = ((n % 3) as i64 - 1, (n / 3) % 3, (n / 9) as i64 - 1);
+                    at(j, s + k, r + i)
+                }),
+            }),
+            Method::N10 => self.abc.eval10(&Abc10In {
+                rm: at(1, s - 1, r),
+                rp: at(1, s + 1, r),
+                um: [at(1, s, r - 1), at(1, s + 1, r - 1)],
+                up: [at(1, s, r + 1), at(1, s - 1, r + 1)],
+                vm: [at(0, s, r), at(0, s + 1, r)],
+                vp: [at(2, s, r), at(2, s - 1, r)],
+                wu: gv.wu,
+                wv: gv.wv,
+            }),
+        };
+        [o.du, o.dv, o.dr]
+    }
 }
 
 /// Per-unit operation counts of one frame.
@@ -159,6 +267,57 @@ fn beam_maxima(buf: &[u16], cols: usize, out: &mut [u16]) {
     }
 }
 
+/// Reduce one block's tree level by level (node `k` of a level combines
+/// rows `2k` and `2k + 1`); returns the root row handle (`None`: the
+/// block's rays are all transparent). With `skip`, identity nodes are not
+/// evaluated (bit-identical).
+#[allow(clippy::too_many_arguments)]
+fn reduce_block(
+    store: &mut [[u32; 4]],
+    level: &mut [Option<usize>],
+    npad: usize,
+    bw: usize,
+    one: u32,
+    a: u32,
+    quant: Quant,
+    skip: bool,
+    tree: &mut TreeOps,
+) -> Option<usize> {
+    let mut n = npad;
+    while n > 1 {
+        for p in 0..n / 2 {
+            level[p] = match (level[2 * p], level[2 * p + 1]) {
+                (None, None) => {
+                    tree.skipped += bw as u64;
+                    None
+                }
+                (Some(l), None) | (None, Some(l)) => {
+                    tree.skipped += bw as u64;
+                    Some(l)
+                }
+                (Some(l), Some(r)) => {
+                    let (lo, hi) = store.split_at_mut(r * BLOCK);
+                    let (lrow, rrow) = (&mut lo[l * BLOCK..l * BLOCK + bw], &hi[..bw]);
+                    for (x, &y) in lrow.iter_mut().zip(rrow) {
+                        if skip && (x[0] == one || y == [0; 4]) {
+                            tree.skipped += 1;
+                        } else if skip && *x == [0; 4] {
+                            tree.skipped += 1;
+                            *x = y;
+                        } else {
+                            tree.nodes += 1;
+                            *x = rpc::composite_node(*x, y, a, quant);
+                        }
+                    }
+                    Some(l)
+                }
+            };
+        }
+        n /= 2;
+    }
+    level[0]
+}
+
 /// Per-worker buffers of a frame.
 struct Scratch {
     /// PRP buffer of the current base row, `(nw + 1) × (wb + 1)`.
@@ -177,6 +336,14 @@ struct Scratch {
     cur_max: Vec<u16>,
     /// The same for `up`.
     up_max: Vec<u16>,
+    /// Gradient window: the sample planes below and above the current one
+    /// (empty when no gradient is read), and the block maxima of the
+    /// current and next planes.
+    prev: Vec<u32>,
+    next: Vec<u32>,
+    mid: Vec<u32>,
+    mid_bmax: Vec<u32>,
+    next_bmax: Vec<u32>,
 }
 
 impl Scratch {
@@ -191,7 +358,22 @@ impl Scratch {
             level: vec![None; npad],
             cur_max: vec![0; (nw + 1) * nb],
             up_max: vec![0; (nw + 1) * nb],
+            prev: Vec::new(),
+            next: Vec::new(),
+            mid: Vec::new(),
+            mid_bmax: Vec::new(),
+            next_bmax: Vec::new(),
         }
+    }
+
+    fn with_window(mut self) -> Scratch {
+        let n = self.samples.len();
+        self.prev = vec![0; n];
+        self.next = vec![0; n];
+        self.mid = vec![0; n];
+        self.mid_bmax = vec![0; self.bmax.len()];
+        self.next_bmax = vec![0; self.bmax.len()];
+        self
     }
 }
 
@@ -356,6 +538,24 @@ impl Pipeline {
             }
             _ => None,
         };
+        if let Some(gs) = &self.gradient {
+            // A gradient reads the neighbouring samples: no visible-density
+            // skipping of TRILIN (a transparent sample may be the neighbour
+            // of a visible one).
+            let gv = gs.setup(view);
+            let chunk = 16usize;
+            let results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
+                .into_par_iter()
+                .map_init(
+                    || Scratch::new(nw, wb, npad, nb).with_window(),
+                    |sc, c| {
+                        let rows = (c * chunk)..((c + 1) * chunk).min(hb);
+                        self.shaded_rows(&geo, gs, &gv, rows, hb, sc, npad)
+                    },
+                )
+                .collect();
+            return self.finish(results, vol, nw, [wb, hb], tp, guard);
+        }
         let results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
             .into_par_iter()
             .map_init(
@@ -382,6 +582,18 @@ impl Pipeline {
                 },
             )
             .collect();
+        self.finish(results, vol, nw, [wb, hb], tp, guard)
+    }
+
+    fn finish(
+        &self,
+        results: Vec<(Vec<[u64; 4]>, Ops)>,
+        vol: &Volume,
+        nw: usize,
+        [wb, hb]: [usize; 2],
+        tp: Template,
+        guard: Option<Vec<u16>>,
+    ) -> Frame {
         let mut raw = Vec::with_capacity(wb * hb);
         let mut ops = Ops::default();
         ops.count("template", tp.steps.len() as u64);
@@ -625,39 +837,7 @@ impl Pipeline {
                         }
                         *slot = if any || !skip { Some(s) } else { None };
                     }
-                    let mut n = npad;
-                    while n > 1 {
-                        for p in 0..n / 2 {
-                            level[p] = match (level[2 * p], level[2 * p + 1]) {
-                                (None, None) => {
-                                    tree.skipped += bw as u64;
-                                    None
-                                }
-                                (Some(l), None) | (None, Some(l)) => {
-                                    tree.skipped += bw as u64;
-                                    Some(l)
-                                }
-                                (Some(l), Some(r)) => {
-                                    let (lo, hi) = store.split_at_mut(r * BLOCK);
-                                    let (lrow, rrow) =
-                                        (&mut lo[l * BLOCK..l * BLOCK + bw], &hi[..bw]);
-                                    for (x, &y) in lrow.iter_mut().zip(rrow) {
-                                        if skip && (x[0] == one || y == [0; 4]) {
-                                            tree.skipped += 1;
-                                        } else if skip && *x == [0; 4] {
-                                            tree.skipped += 1;
-                                            *x = y;
-                                        } else {
-                                            tree.nodes += 1;
-                                            *x = rpc::composite_node(*x, y, a, *quant);
-                                        }
-                                    }
-                                    Some(l)
-                                }
-                            };
-                        }
-                        n /= 2;
-                    }
+                    reduce_block(store, level, npad, bw, one, a, *quant, skip, &mut tree);
                     match level[0] {
                         Some(l) => out.extend(
                             store[l * BLOCK..l * BLOCK + bw]
@@ -735,6 +915,153 @@ impl Pipeline {
                 out.extend(acc.iter().map(|&v| [v, 0, 0, 0]));
             }
         }
+        ops.count("rpc", tree.nodes);
+        ops.nodes_skipped += tree.skipped;
+    }
+
+    /// Rows `rows` of a frame with a gradient: a window of three sample
+    /// planes (below, current, above) slides down the rows; plane `j + 1`
+    /// is interpolated before row `j` is shaded and projected. Planes
+    /// outside the base plane (`−1`, `hb`) and samples outside it read 0.
+    #[allow(clippy::too_many_arguments)]
+    fn shaded_rows(
+        &self,
+        geo: &Geo,
+        gs: &GradientStage,
+        gv: &GradView,
+        rows: std::ops::Range<usize>,
+        hb: usize,
+        sc: &mut Scratch,
+        npad: usize,
+    ) -> (Vec<[u64; 4]>, Ops) {
+        let mut ops = Ops::default();
+        let mut out = Vec::with_capacity(rows.len() * geo.wb);
+        let start = rows.start;
+        if start > 0 {
+            geo.fetch(start - 1, &mut sc.cur, &mut ops);
+            geo.fetch(start, &mut sc.up, &mut ops);
+            self.interpolate_plane(geo, start - 1, sc, None, &mut ops);
+            std::mem::swap(&mut sc.samples, &mut sc.prev);
+            std::mem::swap(&mut sc.cur, &mut sc.up);
+        } else {
+            sc.prev.fill(0);
+            geo.fetch(start, &mut sc.cur, &mut ops);
+        }
+        geo.fetch(start + 1, &mut sc.up, &mut ops);
+        self.interpolate_plane(geo, start, sc, None, &mut ops);
+        std::mem::swap(&mut sc.samples, &mut sc.mid);
+        std::mem::swap(&mut sc.bmax, &mut sc.mid_bmax);
+        std::mem::swap(&mut sc.cur, &mut sc.up);
+        for j in rows {
+            if j + 1 < hb {
+                geo.fetch(j + 2, &mut sc.up, &mut ops);
+                self.interpolate_plane(geo, j + 1, sc, None, &mut ops);
+                std::mem::swap(&mut sc.samples, &mut sc.next);
+                std::mem::swap(&mut sc.bmax, &mut sc.next_bmax);
+                std::mem::swap(&mut sc.cur, &mut sc.up);
+            } else {
+                sc.next.fill(0);
+                sc.next_bmax.fill(0);
+            }
+            self.project_shaded(geo, gs, gv, sc, npad, &mut out, &mut ops);
+            std::mem::swap(&mut sc.prev, &mut sc.mid);
+            std::mem::swap(&mut sc.mid, &mut sc.next);
+            std::mem::swap(&mut sc.mid_bmax, &mut sc.next_bmax);
+        }
+        (out, ops)
+    }
+
+    /// The compositing tree of every ray of the middle plane of the window,
+    /// with each visible sample's opacity (2D table) and colour (SHADE) from
+    /// its ABC gradient. Transparent samples (in every magnitude bin) are
+    /// `[0; 4]` whatever their gradient, so with `skip` no ABC or SHADE runs
+    /// for them.
+    #[allow(clippy::too_many_arguments)]
+    fn project_shaded(
+        &self,
+        geo: &Geo,
+        gs: &GradientStage,
+        gv: &GradView,
+        sc: &mut Scratch,
+        npad: usize,
+        out: &mut Vec<[u64; 4]>,
+        ops: &mut Ops,
+    ) {
+        let RtlProjection::Composite { classify, quant } = &self.projection else {
+            unreachable!("a gradient stage is only built for compositing")
+        };
+        let (wb, nw) = (geo.wb, geo.nw);
+        let nb = wb_blocks(wb);
+        let planes = [&sc.prev, &sc.mid, &sc.next];
+        let at = |p: usize, s: i64, r: i64| -> u32 {
+            if s < 0 || r < 0 || s >= nw as i64 || r >= wb as i64 {
+                0
+            } else {
+                planes[p][s as usize * wb + r as usize]
+            }
+        };
+        let (store, level, bmax) = (&mut sc.store, &mut sc.level, &sc.mid_bmax);
+        let a = classify.params().alpha_bits;
+        let one = 1u32 << a;
+        let skip = self.skip;
+        let first_visible = classify.first_visible_sample();
+        let modulated = gs.mag_edges.is_some();
+        let (mut lookups, mut grads, mut shaded) = (0u64, 0u64, 0u64);
+        let mut tree = TreeOps::default();
+        for r0 in (0..wb).step_by(BLOCK) {
+            let bw = BLOCK.min(wb - r0);
+            for (s, slot) in level.iter_mut().enumerate() {
+                if skip && (s >= nw || bmax[s * nb + r0 / BLOCK] < first_visible) {
+                    *slot = None;
+                    continue;
+                }
+                let dst = &mut store[s * BLOCK..s * BLOCK + bw];
+                if s >= nw {
+                    dst.fill([0; 4]);
+                    *slot = Some(s);
+                    continue;
+                }
+                let mut any = false;
+                for (k, d) in dst.iter_mut().enumerate() {
+                    let r = r0 + k;
+                    let x = planes[1][s * wb + r];
+                    *d = if skip && classify.transparent_in_all_bins(x) {
+                        [0; 4]
+                    } else {
+                        grads += 1;
+                        let dd = gs.differences(gv, at, s as i64, r as i64);
+                        let g = gs.shade.gradient(&gv.sv, dd);
+                        lookups += 1;
+                        let leaf = if modulated {
+                            let q: u128 = g.iter().map(|&c| (c as i128 * c as i128) as u128).sum();
+                            classify.eval_bin(x, Shade::magnitude_bin(q, &gv.edges_sq))
+                        } else {
+                            classify.eval(x)
+                        };
+                        if gs.lighting.is_some() {
+                            shaded += 1;
+                            gs.shade.eval_gradient(&gv.sv, g, leaf).out
+                        } else {
+                            leaf
+                        }
+                    };
+                    any |= *d != [0; 4];
+                }
+                *slot = if any || !skip { Some(s) } else { None };
+            }
+            let root = reduce_block(store, level, npad, bw, one, a, *quant, skip, &mut tree);
+            match root {
+                Some(l) => out.extend(
+                    store[l * BLOCK..l * BLOCK + bw]
+                        .iter()
+                        .map(|v| v.map(|x| x as u64)),
+                ),
+                None => out.extend(std::iter::repeat_n([0u64; 4], bw)),
+            }
+        }
+        ops.count("classify", lookups);
+        ops.count("abc", grads);
+        ops.count("shade", if gs.lighting.is_some() { shaded } else { grads });
         ops.count("rpc", tree.nodes);
         ops.nodes_skipped += tree.skipped;
     }

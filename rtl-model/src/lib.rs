@@ -13,6 +13,7 @@
 //! | [`trilin`] | TRILIN: sheared tri-linear interpolation (§3, Fig. 4) |
 //! | [`template`] | TEMPLATE: discrete-ray steps and weights of a parallel view (§2–3) |
 //! | [`abc`] | ABC: 6-, 26- and 10-neighbourhood gradient differences (§4) |
+//! | [`shade`] | SHADE: Phong shading from the ABC gradient, rsqrt-LUT normalization (§4) |
 //! | [`classify`] | CLASSIFY: opacity and colour LUT by density |
 //! | [`cfb`] | CFB_ADDR: skewed memory module and address of a voxel (§5) |
 //! | [`rpc`] | RPC: compositing tree (Eq. 1) and the other projection trees |
@@ -26,5 +27,6 @@ pub mod frame;
 pub mod fx;
 pub mod port;
 pub mod rpc;
+pub mod shade;
 pub mod template;
 pub mod trilin;

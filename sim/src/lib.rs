@@ -16,14 +16,18 @@
 pub mod experiment;
 pub mod plot;
 
+use cube3_core::gradient::{light_dirs, Method};
 use cube3_core::image::{warp, Rgb};
+use cube3_core::scene::gradient_modulation;
 use cube3_core::scene::{Projection, Scene};
 use cube3_core::view::View;
 use cube3_core::volume::Volume;
-use cube3_golden::render::{self as golden, DiscreteModel, Shading};
+use cube3_golden::render::{self as golden, DiscreteModel, GoldenGradient, Shading};
+use cube3_rtl::abc::{self, Abc};
 use cube3_rtl::classify::{self, Classify};
-use cube3_rtl::frame::{Ops, Pipeline, RtlProjection};
+use cube3_rtl::frame::{GradientStage, Ops, Pipeline, RtlProjection};
 use cube3_rtl::fx::{ParamError, Quant};
+use cube3_rtl::shade::{self, Phong, Shade};
 use cube3_rtl::template::{self, TemplateUnit};
 use cube3_rtl::trilin::{self, Trilin};
 use serde::Serialize;
@@ -112,23 +116,89 @@ pub fn pipeline(scene: &Scene, vol: &Volume, skip: bool) -> Result<Pipeline, Sim
         weight_bits: tp.weight_bits,
     })?;
     let g = tp.guard_bits;
+    let sample_bits = tp.voxel_bits + g;
+    let alpha_bits = w.alpha_bits.unwrap_or(classify::DEFAULT_ALPHA_BITS);
+    // The gradient units, when something reads a gradient.
+    let gradient = if scene.needs_gradient() {
+        let abc = Abc::new(abc::Params {
+            sample_bits,
+            sample_frac: g,
+            weight_bits: w.abc_weight_bits.unwrap_or(8),
+            quant,
+        })?;
+        let n26 = scene.gradient_method == Method::N26;
+        let in_bits = sample_bits + if n26 { 5 } else { 1 };
+        let mut sp = shade::Params::new(in_bits, abc.out_frac(n26), alpha_bits);
+        if let Some(r) = w.rsqrt_bits {
+            sp.rsqrt_bits = r;
+        }
+        if let Some(c) = w.coef_frac {
+            sp.coef_frac = c;
+        }
+        let mag_edges = match scene.gradient_opacity {
+            None => None,
+            Some([lo, hi]) => {
+                let m = w.mag_bits.unwrap_or(DEFAULT_MAG_BITS);
+                if !(2..=8).contains(&m) {
+                    return Err(SimError::Other(format!(
+                        "widths.mag_bits = {m} is out of range: allowed 2..=8"
+                    )));
+                }
+                Some(mag_edges(lo, hi, m))
+            }
+        };
+        Some(GradientStage {
+            abc,
+            method: scene.gradient_method,
+            shade: Shade::new(sp)?,
+            lighting: scene.lighting.as_ref().map(|l| {
+                (
+                    Phong {
+                        ambient: l.ambient,
+                        diffuse: l.diffuse,
+                        specular: l.specular,
+                        shininess: l.shininess,
+                    },
+                    l.light,
+                )
+            }),
+            mag_edges,
+        })
+    } else {
+        None
+    };
     let projection = match scene.projection {
         Projection::Composite => {
-            let sample_bits = tp.voxel_bits + g;
             let params = classify::Params {
                 sample_bits,
                 sample_frac: g,
                 lut_bits: w
                     .lut_bits
                     .unwrap_or(classify::DEFAULT_LUT_BITS.min(sample_bits)),
-                alpha_bits: w.alpha_bits.unwrap_or(classify::DEFAULT_ALPHA_BITS),
+                alpha_bits,
             };
             let t = scene.transfer.clone();
             let t2 = scene.transfer.clone();
-            RtlProjection::Composite {
-                classify: Classify::new(params, move |d| t.alpha(d), move |d| t2.rgb(d))?,
-                quant,
-            }
+            let classify = match (&gradient, scene.gradient_opacity) {
+                (
+                    Some(GradientStage {
+                        mag_edges: Some(e), ..
+                    }),
+                    Some(ramp),
+                ) => {
+                    let m = (e.len() + 1).trailing_zeros();
+                    let mids = bin_values(e, ramp);
+                    Classify::new_modulated(
+                        params,
+                        m,
+                        move |d| t.alpha(d),
+                        move |d| t2.rgb(d),
+                        move |b| mids[b],
+                    )?
+                }
+                _ => Classify::new(params, move |d| t.alpha(d), move |d| t2.rgb(d))?,
+            };
+            RtlProjection::Composite { classify, quant }
         }
         Projection::Mip => RtlProjection::Mip,
         Projection::MinIp => RtlProjection::MinIp,
@@ -142,6 +212,53 @@ pub fn pipeline(scene: &Scene, vol: &Volume, skip: bool) -> Result<Pipeline, Sim
         trilin,
         projection,
         skip,
+        gradient,
+    })
+}
+
+/// Default gradient-magnitude index bits of the 2D opacity table.
+pub const DEFAULT_MAG_BITS: u32 = 4;
+
+/// The `2^M − 1` bin edges of a gradient-opacity ramp `[lo, hi]`: bin 0 is
+/// `|g| < lo`, bins `1..2^M − 1` split `[lo, hi)` evenly, the last bin is
+/// `|g| ≥ hi`.
+pub fn mag_edges(lo: f64, hi: f64, m: u32) -> Vec<f64> {
+    let inner = (1usize << m) - 2;
+    (0..=inner)
+        .map(|b| lo + (hi - lo) * b as f64 / inner as f64)
+        .collect()
+}
+
+/// The modulation each bin's table entries use: the ramp at the bin's
+/// midpoint (0 below `lo`, 1 from `hi`).
+pub fn bin_values(edges: &[f64], ramp: [f64; 2]) -> Vec<f64> {
+    let n = edges.len() + 1;
+    (0..n)
+        .map(|b| {
+            if b == 0 {
+                0.0
+            } else if b == n - 1 {
+                1.0
+            } else {
+                gradient_modulation(ramp, 0.5 * (edges[b - 1] + edges[b]))
+            }
+        })
+        .collect()
+}
+
+/// The golden models' gradient use for `scene` seen in `view` (the same
+/// choices the rtl pipeline makes).
+pub fn golden_gradient(scene: &Scene, view: &View) -> Option<GoldenGradient> {
+    if !scene.needs_gradient() {
+        return None;
+    }
+    Some(GoldenGradient {
+        method: scene.gradient_method,
+        lighting: scene.lighting.as_ref().map(|l| {
+            let (ld, hd) = light_dirs(view, l.light);
+            (ld, hd, [l.ambient, l.diffuse, l.specular], l.shininess)
+        }),
+        opacity: scene.gradient_opacity,
     })
 }
 
@@ -189,6 +306,7 @@ pub fn render(scene: &Scene, vol: &Volume, model: Model, skip: bool) -> Result<R
         transfer: &scene.transfer,
         projection: scene.projection,
         max: vol.max_value() as f64,
+        gradient: golden_gradient(scene, &view),
     };
     let base_size = view.base_size();
     let mut units = BTreeMap::new();

@@ -16,6 +16,9 @@ fn scene(rotate: [f64; 3], projection: Projection) -> Scene {
     s.rotate = rotate;
     s.projection = projection;
     s.size = [48, 48];
+    // Unlit: these cases test interpolation and compositing; the shaded
+    // hard cases are in `shaded_frames.rs`.
+    s.lighting = None;
     s
 }
 
@@ -44,6 +47,7 @@ fn hard_45_degrees_sheared_equals_true3d() {
             transfer: &s.transfer,
             projection: s.projection,
             max: 255.0,
+            gradient: None,
         };
         let (a, _) = discrete(&vol, &view, &sh, DiscreteModel::Sheared3D);
         let (b, _) = discrete(&vol, &view, &sh, DiscreteModel::True3D);

@@ -13,6 +13,8 @@ fn scene(volume: VolumeSource, rotate: [f64; 3], projection: Projection) -> Scen
     s.rotate = rotate;
     s.projection = projection;
     s.size = [64, 64];
+    // Unlit (emission–absorption); shaded frames: `shaded_frames.rs`.
+    s.lighting = None;
     s
 }
 
@@ -79,6 +81,7 @@ fn render_rtl_vs_sheared_f64_within_unit_bounds() {
             transfer: &s.transfer,
             projection: s.projection,
             max: 255.0,
+            gradient: None,
         };
         let (base, _) = discrete(&vol, &view, &sh, DiscreteModel::Sheared3D);
         let mut worst: f64 = 0.0;

@@ -1,0 +1,521 @@
+//! SHADE — Phong shading of a classified sample from its ABC gradient
+//! (paper §4; `docs/shade.md`).
+//!
+//! Datapath, per sample:
+//! 1. **Transform.** `g = T·D`: the ABC unit's three sheared-space
+//!    differences `D = (du, dv, dr)` times the per-view 3×3 matrix
+//!    `T = M⁻¹` of `cube3_core::gradient::Stencil` (signed coefficients,
+//!    `F_T` fraction bits, `|t| < 2`), rounded half-up to `G_g` fraction
+//!    bits: the gradient in the permuted object frame, data units per voxel.
+//! 2. **Magnitude.** `q = g·g`, exact (the square of `|g|`, `2·G_g` fraction
+//!    bits). Gradient-modulated opacity reads its magnitude bin from `q` by
+//!    comparing with host-computed squared bin edges (exact, no root).
+//! 3. **Normalization: reciprocal square root LUT.** The smallest even shift
+//!    `k ≥ 0` with `q >> k < 2^R`; the mantissa `m = round(q / 2^k)` (half-up,
+//!    `m ≤ 2^R`) indexes a table of `2^R + 1` entries
+//!    `RSQ[m] = round(2^P / √m)` (`RSQ[0] = 0`), so
+//!    `1/|g_raw| ≈ RSQ[m] · 2^-(P + k/2)`. A zero gradient (`q = 0`) gives
+//!    diffuse and specular exactly 0: only the ambient term remains.
+//! 4. **Dot products.** `diff = |g·L| / |g|`, `nh = |g·H| / |g|` (two-sided:
+//!    the sign of a density gradient says nothing about which side is lit),
+//!    with `L`, `H` the light and half-way unit vectors in the permuted frame
+//!    (`F_L` fraction bits): `round(|g·L| · RSQ[m] / 2^(F_L + P + k/2 − A))`,
+//!    clamped to `2^A` (1.0). `A` = the CLASSIFY opacity fraction bits.
+//! 5. **Specular power.** `spec = SPC[nh]`, a table of `2^A + 1` entries
+//!    `round((i/2^A)^n · 2^A)`.
+//! 6. **Colour.** `I = ka + round(kd·diff / 2^A)`,
+//!    `S = round(ks·spec / 2^A)`, and per premultiplied channel
+//!    `c' = min(α, round(c·I / 2^A) + round(α·S / 2^A))`; `α` passes
+//!    unchanged. `ka, kd, ks` are `A`-fraction-bit coefficients.
+//!
+//! # Error bound (against the f64 twin `cube3_golden::shade`, per input)
+//! With `e_g = ½ + 2^-(F_T+1) · Σ_j |D_j| · 2^(G_g)` (g LSBs, `D_j` real),
+//! `δn = 2·√3·e_g / |g_raw|` (direction error of the rounded gradient),
+//! `δl = √3 · 2^-(F_L+1)` (light vector quantization),
+//! `ε = 2^-R + 2^-(P − R/2 + 1)` (rsqrt LUT, relative):
+//! - `Δdiff ≤ min(1, δn + δl + ε·(1 + δn + δl) + 2^-(A+1))`, `Δnh` likewise;
+//! - `Δspec ≤ min(1, n·Δnh + 2^-(A+1))`;
+//! - `Δc' ≤ c·(kd·Δdiff + 3·2^-(A+1)) + α·(ks·Δspec + 2·2^-(A+1)) + 2·2^-(A+1)`
+//!   (values in `[0, 1]`; [`Shade::bound_lsb`] gives it in output LSBs).
+//!
+//! The bound grows as `1/|g|`: a gradient of a few LSBs has no reliable
+//! direction, in hardware as in any fixed-point design.
+
+use crate::classify::Rgba;
+use crate::fx::{shift_round, ParamError, Quant};
+
+/// Default fraction bits of the transform coefficients.
+pub const DEFAULT_COEF_FRAC: u32 = 14;
+/// Default fraction bits of the light and half-way vectors.
+pub const DEFAULT_LIGHT_FRAC: u32 = 14;
+/// Default rsqrt LUT index bits.
+pub const DEFAULT_RSQRT_BITS: u32 = 12;
+/// Default rsqrt LUT entry fraction bits.
+pub const DEFAULT_RSQRT_FRAC: u32 = 18;
+
+/// SHADE parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Params {
+    /// Signed width of the ABC differences `du, dv, dr`, 2..=32.
+    pub in_bits: u32,
+    /// Their fraction bits (the ABC `out_frac`), `0..in_bits`.
+    pub in_frac: u32,
+    /// F_T: fraction bits of the transform coefficients, 1..=20 (default 14).
+    pub coef_frac: u32,
+    /// G_g: fraction bits of the gradient `g`, `0..=in_frac + coef_frac`
+    /// (default `in_frac + 2`).
+    pub grad_frac: u32,
+    /// F_L: fraction bits of `L` and `H`, 1..=20 (default 14).
+    pub light_frac: u32,
+    /// R: rsqrt LUT index bits, 2..=16 (default 12).
+    pub rsqrt_bits: u32,
+    /// P: rsqrt LUT entry fraction bits, `R/2 + 1..=30` (default 18).
+    pub rsqrt_frac: u32,
+    /// A: opacity/colour fraction bits (CLASSIFY's), 1..=15.
+    pub alpha_bits: u32,
+}
+
+impl Params {
+    /// The defaults for ABC differences of `in_bits` / `in_frac` and colours
+    /// of `alpha_bits`.
+    pub fn new(in_bits: u32, in_frac: u32, alpha_bits: u32) -> Params {
+        Params {
+            in_bits,
+            in_frac,
+            coef_frac: DEFAULT_COEF_FRAC,
+            grad_frac: in_frac + 2,
+            light_frac: DEFAULT_LIGHT_FRAC,
+            rsqrt_bits: DEFAULT_RSQRT_BITS,
+            rsqrt_frac: DEFAULT_RSQRT_FRAC,
+            alpha_bits,
+        }
+    }
+}
+
+/// The Phong coefficients, `[0, 1]` each (`ambient + diffuse ≤ 1` keeps an
+/// unlit colour's scale), and the specular exponent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Phong {
+    /// Ambient coefficient.
+    pub ambient: f64,
+    /// Diffuse coefficient.
+    pub diffuse: f64,
+    /// Specular coefficient.
+    pub specular: f64,
+    /// Specular exponent, 1..=128.
+    pub shininess: u32,
+}
+
+/// Per-view constants, computed on the host once per frame: the quantized
+/// transform, light and half-way vectors, coefficients and the specular
+/// table, with the exact values they came from (for the twin and the bound).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShadeView {
+    /// `T` raw, `F_T` fraction bits, row-major.
+    pub t: [[i64; 3]; 3],
+    /// `L` raw, `F_L` fraction bits.
+    pub l: [i64; 3],
+    /// `H` raw.
+    pub h: [i64; 3],
+    /// `ka, kd, ks` raw, `A` fraction bits.
+    pub k: [u32; 3],
+    /// The specular table, `2^A + 1` entries.
+    pub spc: Vec<u32>,
+    /// Exact `T`.
+    pub t_f64: [[f64; 3]; 3],
+    /// Exact unit `L`.
+    pub l_f64: [f64; 3],
+    /// Exact unit `H`.
+    pub h_f64: [f64; 3],
+    /// Exact coefficients.
+    pub phong: Phong,
+}
+
+/// What one evaluation computed (the unit's internal signals).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ShadeTrace {
+    /// The gradient, `G_g` fraction bits.
+    pub g: [i64; 3],
+    /// `|g|²` raw.
+    pub q: u128,
+    /// RSQ index and the half shift `k/2`.
+    pub m: u32,
+    /// `k / 2`.
+    pub half_shift: u32,
+    /// `|n·L|`, `A` fraction bits.
+    pub diff: u32,
+    /// `|n·H|`.
+    pub nh: u32,
+    /// `SPC[nh]`.
+    pub spec: u32,
+    /// The shaded sample.
+    pub out: Rgba,
+}
+
+/// The SHADE unit with its rsqrt table.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Shade {
+    params: Params,
+    rsq: Vec<u64>,
+}
+
+impl Shade {
+    /// Validate and build (fills the rsqrt table).
+    pub fn new(params: Params) -> Result<Shade, ParamError> {
+        let p = &params;
+        ParamError::check("in_bits", p.in_bits as i64, 2, 32)?;
+        ParamError::check("in_frac", p.in_frac as i64, 0, p.in_bits as i64 - 1)?;
+        ParamError::check("coef_frac", p.coef_frac as i64, 1, 20)?;
+        ParamError::check(
+            "grad_frac",
+            p.grad_frac as i64,
+            0,
+            (p.in_frac + p.coef_frac) as i64,
+        )?;
+        ParamError::check("light_frac", p.light_frac as i64, 1, 20)?;
+        ParamError::check("rsqrt_bits", p.rsqrt_bits as i64, 2, 16)?;
+        ParamError::check(
+            "rsqrt_frac",
+            p.rsqrt_frac as i64,
+            (p.rsqrt_bits / 2 + 1) as i64,
+            30,
+        )?;
+        ParamError::check("alpha_bits", p.alpha_bits as i64, 1, 15)?;
+        if p.light_frac + p.rsqrt_frac <= p.alpha_bits {
+            return Err(ParamError::OutOfRange {
+                name: "rsqrt_frac",
+                value: p.rsqrt_frac as i64,
+                min: (p.alpha_bits + 1 - p.light_frac.min(p.alpha_bits)) as i64,
+                max: 30,
+                why: "; light_frac + rsqrt_frac must exceed alpha_bits".into(),
+            });
+        }
+        let pf = (p.rsqrt_frac as f64).exp2();
+        let rsq = (0..=(1u64 << p.rsqrt_bits))
+            .map(|m| {
+                if m == 0 {
+                    0
+                } else {
+                    (pf / (m as f64).sqrt()).round() as u64
+                }
+            })
+            .collect();
+        Ok(Shade { params, rsq })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The rsqrt table (`2^R + 1` entries, `P` fraction bits).
+    pub fn rsqrt_table(&self) -> &[u64] {
+        &self.rsq
+    }
+
+    /// Width of an RSQ entry in bits (`RSQ[1] = 2^P`).
+    pub fn rsqrt_entry_bits(&self) -> u32 {
+        self.params.rsqrt_frac + 1
+    }
+
+    /// Quantize the per-view constants. `t`: the stencil's `M⁻¹` (rows);
+    /// `light`, `half`: unit vectors in the permuted frame.
+    pub fn view(
+        &self,
+        t: [[f64; 3]; 3],
+        light: [f64; 3],
+        half: [f64; 3],
+        phong: Phong,
+    ) -> Result<ShadeView, ParamError> {
+        let p = &self.params;
+        let ft = (p.coef_frac as f64).exp2();
+        for row in &t {
+            for &c in row {
+                if !c.is_finite() || c.abs() >= 2.0 {
+                    return Err(ParamError::OutOfRange {
+                        name: "transform coefficient",
+                        value: c as i64,
+                        min: -1,
+                        max: 1,
+                        why: format!("; {c} needs |t| < 2"),
+                    });
+                }
+            }
+        }
+        for (name, v) in [
+            ("ambient", phong.ambient),
+            ("diffuse", phong.diffuse),
+            ("specular", phong.specular),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(ParamError::OutOfRange {
+                    name,
+                    value: v as i64,
+                    min: 0,
+                    max: 1,
+                    why: format!("; {v} is not in [0, 1]"),
+                });
+            }
+        }
+        ParamError::check("shininess", phong.shininess as i64, 1, 128)?;
+        let unit = |v: [f64; 3]| {
+            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            v.map(|x| if n > 0.0 { x / n } else { 0.0 })
+        };
+        let (l_f64, h_f64) = (unit(light), unit(half));
+        let fl = (p.light_frac as f64).exp2();
+        let q = |v: [f64; 3]| v.map(|x| (x * fl).round() as i64);
+        let one = 1u32 << p.alpha_bits;
+        let a = one as f64;
+        let spc = (0..=one)
+            .map(|i| ((i as f64 / a).powi(phong.shininess as i32) * a).round() as u32)
+            .collect();
+        Ok(ShadeView {
+            t: t.map(|r| r.map(|c| (c * ft).round() as i64)),
+            l: q(l_f64),
+            h: q(h_f64),
+            k: [phong.ambient, phong.diffuse, phong.specular].map(|c| (c * a).round() as u32),
+            spc,
+            t_f64: t,
+            l_f64,
+            h_f64,
+            phong,
+        })
+    }
+
+    /// Step 1: the gradient from the ABC differences.
+    #[inline]
+    pub fn gradient(&self, sv: &ShadeView, d: [i64; 3]) -> [i64; 3] {
+        let p = &self.params;
+        let sh = p.in_frac + p.coef_frac - p.grad_frac;
+        let m = crate::fx::mask(p.in_bits) as i64;
+        let sext = |x: i64| {
+            let x = x & m;
+            if x >> (p.in_bits - 1) & 1 == 1 {
+                x - m - 1
+            } else {
+                x
+            }
+        };
+        let d = d.map(sext);
+        sv.t.map(|r| shift_round(r[0] * d[0] + r[1] * d[1] + r[2] * d[2], sh, Quant::HalfUp).0)
+    }
+
+    /// Step 3: RSQ index and half shift of `q`.
+    #[inline]
+    pub fn rsqrt_index(&self, q: u128) -> (u32, u32) {
+        let r = self.params.rsqrt_bits;
+        let mut k = 0u32;
+        while q >> k >= 1u128 << r {
+            k += 2;
+        }
+        let m = if k == 0 {
+            q
+        } else {
+            (q + (1u128 << (k - 1))) >> k
+        };
+        (m as u32, k / 2)
+    }
+
+    /// `|dot| / |g|` in `A` fraction bits, clamped to 1.0.
+    #[inline]
+    fn normalized(&self, dot: i128, m: u32, half_shift: u32) -> u32 {
+        let p = &self.params;
+        let one = 1u128 << p.alpha_bits;
+        let sh = p.light_frac + p.rsqrt_frac + half_shift - p.alpha_bits;
+        let x = dot.unsigned_abs() * self.rsq[m as usize] as u128;
+        (((x + (1u128 << (sh - 1))) >> sh).min(one)) as u32
+    }
+
+    /// Shade one classified sample `leaf` with the ABC differences `d`.
+    pub fn eval(&self, sv: &ShadeView, d: [i64; 3], leaf: Rgba) -> ShadeTrace {
+        let g = self.gradient(sv, d);
+        self.eval_gradient(sv, g, leaf)
+    }
+
+    /// Steps 2–6 from a gradient computed by [`Shade::gradient`].
+    pub fn eval_gradient(&self, sv: &ShadeView, g: [i64; 3], leaf: Rgba) -> ShadeTrace {
+        let a = self.params.alpha_bits;
+        let q: u128 = g.iter().map(|&x| (x as i128 * x as i128) as u128).sum();
+        let (m, hs) = self.rsqrt_index(q);
+        let dot = |v: &[i64; 3]| {
+            g[0] as i128 * v[0] as i128 + g[1] as i128 * v[1] as i128 + g[2] as i128 * v[2] as i128
+        };
+        let (diff, nh) = if q == 0 {
+            (0, 0)
+        } else {
+            (
+                self.normalized(dot(&sv.l), m, hs),
+                self.normalized(dot(&sv.h), m, hs),
+            )
+        };
+        let spec = sv.spc[nh as usize];
+        let round = |x: u64| ((x + (1u64 << (a - 1))) >> a) as u32;
+        let i = sv.k[0] + round(sv.k[1] as u64 * diff as u64);
+        let s = round(sv.k[2] as u64 * spec as u64);
+        let alpha = leaf[0];
+        let hl = round(alpha as u64 * s as u64);
+        let c = |x: u32| (round(x as u64 * i as u64) + hl).min(alpha);
+        ShadeTrace {
+            g,
+            q,
+            m,
+            half_shift: hs,
+            diff,
+            nh,
+            spec,
+            out: [alpha, c(leaf[1]), c(leaf[2]), c(leaf[3])],
+        }
+    }
+
+    /// Gradient magnitude bin for gradient-modulated opacity: the number of
+    /// `edges_sq` (squared bin edges in `q`'s raw units, increasing) that are
+    /// `≤ q`.
+    #[inline]
+    pub fn magnitude_bin(q: u128, edges_sq: &[u128]) -> usize {
+        edges_sq.partition_point(|&e| e <= q)
+    }
+
+    /// Squared raw bin edges of `edges` (data units per voxel).
+    pub fn edges_sq(&self, edges: &[f64]) -> Vec<u128> {
+        let s = (self.params.grad_frac as f64).exp2();
+        edges
+            .iter()
+            .map(|e| ((e * s) * (e * s)).ceil() as u128)
+            .collect()
+    }
+
+    /// The stated error bound of each output colour channel against the f64
+    /// twin, in output LSBs, for differences `d` (raw) and leaf `leaf`
+    /// (formula in the module docs). Alpha is exact.
+    pub fn bound_lsb(&self, sv: &ShadeView, d: [i64; 3], leaf: Rgba) -> [f64; 3] {
+        let p = &self.params;
+        let a = (p.alpha_bits as f64).exp2();
+        let hlsb = 0.5 / a;
+        let din = d.map(|x| x as f64 / (p.in_frac as f64).exp2());
+        let gs = (p.grad_frac as f64).exp2();
+        let e_g = 0.5
+            + (-(p.coef_frac as f64) - 1.0).exp2() * din.iter().map(|x| x.abs()).sum::<f64>() * gs;
+        let g: Vec<f64> = sv
+            .t_f64
+            .iter()
+            .map(|r| r[0] * din[0] + r[1] * din[1] + r[2] * din[2])
+            .collect();
+        let gn = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt() * gs;
+        let dn = if gn > 0.0 {
+            2.0 * 3f64.sqrt() * e_g / gn
+        } else {
+            f64::INFINITY
+        };
+        let dl = 3f64.sqrt() * (-(p.light_frac as f64) - 1.0).exp2();
+        let r = p.rsqrt_bits as f64;
+        let eps = (-r).exp2() + (-(p.rsqrt_frac as f64 - r / 2.0 + 1.0)).exp2();
+        let ddiff = (dn + dl + eps * (1.0 + dn + dl) + hlsb).min(1.0);
+        let dspec = (sv.phong.shininess as f64 * ddiff + hlsb).min(1.0);
+        let al = leaf[0] as f64 / a;
+        [1, 2, 3].map(|k| {
+            let c = leaf[k] as f64 / a;
+            let v = c * (sv.phong.diffuse * ddiff + 3.0 * hlsb)
+                + al * (sv.phong.specular * dspec + 2.0 * hlsb)
+                + 2.0 * hlsb;
+            v * a
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit() -> Shade {
+        Shade::new(Params::new(21, 4, 12)).unwrap()
+    }
+
+    fn view(s: &Shade) -> ShadeView {
+        let t = [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [-0.25, -0.125, 0.5]];
+        s.view(
+            t,
+            [0.3, 0.4, 0.866],
+            [0.1, 0.2, 0.97],
+            Phong {
+                ambient: 0.2,
+                diffuse: 0.7,
+                specular: 0.3,
+                shininess: 16,
+            },
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn zero_gradient_is_ambient_only() {
+        let s = unit();
+        let sv = view(&s);
+        let o = s.eval(&sv, [0, 0, 0], [4096, 4096, 2048, 0]);
+        assert_eq!((o.diff, o.spec), (0, 0));
+        // c · ka = 4096 · 819 / 4096.
+        assert_eq!(o.out, [4096, sv.k[0], (2048 * sv.k[0] + 2048) >> 12, 0]);
+    }
+
+    #[test]
+    fn transparent_stays_transparent() {
+        let s = unit();
+        let sv = view(&s);
+        assert_eq!(s.eval(&sv, [100, -50, 7], [0; 4]).out, [0; 4]);
+    }
+
+    #[test]
+    fn gradient_along_the_light_gives_full_diffuse() {
+        let s = unit();
+        let l = [0.0, 0.0, 1.0];
+        let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let ph = Phong {
+            ambient: 0.0,
+            diffuse: 1.0,
+            specular: 0.0,
+            shininess: 1,
+        };
+        let sv = s.view(id, l, l, ph).unwrap();
+        for mag in [1i64, 3, 1000, 1 << 19] {
+            let o = s.eval(&sv, [0, 0, -mag], [4096; 4]);
+            assert!(o.diff >= 4094, "{mag}: {}", o.diff);
+        }
+        let o = s.eval(&sv, [5000, 0, 0], [4096; 4]);
+        assert_eq!(o.diff, 0);
+    }
+
+    #[test]
+    fn bad_view_constants_are_errors() {
+        let s = unit();
+        let ph = Phong {
+            ambient: 0.2,
+            diffuse: 0.7,
+            specular: 0.3,
+            shininess: 16,
+        };
+        let id = [[2.5, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        assert!(s.view(id, [0.0, 0.0, 1.0], [0.0, 0.0, 1.0], ph).is_err());
+        let bad = Phong { ambient: 1.5, ..ph };
+        let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let e = s
+            .view(id, [0.0, 0.0, 1.0], [0.0, 0.0, 1.0], bad)
+            .unwrap_err();
+        assert!(e.to_string().contains("ambient"), "{e}");
+        assert!(Shade::new(Params {
+            rsqrt_bits: 40,
+            ..Params::new(21, 4, 12)
+        })
+        .is_err());
+    }
+
+    #[test]
+    fn magnitude_bins() {
+        let s = unit();
+        let e = s.edges_sq(&[1.0, 2.0, 4.0]);
+        // grad_frac 6: 1.0 = 64 raw, q = 4096.
+        assert_eq!(e, vec![4096, 16384, 65536]);
+        assert_eq!(Shade::magnitude_bin(0, &e), 0);
+        assert_eq!(Shade::magnitude_bin(4096, &e), 1);
+        assert_eq!(Shade::magnitude_bin(70000, &e), 3);
+    }
+}

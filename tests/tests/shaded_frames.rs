@@ -1,0 +1,250 @@
+//! Shaded frames: the ABC + SHADE pipeline against its f64 twin, exact
+//! skipping with gradients, the report, and the hard cases with lighting on
+//! (45° views, saturating opacity, constant and full-scale volumes).
+
+use cube3_core::gradient::Method;
+use cube3_core::image::error_measure;
+use cube3_core::scene::{Lighting, Projection, Scene, Transfer, VolumeSource};
+use cube3_core::view::View;
+use cube3_core::volume::{builtin, Volume};
+use cube3_golden::render::{discrete, DiscreteModel, Shading};
+use cube3_sim::{golden_gradient, pipeline, render, Model};
+
+fn lit(dims: [usize; 3], rotate: [f64; 3], method: Method) -> Scene {
+    let mut s = Scene::builtin_default();
+    s.volume = VolumeSource::Phantom { dims, bits: 8 };
+    s.rotate = rotate;
+    s.size = [64, 64];
+    s.lighting = Some(Lighting::default());
+    s.gradient_method = method;
+    s
+}
+
+fn raw(s: &Scene, v: &Volume, skip: bool) -> Vec<[u64; 4]> {
+    let view = View::new(s.rotate, v.dims).unwrap();
+    pipeline(s, v, skip).unwrap().render(v, &view).base.raw
+}
+
+#[test]
+fn shaded_rtl_close_to_sheared_f64_every_method() {
+    for m in Method::ALL {
+        for angle in [0.0, 30.0, 45.0, 70.0] {
+            let s = lit([40, 40, 36], [70.0, angle, 0.0], m);
+            let vol = s.volume.load().unwrap();
+            let a = render(&s, &vol, Model::Rtl, true).unwrap();
+            let b = render(&s, &vol, Model::ShearedF64, true).unwrap();
+            let e = error_measure(&a.image, &b.image).unwrap();
+            // Shading adds SHADE's LUT and gradient rounding to the unlit
+            // quantization error; still a small fraction of one grey level
+            // (1/255 = 0.23 % of the largest distance) on average.
+            assert!(
+                e.pct_of_max < 0.1,
+                "{} at {angle}: {} %",
+                m.name(),
+                e.pct_of_max
+            );
+            assert!(e.pct_of_max > 0.0, "identical images: not looking");
+        }
+    }
+}
+
+#[test]
+fn shaded_skipping_changes_nothing() {
+    for m in Method::ALL {
+        for angle in [0.0, 45.0, 80.0] {
+            let mut s = lit([26, 24, 22], [70.0, angle, 0.0], m);
+            let vol = s.volume.load().unwrap();
+            assert_eq!(
+                raw(&s, &vol, true),
+                raw(&s, &vol, false),
+                "lit {m:?} {angle}"
+            );
+            s.gradient_opacity = Some([2.0, 30.0]);
+            assert_eq!(
+                raw(&s, &vol, true),
+                raw(&s, &vol, false),
+                "lit+modulated {m:?} {angle}"
+            );
+            s.lighting = None;
+            assert_eq!(
+                raw(&s, &vol, true),
+                raw(&s, &vol, false),
+                "modulated {m:?} {angle}"
+            );
+            s.gradient_opacity = None;
+            assert_eq!(
+                raw(&s, &vol, true),
+                raw(&s, &vol, false),
+                "unlit {m:?} {angle}"
+            );
+        }
+    }
+}
+
+#[test]
+fn shaded_report_has_abc_only_when_a_gradient_is_read() {
+    let mut s = lit([16, 16, 16], [70.0, 30.0, 0.0], Method::N10);
+    let vol = s.volume.load().unwrap();
+    let units = |s: &Scene| render(s, &vol, Model::Rtl, true).unwrap().report.units;
+    let u = units(&s);
+    assert!(u["abc"].ops > 0 && u["shade"].ops == u["abc"].ops, "{u:?}");
+    s.lighting = None;
+    let u = units(&s);
+    assert!(
+        !u.contains_key("abc") && !u.contains_key("shade"),
+        "unlit: {u:?}"
+    );
+    assert!(u.contains_key("classify"));
+    s.projection = Projection::Mip;
+    let u = units(&s);
+    assert!(
+        !u.contains_key("abc") && !u.contains_key("shade") && !u.contains_key("classify"),
+        "MIP: {u:?}"
+    );
+    s.projection = Projection::Composite;
+    s.gradient_opacity = Some([1.0, 20.0]);
+    let u = units(&s);
+    assert!(
+        u.contains_key("abc"),
+        "gradient-modulated opacity reads a gradient: {u:?}"
+    );
+}
+
+/// The gradient of the lit pipeline changes the image: lit and unlit
+/// differ, and the three methods differ from each other.
+#[test]
+fn shaded_methods_and_lighting_change_the_image() {
+    let vol = builtin::phantom([30, 30, 28], 8).unwrap();
+    let imgs: Vec<Vec<[u64; 4]>> = Method::ALL
+        .iter()
+        .map(|&m| raw(&lit(vol.dims, [70.0, 30.0, 0.0], m), &vol, true))
+        .collect();
+    assert_ne!(imgs[0], imgs[1]);
+    assert_ne!(imgs[1], imgs[2]);
+    let mut s = lit(vol.dims, [70.0, 30.0, 0.0], Method::N10);
+    s.lighting = None;
+    assert_ne!(raw(&s, &vol, true), imgs[2]);
+}
+
+/// 45°: with the same stencil on the same sample positions, shaded
+/// Sheared3D equals shaded True3D (the paper's zero error at 45°, lit).
+#[test]
+fn shaded_hard_45_degrees_sheared_equals_true3d() {
+    let vol = builtin::phantom([24, 24, 24], 8).unwrap();
+    for m in Method::ALL {
+        for rot in [[0.0, 45.0, 0.0], [45.0, 0.0, 0.0]] {
+            let s = lit(vol.dims, rot, m);
+            let view = View::new(rot, vol.dims).unwrap();
+            let sh = Shading {
+                transfer: &s.transfer,
+                projection: s.projection,
+                max: 255.0,
+                gradient: golden_gradient(&s, &view),
+            };
+            let (a, _) = discrete(&vol, &view, &sh, DiscreteModel::Sheared3D);
+            let (b, _) = discrete(&vol, &view, &sh, DiscreteModel::True3D);
+            let worst = a
+                .iter()
+                .zip(&b)
+                .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs()))
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-9, "{m:?} {rot:?}: {worst}");
+        }
+    }
+}
+
+/// Opacity 1 everywhere, lit: every ray's alpha is exactly 1.0 and no
+/// premultiplied channel exceeds it.
+#[test]
+fn shaded_hard_saturating_opacity() {
+    let vol = builtin::phantom([20, 20, 20], 8).unwrap();
+    let mut s = lit(vol.dims, [70.0, 30.0, 0.0], Method::N10);
+    s.transfer = Transfer {
+        opacity: vec![[0.0, 1.0]],
+        color: vec![[0.0, 0.25, 0.5, 1.0]],
+    };
+    for skip in [true, false] {
+        for r in raw(&s, &vol, skip) {
+            assert_eq!(r[0], 4096, "skip {skip}");
+            assert!(r[1..].iter().all(|&c| c <= 4096), "{r:?}");
+        }
+    }
+}
+
+/// A constant volume has a zero gradient inside: shading there is ambient
+/// only (defined, no division by zero) and the rtl frame stays close to the
+/// twin; with gradient-modulated opacity the interior (|g| = 0) is fully
+/// transparent, so only the faces remain and each interior ray is fainter.
+#[test]
+fn shaded_hard_constant_volume() {
+    let dims = [12, 12, 12];
+    let mut vol = Volume::zeros(dims, 8).unwrap();
+    vol.data.fill(200);
+    let mut s = lit(dims, [20.0, 30.0, 0.0], Method::N6);
+    s.transfer = Transfer {
+        opacity: vec![[0.0, 0.1]],
+        color: vec![[0.0, 1.0, 1.0, 1.0]],
+    };
+    let view = View::new(s.rotate, dims).unwrap();
+    let full = pipeline(&s, &vol, true).unwrap().render(&vol, &view);
+    let check = |s: &Scene| {
+        let a = render(s, &vol, Model::Rtl, true).unwrap();
+        let b = render(s, &vol, Model::ShearedF64, true).unwrap();
+        let e = error_measure(&a.image, &b.image).unwrap();
+        assert!(e.pct_of_max < 0.1, "{} %", e.pct_of_max);
+    };
+    check(&s);
+    s.gradient_opacity = Some([1.0, 50.0]);
+    check(&s);
+    let faces = pipeline(&s, &vol, true).unwrap().render(&vol, &view);
+    let [wb, hb] = full.base.size;
+    let c = (hb / 2) * wb + wb / 2;
+    assert!(
+        faces.base.raw[c][0] > 0 && faces.base.raw[c][0] < full.base.raw[c][0],
+        "modulated {:?} vs full {:?}",
+        faces.base.raw[c],
+        full.base.raw[c]
+    );
+}
+
+/// Full-scale 16-bit step edges: the largest gradients the ABC can produce
+/// go through SHADE without overflow and stay close to the twin.
+#[test]
+fn shaded_hard_full_scale_16_bit_edges() {
+    let dims = [16, 16, 16];
+    let mut vol = Volume::zeros(dims, 16).unwrap();
+    for (i, v) in vol.data.iter_mut().enumerate() {
+        *v = if (i / 256 + i % 16) % 5 < 2 { 65535 } else { 0 };
+    }
+    for m in Method::ALL {
+        let mut s = lit(dims, [70.0, 30.0, 0.0], m);
+        s.volume = VolumeSource::Phantom { dims, bits: 16 };
+        s.transfer = Transfer::paper(65535.0);
+        let a = render(&s, &vol, Model::Rtl, true).unwrap();
+        let b = render(&s, &vol, Model::ShearedF64, true).unwrap();
+        let e = error_measure(&a.image, &b.image).unwrap();
+        assert!(e.pct_of_max < 0.2, "{m:?}: {} %", e.pct_of_max);
+        for r in a.raw.unwrap() {
+            assert!(r[0] <= 4096 && r[1..].iter().all(|&c| c <= r[0]), "{r:?}");
+        }
+    }
+}
+
+#[test]
+fn shaded_same_result_with_one_and_two_threads() {
+    let mut s = lit([30, 28, 26], [70.0, 35.0, 0.0], Method::N10);
+    s.gradient_opacity = Some([2.0, 40.0]);
+    let vol = s.volume.load().unwrap();
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
+    for m in Model::ALL {
+        let a = pool(1).install(|| render(&s, &vol, m, true).unwrap());
+        let b = pool(2).install(|| render(&s, &vol, m, true).unwrap());
+        assert_eq!(a.image, b.image, "{}", m.name());
+        assert_eq!(a.raw, b.raw);
+    }
+}
