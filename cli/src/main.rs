@@ -74,6 +74,24 @@ enum Cmd {
 
 #[derive(Subcommand)]
 enum ExperimentCmd {
+    /// Figures 12-13: Sheared3D (f64 and rtl) against VolRen and True3D, 0..90 degrees, shaded.
+    Interpolation {
+        /// Output directory (interpolation.csv, interpolation.png, the 45-degree images).
+        #[arg(long)]
+        out: PathBuf,
+        /// Volume file (.nii / .nii.gz); default: the built-in CT-like phantom.
+        #[arg(long)]
+        volume: Option<PathBuf>,
+        /// Extent of the built-in phantom.
+        #[arg(long, value_delimiter = ',', default_value = "256,256,225")]
+        dims: Vec<usize>,
+        /// Image size (square).
+        #[arg(long, default_value_t = 256)]
+        size: usize,
+        /// Angle step in degrees (0..=90).
+        #[arg(long, default_value_t = 5.0)]
+        step: f64,
+    },
     /// Figures 14-15: 6/26/10-neighbourhood gradients against the analytic normal of a sphere.
     Gradients {
         /// Output directory (gradients.csv, gradients.png, gradients_maps.png).
@@ -398,6 +416,13 @@ fn main() -> ExitCode {
         Cmd::Bench(a) => cmd_bench(a),
         Cmd::Demo(a) => cmd_demo(a),
         Cmd::Experiment(ExperimentCmd::Gradients { out, size }) => cmd_gradients(&out, size),
+        Cmd::Experiment(ExperimentCmd::Interpolation {
+            out,
+            volume,
+            dims,
+            size,
+            step,
+        }) => cmd_interpolation(&out, volume.as_deref(), &dims, size, step).map(|_| ()),
         Cmd::HdlArea { out, work } => cmd_hdl_area(&out, &work),
     };
     match r {
@@ -1044,6 +1069,144 @@ fn cmd_demo(a: DemoArgs) -> Result<(), Fail> {
             .join(", ")
     );
     Ok(())
+}
+
+/// The §6.1 experiment; returns its rows (the demo prints the headline).
+fn cmd_interpolation(
+    out: &Path,
+    volume: Option<&Path>,
+    dims: &[usize],
+    size: usize,
+    step: f64,
+) -> Result<Vec<cube3_sim::experiment::InterpolationRow>, Fail> {
+    use cube3_sim::experiment::interpolation_at;
+    if !(step.is_finite() && step > 0.0 && step <= 90.0) {
+        return Err(Fail(2, format!("--step {step}: allowed (0, 90] degrees")));
+    }
+    if size == 0 || size > 4096 {
+        return Err(Fail(2, format!("--size {size}: allowed 1..=4096")));
+    }
+    let source = match volume {
+        Some(p) => VolumeSource::from_path(p)?,
+        None => {
+            let d: [usize; 3] = dims
+                .try_into()
+                .map_err(|_| Fail(2, format!("--dims needs three extents, got {dims:?}")))?;
+            VolumeSource::Phantom { dims: d, bits: 8 }
+        }
+    };
+    let vol = source.load()?;
+    std::fs::create_dir_all(out).map_err(|e| Fail(2, format!("{}: {e}", out.display())))?;
+    let n = (90.0 / step).floor() as usize;
+    let angles: Vec<f64> = (0..=n).map(|k| k as f64 * step).collect();
+    let pb = progress_bar(angles.len() as u64, "angles");
+    let mut rows = Vec::new();
+    let mut at45 = None;
+    for &a in &angles {
+        let (row, imgs) = interpolation_at(&vol, &source, a, [size, size])?;
+        if (a - 45.0).abs() < 1e-9 {
+            at45 = Some(imgs);
+        }
+        rows.push(row);
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    let mut csv = String::from("angle,vs_volren_pct,vs_true3d_pct,rtl_vs_volren_pct,rtl_vs_true3d_pct,rtl_vs_sheared_pct,ms_rtl,ms_sheared_f64,ms_true3d,ms_volren\n");
+    for r in &rows {
+        csv += &format!(
+            "{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.1},{:.1},{:.1},{:.1}\n",
+            r.angle,
+            r.vs_volren_pct,
+            r.vs_true3d_pct,
+            r.rtl_vs_volren_pct,
+            r.rtl_vs_true3d_pct,
+            r.rtl_vs_sheared_pct,
+            r.ms[0],
+            r.ms[1],
+            r.ms[2],
+            r.ms[3]
+        );
+    }
+    cube3_core::write_atomic(&out.join("interpolation.csv"), csv.as_bytes())?;
+    type Get = fn(&cube3_sim::experiment::InterpolationRow) -> f64;
+    let curves: [(&str, Get); 4] = [
+        ("Sheared3D-f64 vs VolRen", |r| r.vs_volren_pct),
+        ("Sheared3D-f64 vs True3D", |r| r.vs_true3d_pct),
+        ("rtl vs VolRen", |r| r.rtl_vs_volren_pct),
+        ("rtl vs True3D", |r| r.rtl_vs_true3d_pct),
+    ];
+    let series: Vec<cube3_sim::plot::Series> = curves
+        .iter()
+        .map(|(n, f)| {
+            (
+                n.to_string(),
+                rows.iter().map(|r| (r.angle, f(r))).collect(),
+            )
+        })
+        .collect();
+    cube3_sim::plot::line_chart(
+        &out.join("interpolation.png"),
+        &format!(
+            "Sheared interpolation error, {:?} {}-bit, 70 deg + angle",
+            vol.dims, vol.bits
+        ),
+        "rotation about the vertical axis (degrees)",
+        "relative Euclidean RGB error (%)",
+        &series,
+    )
+    .map_err(|e| Fail(2, format!("plot: {e}")))?;
+    if let Some(imgs) = &at45 {
+        for (m, img) in Model::ALL.iter().zip(imgs) {
+            img.save_png(&out.join(format!("45_{}.png", m.name())))?;
+        }
+        for (a, b) in [(1usize, 3usize), (1, 2), (0, 3), (0, 1)] {
+            let (d, _) = cube3_core::image::difference_image(&imgs[a], &imgs[b])?;
+            d.save_png(&out.join(format!(
+                "45_diff_{}_vs_{}.png",
+                Model::ALL[a].name(),
+                Model::ALL[b].name()
+            )))?;
+        }
+    }
+    println!(
+        "{:>6} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8} {:>8} {:>8} {:>8}",
+        "angle",
+        "vs volren",
+        "vs true3d",
+        "rtl:volren",
+        "rtl:true3d",
+        "rtl:f64",
+        "ms rtl",
+        "ms f64",
+        "ms t3d",
+        "ms volr"
+    );
+    for r in &rows {
+        println!(
+            "{:>6} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>8.1} {:>8.1} {:>8.1} {:>8.1}",
+            r.angle,
+            r.vs_volren_pct,
+            r.vs_true3d_pct,
+            r.rtl_vs_volren_pct,
+            r.rtl_vs_true3d_pct,
+            r.rtl_vs_sheared_pct,
+            r.ms[0],
+            r.ms[1],
+            r.ms[2],
+            r.ms[3]
+        );
+    }
+    println!("{}", cube3_sim::experiment::interpolation_headline(&rows));
+    println!(
+        "wrote {0}/interpolation.csv, interpolation.png{1}",
+        out.display(),
+        if at45.is_some() {
+            ", 45_*.png (images and difference images)"
+        } else {
+            ""
+        }
+    );
+    Ok(rows)
 }
 
 fn cmd_gradients(out: &Path, size: usize) -> Result<(), Fail> {

@@ -339,3 +339,56 @@ fn cli_bench_json_has_a_row_per_model() {
         );
     }
 }
+
+#[test]
+fn cli_experiment_interpolation_writes_csv_plot_and_45_degree_images() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("e");
+    let o = cube3(&[
+        "experiment",
+        "interpolation",
+        "--out",
+        out.to_str().unwrap(),
+        "--dims",
+        "24,24,20",
+        "--size",
+        "32",
+        "--step",
+        "45",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = fs::read_to_string(out.join("interpolation.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    for c in [
+        "angle",
+        "vs_volren_pct",
+        "vs_true3d_pct",
+        "rtl_vs_volren_pct",
+        "rtl_vs_true3d_pct",
+    ] {
+        assert!(header.contains(&c), "{header:?}");
+    }
+    assert_eq!(csv.lines().count(), 4, "header + 0, 45, 90");
+    for f in [
+        "interpolation.png",
+        "45_rtl.png",
+        "45_volren.png",
+        "45_diff_sheared-f64_vs_volren.png",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    assert!(stdout(&o).contains("paper: below 1.3 %"), "{}", stdout(&o));
+    let o = cube3(&[
+        "experiment",
+        "interpolation",
+        "--out",
+        out.to_str().unwrap(),
+        "--step",
+        "0",
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--step"),
+        "{}",
+        stderr(&o)
+    );
+}

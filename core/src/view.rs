@@ -70,6 +70,33 @@ fn rot(axis: usize, deg: f64) -> DMat3 {
     }
 }
 
+/// The rotation angles `[X, Y, Z]` (degrees, this module's convention
+/// `R = Rz·Ry·Rx`) of an arbitrary rotation matrix.
+pub fn euler_of(r: DMat3) -> [f64; 3] {
+    // Rows/columns: glam is column-major; r.col(j)[i] = R[i][j].
+    let m = |i: usize, j: usize| r.col(j)[i];
+    let y = (-m(2, 0)).clamp(-1.0, 1.0).asin();
+    let (x, z) = if y.cos().abs() > 1e-12 {
+        (m(2, 1).atan2(m(2, 2)), m(1, 0).atan2(m(0, 0)))
+    } else {
+        // Gimbal lock: put everything in X.
+        ((-m(1, 2)).atan2(m(1, 1)), 0.0)
+    };
+    [x.to_degrees(), y.to_degrees(), z.to_degrees()]
+}
+
+/// The paper's §6 views: the volume spun by `spin` degrees about its own
+/// z axis (the slice axis; for a CT head the body axis), then tilted by
+/// `tilt` degrees about the horizontal (world x) axis — `R = Rx(tilt)·Rz(spin)` —
+/// as rotation angles for [`View::new`]. With `tilt = 70` the z axis stands
+/// 20° off the image plane and `spin` turns the object about it; at
+/// `spin = 45` the x and y components of the view direction are equal, the
+/// shear is exactly 1 and Eq. 3 forces `o = 0` (the paper's zero
+/// Sheared3D–True3D error at 45°).
+pub fn tilt_then_spin(tilt: f64, spin: f64) -> [f64; 3] {
+    euler_of(rot(0, tilt) * rot(2, spin))
+}
+
 /// Largest offset Eq. 3 admits for shears `dx, dy ≥ 0`.
 pub fn eq3_max_offset(dx: f64, dy: f64) -> f64 {
     (1.0 - dx).min(1.0 - dy).max(0.0)
@@ -297,6 +324,30 @@ impl View {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn euler_round_trip_and_paper_views() {
+        for (tilt, spin) in [
+            (70.0, 0.0),
+            (70.0, 30.0),
+            (70.0, 45.0),
+            (70.0, 90.0),
+            (90.0, 20.0),
+        ] {
+            let a = tilt_then_spin(tilt, spin);
+            let r = rot(2, a[2]) * rot(1, a[1]) * rot(0, a[0]);
+            let want = rot(0, tilt) * rot(2, spin);
+            assert!(
+                (r - want).abs().to_cols_array().iter().all(|&e| e < 1e-12),
+                "{tilt} {spin}"
+            );
+        }
+        let v = View::new(tilt_then_spin(70.0, 45.0), [64, 64, 56]).unwrap();
+        assert!(v.dx == 1.0 || v.dy == 1.0, "{} {}", v.dx, v.dy);
+        assert_eq!(v.offset, 0.0);
+        let v = View::new(tilt_then_spin(70.0, 30.0), [64, 64, 56]).unwrap();
+        assert!(v.dx < 1.0 && v.dy < 1.0 && v.offset > 0.0);
+    }
 
     #[test]
     fn view_axis_aligned_has_no_shear() {

@@ -1,4 +1,10 @@
-//! The paper's §6.2 experiment (Figures 14–15): ABC gradients against the
+//! The paper's §6 experiments.
+//!
+//! **§6.1 (Figures 12–13), [`interpolation_at`]:** the shaded scene rendered
+//! by every model at one angle, and the relative Euclidean RGB errors of
+//! Sheared3D (f64 and rtl) against VolRen and True3D.
+//!
+//! **§6.2 (Figures 14–15), [`gradients_at`]:** ABC gradients against the
 //! analytic normal of a volume-sampled sphere.
 //!
 //! For each angle (rotation about the vertical axis, 0..90 step 5), every
@@ -11,8 +17,11 @@
 //! (density grows inwards) and `p − c`. Errors are averaged over all surface
 //! points.
 
+use crate::{render, Model, SimError};
 use cube3_core::gradient::{Method, Stencil};
-use cube3_core::view::View;
+use cube3_core::image::{error_measure, Rgb};
+use cube3_core::scene::{Lighting, Scene, Transfer, VolumeSource};
+use cube3_core::view::{tilt_then_spin, View};
 use cube3_core::volume::Volume;
 use cube3_golden::abc;
 use cube3_golden::render::sheared_sample;
@@ -146,5 +155,104 @@ pub fn band(e: f64) -> usize {
         2
     } else {
         3
+    }
+}
+
+/// The §6.1 scene: the volume spun by `angle` about its slice (z) axis —
+/// the body axis of a CT head, the "vertical axis" once the volume is
+/// tilted 70° about the horizontal axis ([`tilt_then_spin`]; our reading of
+/// §6.1, the one under which the paper's zero Sheared3D–True3D error at 45°
+/// holds) — the paper's opacity (0 below 80, a ramp to
+/// 0.75 at 100, 0.75 above; scaled for 16-bit data), white, Phong-lit with
+/// 10-neighbourhood gradients, the same for every model.
+pub fn interpolation_scene(volume: VolumeSource, bits: u32, angle: f64, size: [usize; 2]) -> Scene {
+    let mut s = Scene::builtin_default();
+    s.volume = volume;
+    s.rotate = tilt_then_spin(70.0, angle);
+    s.size = size;
+    s.transfer = Transfer::paper(((1u32 << bits) - 1) as f64);
+    s.lighting = Some(Lighting::default());
+    s.gradient_method = Method::N10;
+    s.gradient_opacity = None;
+    s
+}
+
+/// One angle of the §6.1 experiment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InterpolationRow {
+    /// Rotation about the vertical axis, degrees.
+    pub angle: f64,
+    /// Sheared3D-f64 against VolRen, % of the largest RGB distance.
+    pub vs_volren_pct: f64,
+    /// Sheared3D-f64 against True3D.
+    pub vs_true3d_pct: f64,
+    /// rtl against VolRen.
+    pub rtl_vs_volren_pct: f64,
+    /// rtl against True3D.
+    pub rtl_vs_true3d_pct: f64,
+    /// rtl against Sheared3D-f64 (the fixed-point error alone).
+    pub rtl_vs_sheared_pct: f64,
+    /// Milliseconds per frame of rtl, Sheared3D-f64, True3D, VolRen.
+    pub ms: [f64; 4],
+}
+
+/// The images of one angle, in [`Model::ALL`] order.
+pub type Images = [Rgb; 4];
+
+/// Render `vol` at `angle` with every model and compare.
+pub fn interpolation_at(
+    vol: &Volume,
+    volume: &VolumeSource,
+    angle: f64,
+    size: [usize; 2],
+) -> Result<(InterpolationRow, Images), SimError> {
+    let s = interpolation_scene(volume.clone(), vol.bits, angle, size);
+    let mut imgs = Vec::new();
+    let mut ms = [0.0; 4];
+    for (k, m) in Model::ALL.into_iter().enumerate() {
+        let r = render(&s, vol, m, true)?;
+        ms[k] = r.report.seconds * 1e3;
+        imgs.push(r.image);
+    }
+    let e = |a: usize, b: usize| -> Result<f64, SimError> {
+        Ok(error_measure(&imgs[a], &imgs[b])?.pct_of_max)
+    };
+    // Model::ALL = rtl, sheared-f64, true3d, volren.
+    let row = InterpolationRow {
+        angle,
+        vs_volren_pct: e(1, 3)?,
+        vs_true3d_pct: e(1, 2)?,
+        rtl_vs_volren_pct: e(0, 3)?,
+        rtl_vs_true3d_pct: e(0, 2)?,
+        rtl_vs_sheared_pct: e(0, 1)?,
+        ms,
+    };
+    let imgs: Images = imgs
+        .try_into()
+        .map_err(|_| SimError::Other("four models".into()))?;
+    Ok((row, imgs))
+}
+
+/// The §6.1 headline beside the paper's statements.
+pub fn interpolation_headline(rows: &[InterpolationRow]) -> String {
+    let peak = rows
+        .iter()
+        .max_by(|a, b| a.vs_volren_pct.total_cmp(&b.vs_volren_pct));
+    let max_t3d = rows.iter().map(|r| r.vs_true3d_pct).fold(0.0, f64::max);
+    let at45 = rows.iter().find(|r| (r.angle - 45.0).abs() < 1e-9);
+    let rtl_max = rows
+        .iter()
+        .map(|r| r.rtl_vs_sheared_pct)
+        .fold(0.0, f64::max);
+    match peak {
+        None => "no angles".into(),
+        Some(p) => format!(
+            "Sheared3D vs VolRen: max {:.3} % at {}° (paper: below 1.3 %, peak at 45°); vs True3D: max {:.3} % (paper: below 0.3 %), at 45° {} (paper: 0); rtl vs Sheared3D-f64: max {:.4} %",
+            p.vs_volren_pct,
+            p.angle,
+            max_t3d,
+            at45.map(|r| format!("{:.2e} %", r.vs_true3d_pct)).unwrap_or_else(|| "not run".into()),
+            rtl_max
+        ),
     }
 }

@@ -38,3 +38,37 @@ fn experiment_gradients_structure() {
         assert!((a.err_deg[k] - b.err_deg[k]).abs() < 0.05, "{a:?} {b:?}");
     }
 }
+
+/// §6.1 on a small phantom: Sheared3D equals True3D at 45° (shear 1,
+/// o = 0), differs elsewhere, differs from VolRen everywhere, and the rtl
+/// model tracks Sheared3D-f64 closer than either golden comparison.
+#[test]
+fn experiment_interpolation_structure() {
+    use cube3_core::scene::VolumeSource;
+    use cube3_sim::experiment::interpolation_at;
+    let src = VolumeSource::Phantom {
+        dims: [40, 40, 36],
+        bits: 8,
+    };
+    let vol = src.load().unwrap();
+    let (r45, imgs) = interpolation_at(&vol, &src, 45.0, [64, 64]).unwrap();
+    assert!(r45.vs_true3d_pct < 1e-9, "{r45:?}");
+    assert!(r45.vs_volren_pct > 0.1, "{r45:?}");
+    assert!(
+        r45.rtl_vs_true3d_pct > 0.0 && r45.rtl_vs_true3d_pct < 0.1,
+        "{r45:?}"
+    );
+    assert!(
+        imgs.iter().all(|i| i.data.iter().any(|p| p[0] > 0.1)),
+        "empty image"
+    );
+    for a in [20.0, 70.0] {
+        let (r, _) = interpolation_at(&vol, &src, a, [64, 64]).unwrap();
+        assert!(r.vs_true3d_pct > 0.05, "{r:?}");
+        // The rtl error includes the template's shear quantization, which
+        // can move a discrete-ray step (a different, equally valid sheared
+        // neighbourhood); on this 40³ phantom that stays well below the
+        // interpolation error itself.
+        assert!(r.rtl_vs_sheared_pct < 0.5 * r.vs_true3d_pct, "{r:?}");
+    }
+}
