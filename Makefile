@@ -1,7 +1,9 @@
 # cube3 — the front door. `make` runs the tests; `make demo` the main job.
 #
-#   make demo                 render the default scene with every model (errors, times, difference
-#                             images), export TRILIN vectors, simulate them, print the bound table
+#   make demo                 render the default scene, shaded, with every model (errors, times,
+#                             difference images), run the two section-6 experiments and print their
+#                             headlines beside the paper's, export TRILIN vectors, simulate them,
+#                             print the bound table
 #   make test                 lint, tests (debug and release), HDL simulation
 #   make hdl-sim [VECTORS=DIR] [VCD=1] [SIMS=icarus,verilator]
 #   make bounds               the bound table (exhaustive search where affordable)

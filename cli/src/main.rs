@@ -111,6 +111,9 @@ struct DemoArgs {
     /// Scene (default: the built-in scene).
     #[arg(long)]
     scene: Option<PathBuf>,
+    /// Skip the two experiments (render and compare the scene only).
+    #[arg(long)]
+    no_experiments: bool,
 }
 
 #[derive(Args)]
@@ -415,7 +418,9 @@ fn main() -> ExitCode {
         Cmd::Diff(a) => cmd_diff(a),
         Cmd::Bench(a) => cmd_bench(a),
         Cmd::Demo(a) => cmd_demo(a),
-        Cmd::Experiment(ExperimentCmd::Gradients { out, size }) => cmd_gradients(&out, size),
+        Cmd::Experiment(ExperimentCmd::Gradients { out, size }) => {
+            cmd_gradients(&out, size).map(|_| ())
+        }
         Cmd::Experiment(ExperimentCmd::Interpolation {
             out,
             volume,
@@ -1068,6 +1073,30 @@ fn cmd_demo(a: DemoArgs) -> Result<(), Fail> {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    if !a.no_experiments {
+        println!();
+        println!("section 6.1 (Figures 12-13), every 15 degrees on the default phantom (full run: cube3 experiment interpolation --out DIR):");
+        let interp = cmd_interpolation(
+            &a.out.join("interpolation"),
+            None,
+            &[256, 256, 225],
+            256,
+            15.0,
+        )?;
+        println!();
+        println!("section 6.2 (Figures 14-15), sphere in 128^3:");
+        let grads = cmd_gradients(&a.out.join("gradients"), 128)?;
+        println!();
+        println!("headlines beside the paper:");
+        println!(
+            "  6.1  {}",
+            cube3_sim::experiment::interpolation_headline(&interp)
+        );
+        println!(
+            "  6.2  {}",
+            cube3_sim::experiment::gradients_headline(&grads)
+        );
+    }
     Ok(())
 }
 
@@ -1209,7 +1238,11 @@ fn cmd_interpolation(
     Ok(rows)
 }
 
-fn cmd_gradients(out: &Path, size: usize) -> Result<(), Fail> {
+/// The §6.2 experiment; returns its rows (the demo prints the headline).
+fn cmd_gradients(out: &Path, size: usize) -> Result<Vec<cube3_sim::experiment::GradientRow>, Fail> {
+    if !(8..=512).contains(&size) {
+        return Err(Fail(2, format!("--size {size}: allowed 8..=512")));
+    }
     use cube3_sim::experiment::{band, gradients_at};
     let dims = [size; 3];
     let vol = cube3_core::volume::builtin::sphere(dims, 8)?;
@@ -1231,17 +1264,20 @@ fn cmd_gradients(out: &Path, size: usize) -> Result<(), Fail> {
     }
     pb.finish_and_clear();
     let mut csv = String::from(
-        "angle,err6_deg,err26_deg,err10_deg,err6_naive_deg,err26_naive_deg,points,major_axis\n",
+        "angle,err6_deg,err26_deg,err10_deg,err6_naive_deg,err26_naive_deg,rtl_err6_deg,rtl_err26_deg,rtl_err10_deg,points,major_axis\n",
     );
     for r in &rows {
         csv += &format!(
-            "{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{}\n",
+            "{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{}\n",
             r.angle,
             r.err_deg[0],
             r.err_deg[1],
             r.err_deg[2],
             r.naive_deg[0],
             r.naive_deg[1],
+            r.rtl_err_deg[0],
+            r.rtl_err_deg[1],
+            r.rtl_err_deg[2],
             r.points,
             ["x", "y", "z"][r.major]
         );
@@ -1293,34 +1329,38 @@ fn cmd_gradients(out: &Path, size: usize) -> Result<(), Fail> {
     }
     img.save_png(&out.join("gradients_maps.png"))?;
     println!(
-        "{:>6} {:>8} {:>8} {:>8} {:>10} {:>10} {:>8} {:>6}",
-        "angle", "err6", "err26", "err10", "6 blind", "26 blind", "points", "major"
+        "{:>6} {:>8} {:>8} {:>8} {:>10} {:>10} {:>8} {:>8} {:>8} {:>8} {:>6}",
+        "angle",
+        "err6",
+        "err26",
+        "err10",
+        "6 blind",
+        "26 blind",
+        "rtl 6",
+        "rtl 26",
+        "rtl 10",
+        "points",
+        "major"
     );
     for r in &rows {
         println!(
-            "{:>6} {:>8.3} {:>8.3} {:>8.3} {:>10.3} {:>10.3} {:>8} {:>6}",
+            "{:>6} {:>8.3} {:>8.3} {:>8.3} {:>10.3} {:>10.3} {:>8.3} {:>8.3} {:>8.3} {:>8} {:>6}",
             r.angle,
             r.err_deg[0],
             r.err_deg[1],
             r.err_deg[2],
             r.naive_deg[0],
             r.naive_deg[1],
+            r.rtl_err_deg[0],
+            r.rtl_err_deg[1],
+            r.rtl_err_deg[2],
             r.points,
             ["x", "y", "z"][r.major]
         );
     }
-    let mean = |k: usize| rows.iter().map(|r| r.err_deg[k]).sum::<f64>() / rows.len() as f64;
-    let nmean = |k: usize| rows.iter().map(|r| r.naive_deg[k]).sum::<f64>() / rows.len() as f64;
-    println!(
-        "mean over angles: 6 {:.3}, 26 {:.3}, 10 {:.3}; slant-blind 6 {:.3}, 26 {:.3} degrees (paper: 10 clearly lowest; 26 a little above 6)",
-        mean(0),
-        mean(1),
-        mean(2),
-        nmean(0),
-        nmean(1)
-    );
+    println!("{}", cube3_sim::experiment::gradients_headline(&rows));
     println!("wrote {}/gradients.csv, gradients.png, gradients_maps.png (Figure 14: top 10, bottom 26, 30..60 degrees; bands <8.5, <20, <31.5, above)", out.display());
-    Ok(())
+    Ok(rows)
 }
 
 fn cmd_hdl_area(out: &Path, work: &Path) -> Result<(), Fail> {

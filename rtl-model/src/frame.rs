@@ -91,15 +91,21 @@ pub struct GradientStage {
 }
 
 /// Per-frame constants of the gradient units (host side).
-struct GradView {
-    sv: ShadeView,
-    edges_sq: Vec<u128>,
-    wu: u32,
-    wv: u32,
+#[derive(Debug, Clone)]
+pub struct GradView {
+    /// SHADE's per-view constants.
+    pub sv: ShadeView,
+    /// Squared magnitude bin edges (raw `q` units).
+    pub edges_sq: Vec<u128>,
+    /// The 10-neighbourhood's resampling weights (W bits).
+    pub wu: u32,
+    /// See `wu`.
+    pub wv: u32,
 }
 
 impl GradientStage {
-    fn setup(&self, view: &View) -> GradView {
+    /// The per-view constants for `view`.
+    pub fn setup(&self, view: &View) -> GradView {
         let st = Stencil::new(self.method, view.dx, view.dy);
         let m = st.m.inverse();
         let t = [0, 1, 2].map(|r| m.row(r).to_array());
@@ -136,7 +142,7 @@ impl GradientStage {
     /// The ABC differences of sample `(s, r)` of the middle plane; `at(p, s,
     /// r)` reads plane `p ∈ {0: below, 1: current, 2: above}` (0 outside).
     #[inline]
-    fn differences(
+    pub fn differences(
         &self,
         gv: &GradView,
         at: impl Fn(usize, i64, i64) -> u32,

@@ -43,6 +43,10 @@ pub struct GradientRow {
     pub points: usize,
     /// The major (base-plane) axis: 0 x, 1 y, 2 z.
     pub major: usize,
+    /// The same errors with the rtl datapath: fixed-point TRILIN samples of
+    /// the frame, the rtl ABC unit and SHADE's fixed-point transform, at the
+    /// same surface points.
+    pub rtl_err_deg: [f64; 3],
 }
 
 /// Per-ray errors of one angle on the base plane (NaN where a ray has no
@@ -127,6 +131,7 @@ pub fn gradients_at(
             ]
         })
         .collect();
+    let rtl_err_deg = rtl_gradient_errors(vol, &view, centre, threshold);
     let hits: Vec<&[f64; 5]> = err.iter().filter(|e| e[0].is_finite()).collect();
     let mean = |k: usize| hits.iter().map(|e| e[k]).sum::<f64>() / hits.len().max(1) as f64;
     let row = GradientRow {
@@ -135,6 +140,7 @@ pub fn gradients_at(
         naive_deg: [mean(3), mean(4)],
         points: hits.len(),
         major: view.axes[2],
+        rtl_err_deg,
     };
     (
         row,
@@ -255,4 +261,101 @@ pub fn interpolation_headline(rows: &[InterpolationRow]) -> String {
             rtl_max
         ),
     }
+}
+
+/// Mean angular error of each method with the rtl datapath: surface points
+/// are the first rtl samples at or above `threshold` along each ray.
+fn rtl_gradient_errors(vol: &Volume, view: &View, centre: DVec3, threshold: f64) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for (k, m) in Method::ALL.into_iter().enumerate() {
+        let mut scene = Scene::builtin_default();
+        scene.volume = VolumeSource::Sphere {
+            dims: vol.dims,
+            bits: vol.bits,
+        };
+        scene.lighting = Some(Lighting::default());
+        scene.gradient_method = m;
+        let p = crate::pipeline(&scene, vol, true).expect("default widths are valid");
+        let gs = p
+            .gradient
+            .as_ref()
+            .expect("a lit scene has a gradient stage");
+        let gv = gs.setup(view);
+        let g = p.trilin.params().guard_bits;
+        let thr = (threshold * (g as f64).exp2()).ceil() as u32;
+        let [wb, hb] = view.base_size();
+        let nw = view.n[2];
+        // Every sample of every ray (one frame), then the surface points.
+        let picks: Vec<(usize, usize, usize)> = (0..hb)
+            .flat_map(|j| (0..nw).flat_map(move |s| (0..wb).map(move |r| (j, s, r))))
+            .collect();
+        // In pick order: index (j·nw + s)·wb + r.
+        let smp: Vec<u32> = p
+            .capture_trilin(vol, view, &picks)
+            .into_iter()
+            .map(|x| x.1)
+            .collect();
+        let idx = |j: usize, s: usize, r: usize| (j * nw + s) * wb + r;
+        let st = Stencil::new(m, view.dx, view.dy);
+        let [u0, v0] = view.base_origin();
+        let o = view.offset;
+        let (mut sum, mut n) = (0.0, 0usize);
+        for j in 0..hb {
+            for r in 0..wb {
+                let Some(s) = (1..nw - 1).find(|&s| smp[idx(j, s, r)] >= thr) else {
+                    continue;
+                };
+                let at = |pl: usize, ss: i64, rr: i64| -> u32 {
+                    let jj = j as i64 + pl as i64 - 1;
+                    if jj < 0
+                        || ss < 0
+                        || rr < 0
+                        || jj >= hb as i64
+                        || ss >= nw as i64
+                        || rr >= wb as i64
+                    {
+                        0
+                    } else {
+                        smp[idx(jj as usize, ss as usize, rr as usize)]
+                    }
+                };
+                let d = gs.differences(&gv, at, s as i64, r as i64);
+                let gq = gs.shade.gradient(&gv.sv, d);
+                let gp = DVec3::new(gq[0] as f64, gq[1] as f64, gq[2] as f64);
+                // Permuted frame to object space (the stencil's axis map).
+                let go = st.gradient_object(view, (st.m * gp).to_array());
+                let pos =
+                    view.sample_point((u0 + r as i64) as f64, (v0 + j as i64) as f64, s as f64, o);
+                let nrm = (pos - centre).normalize_or_zero();
+                let e = if go.length() == 0.0 {
+                    90.0
+                } else {
+                    (-go)
+                        .normalize()
+                        .dot(nrm)
+                        .clamp(-1.0, 1.0)
+                        .acos()
+                        .to_degrees()
+                };
+                sum += e;
+                n += 1;
+            }
+        }
+        out[k] = sum / n.max(1) as f64;
+    }
+    out
+}
+
+/// The §6.2 headline beside the paper's statements.
+pub fn gradients_headline(rows: &[GradientRow]) -> String {
+    let n = rows.len().max(1) as f64;
+    let mean = |f: &dyn Fn(&GradientRow) -> f64| rows.iter().map(f).sum::<f64>() / n;
+    let m = [0, 1, 2].map(|k| mean(&|r: &GradientRow| r.err_deg[k]));
+    let b = [0, 1].map(|k| mean(&|r: &GradientRow| r.naive_deg[k]));
+    let rt = [0, 1, 2].map(|k| mean(&|r: &GradientRow| r.rtl_err_deg[k]));
+    let best = ["6", "26", "10"][(0..3).min_by(|&a, &c| m[a].total_cmp(&m[c])).unwrap_or(0)];
+    format!(
+        "gradients, mean over angles (degrees): geometric 6 {:.2}, 26 {:.2}, 10 {:.2} (lowest: {best}); rtl 6 {:.2}, 26 {:.2}, 10 {:.2}; slant-blind 6 {:.2}, 26 {:.2} (paper: 10 clearly lowest; see docs/results.md for why the readings differ)",
+        m[0], m[1], m[2], rt[0], rt[1], rt[2], b[0], b[1]
+    )
 }
