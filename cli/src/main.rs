@@ -22,6 +22,11 @@ const UNITS: &[(&str, &str)] = &[
     ("abc6", "ABC gradient, 6-neighbourhood (§4)"),
     ("abc26", "ABC gradient, 26-neighbourhood (§4, Eq. 4)"),
     ("abc10", "ABC gradient, 10-neighbourhood (§4, Fig. 10)"),
+    (
+        "shade",
+        "Phong shading from the ABC gradient, rsqrt-LUT normalization (§4)",
+    ),
+    ("classify", "opacity and colour LUT by density"),
     ("rpc_node", "one RPC compositing node (Eq. 1)"),
     ("rpc_tree", "an RPC compositing tree of n leaves"),
     ("template", "one step of the discrete-ray template (DDA)"),
@@ -272,6 +277,15 @@ struct VectorsArgs {
     /// template: slice index bits N (slices 0..2^N).
     #[arg(long, default_value_t = 9)]
     slice_bits: u32,
+    /// shade: the ABC neighbourhood whose differences it reads (6, 26, 10).
+    #[arg(long, default_value = "10")]
+    gradient: String,
+    /// shade: specular exponent (1..=128).
+    #[arg(long, default_value_t = 16)]
+    shininess: u32,
+    /// shade: rsqrt table index bits R.
+    #[arg(long, default_value_t = cube3_rtl::shade::DEFAULT_RSQRT_BITS)]
+    rsqrt_bits: u32,
     /// cfb_addr: volume extent n = number of memory modules (2..=4096).
     #[arg(long, default_value_t = 256)]
     modules: u32,
@@ -309,6 +323,21 @@ impl VectorsArgs {
                 let slice_bits = cube3_vectors::unit::checked_slice_bits(self.slice_bits)
                     .map_err(VectorError::from)?;
                 Box::new(cube3_vectors::unit::TemplateUnitModel { unit, slice_bits })
+            }
+            "shade" => {
+                let n26 = match self.gradient.as_str() {
+                    "6" | "10" => false,
+                    "26" => true,
+                    g => return Err(Fail(2, format!("--gradient {g:?}: allowed 6, 26, 10"))),
+                };
+                let in_bits = self.sample_bits + if n26 { 5 } else { 1 };
+                let in_frac = self.sample_frac + if n26 { 2 } else { 0 };
+                let mut p = cube3_rtl::shade::Params::new(in_bits, in_frac, self.alpha_bits);
+                p.rsqrt_bits = self.rsqrt_bits;
+                Box::new(
+                    cube3_vectors::unit::ShadeUnit::new(p, self.shininess)
+                        .map_err(VectorError::from)?,
+                )
             }
             "classify" => {
                 let p = cube3_rtl::classify::Params {

@@ -265,11 +265,8 @@ impl Shade {
         let (l_f64, h_f64) = (unit(light), unit(half));
         let fl = (p.light_frac as f64).exp2();
         let q = |v: [f64; 3]| v.map(|x| (x * fl).round() as i64);
-        let one = 1u32 << p.alpha_bits;
-        let a = one as f64;
-        let spc = (0..=one)
-            .map(|i| ((i as f64 / a).powi(phong.shininess as i32) * a).round() as u32)
-            .collect();
+        let a = (p.alpha_bits as f64).exp2();
+        let spc = self.specular_table(phong.shininess);
         Ok(ShadeView {
             t: t.map(|r| r.map(|c| (c * ft).round() as i64)),
             l: q(l_f64),
@@ -281,6 +278,79 @@ impl Shade {
             h_f64,
             phong,
         })
+    }
+
+    /// Per-view constants given raw, as a testbench drives them (vectors):
+    /// the exact values are the raw ones scaled (no quantization), `L` and
+    /// `H` taken as given (not renormalized).
+    pub fn view_raw(
+        &self,
+        t: [[i64; 3]; 3],
+        l: [i64; 3],
+        h: [i64; 3],
+        k: [u32; 3],
+        shininess: u32,
+    ) -> Result<ShadeView, ParamError> {
+        let p = &self.params;
+        ParamError::check("shininess", shininess as i64, 1, 128)?;
+        let a = (p.alpha_bits as f64).exp2();
+        let ft = (p.coef_frac as f64).exp2();
+        let fl = (p.light_frac as f64).exp2();
+        Ok(ShadeView {
+            t,
+            l,
+            h,
+            k,
+            spc: self.specular_table(shininess),
+            t_f64: t.map(|r| r.map(|c| c as f64 / ft)),
+            l_f64: l.map(|c| c as f64 / fl),
+            h_f64: h.map(|c| c as f64 / fl),
+            phong: Phong {
+                ambient: k[0] as f64 / a,
+                diffuse: k[1] as f64 / a,
+                specular: k[2] as f64 / a,
+                shininess,
+            },
+        })
+    }
+
+    /// The specular table `SPC[i] = round((i/2^A)^n · 2^A)`, `2^A + 1` entries.
+    pub fn specular_table(&self, shininess: u32) -> Vec<u32> {
+        let one = 1u32 << self.params.alpha_bits;
+        let a = one as f64;
+        (0..=one)
+            .map(|i| ((i as f64 / a).powi(shininess as i32) * a).round() as u32)
+            .collect()
+    }
+
+    /// The colour bound of the module docs in output LSBs from its scalars:
+    /// `g_norm` = `|g_raw|` (exact), `e_g` the per-component gradient error
+    /// (g LSBs), `dl` the light-vector error, `c`, `alpha` in `[0, 1]`.
+    pub fn bound_lsb_for(
+        &self,
+        phong: &Phong,
+        g_norm: f64,
+        e_g: f64,
+        dl: f64,
+        c: f64,
+        alpha: f64,
+    ) -> f64 {
+        let p = &self.params;
+        let a = (p.alpha_bits as f64).exp2();
+        let hlsb = 0.5 / a;
+        let dn = if g_norm > 0.0 {
+            2.0 * 3f64.sqrt() * e_g / g_norm
+        } else {
+            f64::INFINITY
+        };
+        let r = p.rsqrt_bits as f64;
+        let eps = (-r).exp2() + (-(p.rsqrt_frac as f64 - r / 2.0 + 1.0)).exp2();
+        let ddiff = (dn + dl + eps * (1.0 + dn + dl) + hlsb).min(1.0);
+        let dspec = (phong.shininess as f64 * ddiff + hlsb).min(1.0);
+        (c * (phong.diffuse * ddiff + 3.0 * hlsb)
+            + alpha * (phong.specular * dspec + 2.0 * hlsb)
+            + 2.0 * hlsb)
+            * a
     }
 
     /// Step 1: the gradient from the ABC differences.
@@ -391,7 +461,6 @@ impl Shade {
     pub fn bound_lsb(&self, sv: &ShadeView, d: [i64; 3], leaf: Rgba) -> [f64; 3] {
         let p = &self.params;
         let a = (p.alpha_bits as f64).exp2();
-        let hlsb = 0.5 / a;
         let din = d.map(|x| x as f64 / (p.in_frac as f64).exp2());
         let gs = (p.grad_frac as f64).exp2();
         let e_g = 0.5
@@ -402,24 +471,9 @@ impl Shade {
             .map(|r| r[0] * din[0] + r[1] * din[1] + r[2] * din[2])
             .collect();
         let gn = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt() * gs;
-        let dn = if gn > 0.0 {
-            2.0 * 3f64.sqrt() * e_g / gn
-        } else {
-            f64::INFINITY
-        };
         let dl = 3f64.sqrt() * (-(p.light_frac as f64) - 1.0).exp2();
-        let r = p.rsqrt_bits as f64;
-        let eps = (-r).exp2() + (-(p.rsqrt_frac as f64 - r / 2.0 + 1.0)).exp2();
-        let ddiff = (dn + dl + eps * (1.0 + dn + dl) + hlsb).min(1.0);
-        let dspec = (sv.phong.shininess as f64 * ddiff + hlsb).min(1.0);
         let al = leaf[0] as f64 / a;
-        [1, 2, 3].map(|k| {
-            let c = leaf[k] as f64 / a;
-            let v = c * (sv.phong.diffuse * ddiff + 3.0 * hlsb)
-                + al * (sv.phong.specular * dspec + 2.0 * hlsb)
-                + 2.0 * hlsb;
-            v * a
-        })
+        [1, 2, 3].map(|k| self.bound_lsb_for(&sv.phong, gn, e_g, dl, leaf[k] as f64 / a, al))
     }
 }
 

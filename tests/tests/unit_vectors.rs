@@ -5,12 +5,13 @@ use cube3_rtl::abc::Params as AbcParams;
 use cube3_rtl::cfb::{CfbAddr, Params as CfbParams};
 use cube3_rtl::classify::Params as ClassifyParams;
 use cube3_rtl::fx::Quant;
+use cube3_rtl::shade::Params as ShadeParams;
 use cube3_rtl::template::{Params as TemplateParams, TemplateUnit};
 use cube3_vectors::hdlsim::{self, Sim};
 use cube3_vectors::manifest::Manifest;
 use cube3_vectors::unit::{
-    generate, AbcUnit, CfbUnit, ClassifyUnit, RpcNodeUnit, RpcTreeUnit, TemplateUnitModel,
-    UnitModel,
+    generate, AbcUnit, CfbUnit, ClassifyUnit, RpcNodeUnit, RpcTreeUnit, ShadeUnit,
+    TemplateUnitModel, UnitModel,
 };
 use std::fs;
 
@@ -37,6 +38,30 @@ fn units() -> Vec<Box<dyn UnitModel>> {
         abc(10, 20, 4, 8, Quant::HalfUp),
         abc(10, 12, 4, 5, Quant::HalfEven),
         abc(10, 7, 0, 3, Quant::Trunc),
+        Box::new(ShadeUnit::new(ShadeParams::new(21, 4, 12), 16).unwrap()),
+        Box::new(
+            ShadeUnit::new(
+                ShadeParams {
+                    rsqrt_bits: 8,
+                    ..ShadeParams::new(25, 6, 12)
+                },
+                64,
+            )
+            .unwrap(),
+        ),
+        Box::new(
+            ShadeUnit::new(
+                ShadeParams {
+                    rsqrt_bits: 4,
+                    coef_frac: 6,
+                    light_frac: 5,
+                    rsqrt_frac: 9,
+                    ..ShadeParams::new(9, 2, 6)
+                },
+                3,
+            )
+            .unwrap(),
+        ),
         Box::new(RpcNodeUnit::new(12, Quant::HalfUp).unwrap()),
         Box::new(RpcNodeUnit::new(1, Quant::HalfEven).unwrap()), // 16 input bits: exhaustive
         Box::new(RpcNodeUnit::new(15, Quant::Trunc).unwrap()),

@@ -31,6 +31,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("template.v", include_str!("../hdl/template.v")),
     ("cfb_addr.v", include_str!("../hdl/cfb_addr.v")),
     ("classify.v", include_str!("../hdl/classify.v")),
+    ("shade.v", include_str!("../hdl/shade.v")),
 ];
 
 /// The testbench for a generic unit, generated from its manifest: loads the
