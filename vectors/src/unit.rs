@@ -1035,6 +1035,16 @@ pub struct ShadeUnit {
     pub shininess: u32,
 }
 
+/// A SHADE stimulus split into `d`, leaf, `T`, `L`, `H`, `k`.
+type ShadeFields = (
+    [i64; 3],
+    [u32; 4],
+    [[i64; 3]; 3],
+    [i64; 3],
+    [i64; 3],
+    [u32; 3],
+);
+
 const SHADE_T: [&str; 9] = [
     "t00", "t01", "t02", "t10", "t11", "t12", "t20", "t21", "t22",
 ];
@@ -1060,17 +1070,7 @@ impl ShadeUnit {
     }
 
     /// Field layout: `du dv dr ia ir ig ib t00..t22 l0 l1 l2 h0 h1 h2 ka kd ks`.
-    fn split(
-        &self,
-        x: &[u64],
-    ) -> (
-        [i64; 3],
-        [u32; 4],
-        [[i64; 3]; 3],
-        [i64; 3],
-        [i64; 3],
-        [u32; 3],
-    ) {
+    fn split(&self, x: &[u64]) -> ShadeFields {
         let p = self.shade.params();
         let d = [0, 1, 2].map(|k| Self::sext(x[k], p.in_bits));
         let leaf = [3, 4, 5, 6].map(|k| x[k] as u32);
