@@ -642,6 +642,22 @@ fn fmt_input(i: &trilin::TrilinIn) -> String {
 }
 
 fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
+    if a.unit == "shade" {
+        // Default pipeline widths: 8-bit voxels, G = 4, 10-neighbourhood
+        // differences (S + 1 = 13 bits, 4 fraction bits), A = 12.
+        let p = cube3_rtl::shade::Params::new(13, 4, 12);
+        let rows = bounds::shade_table(p, 16, 20_000, 1).map_err(VectorError::from)?;
+        println!("SHADE |colour - f64 twin| in output LSBs (2^-12), 20000 random views/directions/lights/leaves per row,");
+        println!("Phong 0.2/0.7/0.3, exponent 16, defaults: coef_frac 14, grad_frac 6, light_frac 14, R 12, P 18");
+        println!("{:>10} {:>12} {:>12} {:>12}", "|g| (du/vox)", "bound", "worst", "mean");
+        for r in &rows {
+            println!(
+                "{:>10} {:>12.2} {:>12.2} {:>12.3}",
+                r.mag, r.bound_lsb, r.worst_lsb, r.mean_lsb
+            );
+        }
+        return Ok(());
+    }
     if a.unit != "trilin" {
         return Err(Fail(
             2,
@@ -1169,16 +1185,17 @@ fn cmd_interpolation(
         pb.inc(1);
     }
     pb.finish_and_clear();
-    let mut csv = String::from("angle,vs_volren_pct,vs_true3d_pct,rtl_vs_volren_pct,rtl_vs_true3d_pct,rtl_vs_sheared_pct,ms_rtl,ms_sheared_f64,ms_true3d,ms_volren\n");
+    let mut csv = String::from("angle,vs_volren_pct,vs_true3d_pct,rtl_vs_volren_pct,rtl_vs_true3d_pct,rtl_vs_sheared_pct,offset,ms_rtl,ms_sheared_f64,ms_true3d,ms_volren\n");
     for r in &rows {
         csv += &format!(
-            "{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.1},{:.1},{:.1},{:.1}\n",
+            "{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.1},{:.1},{:.1},{:.1}\n",
             r.angle,
             r.vs_volren_pct,
             r.vs_true3d_pct,
             r.rtl_vs_volren_pct,
             r.rtl_vs_true3d_pct,
             r.rtl_vs_sheared_pct,
+            r.offset,
             r.ms[0],
             r.ms[1],
             r.ms[2],
@@ -1241,13 +1258,14 @@ fn cmd_interpolation(
     );
     for r in &rows {
         println!(
-            "{:>6} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>8.1} {:>8.1} {:>8.1} {:>8.1}",
+            "{:>6} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>7.3} {:>8.1} {:>8.1} {:>8.1} {:>8.1}",
             r.angle,
             r.vs_volren_pct,
             r.vs_true3d_pct,
             r.rtl_vs_volren_pct,
             r.rtl_vs_true3d_pct,
             r.rtl_vs_sheared_pct,
+            r.offset,
             r.ms[0],
             r.ms[1],
             r.ms[2],

@@ -200,6 +200,8 @@ pub struct InterpolationRow {
     pub rtl_vs_sheared_pct: f64,
     /// Milliseconds per frame of rtl, Sheared3D-f64, True3D, VolRen.
     pub ms: [f64; 4],
+    /// The view's major-axis offset `o` (after the Eq. 3 reduction).
+    pub offset: f64,
 }
 
 /// The images of one angle, in [`Model::ALL`] order.
@@ -232,6 +234,7 @@ pub fn interpolation_at(
         rtl_vs_true3d_pct: e(0, 2)?,
         rtl_vs_sheared_pct: e(0, 1)?,
         ms,
+        offset: cube3_core::view::View::new(s.rotate, vol.dims)?.offset,
     };
     let imgs: Images = imgs
         .try_into()

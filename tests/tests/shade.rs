@@ -208,3 +208,15 @@ fn large_gradients_are_accurate() {
     }
     assert!(worst <= 8.0, "worst {worst} LSB");
 }
+
+/// The table `cube3 bounds --unit shade` prints: the measured worst error
+/// never exceeds the stated bound, and both fall as the gradient grows.
+#[test]
+fn shade_bound_table_holds_and_falls_with_magnitude() {
+    let rows = cube3_vectors::bounds::shade_table(Params::new(13, 4, 12), 16, 2000, 7).unwrap();
+    for r in &rows {
+        assert!(r.worst_lsb <= r.bound_lsb, "{r:?}");
+    }
+    assert!(rows.windows(2).all(|w| w[1].bound_lsb < w[0].bound_lsb), "{rows:?}");
+    assert!(rows.last().unwrap().worst_lsb < 8.0, "{rows:?}");
+}

@@ -253,3 +253,92 @@ pub fn trilin_worst_case_with_progress(
         input_space_bits: 8 * v + 3 * wb,
     }
 }
+
+/// One row of the SHADE bound table: at gradient magnitude `mag` (data
+/// units per voxel), the stated bound and the largest error measured
+/// against the f64 twin over random views, directions, lights and leaves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShadeBoundRow {
+    /// `|g|`, data units per voxel.
+    pub mag: f64,
+    /// Largest stated per-input bound over the trials, output LSBs.
+    pub bound_lsb: f64,
+    /// Largest |rtl − twin| over the trials, output LSBs.
+    pub worst_lsb: f64,
+    /// Mean |rtl − twin|.
+    pub mean_lsb: f64,
+}
+
+/// Measure SHADE against its twin at a few gradient magnitudes (`trials`
+/// random inputs each, from `seed`): default widths for ABC differences of
+/// `in_bits`/`in_frac`, Phong 0.2/0.7/0.3, exponent `shininess`.
+pub fn shade_table(
+    p: cube3_rtl::shade::Params,
+    shininess: u32,
+    trials: usize,
+    seed: u64,
+) -> Result<Vec<ShadeBoundRow>, cube3_rtl::fx::ParamError> {
+    use cube3_core::gradient::{Method, Stencil};
+    use cube3_golden::shade as golden;
+    use cube3_rtl::shade::{Phong, Shade};
+    let s = Shade::new(p)?;
+    let mut r = crate::rng::SplitMix64::new(seed);
+    let u = |r: &mut crate::rng::SplitMix64| r.bits(30) as f64 / (1u64 << 30) as f64;
+    let unit = |v: [f64; 3]| {
+        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-12);
+        v.map(|x| x / n)
+    };
+    let ph = Phong {
+        ambient: 0.2,
+        diffuse: 0.7,
+        specular: 0.3,
+        shininess,
+    };
+    let a = (p.alpha_bits as f64).exp2();
+    let dmax = ((1i64 << (p.in_bits - 1)) - 1) as f64 / (p.in_frac as f64).exp2();
+    let mut rows = Vec::new();
+    for mag in [0.25, 1.0, 4.0, 16.0, 64.0] {
+        let (mut bound, mut worst, mut sum, mut n) = (0.0f64, 0.0f64, 0.0, 0usize);
+        for _ in 0..trials {
+            let m = Method::ALL[r.below(3) as usize];
+            let st = Stencil::new(m, u(&mut r), u(&mut r));
+            let t = [0, 1, 2].map(|k| st.m.inverse().row(k).to_array());
+            let dir = |r: &mut crate::rng::SplitMix64| unit([u(r) - 0.5, u(r) - 0.5, u(r) - 0.5]);
+            let sv = s.view(t, dir(&mut r), dir(&mut r), ph)?;
+            // A gradient of magnitude `mag` in a random direction: D = M·g.
+            let g = dir(&mut r).map(|x| x * mag);
+            let dreal = [0, 1, 2].map(|k| st.m.row(k).to_array().iter().zip(&g).map(|(a, b)| a * b).sum::<f64>());
+            if dreal.iter().any(|x| x.abs() > dmax) {
+                continue;
+            }
+            let d = dreal.map(|x| (x * (p.in_frac as f64).exp2()).round() as i64);
+            let al = r.below((1 << p.alpha_bits) + 1) as u32;
+            let leaf = [al, r.below(al as u64 + 1) as u32, al, 0];
+            let out = s.eval(&sv, d, leaf).out;
+            let din = d.map(|x| x as f64 / (p.in_frac as f64).exp2());
+            let want = golden::shade(
+                golden::transform(&sv.t_f64, din),
+                sv.l_f64,
+                sv.h_f64,
+                [ph.ambient, ph.diffuse, ph.specular],
+                shininess,
+                leaf.map(|x| x as f64 / a),
+            );
+            let b = s.bound_lsb(&sv, d, leaf);
+            for k in 0..3 {
+                let e = (out[k + 1] as f64 - want[k + 1] * a).abs();
+                worst = worst.max(e);
+                bound = bound.max(b[k]);
+                sum += e;
+                n += 1;
+            }
+        }
+        rows.push(ShadeBoundRow {
+            mag,
+            bound_lsb: bound,
+            worst_lsb: worst,
+            mean_lsb: sum / n.max(1) as f64,
+        });
+    }
+    Ok(rows)
+}
