@@ -649,7 +649,10 @@ fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
         let rows = bounds::shade_table(p, 16, 20_000, 1).map_err(VectorError::from)?;
         println!("SHADE |colour - f64 twin| in output LSBs (2^-12), 20000 random views/directions/lights/leaves per row,");
         println!("Phong 0.2/0.7/0.3, exponent 16, defaults: coef_frac 14, grad_frac 6, light_frac 14, R 12, P 18");
-        println!("{:>10} {:>12} {:>12} {:>12}", "|g| (du/vox)", "bound", "worst", "mean");
+        println!(
+            "{:>10} {:>12} {:>12} {:>12}",
+            "|g| (du/vox)", "bound", "worst", "mean"
+        );
         for r in &rows {
             println!(
                 "{:>10} {:>12.2} {:>12.2} {:>12.3}",

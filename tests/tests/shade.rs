@@ -217,6 +217,9 @@ fn shade_bound_table_holds_and_falls_with_magnitude() {
     for r in &rows {
         assert!(r.worst_lsb <= r.bound_lsb, "{r:?}");
     }
-    assert!(rows.windows(2).all(|w| w[1].bound_lsb < w[0].bound_lsb), "{rows:?}");
+    assert!(
+        rows.windows(2).all(|w| w[1].bound_lsb < w[0].bound_lsb),
+        "{rows:?}"
+    );
     assert!(rows.last().unwrap().worst_lsb < 8.0, "{rows:?}");
 }

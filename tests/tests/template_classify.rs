@@ -74,3 +74,63 @@ fn classify_within_bound_of_transfer_function() {
         }
     }
 }
+
+/// The 2D CLASSIFY table (density × gradient-magnitude bin, bins found from
+/// `|g|²` by SHADE's comparator) against `α(d)·m(|g|)` with the continuous
+/// ramp: within the 1D table's bound plus the ramp's slope times half a bin
+/// (entries hold the ramp at the bin's midpoint); outside the ramp exact in
+/// the magnitude.
+#[test]
+fn classify_2d_within_bound_of_modulated_transfer_function() {
+    use cube3_core::scene::gradient_modulation;
+    use cube3_rtl::shade::{Params as ShadeParams, Shade};
+    let tf = Transfer::paper(255.0);
+    let (lo, hi) = (2.0, 30.0);
+    let m = 4;
+    let edges = cube3_sim::mag_edges(lo, hi, m);
+    let mids = cube3_sim::bin_values(&edges, [lo, hi]);
+    let p = ClassifyParams {
+        sample_bits: 12,
+        sample_frac: 4,
+        lut_bits: 12,
+        alpha_bits: 12,
+    };
+    let (t1, t2) = (tf.clone(), tf.clone());
+    let c = Classify::new_modulated(
+        p,
+        m,
+        move |d| t1.alpha(d),
+        move |d| t2.rgb(d),
+        move |b| mids[b],
+    )
+    .unwrap();
+    let shade = Shade::new(ShadeParams::new(13, 4, 12)).unwrap();
+    let esq = shade.edges_sq(&edges);
+    let gs = (shade.params().grad_frac as f64).exp2();
+    let half_bin = 0.5 * (hi - lo) / ((1 << m) - 2) as f64;
+    let slope = 1.0 / (hi - lo);
+    let mut worst: f64 = 0.0;
+    for sample in (0..4096u32).step_by(7) {
+        for graw in (0..4000i64).step_by(13) {
+            let q = (graw * graw) as u128;
+            let e = c.eval_bin(sample, Shade::magnitude_bin(q, &esq));
+            let d = sample as f64 / 16.0;
+            let mag = graw as f64 / gs;
+            let want = tf.alpha(d) * gradient_modulation([lo, hi], mag);
+            let got = e[0] as f64 / 4096.0;
+            let a_slope = 0.75 / 20.0; // the paper ramp: 0.75 over 20 density units
+            let bound = a_slope * 1.0 / 16.0 + 0.5 / 4096.0 + 0.75 * slope * half_bin + 1e-12;
+            let bound = if mag < lo || mag >= hi {
+                a_slope / 16.0 + 0.5 / 4096.0 + 1e-12
+            } else {
+                bound
+            };
+            assert!(
+                (got - want).abs() <= bound,
+                "d {d} |g| {mag}: {got} vs {want}"
+            );
+            worst = worst.max((got - want).abs());
+        }
+    }
+    assert!(worst > 0.0);
+}

@@ -307,7 +307,14 @@ pub fn shade_table(
             let sv = s.view(t, dir(&mut r), dir(&mut r), ph)?;
             // A gradient of magnitude `mag` in a random direction: D = M·g.
             let g = dir(&mut r).map(|x| x * mag);
-            let dreal = [0, 1, 2].map(|k| st.m.row(k).to_array().iter().zip(&g).map(|(a, b)| a * b).sum::<f64>());
+            let dreal = [0, 1, 2].map(|k| {
+                st.m.row(k)
+                    .to_array()
+                    .iter()
+                    .zip(&g)
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>()
+            });
             if dreal.iter().any(|x| x.abs() > dmax) {
                 continue;
             }
