@@ -44,7 +44,8 @@ test-release:
 	$(CARGO) $(TEST) --workspace --release
 
 # Without VECTORS: fresh vectors at the default and one non-default
-# parameter set, each simulated under every simulator.
+# parameter set, and every unit's traffic captured from scenes/phantom.toml,
+# each simulated under every simulator.
 hdl-sim: build
 ifdef VECTORS
 	$(BIN) hdl-sim --vectors $(VECTORS) --sim $(SIMS) $(VCDFLAG)
@@ -58,6 +59,7 @@ else
 	$(BIN) vectors --unit classify --sample-bits 12 --sample-frac 4 --out $(OUT)/hdl-sim/classify
 	$(BIN) vectors --unit shade --count 1000 --seed 1 --out $(OUT)/hdl-sim/shade
 	$(BIN) vectors --unit shade --count 1000 --seed 2 --gradient 26 --sample-bits 12 --shininess 64 --rsqrt-bits 8 --out $(OUT)/hdl-sim/shade_g26
+	for u in trilin abc10 shade classify rpc_node rpc_tree template cfb_addr; do $(BIN) vectors --unit $$u --from-scene scenes/phantom.toml --count 500 --seed 1 --out $(OUT)/hdl-sim/scene_$$u || exit 1; done
 	$(BIN) hdl-sim --vectors $(OUT)/hdl-sim --sim $(SIMS) $(VCDFLAG)
 endif
 

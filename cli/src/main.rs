@@ -581,14 +581,21 @@ fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
             Ok(())
         }
         u => {
-            if a.from_scene.is_some() {
-                return Err(Fail(
-                    2,
-                    format!("--from-scene is implemented for trilin only, not {u}"),
-                ));
-            }
-            let m = a.unit_model(u)?;
-            let set = cube3_vectors::unit::generate(m.as_ref(), a.count, a.seed)?;
+            let set = match &a.from_scene {
+                Some(sp) => {
+                    let scene = Scene::load(sp)?;
+                    let vol = scene.volume.load()?;
+                    let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
+                    let p = cube3_sim::pipeline(&scene, &vol, true)?;
+                    cube3_vectors::capture::from_scene(
+                        u, &p, &vol, &view, a.count, a.seed, a.leaves,
+                    )?
+                }
+                None => {
+                    let m = a.unit_model(u)?;
+                    cube3_vectors::unit::generate(m.as_ref(), a.count, a.seed)?
+                }
+            };
             let path = set.write(&out)?;
             let mf = &set.manifest;
             println!("{}: {} vectors -> {}", mf.name, mf.count, path.display());

@@ -7,7 +7,8 @@
 //! | [`word`] | packing port fields into one wide word; hex text |
 //! | [`manifest`] | manifest JSON, hex files, atomic writes, validated reads |
 //! | [`trilin`] | TRILIN vector classes |
-//! | [`unit`] | vector sets of the other units (ABC, RPC node) through one interface |
+//! | [`unit`] | vector sets of the other units through one interface |
+//! | [`capture`] | vectors of every unit captured from a scene's frame |
 //! | [`bounds`] | exhaustive worst-case search for TRILIN's error bound |
 //! | [`check`] | comparing an RTL response file with the expected values |
 //! | [`hdlsim`] | running the reference Verilog under Icarus and Verilator |
@@ -15,6 +16,7 @@
 #![deny(missing_docs)]
 
 pub mod bounds;
+pub mod capture;
 pub mod check;
 pub mod hdlarea;
 pub mod hdlsim;

@@ -931,6 +931,8 @@ impl UnitModel for TemplateUnitModel {
 pub struct ClassifyUnit {
     /// The unit with its table.
     pub classify: Classify,
+    /// Where the table came from (`paper`, or the scene it was captured from).
+    pub transfer: String,
 }
 
 impl ClassifyUnit {
@@ -947,7 +949,13 @@ impl ClassifyUnit {
         let tf2 = tf.clone();
         Ok(ClassifyUnit {
             classify: Classify::new(p, move |d| tf.alpha(d), move |d| tf2.rgb(d))?,
+            transfer: "paper".into(),
         })
+    }
+
+    /// A unit with a given table (a scene's), labelled `transfer`.
+    pub fn with_table(classify: Classify, transfer: String) -> ClassifyUnit {
+        ClassifyUnit { classify, transfer }
     }
 }
 
@@ -964,7 +972,7 @@ impl UnitModel for ClassifyUnit {
     }
     fn params_json(&self) -> serde_json::Value {
         let p = self.classify.params();
-        serde_json::json!({"sample_bits": p.sample_bits, "sample_frac": p.sample_frac, "lut_bits": p.lut_bits, "alpha_bits": p.alpha_bits, "transfer": "paper"})
+        serde_json::json!({"sample_bits": p.sample_bits, "sample_frac": p.sample_frac, "lut_bits": p.lut_bits, "alpha_bits": p.alpha_bits, "transfer": self.transfer})
     }
     fn verilog_params(&self) -> Vec<(String, i64)> {
         let p = self.classify.params();
@@ -1092,7 +1100,8 @@ impl ShadeUnit {
         (sv, d, leaf)
     }
 
-    fn pack(&self, d: [i64; 3], leaf: [u32; 4], sv: &cube3_rtl::shade::ShadeView) -> Vec<u64> {
+    /// The stimulus fields of one evaluation, in port order.
+    pub fn pack(&self, d: [i64; 3], leaf: [u32; 4], sv: &cube3_rtl::shade::ShadeView) -> Vec<u64> {
         let p = self.shade.params();
         let mut v: Vec<u64> = d.iter().map(|&x| x as u64 & mask(p.in_bits)).collect();
         v.extend(leaf.iter().map(|&x| x as u64));
@@ -1387,6 +1396,17 @@ pub fn generate(u: &dyn UnitModel, count: usize, seed: u64) -> Result<VectorSet,
             ));
         }
     }
+    build_classes(u, classes, seed)
+}
+
+/// A set of `u` from given classes (name, stimuli), in this order: expected
+/// values from the model, coverage, tables, manifest. Corner duplicates are
+/// dropped.
+pub fn build_classes(
+    u: &dyn UnitModel,
+    classes: Vec<(String, Vec<Vec<u64>>)>,
+    seed: u64,
+) -> Result<VectorSet, VectorError> {
     let name = u.name();
     let stim_spec = FileSpec::layout(format!("{name}.stim.hex"), &u.inputs());
     let expect_spec = FileSpec::layout(format!("{name}.expect.hex"), &u.outputs());
