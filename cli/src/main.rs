@@ -277,6 +277,9 @@ struct VectorsArgs {
     /// template: slice index bits N (slices 0..2^N).
     #[arg(long, default_value_t = 9)]
     slice_bits: u32,
+    /// prp: the base-plane row (default: the row with the most visible pixels).
+    #[arg(long)]
+    row: Option<usize>,
     /// shade: the ABC neighbourhood whose differences it reads (6, 26, 10).
     #[arg(long, default_value = "10")]
     gradient: String,
@@ -580,6 +583,31 @@ fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
             );
             Ok(())
         }
+        "prp" => {
+            let sp = a.from_scene.as_ref().ok_or_else(|| {
+                Fail(
+                    2,
+                    "--unit prp needs --from-scene SCENE.toml (the whole pipeline of one projection ray plane)".into(),
+                )
+            })?;
+            let scene = Scene::load(sp)?;
+            let vol = scene.volume.load()?;
+            let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
+            let p = cube3_sim::pipeline(&scene, &vol, true)?;
+            let set = cube3_vectors::prp::prp_set(&p, &vol, &view, a.row)?;
+            let path = set.write(&out)?;
+            let mf = &set.manifest;
+            println!(
+                "{}: {} rays of row {} ({} beams) -> {}",
+                mf.name,
+                mf.count,
+                mf.params["row"],
+                mf.tables[0].count,
+                path.display()
+            );
+            println!("  bound: {}", mf.bound_formula);
+            Ok(())
+        }
         u => {
             let set = match &a.from_scene {
                 Some(sp) => {
@@ -856,7 +884,16 @@ fn cmd_hdl_sim(a: HdlSimArgs) -> Result<(), Fail> {
             continue;
         }
         for m in &manifests {
-            let name = Manifest::read(m)?.name;
+            let mf = Manifest::read(m)?;
+            if mf.unit == "prp" {
+                println!(
+                    "SKIP {} {}: the whole-pipeline set has no reference Verilog; check an RTL's response with cube3 vectors check",
+                    sim.name(),
+                    mf.name
+                );
+                continue;
+            }
+            let name = mf.name;
             let vcd = a
                 .vcd
                 .then(|| work.join(format!("{}_{name}.vcd", sim.name())));

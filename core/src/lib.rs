@@ -74,6 +74,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CoreError> {
         .tempfile_in(dir)
         .map_err(|e| CoreError::io(dir, e))?;
     t.write_all(bytes).map_err(|e| CoreError::io(path, e))?;
+    readable(t.as_file()).map_err(|e| CoreError::io(path, e))?;
     t.persist(path).map_err(|e| CoreError::io(path, e.error))?;
+    Ok(())
+}
+
+/// Give a finished output file the usual `rw-r--r--` mode (temporary files
+/// are created owner-only).
+pub fn readable(f: &std::fs::File) -> std::io::Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        f.set_permissions(std::fs::Permissions::from_mode(0o644))?;
+    }
+    #[cfg(not(unix))]
+    let _ = f;
     Ok(())
 }

@@ -114,6 +114,31 @@ impl Classify {
         })
     }
 
+    /// A unit from a table given entry by entry (`2^(L+M)` entries,
+    /// bin-major), as a testbench loads it.
+    pub fn from_table(params: Params, mag_bits: u32, lut: Vec<Rgba>) -> Result<Self, ParamError> {
+        ParamError::check("mag_bits", mag_bits as i64, 0, 8)?;
+        ParamError::check("lut_bits", params.lut_bits as i64, 1, 16)?;
+        ParamError::check("alpha_bits", params.alpha_bits as i64, 1, 15)?;
+        ParamError::check("sample_bits", params.sample_bits as i64, 1, 32)?;
+        let want = 1usize << (params.lut_bits + mag_bits);
+        if lut.len() != want {
+            return Err(ParamError::OutOfRange {
+                name: "table entries",
+                value: lut.len() as i64,
+                min: want as i64,
+                max: want as i64,
+                why: "; the table needs 2^(lut_bits + mag_bits) entries".into(),
+            });
+        }
+        Ok(Classify {
+            params,
+            shift: params.sample_bits as i32 - params.lut_bits as i32,
+            lut,
+            mag_bits,
+        })
+    }
+
     /// The parameters.
     pub fn params(&self) -> &Params {
         &self.params

@@ -624,6 +624,20 @@ impl Pipeline {
         }
     }
 
+    /// The PRP buffer of base row `j` exactly as the frame fetches it:
+    /// `(n_w + 1) × (w_b + 1)` voxels, one beam per slice (the last all
+    /// zero), beam `s` = row `v0 + j + Y[s]` of slice `s` from
+    /// `u0 + X[s]` on, 0 outside the volume.
+    pub fn prp_buffer(&self, vol: &Volume, view: &View, j: usize) -> Vec<u16> {
+        let tp = self.template_for(view);
+        let [wb, _] = view.base_size();
+        let [nx, ny, _] = vol.dims;
+        let geo = Geo::new(&vol.data, [1, nx as i64, (nx * ny) as i64], view, &tp);
+        let mut buf = vec![0u16; (view.n[2] + 1) * (wb + 1)];
+        geo.fetch(j, &mut buf, &mut Ops::default());
+        buf
+    }
+
     /// The template `render` uses for `view`.
     pub fn template_for(&self, view: &View) -> Template {
         let tu = &self.template;

@@ -133,3 +133,79 @@ fn capture_errors_name_the_missing_unit() {
     assert!(from_scene("nope", &p, &vol, &view, 10, 1, 8).is_err());
     assert!(from_scene("rpc_tree", &p, &vol, &view, 10, 1, 3).is_err());
 }
+
+/// The whole-pipeline set of one PRP is self-contained: the scalar unit
+/// models, fed only its files, recompute every expected pixel — unlit, lit
+/// with each neighbourhood, and with gradient-modulated opacity; and the
+/// checker accepts the expected file as a response and rejects a changed
+/// pixel.
+#[test]
+fn prp_set_reference_from_files_reproduces_the_frame() {
+    use cube3_vectors::manifest::Manifest;
+    let mut cases = Vec::new();
+    let mut unlit = lit(Method::N10);
+    unlit.lighting = None;
+    cases.push(unlit);
+    for m in Method::ALL {
+        cases.push(lit(m));
+    }
+    let mut modulated = lit(Method::N6);
+    modulated.gradient_opacity = Some([2.0, 30.0]);
+    cases.push(modulated);
+    for (k, s) in cases.iter().enumerate() {
+        let vol = s.volume.load().unwrap();
+        let view = View::new(s.rotate, vol.dims).unwrap();
+        let p = pipeline(s, &vol, true).unwrap();
+        for row in [None, Some(0)] {
+            let set = cube3_vectors::prp::prp_set(&p, &vol, &view, row).unwrap();
+            let d = tempfile::tempdir().unwrap();
+            let mpath = set.write(d.path()).unwrap();
+            let m = Manifest::read(&mpath).unwrap();
+            let got = cube3_vectors::prp::reference(d.path(), &m).unwrap();
+            let want: Vec<[u32; 4]> = set
+                .expect
+                .iter()
+                .map(|e| [e[0] as u32, e[1] as u32, e[2] as u32, e[3] as u32])
+                .collect();
+            assert_eq!(got, want, "case {k} row {row:?}");
+            if k == 1 && row.is_none() {
+                // The expected file as a response passes; one changed pixel fails.
+                let exp = d.path().join("prp.expect.hex");
+                let ok = cube3_vectors::check::check(&mpath, &exp, 10).unwrap();
+                assert_eq!(ok.failed, 0);
+                let text = std::fs::read_to_string(&exp).unwrap();
+                let mut lines: Vec<String> = text.lines().map(String::from).collect();
+                let i = lines.iter().position(|l| !l.starts_with("//")).unwrap() + 3;
+                let c = lines[i].pop().unwrap();
+                lines[i].push(if c == '0' { '1' } else { '0' });
+                let bad = d.path().join("resp.hex");
+                std::fs::write(&bad, lines.join("\n") + "\n").unwrap();
+                let r = cube3_vectors::check::check(&mpath, &bad, 10).unwrap();
+                assert_eq!(r.failed, 1);
+            }
+            if row.is_none() {
+                assert!(
+                    want.iter().filter(|p| p[0] > 0).count() > 5,
+                    "case {k}: empty row"
+                );
+            }
+        }
+    }
+    assert!(cube3_vectors::prp::prp_set(
+        &pipeline(
+            &{
+                let mut m = lit(Method::N10);
+                m.lighting = None;
+                m.projection = Projection::Mip;
+                m
+            },
+            &lit(Method::N10).volume.load().unwrap(),
+            true
+        )
+        .unwrap(),
+        &lit(Method::N10).volume.load().unwrap(),
+        &View::new([70.0, 30.0, 0.0], [28, 26, 24]).unwrap(),
+        None
+    )
+    .is_err());
+}

@@ -9,6 +9,7 @@
 //! | [`trilin`] | TRILIN vector classes |
 //! | [`unit`] | vector sets of the other units through one interface |
 //! | [`capture`] | vectors of every unit captured from a scene's frame |
+//! | [`prp`] | the whole-pipeline set of one projection ray plane (beams in, pixels out) |
 //! | [`bounds`] | exhaustive worst-case search for TRILIN's error bound |
 //! | [`check`] | comparing an RTL response file with the expected values |
 //! | [`hdlsim`] | running the reference Verilog under Icarus and Verilator |
@@ -21,6 +22,7 @@ pub mod check;
 pub mod hdlarea;
 pub mod hdlsim;
 pub mod manifest;
+pub mod prp;
 pub mod rng;
 pub mod trilin;
 pub mod unit;

@@ -346,6 +346,7 @@ pub fn write_all_atomic(dir: &Path, files: &[(String, String)]) -> Result<(), Ve
         t.as_file()
             .sync_all()
             .map_err(|e| VectorError::io(t.path(), e))?;
+        cube3_core::readable(t.as_file()).map_err(|e| VectorError::io(t.path(), e))?;
         temps.push((t, dir.join(name)));
     }
     for (t, dest) in temps {

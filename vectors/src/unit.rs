@@ -721,6 +721,37 @@ impl UnitModel for RpcTreeUnit {
     fn bound_formula(&self) -> String {
         "a: (n-1)*m, r/g/b: D*2^(D-1)*m for n = 2^D leaves, m = one node's rounding (cube3_rtl::rpc)".into()
     }
+    fn rounding_events(&self, x: &[u64]) -> Vec<(&'static str, QuantEvent)> {
+        // Every node's four roundings, staged by tree level (level 1 combines leaves).
+        const LEVELS: [&str; 5] = ["level1", "level2", "level3", "level4", "level5"];
+        let mut level: Vec<[u32; 4]> = x
+            .chunks_exact(4)
+            .map(|c| [c[0] as u32, c[1] as u32, c[2] as u32, c[3] as u32])
+            .collect();
+        let mut out = Vec::new();
+        let mut d = 0;
+        while level.len() > 1 {
+            let mut next = Vec::with_capacity(level.len() / 2);
+            for pair in level.chunks_exact(2) {
+                let ops: Vec<u64> = pair[0].iter().chain(&pair[1]).map(|&v| v as u64).collect();
+                out.extend(
+                    self.node
+                        .rounding_events(&ops)
+                        .into_iter()
+                        .map(|(_, e)| (LEVELS[d.min(4)], e)),
+                );
+                next.push(composite_node(
+                    pair[0],
+                    pair[1],
+                    self.node.alpha_bits,
+                    self.node.quant,
+                ));
+            }
+            level = next;
+            d += 1;
+        }
+        out
+    }
     fn valid(&self, x: &[u64]) -> bool {
         x.len().is_multiple_of(8) && x.chunks_exact(8).all(|c| self.node.valid(c))
     }
