@@ -66,6 +66,21 @@ enum Cmd {
     /// The paper's section 6 experiments.
     #[command(subcommand)]
     Experiment(ExperimentCmd),
+    /// Modeled hardware time: cycles per frame for P pipelines at a clock, and how it scales with n.
+    Hwtime {
+        /// Scene (default: the built-in scene).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Parallel pipelines (Cube-3: one per beam voxel, n).
+        #[arg(long, default_value_t = 512)]
+        pipelines: usize,
+        /// Pipeline and memory clock in MHz.
+        #[arg(long, default_value_t = 8.0)]
+        clock_mhz: f64,
+        /// JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Synthesize the reference Verilog with yosys at a few widths: cells and LUTs per unit.
     HdlArea {
         /// CSV output.
@@ -450,6 +465,12 @@ fn main() -> ExitCode {
         Cmd::Diff(a) => cmd_diff(a),
         Cmd::Bench(a) => cmd_bench(a),
         Cmd::Demo(a) => cmd_demo(a),
+        Cmd::Hwtime {
+            scene,
+            pipelines,
+            clock_mhz,
+            json,
+        } => cmd_hwtime(&scene, pipelines, clock_mhz, json),
         Cmd::Experiment(ExperimentCmd::Gradients { out, size }) => {
             cmd_gradients(&out, size).map(|_| ())
         }
@@ -1188,6 +1209,87 @@ fn cmd_demo(a: DemoArgs) -> Result<(), Fail> {
             "  6.2  {}",
             cube3_sim::experiment::gradients_headline(&grads)
         );
+    }
+    Ok(())
+}
+
+fn cmd_hwtime(
+    scene: &Option<PathBuf>,
+    pipelines: usize,
+    clock_mhz: f64,
+    json: bool,
+) -> Result<(), Fail> {
+    use cube3_sim::hwtime::model;
+    let sc = load_scene(scene)?;
+    let dims = match &sc.volume {
+        VolumeSource::Sphere { dims, .. }
+        | VolumeSource::MarschnerLobb { dims, .. }
+        | VolumeSource::Phantom { dims, .. }
+        | VolumeSource::Raw { dims, .. } => *dims,
+        other => other.load()?.dims,
+    };
+    let grad = sc.needs_gradient();
+    let view = cube3_core::view::View::new(sc.rotate, dims)?;
+    let this = model(&view, pipelines, clock_mhz, grad).map_err(|e| Fail(2, e))?;
+    let mut scale = Vec::new();
+    for n in [128usize, 256, 512, 1024] {
+        let v = cube3_core::view::View::new(sc.rotate, [n; 3])?;
+        for p in [n, pipelines] {
+            scale.push(model(&v, p, clock_mhz, grad).map_err(|e| Fail(2, e))?);
+        }
+        let axis = cube3_core::view::View::new([0.0; 3], [n; 3])?;
+        scale.push(model(&axis, n, clock_mhz, grad).map_err(|e| Fail(2, e))?);
+    }
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({"scene": this, "scaling": scale}))
+                .map_err(|e| Fail(2, e.to_string()))?
+        );
+        return Ok(());
+    }
+    let row = |h: &cube3_sim::hwtime::HwTime, view: &str| {
+        println!(
+            "{:>16} {:>12} {:>9} {:>12} {:>14} {:>10} {:>12} {:>10} {:>9.2} {:>8.1}",
+            format!("{:?}", h.dims),
+            view,
+            h.pipelines,
+            h.beams,
+            h.samples,
+            h.latency,
+            h.cycles,
+            h.bound_by,
+            h.ms,
+            h.fps
+        );
+    };
+    println!(
+        "scene {} (gradient: {}), {clock_mhz} MHz; model in docs/hwtime.md",
+        sc.origin, grad
+    );
+    println!(
+        "{:>16} {:>12} {:>9} {:>12} {:>14} {:>10} {:>12} {:>10} {:>9} {:>8}",
+        "volume",
+        "view",
+        "pipelines",
+        "beams",
+        "samples",
+        "latency",
+        "cycles",
+        "bound by",
+        "ms",
+        "fps"
+    );
+    let rot = format!("{:?}", sc.rotate);
+    row(&this, &rot);
+    println!("scaling with n (cubic volumes):");
+    for h in &scale {
+        let v = if h.samples == (h.dims[0] as u64).pow(3) {
+            "axis".to_string()
+        } else {
+            rot.clone()
+        };
+        row(h, &v);
     }
     Ok(())
 }

@@ -10,10 +10,11 @@
 //!
 //! The discrete-ray models produce base-plane images that the host warp
 //! (`cube3_core::image::warp`) maps onto the image grid; VolRen renders the
-//! image grid directly.
+//! image grid directly. [`hwtime`] models the hardware's cycles per frame.
 #![deny(missing_docs)]
 
 pub mod experiment;
+pub mod hwtime;
 pub mod plot;
 
 use cube3_core::gradient::{light_dirs, Method};
