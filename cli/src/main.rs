@@ -183,13 +183,17 @@ struct BenchArgs {
     /// Frames per model (the median is reported).
     #[arg(long, default_value_t = 5)]
     frames: usize,
-    /// Models, comma separated.
+    /// Models, comma separated (`rtl-mip`: the rtl model on the scene as a MIP).
     #[arg(
         long,
-        default_value = "rtl,sheared-f64,true3d,volren",
+        default_value = "rtl,rtl-mip,sheared-f64,true3d,volren",
         value_delimiter = ','
     )]
     models: Vec<String>,
+    /// Every frame brings a new volume (a time series; the built-in scene's
+    /// phantom moves): its arrival is timed apart and excluded.
+    #[arg(long)]
+    dynamic: bool,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -995,8 +999,11 @@ fn cmd_render(a: RenderArgs) -> Result<(), Fail> {
         scene.rotate = [r[0], r[1], r[2]];
     }
     let model = Model::parse(&a.model)?;
-    let vol = scene.volume.load()?;
     let pool = thread_pool(a.threads)?;
+    if let Some(n) = scene.frames {
+        return render_series(&scene, n, model, &pool, &a);
+    }
+    let vol = scene.volume.load()?;
     let r = pool.install(|| cube3_sim::render(&scene, &vol, model, !a.no_skip))?;
     let json = serde_json::to_string_pretty(&r.report).map_err(|e| Fail(2, e.to_string()))? + "\n";
     r.image.save_png(&a.out)?;
@@ -1015,6 +1022,69 @@ fn cmd_render(a: RenderArgs) -> Result<(), Fail> {
     println!("  {:<10} {:>14}", "unit", "ops");
     for (k, v) in &r.report.units {
         println!("  {k:<10} {:>14}", v.ops);
+    }
+    Ok(())
+}
+
+/// A dynamic scene: every time step is a new volume (built or read anew,
+/// its arrival timed apart), rendered from raw voxels; one PNG per step
+/// (`OUT_0000.png`, …) and an animated PNG at `OUT`.
+fn render_series(
+    scene: &Scene,
+    n: usize,
+    model: Model,
+    pool: &rayon::ThreadPool,
+    a: &RenderArgs,
+) -> Result<(), Fail> {
+    let stem = a.out.with_extension("");
+    let pb = progress_bar(n as u64, "time steps");
+    let (mut images, mut steps) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let mut last = None;
+    for t in 0..n {
+        let t0 = std::time::Instant::now();
+        let vol = scene.volume_at(t)?;
+        let arrival = t0.elapsed().as_secs_f64();
+        let r = pool.install(|| cube3_sim::render(scene, &vol, model, !a.no_skip))?;
+        let path = PathBuf::from(format!("{}_{t:04}.png", stem.display()));
+        r.image.save_png(&path)?;
+        steps.push(serde_json::json!({"t": t, "seconds": r.report.seconds, "arrival_seconds": arrival, "samples": r.report.samples, "image": path.display().to_string()}));
+        images.push(r.image.clone());
+        last = Some(r);
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    cube3_core::image::save_apng(&a.out, &images, 100)?;
+    let last = last.expect("n >= 1");
+    let mut secs: Vec<f64> = steps.iter().filter_map(|s| s["seconds"].as_f64()).collect();
+    let med = median(&mut secs);
+    if let Some(p) = &a.report {
+        let mut rep = serde_json::to_value(&last.report).map_err(|e| Fail(2, e.to_string()))?;
+        rep["seconds"] = serde_json::json!(med);
+        rep["frames"] = serde_json::json!(steps);
+        let json = serde_json::to_string_pretty(&rep).map_err(|e| Fail(2, e.to_string()))? + "\n";
+        cube3_core::write_atomic(p, json.as_bytes())?;
+    }
+    println!(
+        "{} {}x{}: {n} time steps, median {:.1} ms per frame (volume arrival excluded) -> {} (animated) and {}_0000.png ...",
+        last.report.model,
+        last.report.image[0],
+        last.report.image[1],
+        med * 1e3,
+        a.out.display(),
+        stem.display()
+    );
+    println!(
+        "{:>6} {:>12} {:>12} {:>12}",
+        "step", "arrival ms", "frame ms", "samples"
+    );
+    for st in &steps {
+        println!(
+            "{:>6} {:>12.1} {:>12.1} {:>12}",
+            st["t"].as_u64().unwrap_or(0),
+            st["arrival_seconds"].as_f64().unwrap_or(0.0) * 1e3,
+            st["seconds"].as_f64().unwrap_or(0.0) * 1e3,
+            st["samples"].as_u64().unwrap_or(0)
+        );
     }
     Ok(())
 }
@@ -1053,7 +1123,7 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
-    let scene = match &a.scene {
+    let mut scene = match &a.scene {
         Some(p) => Scene::load(p)?,
         None => {
             let mut s = Scene::builtin_default();
@@ -1067,50 +1137,104 @@ fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
     if a.frames == 0 {
         return Err(Fail(2, "--frames must be at least 1".into()));
     }
-    let models: Vec<Model> = a
-        .models
-        .iter()
-        .map(|m| Model::parse(m))
-        .collect::<Result<_, _>>()?;
-    let vol = scene.volume.load()?;
+    if a.dynamic && scene.frames.is_none() {
+        scene.frames = Some(a.frames);
+    }
+    // (row name, model, scene)
+    let mut runs: Vec<(String, Model, Scene)> = Vec::new();
+    for m in &a.models {
+        if m == "rtl-mip" {
+            let mut s = scene.clone();
+            s.projection = cube3_core::scene::Projection::Mip;
+            s.lighting = None;
+            s.gradient_opacity = None;
+            runs.push((m.clone(), Model::Rtl, s));
+        } else {
+            runs.push((m.clone(), Model::parse(m)?, scene.clone()));
+        }
+    }
     let pool = thread_pool(a.threads)?;
+    let static_vol = if a.dynamic {
+        None
+    } else {
+        Some(scene.volume.load()?)
+    };
+    let dims = match &static_vol {
+        Some(v) => v.dims,
+        None => scene.volume_at(0)?.dims,
+    };
     let mut rows = Vec::new();
-    for m in models {
-        let pb = progress_bar(a.frames as u64, m.name());
-        let mut times = Vec::new();
+    for (name, m, sc) in &runs {
+        let pb = progress_bar(a.frames as u64, name);
+        let (mut times, mut arrivals) = (Vec::new(), Vec::new());
         let mut samples = 0;
-        for _ in 0..a.frames {
-            let r = pool.install(|| cube3_sim::render(&scene, &vol, m, true))?;
+        for t in 0..a.frames {
+            let owned;
+            let vol = match &static_vol {
+                Some(v) => v,
+                None => {
+                    let t0 = std::time::Instant::now();
+                    owned = sc.volume_at(t % sc.frames.unwrap_or(1).max(1))?;
+                    arrivals.push(t0.elapsed().as_secs_f64());
+                    &owned
+                }
+            };
+            let r = pool.install(|| cube3_sim::render(sc, vol, *m, true))?;
             times.push(r.report.seconds);
             samples = r.report.samples;
             pb.inc(1);
         }
         pb.finish_and_clear();
         let t = median(&mut times);
-        rows.push((m.name(), t * 1e3, samples as f64 / t));
+        let arr = if arrivals.is_empty() {
+            0.0
+        } else {
+            median(&mut arrivals)
+        };
+        rows.push((name.clone(), t * 1e3, samples as f64 / t, arr * 1e3));
     }
     if a.json {
         let models: Vec<serde_json::Value> = rows
             .iter()
-            .map(|(m, ms, sps)| serde_json::json!({"model": m, "ms_per_frame": ms, "samples_per_s": sps}))
+            .map(|(m, ms, sps, arr)| {
+                let mut v =
+                    serde_json::json!({"model": m, "ms_per_frame": ms, "samples_per_s": sps});
+                if a.dynamic {
+                    v["arrival_ms"] = serde_json::json!(arr);
+                }
+                v
+            })
             .collect();
         println!(
             "{}",
-            serde_json::json!({ "threads": pool.current_num_threads(), "frames": a.frames, "models": models })
+            serde_json::json!({ "threads": pool.current_num_threads(), "frames": a.frames, "dynamic": a.dynamic, "dims": dims, "models": models })
         );
     } else {
         println!(
-            "{} {:?} volume, {}x{} image, {} threads, median of {} frames",
+            "{} {:?} volume{}, {}x{} image, {} threads, median of {} frames",
             scene.origin,
-            vol.dims,
+            dims,
+            if a.dynamic {
+                ", a new volume every frame (arrival excluded)"
+            } else {
+                ""
+            },
             scene.size[0],
             scene.size[1],
             pool.current_num_threads(),
             a.frames
         );
-        println!("{:<12} {:>12} {:>16}", "model", "ms/frame", "Msamples/s");
-        for (m, ms, sps) in &rows {
-            println!("{m:<12} {ms:>12.1} {:>16.1}", sps / 1e6);
+        println!(
+            "{:<12} {:>12} {:>16} {:>12}",
+            "model", "ms/frame", "Msamples/s", "arrival ms"
+        );
+        for (m, ms, sps, arr) in &rows {
+            let arr = if a.dynamic {
+                format!("{arr:.1}")
+            } else {
+                "-".into()
+            };
+            println!("{m:<12} {ms:>12.1} {:>16.1} {arr:>12}", sps / 1e6);
         }
     }
     Ok(())

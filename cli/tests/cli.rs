@@ -332,7 +332,10 @@ fn cli_bench_json_has_a_row_per_model() {
         .iter()
         .map(|m| m["model"].as_str().unwrap())
         .collect();
-    assert_eq!(models, ["rtl", "sheared-f64", "true3d", "volren"]);
+    assert_eq!(
+        models,
+        ["rtl", "rtl-mip", "sheared-f64", "true3d", "volren"]
+    );
     for m in v["models"].as_array().unwrap() {
         assert!(
             m["ms_per_frame"].as_f64().unwrap() > 0.0 && m["samples_per_s"].as_f64().unwrap() > 0.0
@@ -391,4 +394,57 @@ fn cli_experiment_interpolation_writes_csv_plot_and_45_degree_images() {
         "{}",
         stderr(&o)
     );
+}
+
+#[test]
+fn cli_dynamic_render_writes_every_step_and_an_animation_and_bench_times_it() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = d.path().join("dyn.toml");
+    fs::write(
+        &scene,
+        "[volume]\nsource = \"sphere\"\ndims = [24, 24, 24]\nframes = 3\n[image]\nsize = [32, 32]\n[lighting]\nenabled = true\n",
+    )
+    .unwrap();
+    let out = d.path().join("anim.png");
+    let rep = d.path().join("r.json");
+    let o = cube3(&[
+        "render",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--report",
+        rep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for t in 0..3 {
+        assert!(d.path().join(format!("anim_{t:04}.png")).exists());
+    }
+    let bytes = fs::read(&out).unwrap();
+    assert!(
+        bytes.windows(4).any(|w| w == b"acTL"),
+        "not an animated PNG"
+    );
+    let r: serde_json::Value = serde_json::from_str(&fs::read_to_string(&rep).unwrap()).unwrap();
+    assert_eq!(r["frames"].as_array().unwrap().len(), 3);
+    assert!(r["units"]["abc"]["ops"].as_u64().unwrap() > 0);
+    let o = cube3(&[
+        "bench",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--dynamic",
+        "--frames",
+        "3",
+        "--models",
+        "rtl,rtl-mip",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(j["dynamic"], true);
+    let rows = j["models"].as_array().unwrap();
+    assert_eq!(rows[0]["model"], "rtl");
+    assert_eq!(rows[1]["model"], "rtl-mip");
+    assert!(rows[0]["ms_per_frame"].as_f64().unwrap() > 0.0);
+    assert!(rows[0]["arrival_ms"].as_f64().is_some());
 }

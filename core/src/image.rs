@@ -54,6 +54,17 @@ impl Rgb {
         Ok(out.into_inner())
     }
 
+    /// 8-bit RGB bytes, rounded to nearest.
+    pub fn to_rgb8(&self) -> Vec<u8> {
+        let mut buf = Vec::with_capacity(self.data.len() * 3);
+        for p in &self.data {
+            for c in p {
+                buf.push((c.clamp(0.0, 1.0) * 255.0).round() as u8);
+            }
+        }
+        buf
+    }
+
     /// Write a PNG atomically.
     pub fn save_png(&self, path: &Path) -> Result<(), CoreError> {
         crate::write_atomic(path, &self.to_png_bytes()?)
@@ -211,6 +222,36 @@ pub fn warp(
         }
     }
     out
+}
+
+/// Write an animated PNG (APNG; viewers without APNG support show the first
+/// frame) of `frames` (all the same size), `delay_ms` per frame, looping,
+/// atomically.
+pub fn save_apng(path: &Path, frames: &[Rgb], delay_ms: u16) -> Result<(), CoreError> {
+    let first = frames
+        .first()
+        .ok_or_else(|| CoreError::Image("an animation needs at least one frame".into()))?;
+    if frames
+        .iter()
+        .any(|f| (f.width, f.height) != (first.width, first.height))
+    {
+        return Err(CoreError::Image("animation frames differ in size".into()));
+    }
+    let err = |e: png::EncodingError| CoreError::Image(format!("APNG: {e}"));
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, first.width as u32, first.height as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_animated(frames.len() as u32, 0).map_err(err)?;
+        enc.set_frame_delay(delay_ms, 1000).map_err(err)?;
+        let mut w = enc.write_header().map_err(err)?;
+        for f in frames {
+            w.write_image_data(&f.to_rgb8()).map_err(err)?;
+        }
+        w.finish().map_err(err)?;
+    }
+    crate::write_atomic(path, &out)
 }
 
 #[cfg(test)]

@@ -95,6 +95,8 @@ struct VolumeFile {
     bits: Option<u32>,
     path: Option<String>,
     voxel_type: Option<String>,
+    frames: Option<usize>,
+    first: Option<usize>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -233,6 +235,42 @@ impl VolumeSource {
         }
     }
 
+    /// Time step `t` of a series of `frames` (`first`: the number of the
+    /// first file): built-ins evaluated at time `t / frames` (periods), files
+    /// with the run of `#` in their name replaced by `first + t`, zero-padded.
+    /// Every call builds the volume anew: nothing carries between steps.
+    pub fn load_frame(&self, t: usize, frames: usize, first: usize) -> Result<Volume, CoreError> {
+        let time = t as f64 / frames.max(1) as f64;
+        let numbered = |p: &Path| -> Result<PathBuf, CoreError> {
+            let s = p.to_string_lossy();
+            let start = s.find('#').ok_or_else(|| {
+                CoreError::Volume(format!(
+                    "{s}: a series path needs a run of # for the frame number"
+                ))
+            })?;
+            let len = s[start..].chars().take_while(|&c| c == '#').count();
+            Ok(PathBuf::from(format!(
+                "{}{:0len$}{}",
+                &s[..start],
+                first + t,
+                &s[start + len..]
+            )))
+        };
+        match self {
+            VolumeSource::Sphere { dims, bits } => volume::builtin::sphere_at(*dims, *bits, time),
+            VolumeSource::MarschnerLobb { dims, bits } => {
+                volume::builtin::marschner_lobb_at(*dims, *bits, time)
+            }
+            VolumeSource::Phantom { dims, bits } => volume::builtin::phantom_at(*dims, *bits, time),
+            VolumeSource::Raw {
+                path,
+                dims,
+                voxel_type,
+            } => volume::load_raw(&numbered(path)?, *dims, *voxel_type),
+            VolumeSource::Nifti { path } => volume::load_nifti(&numbered(path)?),
+        }
+    }
+
     /// Load or build the volume.
     pub fn load(&self) -> Result<Volume, CoreError> {
         match self {
@@ -364,6 +402,10 @@ pub struct Scene {
     pub gradient_method: Method,
     /// Gradient-modulated opacity ramp `[lo, hi]` (data units per voxel).
     pub gradient_opacity: Option<[f64; 2]>,
+    /// Time steps of a dynamic (4D) volume (`None`: static).
+    pub frames: Option<usize>,
+    /// Number of the first file of a series.
+    pub first: usize,
 }
 
 impl Scene {
@@ -386,6 +428,16 @@ impl Scene {
             lighting: Some(Lighting::default()),
             gradient_method: Method::N10,
             gradient_opacity: None,
+            frames: None,
+            first: 0,
+        }
+    }
+
+    /// The volume of time step `t` (the only one of a static scene).
+    pub fn volume_at(&self, t: usize) -> Result<Volume, CoreError> {
+        match self.frames {
+            None => self.volume.load(),
+            Some(n) => self.volume.load_frame(t, n, self.first),
         }
     }
 
@@ -569,6 +621,23 @@ impl Scene {
                 )));
             }
         }
+        if let Some(n) = v.frames {
+            if !(1..=10_000).contains(&n) {
+                return Err(err(format!(
+                    "volume.frames = {n} is out of range: allowed 1..=10000"
+                )));
+            }
+            if matches!(
+                volume,
+                VolumeSource::Raw { .. } | VolumeSource::Nifti { .. }
+            ) && !v.path.as_deref().unwrap_or("").contains('#')
+            {
+                return Err(err("volume.path needs a run of # for the frame number when volume.frames is set (e.g. \"scan_###.nii\")".into()));
+            }
+        }
+        if v.first.is_some() && v.frames.is_none() {
+            return Err(err("volume.first is only used with volume.frames".into()));
+        }
         Ok(Scene {
             origin,
             volume,
@@ -581,6 +650,8 @@ impl Scene {
             lighting,
             gradient_method,
             gradient_opacity: f.gradient.opacity,
+            frames: v.frames,
+            first: v.first.unwrap_or(0),
         })
     }
 }

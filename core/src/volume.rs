@@ -106,7 +106,14 @@ pub mod builtin {
     /// ramp of width `w = 2` voxels across the surface, so the 0.5 iso-surface
     /// is the sphere of radius `r` and the gradient points along the normal.
     pub fn sphere(dims: [usize; 3], bits: u32) -> Result<Volume, CoreError> {
-        let (c, r) = sphere_geometry(dims);
+        sphere_at(dims, bits, 0.0)
+    }
+
+    /// The sphere at time `t` (periods): its radius pulses,
+    /// `r(t) = r·(1 − 0.15·sin²(πt))` (`t = 0` is [`sphere`]).
+    pub fn sphere_at(dims: [usize; 3], bits: u32, t: f64) -> Result<Volume, CoreError> {
+        let (c, r0) = sphere_geometry(dims);
+        let r = r0 * (1.0 - 0.15 * (std::f64::consts::PI * t).sin().powi(2));
         Volume::from_fn(dims, bits, |x, y, z| {
             let d = ((x - c[0]).powi(2) + (y - c[1]).powi(2) + (z - c[2]).powi(2)).sqrt();
             0.5 - (d - r) / 2.0
@@ -116,13 +123,21 @@ pub mod builtin {
     /// The Marschner–Lobb test signal (Marschner & Lobb 1994), `f_M = 6`,
     /// `α = 0.25`, on `[-1, 1]³` mapped onto the grid.
     pub fn marschner_lobb(dims: [usize; 3], bits: u32) -> Result<Volume, CoreError> {
+        marschner_lobb_at(dims, bits, 0.0)
+    }
+
+    /// The Marschner–Lobb signal at time `t` (periods): its radial wave
+    /// moves, phase `2πt` (`t = 0` is [`marschner_lobb`]).
+    pub fn marschner_lobb_at(dims: [usize; 3], bits: u32, t: f64) -> Result<Volume, CoreError> {
         let (fm, alpha) = (6.0f64, 0.25f64);
+        let phase = 2.0 * std::f64::consts::PI * t;
         let s = dims.map(|d| 2.0 / (d.max(2) as f64 - 1.0));
         Volume::from_fn(dims, bits, |x, y, z| {
             let (x, y, z) = (x * s[0] - 1.0, y * s[1] - 1.0, z * s[2] - 1.0);
             let r = (x * x + y * y).sqrt();
-            let rho =
-                (2.0 * std::f64::consts::PI * fm * (std::f64::consts::FRAC_PI_2 * r).cos()).cos();
+            let rho = (2.0 * std::f64::consts::PI * fm * (std::f64::consts::FRAC_PI_2 * r).cos()
+                + phase)
+                .cos();
             (1.0 - (std::f64::consts::FRAC_PI_2 * z).sin() + alpha * (1.0 + rho))
                 / (2.0 * (1.0 + alpha))
         })
@@ -134,6 +149,13 @@ pub mod builtin {
     /// eye socket cut through the skull at the front. Axes: x left–right,
     /// y back–front, z feet–head; fills 0.9 of each extent.
     pub fn phantom(dims: [usize; 3], bits: u32) -> Result<Volume, CoreError> {
+        phantom_at(dims, bits, 0.0)
+    }
+
+    /// The phantom at time `t` (periods): the dense insert circles left and
+    /// right, `x = 0.3·sin(2πt)` (`t = 0` is [`phantom`]).
+    pub fn phantom_at(dims: [usize; 3], bits: u32, t: f64) -> Result<Volume, CoreError> {
+        let ix = 0.3 * (2.0 * std::f64::consts::PI * t).sin();
         let c = dims.map(|d| (d as f64 - 1.0) / 2.0);
         let h = dims.map(|d| 0.45 * d as f64);
         let scale = if bits == 16 { 257.0 } else { 1.0 };
@@ -174,7 +196,7 @@ pub mod builtin {
             {
                 val = 70.0; // eye sockets (soft tissue through the skull)
             }
-            if inside(p, [0.0, 0.7, -0.6], [0.08, 0.08, 0.08]) {
+            if inside(p, [ix, 0.7, -0.6], [0.08, 0.08, 0.08]) {
                 val = 220.0; // a dense insert
             }
             *out = (val * scale).min(max) as u16;
