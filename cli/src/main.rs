@@ -66,6 +66,9 @@ enum Cmd {
     /// The paper's section 6 experiments.
     #[command(subcommand)]
     Experiment(ExperimentCmd),
+    /// What accuracy costs: rtl at every width / gradient combination and the golden models,
+    /// error against time against area (CSV, Pareto plots).
+    Sweep(SweepArgs),
     /// Modeled hardware time: cycles per frame for P pipelines at a clock, and how it scales with n.
     Hwtime {
         /// Scene (default: the built-in scene).
@@ -121,6 +124,44 @@ enum ExperimentCmd {
         #[arg(long, default_value_t = 128)]
         size: usize,
     },
+}
+
+#[derive(Args)]
+struct SweepArgs {
+    /// Scene (default: the built-in scene).
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Output directory (sweep.csv, pareto.png, area.png).
+    #[arg(long)]
+    out: PathBuf,
+    /// TRILIN voxel bits (default: the volume's bits).
+    #[arg(long, value_delimiter = ',')]
+    voxel_bits: Option<Vec<u32>>,
+    /// Weight bits.
+    #[arg(long, value_delimiter = ',', default_value = "4,6,8,10")]
+    weight_bits: Vec<u32>,
+    /// TRILIN guard bits.
+    #[arg(long, value_delimiter = ',', default_value = "0,2,4")]
+    guard_bits: Vec<u32>,
+    /// Gradient methods 6, 26, 10 (default: the scene's; only for scenes that read a gradient).
+    #[arg(long, value_delimiter = ',')]
+    gradient: Option<Vec<String>>,
+    /// Golden models as rows of the same table.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "sheared-f64,true3d,volren"
+    )]
+    models: Vec<String>,
+    /// Frames per configuration (median time).
+    #[arg(long, default_value_t = 3)]
+    frames: usize,
+    /// Print the cheapest rtl configuration within this error against Sheared3D-f64 (%).
+    #[arg(long)]
+    target_error: Option<f64>,
+    /// Do not synthesize (no yosys area columns).
+    #[arg(long)]
+    no_area: bool,
 }
 
 #[derive(Args)]
@@ -469,6 +510,7 @@ fn main() -> ExitCode {
         Cmd::Diff(a) => cmd_diff(a),
         Cmd::Bench(a) => cmd_bench(a),
         Cmd::Demo(a) => cmd_demo(a),
+        Cmd::Sweep(a) => cmd_sweep(a),
         Cmd::Hwtime {
             scene,
             pipelines,
@@ -1334,6 +1376,225 @@ fn cmd_demo(a: DemoArgs) -> Result<(), Fail> {
             cube3_sim::experiment::gradients_headline(&grads)
         );
     }
+    Ok(())
+}
+
+fn cmd_sweep(a: SweepArgs) -> Result<(), Fail> {
+    use cube3_sim::sweep::{self, SweepSpec};
+    let scene = load_scene(&a.scene)?;
+    if let Some(t) = a.target_error {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(Fail(2, format!("--target-error {t}: a percentage >= 0")));
+        }
+    }
+    let vol = scene.volume_at(0)?;
+    let gradients = match &a.gradient {
+        None => vec![scene.gradient_method],
+        Some(list) => list
+            .iter()
+            .map(|g| match g.as_str() {
+                "6" => Ok(cube3_core::gradient::Method::N6),
+                "26" => Ok(cube3_core::gradient::Method::N26),
+                "10" => Ok(cube3_core::gradient::Method::N10),
+                x => Err(Fail(2, format!("--gradient {x:?}: allowed 6, 26, 10"))),
+            })
+            .collect::<Result<_, _>>()?,
+    };
+    if a.gradient.is_some() && !scene.needs_gradient() {
+        return Err(Fail(
+            2,
+            "--gradient: the scene reads no gradient (enable [lighting] or [gradient] opacity)"
+                .into(),
+        ));
+    }
+    let golden = a
+        .models
+        .iter()
+        .filter(|m| !m.is_empty())
+        .map(|m| match Model::parse(m)? {
+            Model::Rtl => Err(Fail(
+                2,
+                "--models lists golden models; rtl rows come from the width lists".into(),
+            )),
+            g => Ok(g),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let spec = SweepSpec {
+        voxel_bits: a.voxel_bits.clone().unwrap_or(vec![vol.bits]),
+        weight_bits: a.weight_bits.clone(),
+        guard_bits: a.guard_bits.clone(),
+        gradients,
+        golden,
+        frames: a.frames,
+    };
+    for (name, list) in [
+        ("voxel-bits", &spec.voxel_bits),
+        ("weight-bits", &spec.weight_bits),
+        ("guard-bits", &spec.guard_bits),
+    ] {
+        if list.is_empty() {
+            return Err(Fail(2, format!("--{name} needs at least one value")));
+        }
+    }
+    std::fs::create_dir_all(&a.out).map_err(|e| Fail(2, format!("{}: {e}", a.out.display())))?;
+    let use_area = !a.no_area && cube3_vectors::hdlarea::yosys_available();
+    let work = a.out.join("area-build");
+    let mut cache: std::collections::BTreeMap<String, Option<(u64, u64)>> = Default::default();
+    let mut area = |module: &str, params: &[(&str, i64)]| -> Option<(u64, u64)> {
+        if !use_area {
+            return None;
+        }
+        let key = format!("{module} {params:?}");
+        if let Some(v) = cache.get(&key) {
+            return *v;
+        }
+        let files: &[&str] = match module {
+            "trilin" => &["trilin.v", "c3_lerp.v", "c3_round.v"],
+            "abc10" => &["abc10.v", "c3_lerp.v", "c3_round.v"],
+            "abc6" => &["abc6.v"],
+            _ => &["abc26.v"],
+        };
+        let dir = work.join(key.replace([' ', '[', ']', '(', ')', ',', '"'], "_"));
+        let v = cube3_vectors::hdlarea::synthesize(&dir, module, files, params)
+            .ok()
+            .map(|r| (r.cells, r.luts));
+        cache.insert(key, v);
+        v
+    };
+    let configs = spec.voxel_bits.len()
+        * spec.weight_bits.len()
+        * spec.guard_bits.len()
+        * if scene.needs_gradient() {
+            spec.gradients.len()
+        } else {
+            1
+        }
+        + spec.golden.len();
+    let pb = progress_bar(configs as u64, "configurations");
+    let rows = sweep::run(&scene, &vol, &spec, &mut area, &mut |d, _| {
+        pb.set_position(d as u64)
+    })?;
+    pb.finish_and_clear();
+    cube3_core::write_atomic(&a.out.join("sweep.csv"), sweep::to_csv(&rows).as_bytes())?;
+    let pts: Vec<cube3_sim::plot::Point> = rows
+        .iter()
+        .map(|r| {
+            (
+                r.ms_per_frame,
+                r.err_vs_sheared_pct,
+                r.label(),
+                r.pareto_time,
+            )
+        })
+        .collect();
+    cube3_sim::plot::scatter_chart(
+        &a.out.join("pareto.png"),
+        "Error against time per frame (red: Pareto front)",
+        "ms per frame",
+        "error vs Sheared3D-f64 (% of max RGB distance)",
+        &pts,
+    )
+    .map_err(|e| Fail(2, format!("plot: {e}")))?;
+    let apts: Vec<cube3_sim::plot::Point> = rows
+        .iter()
+        .filter_map(|r| {
+            r.cells()
+                .map(|c| (c as f64, r.err_vs_sheared_pct, r.label(), r.pareto_area))
+        })
+        .collect();
+    if !apts.is_empty() {
+        cube3_sim::plot::scatter_chart(
+            &a.out.join("area.png"),
+            "Error against TRILIN + ABC cells, yosys synth_ice40 (red: Pareto front)",
+            "cells",
+            "error vs Sheared3D-f64 (%)",
+            &apts,
+        )
+        .map_err(|e| Fail(2, format!("plot: {e}")))?;
+    }
+    println!(
+        "{:<12} {:>4} {:>4} {:>4} {:>4} {:>9} {:>10} {:>9} {:>8} {:>8} {:>10} {:>8} {:>8} {:>6}",
+        "model",
+        "V",
+        "W",
+        "G",
+        "grad",
+        "ms",
+        "vs f64 %",
+        "PSNR",
+        "max LSB",
+        "vs VR %",
+        "TRILIN",
+        "ABC",
+        "front",
+        ""
+    );
+    let o = |x: Option<u32>| x.map(|v| v.to_string()).unwrap_or("-".into());
+    for r in &rows {
+        println!(
+            "{:<12} {:>4} {:>4} {:>4} {:>4} {:>9.1} {:>10.4} {:>9.1} {:>8.0} {:>8.3} {:>10} {:>8} {:>8} {:>6}",
+            r.model,
+            o(r.voxel_bits),
+            o(r.weight_bits),
+            o(r.guard_bits),
+            r.gradient.clone().unwrap_or("-".into()),
+            r.ms_per_frame,
+            r.err_vs_sheared_pct,
+            r.psnr_vs_sheared_db,
+            r.maxabs_vs_sheared_lsb,
+            r.err_vs_volren_pct,
+            r.trilin_area.map(|x| x.0.to_string()).unwrap_or("-".into()),
+            r.abc_area.map(|x| x.0.to_string()).unwrap_or("-".into()),
+            if r.pareto_time { "time" } else { "" },
+            if r.pareto_area { "area" } else { "" }
+        );
+    }
+    println!(
+        "Pareto-optimal (error against time): {}",
+        rows.iter()
+            .filter(|r| r.pareto_time)
+            .map(|r| r.label())
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
+    if rows.iter().any(|r| r.cells().is_some()) {
+        println!(
+            "Pareto-optimal (error against cells): {}",
+            rows.iter()
+                .filter(|r| r.pareto_area)
+                .map(|r| r.label())
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+    } else {
+        println!(
+            "no area columns ({})",
+            if a.no_area {
+                "--no-area"
+            } else {
+                "yosys is not installed: apt-get install -y yosys"
+            }
+        );
+    }
+    if let Some(t) = a.target_error {
+        match sweep::cheapest(&rows, t) {
+            Some(r) => println!(
+                "cheapest within {t} %: {} ({:.4} %, {:.1} ms{})",
+                r.label(),
+                r.err_vs_sheared_pct,
+                r.ms_per_frame,
+                r.cells()
+                    .map(|c| format!(", {c} cells"))
+                    .unwrap_or_default()
+            ),
+            None => println!("no rtl configuration is within {t} % of Sheared3D-f64"),
+        }
+    }
+    println!(
+        "wrote {}/sweep.csv, pareto.png{}",
+        a.out.display(),
+        if apts.is_empty() { "" } else { ", area.png" }
+    );
     Ok(())
 }
 

@@ -448,3 +448,65 @@ fn cli_dynamic_render_writes_every_step_and_an_animation_and_bench_times_it() {
     assert!(rows[0]["ms_per_frame"].as_f64().unwrap() > 0.0);
     assert!(rows[0]["arrival_ms"].as_f64().is_some());
 }
+
+#[test]
+fn cli_sweep_writes_table_and_plots_and_names_bad_input() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = d.path().join("s.toml");
+    fs::write(
+        &scene,
+        "[volume]\nsource = \"phantom\"\ndims = [20, 20, 18]\n[image]\nsize = [24, 24]\n[lighting]\nenabled = true\n",
+    )
+    .unwrap();
+    let out = d.path().join("sw");
+    let args = |extra: &[&str]| {
+        let mut v = vec![
+            "sweep",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--frames",
+            "1",
+            "--no-area",
+        ];
+        v.extend_from_slice(extra);
+        cube3(&v)
+    };
+    let o = args(&[
+        "--weight-bits",
+        "4,8",
+        "--guard-bits",
+        "2",
+        "--gradient",
+        "6,10",
+        "--models",
+        "volren",
+        "--target-error",
+        "0.5",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 4 + 1);
+    assert!(out.join("pareto.png").exists());
+    assert!(stdout(&o).contains("Pareto-optimal (error against time)"));
+    assert!(stdout(&o).contains("within 0.5 %"), "{}", stdout(&o));
+    let o = args(&["--gradient", "7"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--gradient"),
+        "{}",
+        stderr(&o)
+    );
+    let o = args(&["--models", "rtl"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("golden"),
+        "{}",
+        stderr(&o)
+    );
+    let o = args(&["--weight-bits", "0"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("weight_bits"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -16,6 +16,7 @@
 pub mod experiment;
 pub mod hwtime;
 pub mod plot;
+pub mod sweep;
 
 use cube3_core::gradient::{light_dirs, Method};
 use cube3_core::image::{warp, Rgb};

@@ -1,0 +1,412 @@
+//! What accuracy costs (`cube3 sweep`, `docs/sweep.md`): the rtl model at
+//! every combination of widths and gradient methods, and the golden models,
+//! as rows of one table — image error against Sheared3D-f64 and VolRen,
+//! time per frame, and (through a callback, yosys) the size of the TRILIN
+//! and ABC modules at those widths.
+
+use crate::{render, Model, SimError};
+use cube3_core::gradient::Method;
+use cube3_core::image::{error_measure, Rgb};
+use cube3_core::scene::Scene;
+use cube3_core::volume::Volume;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// What to sweep.
+#[derive(Debug, Clone)]
+pub struct SweepSpec {
+    /// TRILIN voxel bits.
+    pub voxel_bits: Vec<u32>,
+    /// Weight bits (TEMPLATE and TRILIN).
+    pub weight_bits: Vec<u32>,
+    /// TRILIN guard bits.
+    pub guard_bits: Vec<u32>,
+    /// Gradient methods (only when the scene reads a gradient).
+    pub gradients: Vec<Method>,
+    /// Golden models to add as rows.
+    pub golden: Vec<Model>,
+    /// Frames per configuration (the median time is reported).
+    pub frames: usize,
+}
+
+/// One row of the table.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct SweepRow {
+    /// `rtl` or the golden model's name.
+    pub model: String,
+    /// Widths (rtl rows).
+    pub voxel_bits: Option<u32>,
+    /// See `voxel_bits`.
+    pub weight_bits: Option<u32>,
+    /// See `voxel_bits`.
+    pub guard_bits: Option<u32>,
+    /// Gradient method (`6`, `26`, `10`), when the scene reads one.
+    pub gradient: Option<String>,
+    /// Median milliseconds per frame.
+    pub ms_per_frame: f64,
+    /// Ray samples per second.
+    pub samples_per_s: f64,
+    /// Relative Euclidean RGB error against Sheared3D-f64 (same gradient method), %.
+    pub err_vs_sheared_pct: f64,
+    /// PSNR against Sheared3D-f64, dB (infinite when identical).
+    pub psnr_vs_sheared_db: f64,
+    /// Largest absolute channel difference against Sheared3D-f64, in 8-bit output LSBs.
+    pub maxabs_vs_sheared_lsb: f64,
+    /// Relative Euclidean RGB error against VolRen, %.
+    pub err_vs_volren_pct: f64,
+    /// PSNR against VolRen, dB.
+    pub psnr_vs_volren_db: f64,
+    /// Largest absolute channel difference against VolRen, 8-bit LSBs.
+    pub maxabs_vs_volren_lsb: f64,
+    /// Synthesized cells / LUTs of TRILIN at these widths (yosys).
+    pub trilin_area: Option<(u64, u64)>,
+    /// Synthesized cells / LUTs of the ABC unit.
+    pub abc_area: Option<(u64, u64)>,
+    /// On the error-against-time Pareto front.
+    pub pareto_time: bool,
+    /// On the error-against-cells Pareto front (rtl rows with an area).
+    pub pareto_area: bool,
+}
+
+impl SweepRow {
+    /// TRILIN + ABC cells, when known.
+    pub fn cells(&self) -> Option<u64> {
+        match (self.trilin_area, self.abc_area) {
+            (Some(t), Some(a)) => Some(t.0 + a.0),
+            (Some(t), None) => Some(t.0),
+            _ => None,
+        }
+    }
+
+    /// A short label: `v8 w6 g2 n10` or the model name.
+    pub fn label(&self) -> String {
+        match (self.voxel_bits, self.weight_bits, self.guard_bits) {
+            (Some(v), Some(w), Some(g)) => format!(
+                "v{v} w{w} g{g}{}",
+                self.gradient
+                    .as_ref()
+                    .map(|m| format!(" n{m}"))
+                    .unwrap_or_default()
+            ),
+            _ => self.model.clone(),
+        }
+    }
+}
+
+/// PSNR of `a` against `b` (images in [0, 1]), dB.
+pub fn psnr(a: &Rgb, b: &Rgb) -> f64 {
+    let n = (a.data.len() * 3).max(1) as f64;
+    let mse: f64 = a
+        .data
+        .iter()
+        .zip(&b.data)
+        .map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>())
+        .sum::<f64>()
+        / n;
+    if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (1.0 / mse).log10()
+    }
+}
+
+/// Largest absolute channel difference in 8-bit LSBs.
+pub fn max_abs_lsb(a: &Rgb, b: &Rgb) -> f64 {
+    a.data
+        .iter()
+        .zip(&b.data)
+        .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs()))
+        .fold(0.0, f64::max)
+        * 255.0
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// An area callback: `(module, params) → (cells, LUTs)`.
+pub type AreaFn<'a> = dyn FnMut(&str, &[(&str, i64)]) -> Option<(u64, u64)> + 'a;
+
+/// Run the sweep. `progress(done, total)` after each configuration.
+pub fn run(
+    scene: &Scene,
+    vol: &Volume,
+    spec: &SweepSpec,
+    area: &mut AreaFn,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<SweepRow>, SimError> {
+    if spec.frames == 0 {
+        return Err(SimError::Other("--frames must be at least 1".into()));
+    }
+    let reads_gradient = scene.needs_gradient();
+    let methods: Vec<Option<Method>> = if reads_gradient {
+        spec.gradients.iter().map(|&m| Some(m)).collect()
+    } else {
+        vec![None]
+    };
+    let mut configs: Vec<(u32, u32, u32, Option<Method>)> = Vec::new();
+    for &v in &spec.voxel_bits {
+        for &w in &spec.weight_bits {
+            for &g in &spec.guard_bits {
+                for &m in &methods {
+                    configs.push((v, w, g, m));
+                }
+            }
+        }
+    }
+    let total = configs.len() + spec.golden.len();
+    let timed = |s: &Scene, m: Model| -> Result<(Rgb, f64, f64), SimError> {
+        let mut times = Vec::new();
+        let mut last = None;
+        for _ in 0..spec.frames {
+            let r = render(s, vol, m, true)?;
+            times.push(r.report.seconds);
+            last = Some(r);
+        }
+        let r = last.expect("frames >= 1");
+        let t = median(&mut times);
+        Ok((r.image, t * 1e3, r.report.samples as f64 / t))
+    };
+    let with_method = |m: Option<Method>| {
+        let mut s = scene.clone();
+        if let Some(m) = m {
+            s.gradient_method = m;
+        }
+        s
+    };
+    // References: Sheared3D-f64 per gradient method, VolRen once.
+    let volren = render(scene, vol, Model::VolRen, true)?.image;
+    let mut sheared: BTreeMap<Option<&'static str>, Rgb> = BTreeMap::new();
+    for m in configs.iter().map(|c| c.3).chain([None]) {
+        let key = m.map(|m| m.name());
+        if let std::collections::btree_map::Entry::Vacant(e) = sheared.entry(key) {
+            e.insert(render(&with_method(m), vol, Model::ShearedF64, true)?.image);
+        }
+    }
+    let compare = |img: &Rgb, m: Option<Method>| -> Result<[f64; 6], SimError> {
+        let sref = &sheared[&m.map(|m| m.name())];
+        Ok([
+            error_measure(img, sref)?.pct_of_max,
+            psnr(img, sref),
+            max_abs_lsb(img, sref),
+            error_measure(img, &volren)?.pct_of_max,
+            psnr(img, &volren),
+            max_abs_lsb(img, &volren),
+        ])
+    };
+    let mut rows = Vec::new();
+    for (k, &(v, w, g, m)) in configs.iter().enumerate() {
+        let mut s = with_method(m);
+        s.widths.voxel_bits = Some(v);
+        s.widths.weight_bits = Some(w);
+        s.widths.guard_bits = Some(g);
+        let (img, ms, sps) = timed(&s, Model::Rtl)?;
+        let e = compare(&img, m)?;
+        let trilin_area = area(
+            "trilin",
+            &[("V", v as i64), ("W", w as i64), ("G", g as i64)],
+        );
+        let abc_area = m.and_then(|m| {
+            let sb = (v + g) as i64;
+            match m {
+                Method::N6 => area("abc6", &[("S", sb)]),
+                Method::N26 => area("abc26", &[("S", sb)]),
+                Method::N10 => area("abc10", &[("S", sb), ("W", 8)]),
+            }
+        });
+        rows.push(SweepRow {
+            model: "rtl".into(),
+            voxel_bits: Some(v),
+            weight_bits: Some(w),
+            guard_bits: Some(g),
+            gradient: m.map(|m| m.name().to_string()),
+            ms_per_frame: ms,
+            samples_per_s: sps,
+            err_vs_sheared_pct: e[0],
+            psnr_vs_sheared_db: e[1],
+            maxabs_vs_sheared_lsb: e[2],
+            err_vs_volren_pct: e[3],
+            psnr_vs_volren_db: e[4],
+            maxabs_vs_volren_lsb: e[5],
+            trilin_area,
+            abc_area,
+            pareto_time: false,
+            pareto_area: false,
+        });
+        progress(k + 1, total);
+    }
+    let gm = if reads_gradient {
+        Some(scene.gradient_method)
+    } else {
+        None
+    };
+    for (k, &m) in spec.golden.iter().enumerate() {
+        let (img, ms, sps) = timed(scene, m)?;
+        let e = compare(&img, gm)?;
+        rows.push(SweepRow {
+            model: m.name().into(),
+            voxel_bits: None,
+            weight_bits: None,
+            guard_bits: None,
+            gradient: gm.map(|m| m.name().to_string()),
+            ms_per_frame: ms,
+            samples_per_s: sps,
+            err_vs_sheared_pct: e[0],
+            psnr_vs_sheared_db: e[1],
+            maxabs_vs_sheared_lsb: e[2],
+            err_vs_volren_pct: e[3],
+            psnr_vs_volren_db: e[4],
+            maxabs_vs_volren_lsb: e[5],
+            trilin_area: None,
+            abc_area: None,
+            pareto_time: false,
+            pareto_area: false,
+        });
+        progress(configs.len() + k + 1, total);
+    }
+    mark_fronts(&mut rows);
+    Ok(rows)
+}
+
+/// Mark the two Pareto fronts: error against Sheared3D-f64 versus ms per
+/// frame (every row), and versus TRILIN + ABC cells (rtl rows with an area).
+pub fn mark_fronts(rows: &mut [SweepRow]) {
+    let xy: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| (r.ms_per_frame, r.err_vs_sheared_pct))
+        .collect();
+    for (r, f) in rows.iter_mut().zip(crate::plot::pareto_front(&xy)) {
+        r.pareto_time = f;
+    }
+    let xy: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| match r.cells() {
+            Some(c) => (c as f64, r.err_vs_sheared_pct),
+            None => (f64::NAN, f64::NAN),
+        })
+        .collect();
+    for (r, f) in rows.iter_mut().zip(crate::plot::pareto_front(&xy)) {
+        r.pareto_area = f;
+    }
+}
+
+/// The cheapest rtl row whose error against Sheared3D-f64 is at most
+/// `target` %: fewest cells when areas are known, else fastest.
+pub fn cheapest(rows: &[SweepRow], target: f64) -> Option<&SweepRow> {
+    let ok = rows
+        .iter()
+        .filter(|r| r.model == "rtl" && r.err_vs_sheared_pct <= target);
+    if rows.iter().any(|r| r.cells().is_some()) {
+        ok.filter(|r| r.cells().is_some())
+            .min_by_key(|r| r.cells().unwrap_or(u64::MAX))
+    } else {
+        ok.min_by(|a, b| a.ms_per_frame.total_cmp(&b.ms_per_frame))
+    }
+}
+
+/// The CSV of the table (columns in `docs/sweep.md`).
+pub fn to_csv(rows: &[SweepRow]) -> String {
+    let mut s = String::from("model,voxel_bits,weight_bits,guard_bits,gradient,ms_per_frame,samples_per_s,err_vs_sheared_pct,psnr_vs_sheared_db,maxabs_vs_sheared_lsb,err_vs_volren_pct,psnr_vs_volren_db,maxabs_vs_volren_lsb,trilin_cells,trilin_luts,abc_cells,abc_luts,pareto_time,pareto_area\n");
+    let o = |x: Option<u32>| x.map(|v| v.to_string()).unwrap_or_default();
+    let a = |x: Option<(u64, u64)>, k: usize| {
+        x.map(|v| if k == 0 { v.0 } else { v.1 }.to_string())
+            .unwrap_or_default()
+    };
+    for r in rows {
+        s += &format!(
+            "{},{},{},{},{},{:.3},{:.0},{:.5},{:.2},{:.1},{:.5},{:.2},{:.1},{},{},{},{},{},{}\n",
+            r.model,
+            o(r.voxel_bits),
+            o(r.weight_bits),
+            o(r.guard_bits),
+            r.gradient.clone().unwrap_or_default(),
+            r.ms_per_frame,
+            r.samples_per_s,
+            r.err_vs_sheared_pct,
+            r.psnr_vs_sheared_db,
+            r.maxabs_vs_sheared_lsb,
+            r.err_vs_volren_pct,
+            r.psnr_vs_volren_db,
+            r.maxabs_vs_volren_lsb,
+            a(r.trilin_area, 0),
+            a(r.trilin_area, 1),
+            a(r.abc_area, 0),
+            a(r.abc_area, 1),
+            r.pareto_time,
+            r.pareto_area
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plot::pareto_front;
+
+    #[test]
+    fn pareto_front_keeps_the_undominated() {
+        let f = pareto_front(&[
+            (1.0, 5.0),
+            (2.0, 1.0),
+            (3.0, 1.0),
+            (2.0, 2.0),
+            (0.5, 9.0),
+            (f64::NAN, 0.0),
+        ]);
+        assert_eq!(f, [true, true, false, false, true, false]);
+    }
+
+    #[test]
+    fn sweep_small_scene_rows_fronts_and_cheapest() {
+        let mut s = Scene::builtin_default();
+        s.volume = cube3_core::scene::VolumeSource::Phantom {
+            dims: [24, 24, 20],
+            bits: 8,
+        };
+        s.size = [32, 32];
+        let vol = s.volume.load().unwrap();
+        let spec = SweepSpec {
+            voxel_bits: vec![8],
+            weight_bits: vec![3, 8],
+            guard_bits: vec![0, 4],
+            gradients: vec![Method::N6, Method::N10],
+            golden: vec![Model::ShearedF64, Model::VolRen],
+            frames: 1,
+        };
+        let mut calls = 0;
+        let mut area = |_: &str, p: &[(&str, i64)]| {
+            calls += 1;
+            Some((p.iter().map(|x| x.1 as u64).sum::<u64>() * 100, 1))
+        };
+        let mut done = 0;
+        let rows = run(&s, &vol, &spec, &mut area, &mut |d, _| done = d).unwrap();
+        assert_eq!(rows.len(), 2 * 2 * 2 + 2);
+        assert_eq!(done, rows.len());
+        assert!(calls >= 16);
+        let f64row = rows.iter().find(|r| r.model == "sheared-f64").unwrap();
+        assert_eq!(f64row.err_vs_sheared_pct, 0.0);
+        assert!(f64row.pareto_time, "zero error is always on the time front");
+        let w3 = rows
+            .iter()
+            .find(|r| r.weight_bits == Some(3) && r.guard_bits == Some(0))
+            .unwrap();
+        let w8 = rows
+            .iter()
+            .find(|r| {
+                r.weight_bits == Some(8) && r.guard_bits == Some(4) && r.gradient == w3.gradient
+            })
+            .unwrap();
+        assert!(
+            w3.err_vs_sheared_pct > w8.err_vs_sheared_pct,
+            "3 weight bits must be worse than 8"
+        );
+        let c = cheapest(&rows, 1e9).unwrap();
+        assert_eq!(c.cells(), rows.iter().filter_map(|r| r.cells()).min());
+        assert!(cheapest(&rows, -1.0).is_none());
+        let csv = to_csv(&rows);
+        assert_eq!(csv.lines().count(), rows.len() + 1);
+        assert!(csv.starts_with("model,voxel_bits,weight_bits,guard_bits,gradient,ms_per_frame"));
+    }
+}
