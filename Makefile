@@ -55,6 +55,7 @@ else
 	$(BIN) vectors --unit trilin --count 2000 --seed 2 --voxel-bits 12 --weight-bits 6 --guard-bits 2 \
 		--z-quant trunc --x-quant half-even --y-quant half-up --out $(OUT)/hdl-sim/v12_w6_g2_mixed
 	$(BIN) vectors --unit trilin --internal --count 1000 --seed 3 --out $(OUT)/hdl-sim/trilin_internal
+	$(BIN) vectors --unit rpc_tree --internal --leaves 16 --count 500 --seed 4 --out $(OUT)/hdl-sim/rpc_tree_internal
 	for u in abc6 abc26 abc10 rpc_node rpc_tree template cfb_addr; do $(BIN) vectors --unit $$u --count 1000 --seed 1 --out $(OUT)/hdl-sim/$$u || exit 1; done
 	$(BIN) vectors --unit classify --sample-bits 12 --sample-frac 4 --out $(OUT)/hdl-sim/classify
 	$(BIN) vectors --unit shade --count 1000 --seed 1 --out $(OUT)/hdl-sim/shade

@@ -235,6 +235,13 @@ struct BenchArgs {
     /// phantom moves): its arrival is timed apart and excluded.
     #[arg(long)]
     dynamic: bool,
+    /// The performance table: the built-in scene at these cubic phantom
+    /// extents, static and dynamic, for each of --thread-counts.
+    #[arg(long, value_delimiter = ',')]
+    sizes: Option<Vec<usize>>,
+    /// Thread counts of the performance table.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    thread_counts: Vec<usize>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -311,7 +318,8 @@ struct VectorsArgs {
     /// the unit's widths come from the scene).
     #[arg(long)]
     from_scene: Option<PathBuf>,
-    /// trilin: add the internal stage outputs (z00 z10 z01 z11 x0 x1) as expect fields.
+    /// trilin: add the internal stage outputs (z00 z10 z01 z11 x0 x1) as expect fields;
+    /// rpc_tree: every internal node, level by level.
     #[arg(long)]
     internal: bool,
     #[command(flatten)]
@@ -375,7 +383,8 @@ impl VectorsArgs {
             ),
             "rpc_tree" => Box::new(
                 cube3_vectors::unit::RpcTreeUnit::new(self.alpha_bits, q, self.leaves)
-                    .map_err(VectorError::from)?,
+                    .map_err(VectorError::from)?
+                    .with_internal(self.internal),
             ),
             "template" => {
                 let p = cube3_rtl::template::Params {
@@ -1164,7 +1173,108 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
+/// `cube3 bench --sizes …`: every model, static and dynamic, per extent and
+/// thread count, in one table (docs/performance.md).
+fn cmd_bench_table(a: &BenchArgs, sizes: &[usize]) -> Result<(), Fail> {
+    if a.scene.is_some() {
+        return Err(Fail(
+            2,
+            "--sizes uses the built-in scene; drop --scene".into(),
+        ));
+    }
+    if a.frames == 0 {
+        return Err(Fail(2, "--frames must be at least 1".into()));
+    }
+    let mut rows = Vec::new();
+    let total = sizes.len() * a.thread_counts.len() * 2 * a.models.len() * a.frames;
+    let pb = progress_bar(total as u64, "frames");
+    for &n in sizes {
+        if !(8..=1024).contains(&n) {
+            return Err(Fail(2, format!("--sizes {n}: allowed 8..=1024")));
+        }
+        let mut scene = Scene::builtin_default();
+        scene.volume = VolumeSource::Phantom {
+            dims: [n; 3],
+            bits: 8,
+        };
+        let static_vol = scene.volume.load()?;
+        for &t in &a.thread_counts {
+            let pool = thread_pool(Some(t))?;
+            for dynamic in [false, true] {
+                for m in &a.models {
+                    let mut sc = scene.clone();
+                    let model = if m == "rtl-mip" {
+                        sc.projection = cube3_core::scene::Projection::Mip;
+                        sc.lighting = None;
+                        Model::Rtl
+                    } else {
+                        Model::parse(m)?
+                    };
+                    if dynamic {
+                        sc.frames = Some(a.frames);
+                    }
+                    let (mut times, mut samples) = (Vec::new(), 0u64);
+                    for f in 0..a.frames {
+                        let owned;
+                        let vol = if dynamic {
+                            owned = sc.volume_at(f)?;
+                            &owned
+                        } else {
+                            &static_vol
+                        };
+                        let r = pool.install(|| cube3_sim::render(&sc, vol, model, true))?;
+                        times.push(r.report.seconds);
+                        samples = r.report.samples;
+                        pb.inc(1);
+                    }
+                    let med = median(&mut times);
+                    rows.push((n, t, dynamic, m.clone(), med * 1e3, samples as f64 / med));
+                }
+            }
+        }
+    }
+    pb.finish_and_clear();
+    if a.json {
+        let v: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|(n, t, d, m, ms, sps)| serde_json::json!({"size": n, "threads": t, "dynamic": d, "model": m, "ms_per_frame": ms, "samples_per_s": sps}))
+            .collect();
+        println!("{}", serde_json::json!({"frames": a.frames, "rows": v}));
+        return Ok(());
+    }
+    println!(
+        "built-in scene (phantom n^3, lit, 256x256), median of {} frames; dynamic: a new volume every frame, arrival excluded",
+        a.frames
+    );
+    println!(
+        "{:>6} {:>8} {:<12} {:>12} {:>12} {:>14} {:>14}",
+        "n", "threads", "model", "static ms", "dynamic ms", "static Ms/s", "ns / voxel"
+    );
+    for (n, t, d, m, ms, sps) in rows.iter().filter(|r| !r.2) {
+        let dy = rows
+            .iter()
+            .find(|r| r.0 == *n && r.1 == *t && r.2 && r.3 == *m)
+            .map(|r| r.4)
+            .unwrap_or(f64::NAN);
+        let _ = d;
+        println!(
+            "{:>6} {:>8} {:<12} {:>12.1} {:>12.1} {:>14.1} {:>14.2}",
+            n,
+            t,
+            m,
+            ms,
+            dy,
+            sps / 1e6,
+            ms * 1e6 / (*n as f64).powi(3)
+        );
+    }
+    Ok(())
+}
+
 fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
+    if let Some(sizes) = a.sizes.clone() {
+        return cmd_bench_table(&a, &sizes);
+    }
     let mut scene = match &a.scene {
         Some(p) => Scene::load(p)?,
         None => {

@@ -168,9 +168,16 @@ impl Abc {
         AbcOut { du, dv, dr }
     }
 
-    /// The 10-neighbourhood's resampling lerp of one pair.
+    /// The 10-neighbourhood's resampling lerp of one pair. The result lies
+    /// between the pair's values, so the rounding never overflows and the
+    /// saturating requantization of [`Abc::resample_event`] reduces to one
+    /// rounding shift (the same function; tested).
+    #[inline]
     pub fn resample(&self, pair: [u32; 2], w: u32) -> i64 {
-        self.resample_event(pair, w).0
+        let wb = self.params.weight_bits;
+        let w = (w as u64 & crate::fx::mask(wb)) as i64;
+        let acc = lerp_raw(self.mask(pair[0]), self.mask(pair[1]), w, wb);
+        crate::fx::shift_round(acc, wb, self.params.quant).0
     }
 
     /// [`Abc::resample`] with what its rounding did (for coverage).

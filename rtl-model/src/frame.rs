@@ -141,7 +141,7 @@ impl GradientStage {
 
     /// The ABC differences of sample `(s, r)` of the middle plane; `at(p, s,
     /// r)` reads plane `p ∈ {0: below, 1: current, 2: above}` (0 outside).
-    #[inline]
+    #[inline(always)]
     pub fn differences(
         &self,
         gv: &GradView,

@@ -354,7 +354,7 @@ impl Shade {
     }
 
     /// Step 1: the gradient from the ABC differences.
-    #[inline]
+    #[inline(always)]
     pub fn gradient(&self, sv: &ShadeView, d: [i64; 3]) -> [i64; 3] {
         let p = &self.params;
         let sh = p.in_frac + p.coef_frac - p.grad_frac;
@@ -375,10 +375,14 @@ impl Shade {
     #[inline]
     pub fn rsqrt_index(&self, q: u128) -> (u32, u32) {
         let r = self.params.rsqrt_bits;
-        let mut k = 0u32;
-        while q >> k >= 1u128 << r {
-            k += 2;
-        }
+        // The smallest even k with q >> k < 2^R: q needs `bits` bits.
+        let bits = 128 - q.leading_zeros();
+        let k = if bits <= r {
+            0
+        } else {
+            (bits - r).next_multiple_of(2)
+        };
+        debug_assert!(q >> k < 1u128 << r && (k == 0 || q >> (k - 2) >= 1u128 << r));
         let m = if k == 0 {
             q
         } else {
@@ -388,7 +392,7 @@ impl Shade {
     }
 
     /// `|dot| / |g|` in `A` fraction bits, clamped to 1.0.
-    #[inline]
+    #[inline(always)]
     fn normalized(&self, dot: i128, m: u32, half_shift: u32) -> u32 {
         let p = &self.params;
         let one = 1u128 << p.alpha_bits;
@@ -404,6 +408,7 @@ impl Shade {
     }
 
     /// Steps 2–6 from a gradient computed by [`Shade::gradient`].
+    #[inline(always)]
     pub fn eval_gradient(&self, sv: &ShadeView, g: [i64; 3], leaf: Rgba) -> ShadeTrace {
         let a = self.params.alpha_bits;
         let q: u128 = g.iter().map(|&x| (x as i128 * x as i128) as u128).sum();

@@ -266,3 +266,13 @@ fn abc_stencils_recover_linear_gradient_through_rtl() {
         }
     }
 }
+
+proptest! {
+    /// The 10-neighbourhood's fast resampling equals the saturating
+    /// requantization it replaces (no overflow is possible).
+    #[test]
+    fn abc_resample_fast_path_equals_requantize((s, g, w, q) in params(), a in any::<u32>(), b in any::<u32>(), wt in any::<u32>()) {
+        let u = unit(s, g, w, q);
+        prop_assert_eq!(u.resample([a, b], wt), u.resample_event([a, b], wt).0);
+    }
+}

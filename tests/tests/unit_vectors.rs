@@ -68,6 +68,16 @@ fn units() -> Vec<Box<dyn UnitModel>> {
         Box::new(RpcTreeUnit::new(12, Quant::HalfUp, 8).unwrap()),
         Box::new(RpcTreeUnit::new(4, Quant::HalfEven, 2).unwrap()),
         Box::new(RpcTreeUnit::new(10, Quant::Trunc, 32).unwrap()),
+        Box::new(
+            RpcTreeUnit::new(12, Quant::HalfUp, 8)
+                .unwrap()
+                .with_internal(true),
+        ),
+        Box::new(
+            RpcTreeUnit::new(6, Quant::HalfEven, 32)
+                .unwrap()
+                .with_internal(true),
+        ),
         Box::new(TemplateUnitModel {
             unit: TemplateUnit::new(TemplateParams::default()).unwrap(),
             slice_bits: 9,
@@ -309,4 +319,52 @@ fn classify_table_is_part_of_the_set() {
         let o = hdlsim::run(&m, sim, &d.path().join("build"), None).unwrap();
         assert!(!o.ok(), "{}: a corrupted table entry passed", sim.name());
     }
+}
+
+/// The RPC tree's internal nodes as expect fields: the root is the same as
+/// without them, every internal node is the Eq. 1 node of its two children,
+/// and a response differing in one internal node is reported by that
+/// node's field name (the level that went wrong).
+#[test]
+fn rpc_tree_internal_levels_name_the_failing_node() {
+    let plain = RpcTreeUnit::new(12, Quant::HalfUp, 8).unwrap();
+    let int = plain.with_internal(true);
+    assert_eq!(int.outputs().len(), 4 + 6 * 4);
+    let a = generate(&plain, 100, 4).unwrap();
+    let b = generate(&int, 100, 4).unwrap();
+    assert_eq!(a.stim, b.stim);
+    for (x, y) in a.expect.iter().zip(&b.expect) {
+        assert_eq!(x[..], y[..4]);
+    }
+    // Level 2 node 0 combines level 1 nodes 0 and 1.
+    let names: Vec<&str> = int.outputs().iter().map(|f| f.name).collect();
+    let at = |n: &str| names.iter().position(|x| *x == n).unwrap();
+    for (stim, e) in b.stim.iter().zip(&b.expect) {
+        let _ = stim;
+        let l = [at("v1_0a"), at("v1_0r"), at("v1_0g"), at("v1_0b")].map(|i| e[i] as u32);
+        let r = [at("v1_1a"), at("v1_1r"), at("v1_1g"), at("v1_1b")].map(|i| e[i] as u32);
+        let p = [at("v2_0a"), at("v2_0r"), at("v2_0g"), at("v2_0b")].map(|i| e[i] as u64);
+        let want = cube3_rtl::rpc::composite_node(l, r, 12, Quant::HalfUp);
+        assert_eq!(p, want.map(|v| v as u64));
+    }
+    let d = tempfile::tempdir().unwrap();
+    let m = b.write(d.path()).unwrap();
+    let exp = d.path().join("rpc_tree.expect.hex");
+    let text = fs::read_to_string(&exp).unwrap();
+    let mf = Manifest::read(&m).unwrap();
+    let f = mf.expect.fields.iter().find(|f| f.name == "v2_1g").unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let i = lines.iter().position(|l| !l.starts_with("//")).unwrap() + 7;
+    // Flip the lowest bit of field v2_1g on that line.
+    let mut digits: Vec<char> = lines[i].chars().collect();
+    let pos = digits.len() - 1 - (f.lsb / 4) as usize;
+    let v = digits[pos].to_digit(16).unwrap() ^ (1 << (f.lsb % 4));
+    digits[pos] = std::char::from_digit(v, 16).unwrap();
+    lines[i] = digits.into_iter().collect();
+    let resp = d.path().join("resp.hex");
+    fs::write(&resp, lines.join("\n") + "\n").unwrap();
+    let r = cube3_vectors::check::check(&m, &resp, 10).unwrap();
+    assert_eq!(r.failed, 1);
+    assert_eq!(r.first[0].field, "v2_1g");
+    assert_eq!(r.first[0].index, 7);
 }

@@ -4,14 +4,20 @@
 // Level 0 holds the leaves; node i of level l combines nodes 2i (left, front)
 // and 2i+1 (right) of level l-1. That association order is part of the result.
 // leaves: N x {alpha, r, g, b}, each A+1 bits, leaf 0 in the top bits.
+// levels: the internal nodes (levels 1 .. log2(N) - 1, N - 2 nodes), level 1
+// in the top bits, node 0 of a level first, each {alpha, r, g, b}; one
+// unused bit when N = 2 (no internal level). For seeing inside: a mismatch
+// names the level that went wrong.
 module rpc_tree #(
     parameter A = 12,  // fraction bits (1.0 = 2^A)
     parameter Q = 2,   // rounding mode of every node
     parameter N = 8    // leaves, a power of two
 ) (
     input  wire [N*4*(A+1)-1:0] leaves,
-    output wire [A:0]           a, r, g, b
+    output wire [A:0]           a, r, g, b,
+    output wire [((N > 2) ? (N - 2) * 4 * (A + 1) : 1)-1:0] levels
 );
+    localparam IW = (N > 2) ? (N - 2) * 4 * (A + 1) : 1;
     localparam E = A + 1;
     localparam L = $clog2(N);
     genvar l, i;
@@ -37,4 +43,15 @@ module rpc_tree #(
         end
     endgenerate
     assign {a, r, g, b} = g_lvl[L].v;
+    generate
+        if (N > 2) begin : g_internal
+            for (l = 1; l < L; l = l + 1) begin : g_out
+                // Level l starts after levels 1 .. l-1: N - (N >> (l-1)) nodes.
+                localparam TOP = IW - (N - (N >> (l - 1))) * 4 * E;
+                assign levels[TOP-1 -: (N >> l) * 4 * E] = g_lvl[l].v;
+            end
+        end else begin : g_none
+            assign levels = 1'b0;
+        end
+    endgenerate
 endmodule

@@ -45,6 +45,7 @@ pub fn generic_testbench(
     module: &str,
     params: &[(String, String)],
     buses: &[(&str, Vec<String>)],
+    out_buses: &[(&str, u32, Vec<String>)],
 ) -> String {
     let sw = m.stim.word_bits;
     let ow = m.expect.word_bits;
@@ -72,6 +73,18 @@ pub fn generic_testbench(
         .map(|f| format!("o_{}", f.name))
         .collect();
     t += &format!("    wire [{}:0] got = {{{}}};\n", ow - 1, outs.join(", "));
+    for (port, width, names) in out_buses {
+        if names.is_empty() {
+            t += &format!("    /* verilator lint_off UNUSEDSIGNAL */\n    wire [{}:0] ob_{port};  // not checked by this set\n    /* verilator lint_on UNUSEDSIGNAL */\n", width - 1);
+        } else {
+            let parts: Vec<String> = names.iter().map(|n| format!("o_{n}")).collect();
+            t += &format!(
+                "    wire [{}:0] ob_{port};\n    assign {{{}}} = ob_{port};\n",
+                width - 1,
+                parts.join(", ")
+            );
+        }
+    }
     t += "    reg [8*1024-1:0] stim_file, exp_file, resp_file, vcd_file;\n    integer i, fails;\n";
     let ps: Vec<String> = params.iter().map(|(k, v)| format!(".{k}({v})")).collect();
     t += &format!("    {module} #({}) dut (\n", ps.join(", "));
@@ -92,11 +105,22 @@ pub fn generic_testbench(
             .collect();
         conns.push(format!("        .{port}({{{}}})", parts.join(", ")));
     }
+    let in_out_bus = |name: &str| {
+        out_buses
+            .iter()
+            .any(|(_, _, fs)| fs.iter().any(|f| f == name))
+    };
     conns.extend(
         m.expect
             .fields
             .iter()
+            .filter(|f| !in_out_bus(&f.name))
             .map(|f| format!("        .{}(o_{})", f.name, f.name)),
+    );
+    conns.extend(
+        out_buses
+            .iter()
+            .map(|(port, _, _)| format!("        .{port}(ob_{port})")),
     );
     t += &conns.join(",\n");
     t += "\n    );\n    initial begin\n";
@@ -187,7 +211,7 @@ fn sources_for(
     }
     let mut srcs = vec![(
         format!("tb_{module}.v"),
-        generic_testbench(m, module, &vparams, &u.bus_ports()),
+        generic_testbench(m, module, &vparams, &u.bus_ports(), &u.out_bus_ports()),
     )];
     srcs.push((format!("{module}.v"), text(&format!("{module}.v"))?));
     for d in u.verilog_deps() {

@@ -76,6 +76,12 @@ pub trait UnitModel {
     fn bus_ports(&self) -> Vec<(&'static str, Vec<String>)> {
         Vec::new()
     }
+    /// Module output ports that carry a concatenation of expect fields (MSB
+    /// first): `(port, width, field names)`; an empty list connects the port
+    /// to an unused wire (the set does not check it).
+    fn out_bus_ports(&self) -> Vec<(&'static str, u32, Vec<String>)> {
+        Vec::new()
+    }
     /// Tables the Verilog loads (`$readmemh`): name, entry fields, entries.
     fn tables(&self) -> Vec<Table> {
         Vec::new()
@@ -599,6 +605,25 @@ pub struct RpcTreeUnit {
     pub node: RpcNodeUnit,
     /// Leaves, a power of two 2..=32.
     pub leaves: u32,
+    /// Add every internal node (tree levels 1 .. log2(n) − 1) as expect
+    /// fields `v{level}_{node}{a,r,g,b}`, driven by the module's `levels`
+    /// port: a mismatch names the level that went wrong.
+    pub internal: bool,
+}
+
+/// Names of the internal-node fields of trees up to 32 leaves:
+/// `v{level}_{node}{a,r,g,b}`, level 1 (just above the leaves) first.
+fn internal_names() -> &'static [Vec<[String; 4]>] {
+    static NAMES: std::sync::OnceLock<Vec<Vec<[String; 4]>>> = std::sync::OnceLock::new();
+    NAMES.get_or_init(|| {
+        (0..=5)
+            .map(|l| {
+                (0..(32usize >> l))
+                    .map(|k| ["a", "r", "g", "b"].map(|c| format!("v{l}_{k}{c}")))
+                    .collect()
+            })
+            .collect()
+    })
 }
 
 const LEAF_FIELDS: [[&str; 4]; 32] = {
@@ -649,7 +674,36 @@ impl RpcTreeUnit {
         Ok(RpcTreeUnit {
             node: RpcNodeUnit::new(alpha_bits, quant)?,
             leaves,
+            internal: false,
         })
+    }
+
+    /// The same unit with its internal nodes as expect fields.
+    pub fn with_internal(mut self, internal: bool) -> RpcTreeUnit {
+        self.internal = internal;
+        self
+    }
+
+    /// Tree levels with internal nodes: `1 .. log2(n)`.
+    fn internal_levels(&self) -> std::ops::Range<usize> {
+        1..self.leaves.trailing_zeros() as usize
+    }
+
+    /// Every level of the tree, leaves first, root last.
+    fn levels(&self, x: &[u64]) -> Vec<Vec<[u32; 4]>> {
+        let mut lv = vec![x
+            .chunks_exact(4)
+            .map(|c| [c[0] as u32, c[1] as u32, c[2] as u32, c[3] as u32])
+            .collect::<Vec<_>>()];
+        while lv.last().map(|l| l.len()).unwrap_or(0) > 1 {
+            let prev = lv.last().expect("non-empty");
+            let next = prev
+                .chunks_exact(2)
+                .map(|p| composite_node(p[0], p[1], self.node.alpha_bits, self.node.quant))
+                .collect();
+            lv.push(next);
+        }
+        lv
     }
 }
 
@@ -659,14 +713,33 @@ impl UnitModel for RpcTreeUnit {
     }
     fn tag(&self) -> String {
         format!(
-            "rpc_tree_n{}_a{}_{}",
+            "rpc_tree_n{}_a{}_{}{}",
             self.leaves,
             self.node.alpha_bits,
-            self.node.quant.name().replace('-', "")
+            self.node.quant.name().replace('-', ""),
+            if self.internal { "_int" } else { "" }
         )
     }
     fn params_json(&self) -> serde_json::Value {
-        serde_json::json!({"alpha_bits": self.node.alpha_bits, "quant": self.node.quant.name(), "leaves": self.leaves})
+        serde_json::json!({"alpha_bits": self.node.alpha_bits, "quant": self.node.quant.name(), "leaves": self.leaves, "internal": self.internal})
+    }
+    fn out_bus_ports(&self) -> Vec<(&'static str, u32, Vec<String>)> {
+        let e = self.node.alpha_bits + 1;
+        let n = self.leaves;
+        let width = if n > 2 { (n - 2) * 4 * e } else { 1 };
+        let fields = if self.internal {
+            self.internal_levels()
+                .flat_map(|l| {
+                    internal_names()[l][..(n as usize >> l)]
+                        .iter()
+                        .flatten()
+                        .cloned()
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        vec![("levels", width, fields)]
     }
     fn verilog_params(&self) -> Vec<(String, i64)> {
         let mut v = self.node.verilog_params();
@@ -690,9 +763,36 @@ impl UnitModel for RpcTreeUnit {
             .collect()
     }
     fn outputs(&self) -> Vec<PortField> {
-        self.node.outputs()
+        let mut v = self.node.outputs();
+        if self.internal {
+            let w = self.node.alpha_bits + 1;
+            for l in self.internal_levels() {
+                for k in 0..(self.leaves as usize >> l) {
+                    for name in &internal_names()[l][k] {
+                        v.push(PortField {
+                            name: name.as_str(),
+                            width: w,
+                            signed: false,
+                            frac_bits: w - 1,
+                        });
+                    }
+                }
+            }
+        }
+        v
     }
     fn eval(&self, x: &[u64]) -> Vec<u64> {
+        if self.internal {
+            let lv = self.levels(x);
+            let mut out: Vec<u64> = lv.last().expect("root")[0]
+                .iter()
+                .map(|&v| v as u64)
+                .collect();
+            for l in self.internal_levels() {
+                out.extend(lv[l].iter().flatten().map(|&v| v as u64));
+            }
+            return out;
+        }
         let mut leaves: Vec<[u32; 4]> = x
             .chunks_exact(4)
             .map(|c| [c[0] as u32, c[1] as u32, c[2] as u32, c[3] as u32])
@@ -715,6 +815,19 @@ impl UnitModel for RpcTreeUnit {
         let mut b = BTreeMap::from([("a".to_string(), (n - 1.0) * m)]);
         for k in ["r", "g", "b"] {
             b.insert(k.into(), d * (d - 1.0).exp2() * m);
+        }
+        if self.internal {
+            // A level-l node is the root of a 2^l-leaf subtree.
+            for l in self.internal_levels() {
+                let lf = l as f64;
+                for k in 0..(self.leaves as usize >> l) {
+                    let f = &internal_names()[l][k];
+                    b.insert(f[0].clone(), (lf.exp2() - 1.0) * m);
+                    for name in &f[1..] {
+                        b.insert(name.clone(), lf * (lf - 1.0).exp2() * m);
+                    }
+                }
+            }
         }
         b
     }
@@ -1537,11 +1650,10 @@ pub fn from_manifest(unit: &str, p: &serde_json::Value) -> Result<Box<dyn UnitMo
             int("alpha_bits")?,
             quant("quant")?,
         )?)),
-        "rpc_tree" => Ok(Box::new(RpcTreeUnit::new(
-            int("alpha_bits")?,
-            quant("quant")?,
-            int("leaves")?,
-        )?)),
+        "rpc_tree" => Ok(Box::new(
+            RpcTreeUnit::new(int("alpha_bits")?, quant("quant")?, int("leaves")?)?
+                .with_internal(p.get("internal").and_then(|v| v.as_bool()).unwrap_or(false)),
+        )),
         "shade" => {
             let sp = ShadeParams {
                 in_bits: int("in_bits")?,
