@@ -339,11 +339,10 @@ fn rpc_tree_internal_levels_name_the_failing_node() {
     // Level 2 node 0 combines level 1 nodes 0 and 1.
     let names: Vec<&str> = int.outputs().iter().map(|f| f.name).collect();
     let at = |n: &str| names.iter().position(|x| *x == n).unwrap();
-    for (stim, e) in b.stim.iter().zip(&b.expect) {
-        let _ = stim;
+    for e in &b.expect {
         let l = [at("v1_0a"), at("v1_0r"), at("v1_0g"), at("v1_0b")].map(|i| e[i] as u32);
         let r = [at("v1_1a"), at("v1_1r"), at("v1_1g"), at("v1_1b")].map(|i| e[i] as u32);
-        let p = [at("v2_0a"), at("v2_0r"), at("v2_0g"), at("v2_0b")].map(|i| e[i] as u64);
+        let p = [at("v2_0a"), at("v2_0r"), at("v2_0g"), at("v2_0b")].map(|i| e[i]);
         let want = cube3_rtl::rpc::composite_node(l, r, 12, Quant::HalfUp);
         assert_eq!(p, want.map(|v| v as u64));
     }
