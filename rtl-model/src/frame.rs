@@ -232,17 +232,32 @@ pub struct Frame {
 fn transpose_xy(vol: &Volume, t: &mut Vec<u16>) {
     let [nx, ny, _] = vol.dims;
     t.resize(vol.data.len(), 0);
-    const T: usize = 64;
+    // 16×16 tiles through a fixed-size array (the compiler unrolls and
+    // vectorizes the tile); the ragged edges go element by element.
+    const T: usize = 16;
     t.par_chunks_mut(nx * ny).enumerate().for_each(|(z, dst)| {
         let src = &vol.data[z * nx * ny..(z + 1) * nx * ny];
-        for x0 in (0..nx).step_by(T) {
-            for y0 in (0..ny).step_by(T) {
-                for x in x0..(x0 + T).min(nx) {
-                    let d = &mut dst[ny * x..ny * x + ny];
-                    for y in y0..(y0 + T).min(ny) {
-                        d[y] = src[x + nx * y];
+        let (fx, fy) = (nx - nx % T, ny - ny % T);
+        let mut tile = [[0u16; T]; T];
+        for y0 in (0..fy).step_by(T) {
+            for x0 in (0..fx).step_by(T) {
+                for (dy, row) in tile.iter_mut().enumerate() {
+                    let o = x0 + nx * (y0 + dy);
+                    row.copy_from_slice(&src[o..o + T]);
+                }
+                for dx in 0..T {
+                    let o = y0 + ny * (x0 + dx);
+                    let d: &mut [u16; T] = (&mut dst[o..o + T]).try_into().expect("tile row");
+                    for (dy, v) in d.iter_mut().enumerate() {
+                        *v = tile[dy][dx];
                     }
                 }
+            }
+        }
+        for y in 0..ny {
+            let xs = if y < fy { fx..nx } else { 0..nx };
+            for x in xs {
+                dst[y + ny * x] = src[x + nx * y];
             }
         }
     });
@@ -844,13 +859,14 @@ impl Pipeline {
                         }
                         if s < nw {
                             for (d, &x) in dst.iter_mut().zip(row) {
-                                *d = if skip_zero && x == 0 {
+                                let v = if skip_zero && x == 0 {
                                     [0; 4]
                                 } else {
                                     lookups += 1;
                                     classify.eval(x)
                                 };
-                                any |= d[0] != 0 || d[1] != 0 || d[2] != 0 || d[3] != 0;
+                                any |= (v[0] | v[1] | v[2] | v[3]) != 0;
+                                *d = v;
                             }
                         } else {
                             dst.fill([0; 4]);
@@ -1045,7 +1061,9 @@ impl Pipeline {
                 for (k, d) in dst.iter_mut().enumerate() {
                     let r = r0 + k;
                     let x = planes[1][s * wb + r];
-                    *d = if skip && classify.transparent_in_all_bins(x) {
+                    // Computed into a local and tested before the store (reading
+                    // the just-stored entry back stalls on store forwarding).
+                    let v = if skip && classify.transparent_in_all_bins(x) {
                         [0; 4]
                     } else {
                         grads += 1;
@@ -1065,7 +1083,8 @@ impl Pipeline {
                             leaf
                         }
                     };
-                    any |= *d != [0; 4];
+                    any |= (v[0] | v[1] | v[2] | v[3]) != 0;
+                    *d = v;
                 }
                 *slot = if any || !skip { Some(s) } else { None };
             }
@@ -1097,6 +1116,35 @@ impl Pipeline {
             }
             RtlProjection::Xray => [(p[0] as f64 / (nw as f64 * full)).min(1.0); 3],
             _ => [(p[0] as f64 / full).min(1.0); 3],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transpose_xy_matches_the_definition_at_ragged_sizes() {
+        for dims in [[1, 1, 1], [16, 16, 2], [17, 33, 3], [40, 7, 2], [5, 48, 1]] {
+            let mut vol = Volume::zeros(dims, 16).unwrap();
+            for (i, v) in vol.data.iter_mut().enumerate() {
+                *v = (i * 7919 % 65521) as u16;
+            }
+            let mut t = Vec::new();
+            transpose_xy(&vol, &mut t);
+            let [nx, ny, nz] = dims;
+            for z in 0..nz {
+                for y in 0..ny {
+                    for x in 0..nx {
+                        assert_eq!(
+                            t[y + ny * (x + nx * z)],
+                            vol.data[x + nx * (y + ny * z)],
+                            "{dims:?}"
+                        );
+                    }
+                }
+            }
         }
     }
 }
