@@ -245,6 +245,7 @@ fn transpose_xy(vol: &Volume, t: &mut Vec<u16>) {
                     let o = x0 + nx * (y0 + dy);
                     row.copy_from_slice(&src[o..o + T]);
                 }
+                #[allow(clippy::needless_range_loop)] // dx indexes the tile's columns
                 for dx in 0..T {
                     let o = y0 + ny * (x0 + dx);
                     let d: &mut [u16; T] = (&mut dst[o..o + T]).try_into().expect("tile row");
