@@ -1831,20 +1831,14 @@ fn cmd_interpolation(
     pb.finish_and_clear();
     let mut csv = String::from("angle,vs_volren_pct,vs_true3d_pct,rtl_vs_volren_pct,rtl_vs_true3d_pct,rtl_vs_sheared_pct,offset,ms_rtl,ms_sheared_f64,ms_true3d,ms_volren\n");
     for r in &rows {
-        csv += &format!(
-            "{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.1},{:.1},{:.1},{:.1}\n",
-            r.angle,
-            r.vs_volren_pct,
-            r.vs_true3d_pct,
-            r.rtl_vs_volren_pct,
-            r.rtl_vs_true3d_pct,
-            r.rtl_vs_sheared_pct,
-            r.offset,
-            r.ms[0],
-            r.ms[1],
-            r.ms[2],
-            r.ms[3]
-        );
+        let v = r.values();
+        let prec = [5, 5, 5, 5, 5, 4, 1, 1, 1, 1];
+        let cols: Vec<String> = v
+            .iter()
+            .zip(prec)
+            .map(|(x, p)| format!("{x:.p$}"))
+            .collect();
+        csv += &format!("{},{}\n", r.angle, cols.join(","));
     }
     cube3_core::write_atomic(&out.join("interpolation.csv"), csv.as_bytes())?;
     type Get = fn(&cube3_sim::experiment::InterpolationRow) -> f64;
@@ -1901,20 +1895,13 @@ fn cmd_interpolation(
         "ms volr"
     );
     for r in &rows {
-        println!(
-            "{:>6} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>7.3} {:>8.1} {:>8.1} {:>8.1} {:>8.1}",
-            r.angle,
-            r.vs_volren_pct,
-            r.vs_true3d_pct,
-            r.rtl_vs_volren_pct,
-            r.rtl_vs_true3d_pct,
-            r.rtl_vs_sheared_pct,
-            r.offset,
-            r.ms[0],
-            r.ms[1],
-            r.ms[2],
-            r.ms[3]
-        );
+        let v = r.values();
+        let w = [10, 10, 10, 10, 10, 7, 8, 8, 8, 8];
+        let prec = [4, 4, 4, 4, 4, 3, 1, 1, 1, 1];
+        let cols: Vec<String> = (0..10)
+            .map(|k| format!("{:>w$.p$}", v[k], w = w[k], p = prec[k]))
+            .collect();
+        println!("{:>6} {}", r.angle, cols.join(" "));
     }
     println!("{}", cube3_sim::experiment::interpolation_headline(&rows));
     println!(

@@ -340,6 +340,18 @@ fn reduce_block(
     level[0]
 }
 
+/// Append a block's `bw` roots (row `root` of `store`; transparent when `None`).
+fn emit_roots(out: &mut Vec<[u64; 4]>, store: &[[u32; 4]], root: Option<usize>, bw: usize) {
+    match root {
+        Some(l) => out.extend(
+            store[l * BLOCK..l * BLOCK + bw]
+                .iter()
+                .map(|v| v.map(|x| x as u64)),
+        ),
+        None => out.extend(std::iter::repeat_n([0u64; 4], bw)),
+    }
+}
+
 /// Per-worker buffers of a frame.
 struct Scratch {
     /// PRP buffer of the current base row, `(nw + 1) × (wb + 1)`.
@@ -874,15 +886,9 @@ impl Pipeline {
                         }
                         *slot = if any || !skip { Some(s) } else { None };
                     }
-                    reduce_block(store, level, npad, bw, one, a, *quant, skip, &mut tree);
-                    match level[0] {
-                        Some(l) => out.extend(
-                            store[l * BLOCK..l * BLOCK + bw]
-                                .iter()
-                                .map(|v| v.map(|x| x as u64)),
-                        ),
-                        None => out.extend(std::iter::repeat_n([0u64; 4], bw)),
-                    }
+                    let root =
+                        reduce_block(store, level, npad, bw, one, a, *quant, skip, &mut tree);
+                    emit_roots(out, store, root, bw);
                 }
                 ops.count("classify", lookups);
             }
@@ -1090,14 +1096,7 @@ impl Pipeline {
                 *slot = if any || !skip { Some(s) } else { None };
             }
             let root = reduce_block(store, level, npad, bw, one, a, *quant, skip, &mut tree);
-            match root {
-                Some(l) => out.extend(
-                    store[l * BLOCK..l * BLOCK + bw]
-                        .iter()
-                        .map(|v| v.map(|x| x as u64)),
-                ),
-                None => out.extend(std::iter::repeat_n([0u64; 4], bw)),
-            }
+            emit_roots(out, store, root, bw);
         }
         ops.count("classify", lookups);
         ops.count("abc", grads);

@@ -204,6 +204,25 @@ pub struct InterpolationRow {
     pub offset: f64,
 }
 
+impl InterpolationRow {
+    /// The CSV / table columns after `angle`: the five errors, the offset
+    /// and the four times.
+    pub fn values(&self) -> [f64; 10] {
+        [
+            self.vs_volren_pct,
+            self.vs_true3d_pct,
+            self.rtl_vs_volren_pct,
+            self.rtl_vs_true3d_pct,
+            self.rtl_vs_sheared_pct,
+            self.offset,
+            self.ms[0],
+            self.ms[1],
+            self.ms[2],
+            self.ms[3],
+        ]
+    }
+}
+
 /// The images of one angle, in [`Model::ALL`] order.
 pub type Images = [Rgb; 4];
 

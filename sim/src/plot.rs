@@ -80,11 +80,7 @@ pub fn line_chart(
             .map_err(|e| e.to_string())?;
         root.present().map_err(|e| e.to_string())?;
     }
-    let img = image::RgbImage::from_raw(w, h, buf).ok_or("chart buffer size")?;
-    let mut out = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut out, image::ImageFormat::Png)
-        .map_err(|e| e.to_string())?;
-    cube3_core::write_atomic(path, &out.into_inner()).map_err(|e| e.to_string())
+    save_rgb(path, w, h, buf)
 }
 
 /// One scatter point: x, y, label, and whether it is on the Pareto front.
@@ -170,11 +166,7 @@ pub fn scatter_chart(
             .map_err(|e| e.to_string())?;
         root.present().map_err(|e| e.to_string())?;
     }
-    let img = image::RgbImage::from_raw(w, h, buf).ok_or("chart buffer size")?;
-    let mut out = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut out, image::ImageFormat::Png)
-        .map_err(|e| e.to_string())?;
-    cube3_core::write_atomic(path, &out.into_inner()).map_err(|e| e.to_string())
+    save_rgb(path, w, h, buf)
 }
 
 /// Indices of the Pareto-optimal points when minimizing both `x` and `y`
@@ -189,4 +181,13 @@ pub fn pareto_front(xy: &[(f64, f64)]) -> Vec<bool> {
                     .any(|&(a, b)| a <= x && b <= y && (a < x || b < y))
         })
         .collect()
+}
+
+/// Encode an RGB buffer as PNG and write it atomically.
+fn save_rgb(path: &Path, w: u32, h: u32, buf: Vec<u8>) -> Result<(), String> {
+    let img = image::RgbImage::from_raw(w, h, buf).ok_or("chart buffer size")?;
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png)
+        .map_err(|e| e.to_string())?;
+    cube3_core::write_atomic(path, &out.into_inner()).map_err(|e| e.to_string())
 }

@@ -215,25 +215,14 @@ pub fn run(
                 Method::N10 => area("abc10", &[("S", sb), ("W", 8)]),
             }
         });
-        rows.push(SweepRow {
-            model: "rtl".into(),
-            voxel_bits: Some(v),
-            weight_bits: Some(w),
-            guard_bits: Some(g),
-            gradient: m.map(|m| m.name().to_string()),
-            ms_per_frame: ms,
-            samples_per_s: sps,
-            err_vs_sheared_pct: e[0],
-            psnr_vs_sheared_db: e[1],
-            maxabs_vs_sheared_lsb: e[2],
-            err_vs_volren_pct: e[3],
-            psnr_vs_volren_db: e[4],
-            maxabs_vs_volren_lsb: e[5],
-            trilin_area,
-            abc_area,
-            pareto_time: false,
-            pareto_area: false,
-        });
+        rows.push(row(
+            "rtl",
+            Some((v, w, g)),
+            m,
+            (ms, sps),
+            e,
+            (trilin_area, abc_area),
+        ));
         progress(k + 1, total);
     }
     let gm = if reads_gradient {
@@ -244,29 +233,44 @@ pub fn run(
     for (k, &m) in spec.golden.iter().enumerate() {
         let (img, ms, sps) = timed(scene, m)?;
         let e = compare(&img, gm)?;
-        rows.push(SweepRow {
-            model: m.name().into(),
-            voxel_bits: None,
-            weight_bits: None,
-            guard_bits: None,
-            gradient: gm.map(|m| m.name().to_string()),
-            ms_per_frame: ms,
-            samples_per_s: sps,
-            err_vs_sheared_pct: e[0],
-            psnr_vs_sheared_db: e[1],
-            maxabs_vs_sheared_lsb: e[2],
-            err_vs_volren_pct: e[3],
-            psnr_vs_volren_db: e[4],
-            maxabs_vs_volren_lsb: e[5],
-            trilin_area: None,
-            abc_area: None,
-            pareto_time: false,
-            pareto_area: false,
-        });
+        rows.push(row(m.name(), None, gm, (ms, sps), e, (None, None)));
         progress(configs.len() + k + 1, total);
     }
     mark_fronts(&mut rows);
     Ok(rows)
+}
+
+/// Cells and LUTs of a synthesized module, when known.
+type Area = Option<(u64, u64)>;
+
+/// A row from its parts (`e`: the six error columns in table order).
+fn row(
+    model: &str,
+    widths: Option<(u32, u32, u32)>,
+    gradient: Option<Method>,
+    (ms, sps): (f64, f64),
+    e: [f64; 6],
+    (trilin_area, abc_area): (Area, Area),
+) -> SweepRow {
+    SweepRow {
+        model: model.into(),
+        voxel_bits: widths.map(|w| w.0),
+        weight_bits: widths.map(|w| w.1),
+        guard_bits: widths.map(|w| w.2),
+        gradient: gradient.map(|m| m.name().to_string()),
+        ms_per_frame: ms,
+        samples_per_s: sps,
+        err_vs_sheared_pct: e[0],
+        psnr_vs_sheared_db: e[1],
+        maxabs_vs_sheared_lsb: e[2],
+        err_vs_volren_pct: e[3],
+        psnr_vs_volren_db: e[4],
+        maxabs_vs_volren_lsb: e[5],
+        trilin_area,
+        abc_area,
+        pareto_time: false,
+        pareto_area: false,
+    }
 }
 
 /// Mark the two Pareto fronts: error against Sheared3D-f64 versus ms per

@@ -116,6 +116,20 @@ fn live_samples(
     count: usize,
     r: &mut SplitMix64,
 ) -> Result<Vec<(usize, usize, usize)>, VectorError> {
+    let mut picks = draw_live(p, view, count, r)?;
+    picks.sort_unstable();
+    Ok(picks)
+}
+
+/// `count` samples drawn uniformly (with `r`) among those whose
+/// neighbourhood touches the volume — the samples TRILIN evaluates — in
+/// drawing order.
+pub(crate) fn draw_live(
+    p: &Pipeline,
+    view: &View,
+    count: usize,
+    r: &mut SplitMix64,
+) -> Result<Vec<(usize, usize, usize)>, VectorError> {
     let tp = p.template_for(view);
     let [wb, hb] = view.base_size();
     let nw = view.n[2];
@@ -138,8 +152,16 @@ fn live_samples(
             picks.push(pick);
         }
     }
-    picks.sort_unstable();
     Ok(picks)
+}
+
+/// Sample `(ss, rr)` of plane `pl` of an ABC window (0 outside the plane).
+fn window_at(win: &[Vec<u32>; 3], wb: usize, nw: usize, pl: usize, ss: i64, rr: i64) -> u32 {
+    if ss < 0 || rr < 0 || ss >= nw as i64 || rr >= wb as i64 {
+        0
+    } else {
+        win[pl][ss as usize * wb + rr as usize]
+    }
 }
 
 /// One sample's leaf as the frame forms it: CLASSIFY (2D with gradient
@@ -160,13 +182,7 @@ fn leaf(
     let x = win[1][s * wb + r];
     match (&p.gradient, gv) {
         (Some(gs), Some(gv)) => {
-            let at = |pl: usize, ss: i64, rr: i64| -> u32 {
-                if ss < 0 || rr < 0 || ss >= nw as i64 || rr >= wb as i64 {
-                    0
-                } else {
-                    win[pl][ss as usize * wb + rr as usize]
-                }
-            };
+            let at = |pl: usize, ss: i64, rr: i64| window_at(win, wb, nw, pl, ss, rr);
             let d = gs.differences(gv, at, s as i64, r as i64);
             let g = gs.shade.gradient(&gv.sv, d);
             let l = if gs.mag_edges.is_some() {
@@ -320,13 +336,7 @@ pub fn from_scene(
                     win = planes.window(j);
                     win_row = Some(j);
                 }
-                let at = |pl: usize, ss: i64, rr: i64| -> u32 {
-                    if ss < 0 || rr < 0 || ss >= nw as i64 || rr >= wb as i64 {
-                        0
-                    } else {
-                        win[pl][ss as usize * wb + rr as usize]
-                    }
-                };
+                let at = |pl: usize, ss: i64, rr: i64| window_at(&win, wb, nw, pl, ss, rr);
                 let d = gs.differences(gv, at, s as i64, r as i64);
                 let x = win[1][s * wb + r];
                 let g = gs.shade.gradient(&gv.sv, d);

@@ -56,7 +56,48 @@ pub fn default_configs() -> Vec<Config> {
         vec!["cfb_addr.v"],
         vec![("NMOD", 256), ("B", 8)],
     ));
+    // Units with tables: the tables are ROMs of combinational logic here (the
+    // references read them asynchronously; a registered read would map them
+    // to block RAM). SHADE takes about two minutes to synthesize.
+    v.push((
+        "classify",
+        vec!["classify.v"],
+        vec![("S", 12), ("L", 12), ("A", 12)],
+    ));
+    v.push((
+        "shade",
+        vec!["shade.v"],
+        vec![("IN", 13), ("IF", 4), ("GG", 6), ("A", 12)],
+    ));
     v
+}
+
+/// The table files a module loads at its default file names, written into
+/// `work` (yosys reads `$readmemh` files relative to its working directory):
+/// CLASSIFY with the paper's transfer function, SHADE's rsqrt and exponent-16
+/// specular tables, at the configuration's parameters.
+fn write_tables(work: &Path, module: &str, params: &[(&str, i64)]) -> Result<(), VectorError> {
+    let get = |k: &str, d: i64| params.iter().find(|p| p.0 == k).map(|p| p.1).unwrap_or(d) as u32;
+    let set = match module {
+        "classify" => {
+            let u = crate::unit::ClassifyUnit::new(cube3_rtl::classify::Params {
+                sample_bits: get("S", 12),
+                sample_frac: 4.min(get("S", 12) - 1),
+                lut_bits: get("L", 12),
+                alpha_bits: get("A", 12),
+            })?;
+            crate::unit::generate(&u, 1, 1)?
+        }
+        "shade" => {
+            let mut p = cube3_rtl::shade::Params::new(get("IN", 13), get("IF", 4), get("A", 12));
+            p.grad_frac = get("GG", p.grad_frac as i64);
+            let u = crate::unit::ShadeUnit::new(p, 16)?;
+            crate::unit::generate(&u, 1, 1)?
+        }
+        _ => return Ok(()),
+    };
+    set.write(work)?;
+    Ok(())
 }
 
 /// True when yosys is on PATH.
@@ -84,6 +125,9 @@ pub fn synthesize(
     params: &[(&str, i64)],
 ) -> Result<AreaRow, VectorError> {
     std::fs::create_dir_all(work).map_err(|e| VectorError::io(work, e))?;
+    // Absolute: yosys runs in `work` (table files), the sources are named from here.
+    let abs = std::fs::canonicalize(work).map_err(|e| VectorError::io(work, e))?;
+    let work = abs.as_path();
     let mut paths = Vec::new();
     for f in files {
         let text = SOURCES
@@ -104,7 +148,9 @@ pub fn synthesize(
         paths.join(" "),
         sets.join(" ")
     );
+    write_tables(work, module, params)?;
     let out = Command::new("yosys")
+        .current_dir(work)
         .args(["-q", "-p", &script])
         .output()
         .map_err(|e| {

@@ -414,29 +414,8 @@ pub fn from_scene(
     count: usize,
     seed: u64,
 ) -> Result<VectorSet, VectorError> {
-    let tp = p.template_for(view);
-    let [wb, hb] = view.base_size();
-    let nw = view.n[2];
     let mut r = SplitMix64::new(seed);
-    let mut picks = Vec::with_capacity(count);
-    let mut tries = 0u64;
-    while picks.len() < count {
-        tries += 1;
-        if tries > 1000 * count as u64 + 1000 {
-            return Err(VectorError::Layout(format!(
-                "the scene's frame evaluates too few samples to draw {count} (found {})",
-                picks.len()
-            )));
-        }
-        let (j, s, x) = (
-            r.below(hb as u64) as usize,
-            r.below(nw as u64) as usize,
-            r.below(wb as u64) as usize,
-        );
-        if p.trilin_live(view, &tp, j, s, x) {
-            picks.push((j, s, x));
-        }
-    }
+    let picks = crate::capture::draw_live(p, view, count, &mut r)?;
     let captured = p.capture_trilin(vol, view, &picks);
     for (i, smp) in &captured {
         debug_assert_eq!(

@@ -93,6 +93,20 @@ pub trait UnitModel {
     }
 }
 
+/// The four outputs `a r g b` of a unit producing a premultiplied sample
+/// (`A + 1` bits each, 1.0 = `2^A`).
+pub fn rgba_fields(a: u32) -> Vec<PortField> {
+    ["a", "r", "g", "b"]
+        .into_iter()
+        .map(|name| PortField {
+            name,
+            width: a + 1,
+            signed: false,
+            frac_bits: a,
+        })
+        .collect()
+}
+
 /// A field value: a quarter of the time 0, 1, max − 1, max or half.
 pub fn biased(r: &mut SplitMix64, width: u32) -> u64 {
     let max = mask(width);
@@ -426,13 +440,7 @@ impl UnitModel for RpcNodeUnit {
             .collect()
     }
     fn outputs(&self) -> Vec<PortField> {
-        let f = |name| PortField {
-            name,
-            width: self.alpha_bits + 1,
-            signed: false,
-            frac_bits: self.alpha_bits,
-        };
-        ["a", "r", "g", "b"].into_iter().map(f).collect()
+        rgba_fields(self.alpha_bits)
     }
     fn eval(&self, x: &[u64]) -> Vec<u64> {
         let l = [x[0] as u32, x[1] as u32, x[2] as u32, x[3] as u32];
@@ -1139,16 +1147,7 @@ impl UnitModel for ClassifyUnit {
         }]
     }
     fn outputs(&self) -> Vec<PortField> {
-        let a = self.classify.params().alpha_bits;
-        ["a", "r", "g", "b"]
-            .into_iter()
-            .map(|name| PortField {
-                name,
-                width: a + 1,
-                signed: false,
-                frac_bits: a,
-            })
-            .collect()
+        rgba_fields(self.classify.params().alpha_bits)
     }
     fn eval(&self, x: &[u64]) -> Vec<u64> {
         self.classify
@@ -1327,16 +1326,7 @@ impl UnitModel for ShadeUnit {
         v
     }
     fn outputs(&self) -> Vec<PortField> {
-        let a = self.shade.params().alpha_bits;
-        ["a", "r", "g", "b"]
-            .into_iter()
-            .map(|name| PortField {
-                name,
-                width: a + 1,
-                signed: false,
-                frac_bits: a,
-            })
-            .collect()
+        rgba_fields(self.shade.params().alpha_bits)
     }
     fn eval(&self, x: &[u64]) -> Vec<u64> {
         let (sv, d, leaf) = self.view(x);
