@@ -57,6 +57,8 @@ else
 	$(BIN) vectors --unit trilin --internal --count 1000 --seed 3 --out $(OUT)/hdl-sim/trilin_internal
 	$(BIN) vectors --unit rpc_tree --internal --leaves 16 --count 500 --seed 4 --out $(OUT)/hdl-sim/rpc_tree_internal
 	for u in abc6 abc26 abc10 rpc_node rpc_tree template cfb_addr; do $(BIN) vectors --unit $$u --count 1000 --seed 1 --out $(OUT)/hdl-sim/$$u || exit 1; done
+	for op in max min sum first; do $(BIN) vectors --unit rpc_op --op $$op --count 1000 --seed 1 --out $(OUT)/hdl-sim/rpc_op_$$op || exit 1; done
+	$(BIN) vectors --unit rpc_op --op sum --sample-bits 4 --out $(OUT)/hdl-sim/rpc_op_sum_s4
 	$(BIN) vectors --unit classify --sample-bits 12 --sample-frac 4 --out $(OUT)/hdl-sim/classify
 	$(BIN) vectors --unit shade --count 1000 --seed 1 --out $(OUT)/hdl-sim/shade
 	$(BIN) vectors --unit shade --count 1000 --seed 2 --gradient 26 --sample-bits 12 --shininess 64 --rsqrt-bits 8 --out $(OUT)/hdl-sim/shade_g26

@@ -28,6 +28,10 @@ const UNITS: &[(&str, &str)] = &[
     ),
     ("classify", "opacity and colour LUT by density"),
     ("rpc_node", "one RPC compositing node (Eq. 1)"),
+    (
+        "rpc_op",
+        "one RPC node of MIP / MinIP / x-ray / first opaque",
+    ),
     ("rpc_tree", "an RPC compositing tree of n leaves"),
     ("template", "one step of the discrete-ray template (DDA)"),
     (
@@ -345,6 +349,9 @@ struct VectorsArgs {
     /// template: slice index bits N (slices 0..2^N).
     #[arg(long, default_value_t = 9)]
     slice_bits: u32,
+    /// rpc_op: the operator (max, min, sum, first).
+    #[arg(long, default_value = "max")]
+    op: String,
     /// prp: the base-plane row (default: the row with the most visible pixels).
     #[arg(long)]
     row: Option<usize>,
@@ -386,6 +393,18 @@ impl VectorsArgs {
                     .map_err(VectorError::from)?
                     .with_internal(self.internal),
             ),
+            "rpc_op" => {
+                let op = cube3_rtl::rpc::NodeOp::parse(&self.op).ok_or_else(|| {
+                    Fail(
+                        2,
+                        format!("--op {:?}: allowed max, min, sum, first", self.op),
+                    )
+                })?;
+                Box::new(
+                    cube3_vectors::unit::RpcOpUnit::new(op, self.sample_bits)
+                        .map_err(VectorError::from)?,
+                )
+            }
             "template" => {
                 let p = cube3_rtl::template::Params {
                     shear_bits: self.shear_bits,

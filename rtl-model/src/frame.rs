@@ -691,6 +691,12 @@ impl Pipeline {
         (lo..hi).contains(&r)
     }
 
+    /// Whether the whole eight-voxel neighbourhood of sample `(r, s)` of
+    /// base row `j` is inside the volume (MinIP's "inside" flag).
+    pub fn sample_inside(&self, view: &View, tp: &Template, j: usize, s: usize, r: usize) -> bool {
+        Geo::new(&[], [0; 3], view, tp).inside(j, s, r)
+    }
+
     /// Capture the TRILIN stimulus of the samples `picks` (PRP row `j`,
     /// slice `s`, ray `r`) from the frame's own PRP buffers — the words the
     /// unit is fed while rendering — together with the sample the frame's

@@ -81,6 +81,93 @@ pub fn composite_node_reference(l: Rgba, r: Rgba, a_bits: u32, q: Quant) -> Rgba
     ]
 }
 
+/// The other projection operators as one RPC node (`rpc_op` in the
+/// vectors): a value of `S` bits and a flag per child, front child `L`.
+///
+/// | op | value | flag |
+/// |---|---|---|
+/// | `Max` (MIP) | `max(L, R)` | `L.f ∨ R.f` |
+/// | `Min` (MinIP; flag = "inside the volume") | min of the flagged values, the flagged one, or 0 | `L.f ∨ R.f` |
+/// | `Sum` (x-ray; `S + 1` bits out, exact) | `L + R` | `L.f ∨ R.f` |
+/// | `First` (first opaque; flag = "at or above the threshold") | `L.f ? L : R` | `L.f ∨ R.f` |
+///
+/// Each is associative, so a tree of these nodes equals the frame's
+/// front-to-back fold (tested); a root with flag 0 is 0 for `Min` and
+/// `First` (no inside / no opaque sample).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum NodeOp {
+    /// Maximum intensity.
+    Max,
+    /// Minimum intensity over flagged samples.
+    Min,
+    /// Sum.
+    Sum,
+    /// The first flagged sample.
+    First,
+}
+
+impl NodeOp {
+    /// All operators.
+    pub const ALL: [NodeOp; 4] = [NodeOp::Max, NodeOp::Min, NodeOp::Sum, NodeOp::First];
+
+    /// Name on the command line: `max`, `min`, `sum`, `first`.
+    pub fn name(self) -> &'static str {
+        match self {
+            NodeOp::Max => "max",
+            NodeOp::Min => "min",
+            NodeOp::Sum => "sum",
+            NodeOp::First => "first",
+        }
+    }
+
+    /// The Verilog `OP` code.
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+
+    /// Parse a name.
+    pub fn parse(s: &str) -> Option<NodeOp> {
+        NodeOp::ALL.into_iter().find(|o| o.name() == s)
+    }
+
+    /// One node: `(value, flag)` of the front child `l` and back child `r`.
+    #[inline]
+    pub fn eval(self, l: (u64, bool), r: (u64, bool)) -> (u64, bool) {
+        let f = l.1 || r.1;
+        let v = match self {
+            NodeOp::Max => l.0.max(r.0),
+            NodeOp::Sum => l.0 + r.0,
+            NodeOp::Min => match (l.1, r.1) {
+                (true, true) => l.0.min(r.0),
+                (true, false) => l.0,
+                (false, true) => r.0,
+                (false, false) => 0,
+            },
+            NodeOp::First => {
+                if l.1 {
+                    l.0
+                } else {
+                    r.0
+                }
+            }
+        };
+        (v, f)
+    }
+
+    /// A whole tree over `leaves` (a power of two long), level by level.
+    pub fn tree(self, leaves: &[(u64, bool)]) -> (u64, bool) {
+        debug_assert!(leaves.len().is_power_of_two());
+        let mut level = leaves.to_vec();
+        while level.len() > 1 {
+            level = level
+                .chunks_exact(2)
+                .map(|p| self.eval(p[0], p[1]))
+                .collect();
+        }
+        level[0]
+    }
+}
+
 /// Counters of what a tree evaluation did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct TreeOps {

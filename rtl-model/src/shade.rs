@@ -42,7 +42,7 @@
 //! direction, in hardware as in any fixed-point design.
 
 use crate::classify::Rgba;
-use crate::fx::{shift_round, ParamError, Quant};
+use crate::fx::{shift_round, ParamError, Quant, QuantEvent};
 
 /// Default fraction bits of the transform coefficients.
 pub const DEFAULT_COEF_FRAC: u32 = 14;
@@ -441,6 +441,76 @@ impl Shade {
             spec,
             out: [alpha, c(leaf[1]), c(leaf[2]), c(leaf[3])],
         }
+    }
+
+    /// What every rounding of one evaluation did (for vector coverage):
+    /// stages `gradient` (three), `rsqrt` (the mantissa, when `k > 0`),
+    /// `dot` (two, `overflow` = clamped to 1.0) and `colour` (`I`, `S`, the
+    /// highlight and three channels). All round half-up.
+    pub fn rounding_events(
+        &self,
+        sv: &ShadeView,
+        d: [i64; 3],
+        leaf: Rgba,
+    ) -> Vec<(&'static str, QuantEvent)> {
+        let p = &self.params;
+        let ev = |x: u128, k: u32| -> QuantEvent {
+            if k == 0 {
+                return QuantEvent::default();
+            }
+            let r = x & ((1u128 << k) - 1);
+            let half = 1u128 << (k - 1);
+            QuantEvent {
+                inexact: r != 0,
+                tie: r == half,
+                rounded_up: r >= half,
+                overflow: false,
+            }
+        };
+        let mut out = Vec::with_capacity(12);
+        let sh = p.in_frac + p.coef_frac - p.grad_frac;
+        let m = crate::fx::mask(p.in_bits) as i64;
+        let dd = d.map(|x| {
+            let x = x & m;
+            if x >> (p.in_bits - 1) & 1 == 1 {
+                x - m - 1
+            } else {
+                x
+            }
+        });
+        for r in &sv.t {
+            let acc = r[0] * dd[0] + r[1] * dd[1] + r[2] * dd[2];
+            out.push(("gradient", shift_round(acc, sh, Quant::HalfUp).1));
+        }
+        let tr = self.eval(sv, d, leaf);
+        let (k, a) = (2 * tr.half_shift, p.alpha_bits);
+        if k > 0 {
+            out.push(("rsqrt", ev(tr.q, k)));
+        }
+        if tr.q > 0 {
+            let dsh = p.light_frac + p.rsqrt_frac + tr.half_shift - a;
+            for v in [&sv.l, &sv.h] {
+                let dot = tr.g[0] as i128 * v[0] as i128
+                    + tr.g[1] as i128 * v[1] as i128
+                    + tr.g[2] as i128 * v[2] as i128;
+                let x = dot.unsigned_abs() * self.rsq[tr.m as usize] as u128;
+                let mut e = ev(x, dsh);
+                e.overflow = (x + (1u128 << (dsh - 1))) >> dsh > 1u128 << a;
+                out.push(("dot", e));
+            }
+        }
+        let kd = sv.k[1] as u128 * tr.diff as u128;
+        let i = sv.k[0] as u128 + ((kd + (1 << (a - 1))) >> a);
+        let ks = sv.k[2] as u128 * tr.spec as u128;
+        let sp = (ks + (1 << (a - 1))) >> a;
+        let hl = leaf[0] as u128 * sp;
+        out.push(("colour", ev(kd, a)));
+        out.push(("colour", ev(ks, a)));
+        out.push(("colour", ev(hl, a)));
+        for c in &leaf[1..] {
+            out.push(("colour", ev(*c as u128 * i, a)));
+        }
+        out
     }
 
     /// Gradient magnitude bin for gradient-modulated opacity: the number of

@@ -209,3 +209,78 @@ fn prp_set_reference_from_files_reproduces_the_frame() {
     )
     .is_err());
 }
+
+/// The MIP, MinIP, x-ray and first-opaque roots of the frame are trees of
+/// `NodeOp` nodes over each ray's samples (the RPC's association, with the
+/// leaf flags the captured `rpc_op` vectors use), and those captures run.
+#[test]
+fn rpc_op_trees_over_the_frame_samples_are_the_frame_pixels() {
+    use cube3_rtl::rpc::NodeOp;
+    for (proj, op) in [
+        (Projection::Mip, NodeOp::Max),
+        (Projection::MinIp, NodeOp::Min),
+        (Projection::Xray, NodeOp::Sum),
+        (Projection::FirstOpaque { threshold: 120.0 }, NodeOp::First),
+    ] {
+        let mut s = lit(Method::N10);
+        s.lighting = None;
+        s.projection = proj;
+        let vol = s.volume.load().unwrap();
+        let view = View::new(s.rotate, vol.dims).unwrap();
+        let p = pipeline(&s, &vol, true).unwrap();
+        let frame = p.render(&vol, &view);
+        let tp = p.template_for(&view);
+        let [wb, hb] = frame.base.size;
+        let nw = view.n[2];
+        let npad = nw.next_power_of_two();
+        let thr = match p.projection {
+            cube3_rtl::frame::RtlProjection::FirstOpaque { threshold } => threshold as u64,
+            _ => 0,
+        };
+        let mut nonzero = 0;
+        for j in (0..hb).step_by(5) {
+            let picks: Vec<(usize, usize, usize)> = (0..nw)
+                .flat_map(|s| (0..wb).map(move |r| (j, s, r)))
+                .collect();
+            let smp: Vec<u32> = p
+                .capture_trilin(&vol, &view, &picks)
+                .into_iter()
+                .map(|x| x.1)
+                .collect();
+            for r in 0..wb {
+                let leaves: Vec<(u64, bool)> = (0..npad)
+                    .map(|s| {
+                        if s >= nw {
+                            return (0, false);
+                        }
+                        let x = smp[s * wb + r] as u64;
+                        let f = match op {
+                            NodeOp::Min => p.sample_inside(&view, &tp, j, s, r),
+                            NodeOp::First => x >= thr,
+                            _ => true,
+                        };
+                        (x, f)
+                    })
+                    .collect();
+                let (v, f) = op.tree(&leaves);
+                let v = if !f && matches!(op, NodeOp::Min | NodeOp::First) {
+                    0
+                } else {
+                    v
+                };
+                assert_eq!(frame.base.raw[j * wb + r][0], v, "{op:?} ray ({j}, {r})");
+                // MinIP of a volume with air inside is mostly 0: count rays
+                // that have inside samples instead.
+                nonzero += if op == NodeOp::Min {
+                    f as usize
+                } else {
+                    (v > 0) as usize
+                };
+            }
+        }
+        assert!(nonzero > 10, "{op:?}: empty rays");
+        let set = from_scene("rpc_op", &p, &vol, &view, 100, 3, 8).unwrap();
+        assert_eq!(set.stim.len(), 100);
+        assert!(from_scene("rpc_node", &p, &vol, &view, 10, 3, 8).is_err());
+    }
+}

@@ -10,7 +10,7 @@ use cube3_rtl::template::{Params as TemplateParams, TemplateUnit};
 use cube3_vectors::hdlsim::{self, Sim};
 use cube3_vectors::manifest::Manifest;
 use cube3_vectors::unit::{
-    generate, AbcUnit, CfbUnit, ClassifyUnit, RpcNodeUnit, RpcTreeUnit, ShadeUnit,
+    generate, AbcUnit, CfbUnit, ClassifyUnit, RpcNodeUnit, RpcOpUnit, RpcTreeUnit, ShadeUnit,
     TemplateUnitModel, UnitModel,
 };
 use std::fs;
@@ -65,6 +65,10 @@ fn units() -> Vec<Box<dyn UnitModel>> {
         Box::new(RpcNodeUnit::new(12, Quant::HalfUp).unwrap()),
         Box::new(RpcNodeUnit::new(1, Quant::HalfEven).unwrap()), // 16 input bits: exhaustive
         Box::new(RpcNodeUnit::new(15, Quant::Trunc).unwrap()),
+        Box::new(RpcOpUnit::new(cube3_rtl::rpc::NodeOp::Max, 20).unwrap()),
+        Box::new(RpcOpUnit::new(cube3_rtl::rpc::NodeOp::Min, 4).unwrap()), // exhaustive
+        Box::new(RpcOpUnit::new(cube3_rtl::rpc::NodeOp::Sum, 32).unwrap()),
+        Box::new(RpcOpUnit::new(cube3_rtl::rpc::NodeOp::First, 12).unwrap()),
         Box::new(RpcTreeUnit::new(12, Quant::HalfUp, 8).unwrap()),
         Box::new(RpcTreeUnit::new(4, Quant::HalfEven, 2).unwrap()),
         Box::new(RpcTreeUnit::new(10, Quant::Trunc, 32).unwrap()),

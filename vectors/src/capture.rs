@@ -11,6 +11,7 @@
 //! | `trilin` | samples whose neighbourhood touches the volume (`crate::trilin::from_scene`) |
 //! | `classify`, `abc6/26/10`, `shade` | the same samples; their interpolated values and neighbours come from the frame's own sample planes |
 //! | `rpc_node` | every node of the trees of rays that touch the volume |
+//! | `rpc_op` | the same for MIP, MinIP, x-ray and first-opaque scenes (leaf flags: inside the volume for MinIP, at or above the threshold for first opaque) |
 //! | `rpc_tree` | aligned groups of `leaves` consecutive leaves of those rays (the subtrees of that size) |
 //! | `template` | the view's slices (every one when `count` ≥ slices) |
 //! | `cfb_addr` | the in-volume voxels of the beams the samples read |
@@ -20,7 +21,7 @@
 
 use crate::rng::SplitMix64;
 use crate::unit::{
-    build_classes, AbcUnit, CfbUnit, ClassifyUnit, RpcNodeUnit, RpcTreeUnit, ShadeUnit,
+    build_classes, AbcUnit, CfbUnit, ClassifyUnit, RpcNodeUnit, RpcOpUnit, RpcTreeUnit, ShadeUnit,
     TemplateUnitModel, UnitModel,
 };
 use crate::VectorError;
@@ -431,6 +432,60 @@ pub fn from_scene(
             };
             (u, stim)
         }
+        "rpc_op" => {
+            use cube3_rtl::rpc::NodeOp;
+            let (op, thr) = match &p.projection {
+                RtlProjection::Mip => (NodeOp::Max, 0),
+                RtlProjection::MinIp => (NodeOp::Min, 0),
+                RtlProjection::Xray => (NodeOp::Sum, 0),
+                RtlProjection::FirstOpaque { threshold } => (NodeOp::First, *threshold as u64),
+                RtlProjection::Composite { .. } => {
+                    return Err(VectorError::Layout(
+                        "rpc_op sees no traffic in a compositing scene (its RPC nodes are rpc_node): use projection = mip, minip, xray or first-opaque".into(),
+                    ))
+                }
+            };
+            let npad = nw.next_power_of_two();
+            let depth = npad.trailing_zeros();
+            // Sums grow one bit a level: the unit is as wide as the root.
+            let width = sample_bits + if op == NodeOp::Sum { depth } else { 0 };
+            let tp = p.template_for(view);
+            let rays = live_samples(p, view, count, &mut rng)?;
+            let mut picks: Vec<(usize, usize, usize)> = rays
+                .iter()
+                .map(|&(j, _, r)| (j, r, rng.below(npad as u64 - 1) as usize))
+                .collect();
+            picks.sort_unstable();
+            let mut stim = Vec::with_capacity(count);
+            for (j, r, node) in picks {
+                let mut level: Vec<(u64, bool)> = (0..npad)
+                    .map(|s| {
+                        if s >= nw {
+                            return (0, false);
+                        }
+                        let x = planes.at(j as i64, s as i64, r as i64) as u64;
+                        let f = match op {
+                            NodeOp::Min => p.sample_inside(view, &tp, j, s, r),
+                            NodeOp::First => x >= thr,
+                            _ => true,
+                        };
+                        (x, f)
+                    })
+                    .collect();
+                let (mut k, mut w) = (node, npad / 2);
+                loop {
+                    if k < w {
+                        let (l, rr) = (level[2 * k], level[2 * k + 1]);
+                        stim.push(vec![l.0, l.1 as u64, rr.0, rr.1 as u64]);
+                        break;
+                    }
+                    k -= w;
+                    level = level.chunks_exact(2).map(|c| op.eval(c[0], c[1])).collect();
+                    w /= 2;
+                }
+            }
+            (Box::new(RpcOpUnit::new(op, width)?), stim)
+        }
         "template" => {
             let tu = p.template;
             let bits = (usize::BITS - nw.leading_zeros()).max(1);
@@ -495,7 +550,6 @@ pub fn from_scene(
             ))
         }
     };
-    let _ = sample_bits;
     build_classes(model.as_ref(), vec![("scene".to_string(), stim)], seed)
 }
 

@@ -46,6 +46,9 @@ pub fn default_configs() -> Vec<Config> {
     for a in [8, 12] {
         v.push(("rpc_node", vec!["rpc_node.v", "c3_round.v"], vec![("A", a)]));
     }
+    for op in 0..4 {
+        v.push(("rpc_op", vec!["rpc_op.v"], vec![("S", 12), ("OP", op)]));
+    }
     v.push((
         "template",
         vec!["template.v"],

@@ -27,6 +27,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("abc26.v", include_str!("../hdl/abc26.v")),
     ("abc10.v", include_str!("../hdl/abc10.v")),
     ("rpc_node.v", include_str!("../hdl/rpc_node.v")),
+    ("rpc_op.v", include_str!("../hdl/rpc_op.v")),
     ("rpc_tree.v", include_str!("../hdl/rpc_tree.v")),
     ("template.v", include_str!("../hdl/template.v")),
     ("cfb_addr.v", include_str!("../hdl/cfb_addr.v")),

@@ -11,6 +11,7 @@
 //! | `abc26` | `Abc::eval26` | `vectors/hdl/abc26.v` |
 //! | `abc10` | `Abc::eval10` | `vectors/hdl/abc10.v` (uses `c3_lerp`) |
 //! | `rpc_node` | `cube3_rtl::rpc::composite_node` (one Eq. 1 node) | `vectors/hdl/rpc_node.v` (uses `c3_round`) |
+//! | `rpc_op` | `cube3_rtl::rpc::NodeOp` (MIP, MinIP, x-ray, first-opaque nodes) | `vectors/hdl/rpc_op.v` |
 //! | `rpc_tree` | `cube3_rtl::rpc::composite_tree` (n leaves) | `vectors/hdl/rpc_tree.v` (a heap of `rpc_node`s) |
 //! | `template` | one step of `cube3_rtl::template::TemplateUnit` | `vectors/hdl/template.v` |
 //! | `cfb_addr` | `cube3_rtl::cfb::CfbAddr` | `vectors/hdl/cfb_addr.v` |
@@ -1337,6 +1338,10 @@ impl UnitModel for ShadeUnit {
             .map(|&v| v as u64)
             .collect()
     }
+    fn rounding_events(&self, x: &[u64]) -> Vec<(&'static str, QuantEvent)> {
+        let (sv, d, leaf) = self.view(x);
+        self.shade.rounding_events(&sv, d, leaf)
+    }
     fn valid(&self, x: &[u64]) -> bool {
         let one = 1u64 << self.shade.params().alpha_bits;
         x[3] <= one && x[4..7].iter().all(|&c| c <= x[3]) && x[22..25].iter().all(|&k| k <= one)
@@ -1491,6 +1496,86 @@ impl UnitModel for ShadeUnit {
                 spc,
             ),
         ]
+    }
+}
+
+/// One RPC node of the other projections (MIP, MinIP, x-ray, first opaque):
+/// `cube3_rtl::rpc::NodeOp` on `S`-bit values with a flag per child.
+#[derive(Debug, Clone, Copy)]
+pub struct RpcOpUnit {
+    /// The operator.
+    pub op: cube3_rtl::rpc::NodeOp,
+    /// S: value width, 1..=32 (the TRILIN sample, or a partial x-ray sum).
+    pub sample_bits: u32,
+}
+
+impl RpcOpUnit {
+    /// Build; `sample_bits` 1..=32.
+    pub fn new(op: cube3_rtl::rpc::NodeOp, sample_bits: u32) -> Result<RpcOpUnit, ParamError> {
+        ParamError::check("sample_bits", sample_bits as i64, 1, 32)?;
+        Ok(RpcOpUnit { op, sample_bits })
+    }
+}
+
+impl UnitModel for RpcOpUnit {
+    fn name(&self) -> &'static str {
+        "rpc_op"
+    }
+    fn tag(&self) -> String {
+        format!("rpc_op_{}_s{}", self.op.name(), self.sample_bits)
+    }
+    fn params_json(&self) -> serde_json::Value {
+        serde_json::json!({"op": self.op.name(), "sample_bits": self.sample_bits})
+    }
+    fn verilog_params(&self) -> Vec<(String, i64)> {
+        vec![
+            ("S".into(), self.sample_bits as i64),
+            ("OP".into(), self.op.code() as i64),
+        ]
+    }
+    fn verilog_deps(&self) -> Vec<&'static str> {
+        vec![]
+    }
+    fn inputs(&self) -> Vec<PortField> {
+        let v = |name| PortField {
+            name,
+            width: self.sample_bits,
+            signed: false,
+            frac_bits: 0,
+        };
+        let f = |name| PortField {
+            name,
+            width: 1,
+            signed: false,
+            frac_bits: 0,
+        };
+        vec![v("l"), f("lf"), v("r"), f("rf")]
+    }
+    fn outputs(&self) -> Vec<PortField> {
+        vec![
+            PortField {
+                name: "y",
+                width: self.sample_bits + 1,
+                signed: false,
+                frac_bits: 0,
+            },
+            PortField {
+                name: "yf",
+                width: 1,
+                signed: false,
+                frac_bits: 0,
+            },
+        ]
+    }
+    fn eval(&self, x: &[u64]) -> Vec<u64> {
+        let (v, f) = self.op.eval((x[0], x[1] != 0), (x[2], x[3] != 0));
+        vec![v, f as u64]
+    }
+    fn bound_lsb(&self) -> BTreeMap<String, f64> {
+        BTreeMap::from([("y".into(), 0.0), ("yf".into(), 0.0)])
+    }
+    fn bound_formula(&self) -> String {
+        "0 (exact: comparisons and an exact sum)".into()
     }
 }
 
@@ -1657,6 +1742,15 @@ pub fn from_manifest(unit: &str, p: &serde_json::Value) -> Result<Box<dyn UnitMo
             };
             Ok(Box::new(ShadeUnit::new(sp, int("shininess")?)?))
         }
+        "rpc_op" => {
+            let name = p.get("op").and_then(|v| v.as_str()).unwrap_or("");
+            let op = cube3_rtl::rpc::NodeOp::parse(name).ok_or_else(|| {
+                VectorError::Layout(format!(
+                    "manifest params.op = {name:?}: allowed max, min, sum, first"
+                ))
+            })?;
+            Ok(Box::new(RpcOpUnit::new(op, int("sample_bits")?)?))
+        }
         "classify" => {
             let cp = ClassifyParams {
                 sample_bits: int("sample_bits")?,
@@ -1684,8 +1778,9 @@ pub fn from_manifest(unit: &str, p: &serde_json::Value) -> Result<Box<dyn UnitMo
 }
 
 /// Units with a generic vector set (TRILIN has its own generator).
-pub const UNITS: [&str; 9] = [
-    "abc6", "abc26", "abc10", "shade", "classify", "rpc_node", "rpc_tree", "template", "cfb_addr",
+pub const UNITS: [&str; 10] = [
+    "abc6", "abc26", "abc10", "shade", "classify", "rpc_node", "rpc_op", "rpc_tree", "template",
+    "cfb_addr",
 ];
 
 /// Check the TEMPLATE's slice index width (1..=12).
