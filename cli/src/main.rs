@@ -1964,17 +1964,11 @@ fn cmd_gradients(out: &Path, size: usize) -> Result<Vec<cube3_sim::experiment::G
         "angle,err6_deg,err26_deg,err10_deg,err6_naive_deg,err26_naive_deg,rtl_err6_deg,rtl_err26_deg,rtl_err10_deg,points,major_axis\n",
     );
     for r in &rows {
+        let cols: Vec<String> = r.values().iter().map(|v| format!("{v:.4}")).collect();
         csv += &format!(
-            "{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{}\n",
+            "{},{},{},{}\n",
             r.angle,
-            r.err_deg[0],
-            r.err_deg[1],
-            r.err_deg[2],
-            r.naive_deg[0],
-            r.naive_deg[1],
-            r.rtl_err_deg[0],
-            r.rtl_err_deg[1],
-            r.rtl_err_deg[2],
+            cols.join(","),
             r.points,
             ["x", "y", "z"][r.major]
         );
@@ -2040,17 +2034,17 @@ fn cmd_gradients(out: &Path, size: usize) -> Result<Vec<cube3_sim::experiment::G
         "major"
     );
     for r in &rows {
+        let w = [8, 8, 8, 10, 10, 8, 8, 8];
+        let cols: Vec<String> = r
+            .values()
+            .iter()
+            .zip(w)
+            .map(|(v, w)| format!("{v:>w$.3}"))
+            .collect();
         println!(
-            "{:>6} {:>8.3} {:>8.3} {:>8.3} {:>10.3} {:>10.3} {:>8.3} {:>8.3} {:>8.3} {:>8} {:>6}",
+            "{:>6} {} {:>8} {:>6}",
             r.angle,
-            r.err_deg[0],
-            r.err_deg[1],
-            r.err_deg[2],
-            r.naive_deg[0],
-            r.naive_deg[1],
-            r.rtl_err_deg[0],
-            r.rtl_err_deg[1],
-            r.rtl_err_deg[2],
+            cols.join(" "),
             r.points,
             ["x", "y", "z"][r.major]
         );

@@ -49,6 +49,23 @@ pub struct GradientRow {
     pub rtl_err_deg: [f64; 3],
 }
 
+impl GradientRow {
+    /// The CSV / table error columns after `angle`: geometric 6, 26, 10,
+    /// slant-blind 6, 26, rtl 6, 26, 10 (degrees).
+    pub fn values(&self) -> [f64; 8] {
+        [
+            self.err_deg[0],
+            self.err_deg[1],
+            self.err_deg[2],
+            self.naive_deg[0],
+            self.naive_deg[1],
+            self.rtl_err_deg[0],
+            self.rtl_err_deg[1],
+            self.rtl_err_deg[2],
+        ]
+    }
+}
+
 /// Per-ray errors of one angle on the base plane (NaN where a ray has no
 /// surface point), for Figure 14's maps.
 #[derive(Debug, Clone)]
