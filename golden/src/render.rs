@@ -217,14 +217,45 @@ pub fn volren(vol: &Volume, view: &View, sh: &Shading, size: [usize; 2], zoom: f
     (img, n)
 }
 
-/// Voxel at permuted integer coordinates; 0 outside.
-fn voxel_perm(vol: &Volume, view: &View, u: i64, v: i64, w: i64) -> f64 {
-    let n = view.n;
-    if u < 0 || v < 0 || w < 0 || u >= n[0] as i64 || v >= n[1] as i64 || w >= n[2] as i64 {
-        0.0
-    } else {
-        let p = view.voxel_of(u, v, w);
-        vol.get(p[0], p[1], p[2]) as f64
+/// Voxel addressing in the view's permuted frame: the index of `(u, v, w)`
+/// is `c0 + s·(u, v, w)` (the axis permutation and flips folded into signed
+/// strides, the same voxel as `View::voxel_of`); 0 outside.
+struct Perm<'a> {
+    data: &'a [u16],
+    c0: i64,
+    s: [i64; 3],
+    n: [i64; 3],
+}
+
+impl<'a> Perm<'a> {
+    fn new(vol: &'a Volume, view: &View) -> Perm<'a> {
+        let [nx, ny, _] = vol.dims;
+        let stride = [1i64, nx as i64, (nx * ny) as i64];
+        let (mut c0, mut s) = (0i64, [0i64; 3]);
+        for k in 0..3 {
+            let a = view.axes[k];
+            if view.flip[k] {
+                c0 += stride[a] * (view.n[k] as i64 - 1);
+                s[k] = -stride[a];
+            } else {
+                s[k] = stride[a];
+            }
+        }
+        Perm {
+            data: &vol.data,
+            c0,
+            s,
+            n: view.n.map(|x| x as i64),
+        }
+    }
+
+    #[inline]
+    fn at(&self, u: i64, v: i64, w: i64) -> f64 {
+        if u < 0 || v < 0 || w < 0 || u >= self.n[0] || v >= self.n[1] || w >= self.n[2] {
+            0.0
+        } else {
+            self.data[(self.c0 + self.s[0] * u + self.s[1] * v + self.s[2] * w) as usize] as f64
+        }
     }
 }
 
@@ -241,13 +272,27 @@ pub fn sheared_sample(
     bv: i64,
     s: i64,
 ) -> f64 {
+    sheared_at(&Perm::new(vol, view), view, tp, o, bu, bv, s)
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn sheared_at(
+    pv: &Perm,
+    view: &View,
+    tp: &[template::Step],
+    o: f64,
+    bu: i64,
+    bv: i64,
+    s: i64,
+) -> f64 {
     if s < 0 || s as usize >= view.n[2] {
         return 0.0;
     }
     let (a, b) = (tp[s as usize], tp[s as usize + 1]);
     let z = |di: i64, dj: i64| {
-        let f = voxel_perm(vol, view, bu + di + a.x, bv + dj + a.y, s);
-        let k = voxel_perm(vol, view, bu + di + b.x, bv + dj + b.y, s + 1);
+        let f = pv.at(bu + di + a.x, bv + dj + a.y, s);
+        let k = pv.at(bu + di + b.x, bv + dj + b.y, s + 1);
         f + o * (k - f)
     };
     let x0 = z(0, 0) + a.wx * (z(1, 0) - z(0, 0));
@@ -318,6 +363,7 @@ pub fn discrete(
     let [wb, hb] = view.base_size();
     let [u0, v0] = view.base_origin();
     let n = view.n;
+    let pv = Perm::new(vol, view);
     let rows: Vec<(Vec<[f64; 3]>, u64)> = (0..hb)
         .into_par_iter()
         .map(|j| {
@@ -343,7 +389,7 @@ pub fn discrete(
                         count += 1;
                         match model {
                             DiscreteModel::Sheared3D => {
-                                sheared_sample(vol, view, &tp, o, bu, bv, s as i64)
+                                sheared_at(&pv, view, &tp, o, bu, bv, s as i64)
                             }
                             DiscreteModel::True3D => {
                                 let p = view.sample_point(bu as f64, bv as f64, s as f64, o);
@@ -368,9 +414,7 @@ pub fn discrete(
                                 return 0.0;
                             }
                             match model {
-                                DiscreteModel::Sheared3D => {
-                                    sheared_sample(vol, view, &tp, o, u, v, w)
-                                }
+                                DiscreteModel::Sheared3D => sheared_at(&pv, view, &tp, o, u, v, w),
                                 DiscreteModel::True3D => {
                                     trilinear(
                                         vol,
