@@ -232,13 +232,13 @@ impl<'a> Perm<'a> {
         let [nx, ny, _] = vol.dims;
         let stride = [1i64, nx as i64, (nx * ny) as i64];
         let (mut c0, mut s) = (0i64, [0i64; 3]);
-        for k in 0..3 {
+        for (k, sk) in s.iter_mut().enumerate() {
             let a = view.axes[k];
             if view.flip[k] {
                 c0 += stride[a] * (view.n[k] as i64 - 1);
-                s[k] = -stride[a];
+                *sk = -stride[a];
             } else {
-                s[k] = stride[a];
+                *sk = stride[a];
             }
         }
         Perm {
