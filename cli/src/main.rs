@@ -1510,6 +1510,9 @@ fn cmd_demo(a: DemoArgs) -> Result<(), Fail> {
 
 fn cmd_sweep(a: SweepArgs) -> Result<(), Fail> {
     use cube3_sim::sweep::{self, SweepSpec};
+    if a.frames == 0 {
+        return Err(Fail(2, "--frames must be at least 1".into()));
+    }
     let scene = load_scene(&a.scene)?;
     if let Some(t) = a.target_error {
         if !(t.is_finite() && t >= 0.0) {
