@@ -165,9 +165,38 @@ fn window_at(win: &[Vec<u32>; 3], wb: usize, nw: usize, pl: usize, ss: i64, rr: 
     }
 }
 
+/// What SHADE is fed for sample `(s, r)` of the window's middle plane: the
+/// ABC differences, the gradient, and the classified (not yet shaded) leaf
+/// — CLASSIFY's 2D table with gradient opacity.
+#[allow(clippy::too_many_arguments)]
+fn shade_inputs(
+    p: &Pipeline,
+    gs: &cube3_rtl::frame::GradientStage,
+    gv: &GradView,
+    win: &[Vec<u32>; 3],
+    wb: usize,
+    nw: usize,
+    s: usize,
+    r: usize,
+) -> ([i64; 3], [i64; 3], Rgba) {
+    let RtlProjection::Composite { classify, .. } = &p.projection else {
+        unreachable!("a gradient stage implies compositing")
+    };
+    let x = win[1][s * wb + r];
+    let at = |pl: usize, ss: i64, rr: i64| window_at(win, wb, nw, pl, ss, rr);
+    let d = gs.differences(gv, at, s as i64, r as i64);
+    let g = gs.shade.gradient(&gv.sv, d);
+    let l = if gs.mag_edges.is_some() {
+        let q: u128 = g.iter().map(|&c| (c as i128 * c as i128) as u128).sum();
+        classify.eval_bin(x, Shade::magnitude_bin(q, &gv.edges_sq))
+    } else {
+        classify.eval(x)
+    };
+    (d, g, l)
+}
+
 /// One sample's leaf as the frame forms it: CLASSIFY (2D with gradient
-/// opacity), then SHADE when lit; also the ABC differences when a gradient
-/// is read.
+/// opacity), then SHADE when lit.
 fn leaf(
     p: &Pipeline,
     gv: Option<&GradView>,
@@ -176,30 +205,22 @@ fn leaf(
     nw: usize,
     s: usize,
     r: usize,
-) -> (Rgba, Option<[i64; 3]>) {
-    let RtlProjection::Composite { classify, .. } = &p.projection else {
-        unreachable!("checked by the caller")
-    };
-    let x = win[1][s * wb + r];
+) -> Rgba {
     match (&p.gradient, gv) {
         (Some(gs), Some(gv)) => {
-            let at = |pl: usize, ss: i64, rr: i64| window_at(win, wb, nw, pl, ss, rr);
-            let d = gs.differences(gv, at, s as i64, r as i64);
-            let g = gs.shade.gradient(&gv.sv, d);
-            let l = if gs.mag_edges.is_some() {
-                let q: u128 = g.iter().map(|&c| (c as i128 * c as i128) as u128).sum();
-                classify.eval_bin(x, Shade::magnitude_bin(q, &gv.edges_sq))
-            } else {
-                classify.eval(x)
-            };
-            let l = if gs.lighting.is_some() {
+            let (_, g, l) = shade_inputs(p, gs, gv, win, wb, nw, s, r);
+            if gs.lighting.is_some() {
                 gs.shade.eval_gradient(&gv.sv, g, l).out
             } else {
                 l
-            };
-            (l, Some(d))
+            }
         }
-        _ => (classify.eval(x), None),
+        _ => {
+            let RtlProjection::Composite { classify, .. } = &p.projection else {
+                unreachable!("checked by the caller")
+            };
+            classify.eval(win[1][s * wb + r])
+        }
     }
 }
 
@@ -329,24 +350,12 @@ pub fn from_scene(
             let mut stim = Vec::with_capacity(count);
             let mut win_row = None;
             let mut win = [Vec::new(), Vec::new(), Vec::new()];
-            let RtlProjection::Composite { classify, .. } = &p.projection else {
-                unreachable!("a gradient stage implies compositing")
-            };
             for (j, s, r) in picks {
                 if win_row != Some(j) {
                     win = planes.window(j);
                     win_row = Some(j);
                 }
-                let at = |pl: usize, ss: i64, rr: i64| window_at(&win, wb, nw, pl, ss, rr);
-                let d = gs.differences(gv, at, s as i64, r as i64);
-                let x = win[1][s * wb + r];
-                let g = gs.shade.gradient(&gv.sv, d);
-                let l = if gs.mag_edges.is_some() {
-                    let q: u128 = g.iter().map(|&c| (c as i128 * c as i128) as u128).sum();
-                    classify.eval_bin(x, Shade::magnitude_bin(q, &gv.edges_sq))
-                } else {
-                    classify.eval(x)
-                };
+                let (d, _, l) = shade_inputs(p, gs, gv, &win, wb, nw, s, r);
                 stim.push(u.pack(d, l, &gv.sv));
             }
             (Box::new(u), stim)
@@ -398,7 +407,7 @@ pub fn from_scene(
                 let mut level: Vec<Rgba> = (0..npad)
                     .map(|s| {
                         if s < nw {
-                            leaf(p, gv.as_ref(), &win, wb, nw, s, r).0
+                            leaf(p, gv.as_ref(), &win, wb, nw, s, r)
                         } else {
                             [0; 4]
                         }
