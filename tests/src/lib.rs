@@ -77,3 +77,20 @@ pub fn available_sims() -> Vec<Sim> {
         })
         .collect()
 }
+
+/// The largest per-channel difference between the Sheared3D-f64 and True3D
+/// base-plane images of `vol` seen in `view` with shading `sh` (the 45° tests:
+/// with shear 1 and offset 0 they must agree to rounding).
+pub fn sheared_true3d_worst(
+    vol: &cube3_core::volume::Volume,
+    view: &cube3_core::view::View,
+    sh: &cube3_golden::render::Shading,
+) -> f64 {
+    use cube3_golden::render::{discrete, DiscreteModel};
+    let (a, _) = discrete(vol, view, sh, DiscreteModel::Sheared3D);
+    let (b, _) = discrete(vol, view, sh, DiscreteModel::True3D);
+    a.iter()
+        .zip(&b)
+        .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs()))
+        .fold(0.0, f64::max)
+}

@@ -4,7 +4,7 @@
 use cube3_core::scene::{Projection, Scene, Transfer, VolumeSource};
 use cube3_core::view::View;
 use cube3_core::volume::{builtin, Volume};
-use cube3_golden::render::{discrete, DiscreteModel, Shading};
+use cube3_golden::render::Shading;
 use cube3_sim::{pipeline, render, Model};
 
 fn scene(rotate: [f64; 3], projection: Projection) -> Scene {
@@ -49,13 +49,7 @@ fn hard_45_degrees_sheared_equals_true3d() {
             max: 255.0,
             gradient: None,
         };
-        let (a, _) = discrete(&vol, &view, &sh, DiscreteModel::Sheared3D);
-        let (b, _) = discrete(&vol, &view, &sh, DiscreteModel::True3D);
-        let worst = a
-            .iter()
-            .zip(&b)
-            .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs()))
-            .fold(0.0, f64::max);
+        let worst = cube3_tests::sheared_true3d_worst(&vol, &view, &sh);
         assert!(
             worst < 1e-9,
             "{rot:?}: Sheared3D and True3D differ by {worst}"

@@ -7,7 +7,7 @@ use cube3_core::image::error_measure;
 use cube3_core::scene::{Lighting, Projection, Scene, Transfer, VolumeSource};
 use cube3_core::view::View;
 use cube3_core::volume::{builtin, Volume};
-use cube3_golden::render::{discrete, DiscreteModel, Shading};
+use cube3_golden::render::Shading;
 use cube3_sim::{golden_gradient, pipeline, render, Model};
 
 fn lit(dims: [usize; 3], rotate: [f64; 3], method: Method) -> Scene {
@@ -141,13 +141,7 @@ fn shaded_hard_45_degrees_sheared_equals_true3d() {
                 max: 255.0,
                 gradient: golden_gradient(&s, &view),
             };
-            let (a, _) = discrete(&vol, &view, &sh, DiscreteModel::Sheared3D);
-            let (b, _) = discrete(&vol, &view, &sh, DiscreteModel::True3D);
-            let worst = a
-                .iter()
-                .zip(&b)
-                .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs()))
-                .fold(0.0, f64::max);
+            let worst = cube3_tests::sheared_true3d_worst(&vol, &view, &sh);
             assert!(worst < 1e-9, "{m:?} {rot:?}: {worst}");
         }
     }
