@@ -142,6 +142,7 @@ impl Abc {
     }
 
     /// 6-neighbourhood: central differences (exact).
+    #[inline(always)]
     pub fn eval6(&self, i: &Abc6In) -> AbcOut {
         let m = |x| self.mask(x);
         AbcOut {
@@ -153,6 +154,7 @@ impl Abc {
 
     /// 26-neighbourhood: Eq. 4 in 3D with weights 4, 2, 1 (exact; G + 2
     /// fraction bits).
+    #[inline(always)]
     pub fn eval26(&self, i: &Abc26In) -> AbcOut {
         let at =
             |a: i64, b: i64, c: i64| self.mask(i.p[((a + 1) + 3 * (b + 1) + 9 * (c + 1)) as usize]);
@@ -172,7 +174,7 @@ impl Abc {
     /// between the pair's values, so the rounding never overflows and the
     /// saturating requantization of [`Abc::resample_event`] reduces to one
     /// rounding shift (the same function; tested).
-    #[inline]
+    #[inline(always)]
     pub fn resample(&self, pair: [u32; 2], w: u32) -> i64 {
         let wb = self.params.weight_bits;
         let w = (w as u64 & crate::fx::mask(wb)) as i64;
@@ -195,6 +197,7 @@ impl Abc {
     }
 
     /// 10-neighbourhood: neighbours resampled orthogonally to the ray.
+    #[inline(always)]
     pub fn eval10(&self, i: &Abc10In) -> AbcOut {
         AbcOut {
             du: self.resample(i.up, i.wu) - self.resample(i.um, i.wu),

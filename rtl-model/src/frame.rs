@@ -232,26 +232,22 @@ pub struct Frame {
 fn transpose_xy(vol: &Volume, t: &mut Vec<u16>) {
     let [nx, ny, _] = vol.dims;
     t.resize(vol.data.len(), 0);
-    // 16×16 tiles through a fixed-size array (the compiler unrolls and
-    // vectorizes the tile); the ragged edges go element by element.
-    const T: usize = 16;
+    // 8×8 tiles (in-register on x86-64); the ragged edges go element by
+    // element.
+    const T: usize = 8;
     t.par_chunks_mut(nx * ny).enumerate().for_each(|(z, dst)| {
         let src = &vol.data[z * nx * ny..(z + 1) * nx * ny];
         let (fx, fy) = (nx - nx % T, ny - ny % T);
-        let mut tile = [[0u16; T]; T];
         for y0 in (0..fy).step_by(T) {
             for x0 in (0..fx).step_by(T) {
-                for (dy, row) in tile.iter_mut().enumerate() {
+                let rows: [&[u16; T]; T] = std::array::from_fn(|dy| {
                     let o = x0 + nx * (y0 + dy);
-                    row.copy_from_slice(&src[o..o + T]);
-                }
-                #[allow(clippy::needless_range_loop)] // dx indexes the tile's columns
-                for dx in 0..T {
+                    src[o..o + T].try_into().expect("tile row")
+                });
+                let cols = transpose8(rows);
+                for (dx, c) in cols.iter().enumerate() {
                     let o = y0 + ny * (x0 + dx);
-                    let d: &mut [u16; T] = (&mut dst[o..o + T]).try_into().expect("tile row");
-                    for (dy, v) in d.iter_mut().enumerate() {
-                        *v = tile[dy][dx];
-                    }
+                    dst[o..o + T].copy_from_slice(c);
                 }
             }
         }
@@ -264,10 +260,87 @@ fn transpose_xy(vol: &Volume, t: &mut Vec<u16>) {
     });
 }
 
+/// The transpose of an 8×8 tile given as its rows: `out[c][r] = rows[r][c]`.
+#[inline(always)]
+fn transpose8(rows: [&[u16; 8]; 8]) -> [[u16; 8]; 8] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SSE2 is part of x86-64: three rounds of interleaves (16-, 32-,
+        // 64-bit) transpose eight 8-lane rows held in registers.
+        let mut out = [[0u16; 8]; 8];
+        // SAFETY: every pointer is to a whole `[u16; 8]` (16 bytes); the
+        // loads and stores are unaligned.
+        unsafe {
+            let a: [__m128i; 8] = std::array::from_fn(|k| _mm_loadu_si128(rows[k].as_ptr().cast()));
+            let b = [
+                _mm_unpacklo_epi16(a[0], a[1]),
+                _mm_unpackhi_epi16(a[0], a[1]),
+                _mm_unpacklo_epi16(a[2], a[3]),
+                _mm_unpackhi_epi16(a[2], a[3]),
+                _mm_unpacklo_epi16(a[4], a[5]),
+                _mm_unpackhi_epi16(a[4], a[5]),
+                _mm_unpacklo_epi16(a[6], a[7]),
+                _mm_unpackhi_epi16(a[6], a[7]),
+            ];
+            let c = [
+                _mm_unpacklo_epi32(b[0], b[2]),
+                _mm_unpackhi_epi32(b[0], b[2]),
+                _mm_unpacklo_epi32(b[1], b[3]),
+                _mm_unpackhi_epi32(b[1], b[3]),
+                _mm_unpacklo_epi32(b[4], b[6]),
+                _mm_unpackhi_epi32(b[4], b[6]),
+                _mm_unpacklo_epi32(b[5], b[7]),
+                _mm_unpackhi_epi32(b[5], b[7]),
+            ];
+            let r = [
+                _mm_unpacklo_epi64(c[0], c[4]),
+                _mm_unpackhi_epi64(c[0], c[4]),
+                _mm_unpacklo_epi64(c[1], c[5]),
+                _mm_unpackhi_epi64(c[1], c[5]),
+                _mm_unpacklo_epi64(c[2], c[6]),
+                _mm_unpackhi_epi64(c[2], c[6]),
+                _mm_unpacklo_epi64(c[3], c[7]),
+                _mm_unpackhi_epi64(c[3], c[7]),
+            ];
+            for (o, v) in out.iter_mut().zip(r) {
+                _mm_storeu_si128(o.as_mut_ptr().cast(), v);
+            }
+        }
+        out
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    std::array::from_fn(|c| std::array::from_fn(|r| rows[r][c]))
+}
+
 /// The transpose buffer, kept between frames so its pages are not faulted
 /// in again every frame (its contents are rewritten every frame: nothing
 /// computed from a volume carries over).
 static TRANSPOSE_BUF: std::sync::Mutex<Vec<u16>> = std::sync::Mutex::new(Vec::new());
+
+/// Whether this CPU runs the frame loops compiled for AVX2 (the frame's
+/// integer loops — maxima, folds, compositing nodes, ABC, SHADE — then use
+/// 256-bit lanes and unsigned 16/32-bit min/max, which the x86-64 baseline
+/// lacks). The operations are the same integer operations either way, so the
+/// bits are the same; `tests::frame_is_the_same_without_wide_lanes` renders
+/// on both paths and compares.
+fn wide_lanes() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        WIDE_LANES.load(std::sync::atomic::Ordering::Relaxed)
+            && std::is_x86_feature_detected!("avx2")
+            && std::is_x86_feature_detected!("bmi1")
+            && std::is_x86_feature_detected!("bmi2")
+            && std::is_x86_feature_detected!("lzcnt")
+            && std::is_x86_feature_detected!("popcnt")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
+/// Whether [`wide_lanes`] may use AVX2 (a test switches it off to
+/// compare the baseline path).
+static WIDE_LANES: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
 
 /// Rays per block in the projection trees.
 const BLOCK: usize = 16;
@@ -278,13 +351,19 @@ fn wb_blocks(wb: usize) -> usize {
 
 /// Largest voxel of columns `16b ..= 16b + 16` (the voxels the samples of
 /// block `b` read) of every buffer row.
+#[inline(always)]
 fn beam_maxima(buf: &[u16], cols: usize, out: &mut [u16]) {
     let nb = wb_blocks(cols - 1);
     for (row, m) in buf.chunks_exact(cols).zip(out.chunks_exact_mut(nb)) {
+        // Whole 16-column chunks reduce in vector registers; the 17th
+        // column of a block is the first of the next chunk.
+        let (chunks, tail) = row.as_chunks::<BLOCK>();
         for (b, x) in m.iter_mut().enumerate() {
-            *x = row[b * BLOCK..(b * BLOCK + BLOCK + 1).min(cols)]
-                .iter()
-                .fold(0, |a, &v| a.max(v));
+            let inner = match chunks.get(b) {
+                Some(c) => c.iter().fold(0, |a, &v| a.max(v)),
+                None => tail.iter().fold(0, |a, &v| a.max(v)),
+            };
+            *x = inner.max(row.get((b + 1) * BLOCK).copied().unwrap_or(0));
         }
     }
 }
@@ -294,6 +373,7 @@ fn beam_maxima(buf: &[u16], cols: usize, out: &mut [u16]) {
 /// block's rays are all transparent). With `skip`, identity nodes are not
 /// evaluated (bit-identical).
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn reduce_block(
     store: &mut [[u32; 4]],
     level: &mut [Option<usize>],
@@ -341,6 +421,7 @@ fn reduce_block(
 }
 
 /// Append a block's `bw` roots (row `root` of `store`; transparent when `None`).
+#[inline(always)]
 fn emit_roots(out: &mut Vec<[u64; 4]>, store: &[[u32; 4]], root: Option<usize>, bw: usize) {
     match root {
         Some(l) => out.extend(
@@ -362,6 +443,9 @@ struct Scratch {
     samples: Vec<u32>,
     /// Largest sample per (slice, block of rays).
     bmax: Vec<u32>,
+    /// The rays `lo..hi` of each slice whose samples the last
+    /// interpolated plane holds (with `sparse`, only those are written).
+    live: Vec<(usize, usize)>,
     /// Tree rows of one block of rays.
     store: Vec<[u32; 4]>,
     /// Tree level: row handles (`None`: transparent in every ray of the block).
@@ -388,6 +472,7 @@ impl Scratch {
             up: vec![0; (nw + 1) * cols],
             samples: vec![0; npad * wb],
             bmax: vec![0; nw * nb],
+            live: vec![(0, 0); nw],
             store: vec![[0; 4]; npad * BLOCK],
             level: vec![None; npad],
             cur_max: vec![0; (nw + 1) * nb],
@@ -444,6 +529,7 @@ impl<'a> Geo<'a> {
     /// Fetch the PRP of base row `j` into `buf` (`(nw + 1) × (wb + 1)`):
     /// beam `s` is row `v = bv + Y[s]` of slice `s`, read from
     /// `u = u0 + r + X[s]` on; 0 outside the volume.
+    #[inline(always)]
     fn fetch(&self, j: usize, buf: &mut [u16], ops: &mut Ops) {
         let cols = self.wb + 1;
         let bv = self.v0 + j as i64;
@@ -488,6 +574,7 @@ impl<'a> Geo<'a> {
     }
 
     /// Rays `r` of slice `s` whose neighbourhood may touch the volume.
+    #[inline(always)]
     fn live_range(&self, s: usize) -> (usize, usize) {
         let n = self.view.n;
         let (a, b) = (self.tp.steps[s].x as i64, self.tp.steps[s + 1].x as i64);
@@ -497,6 +584,7 @@ impl<'a> Geo<'a> {
     }
 
     /// Whether any voxel of slices `s, s+1` of PRPs `j, j+1` is in the volume along v.
+    #[inline(always)]
     fn rows_live(&self, j: usize, s: usize) -> bool {
         let n = self.view.n[1] as i64;
         let bv = self.v0 + j as i64;
@@ -508,6 +596,7 @@ impl<'a> Geo<'a> {
     }
 
     /// Whether the full neighbourhood of sample `(r, s)` in PRP `j` is inside.
+    #[inline(always)]
     fn inside(&self, j: usize, s: usize, r: usize) -> bool {
         let n = self.view.n;
         if s + 1 >= self.nw {
@@ -584,7 +673,12 @@ impl Pipeline {
                     || Scratch::new(nw, wb, npad, nb).with_window(),
                     |sc, c| {
                         let rows = (c * chunk)..((c + 1) * chunk).min(hb);
-                        self.shaded_rows(&geo, gs, &gv, rows, hb, sc, npad)
+                        if wide_lanes() {
+                            // SAFETY: the CPU has the features (checked by `wide_lanes`).
+                            unsafe { self.shaded_rows_avx2(&geo, gs, &gv, rows, hb, sc, npad) }
+                        } else {
+                            self.shaded_rows(&geo, gs, &gv, rows, hb, sc, npad)
+                        }
                     },
                 )
                 .collect();
@@ -595,28 +689,92 @@ impl Pipeline {
             .map_init(
                 || Scratch::new(nw, wb, npad, nb),
                 |sc, c| {
-                    let mut ops = Ops::default();
                     let rows = (c * chunk)..((c + 1) * chunk).min(hb);
-                    geo.fetch(rows.start, &mut sc.cur, &mut ops);
-                    if vis.is_some() {
-                        beam_maxima(&sc.cur, wb + 1, &mut sc.cur_max);
+                    if wide_lanes() {
+                        // SAFETY: the CPU has the features (checked by `wide_lanes`).
+                        unsafe { self.plain_rows_avx2(&geo, rows, sc, vis, npad) }
+                    } else {
+                        self.plain_rows(&geo, rows, sc, vis, npad)
                     }
-                    let mut out = Vec::with_capacity(rows.len() * wb);
-                    for j in rows {
-                        geo.fetch(j + 1, &mut sc.up, &mut ops);
-                        if vis.is_some() {
-                            beam_maxima(&sc.up, wb + 1, &mut sc.up_max);
-                        }
-                        self.interpolate_plane(&geo, j, sc, vis, &mut ops);
-                        self.project_plane(&geo, j, sc, npad, &mut out, &mut ops);
-                        std::mem::swap(&mut sc.cur, &mut sc.up);
-                        std::mem::swap(&mut sc.cur_max, &mut sc.up_max);
-                    }
-                    (out, ops)
                 },
             )
             .collect();
         self.finish(results, vol, nw, [wb, hb], tp, guard)
+    }
+
+    /// Rows `rows` of a frame without a gradient: a pair of PRP buffers
+    /// slides down the rows; each row is interpolated, then projected.
+    #[inline(always)]
+    fn plain_rows(
+        &self,
+        geo: &Geo,
+        rows: std::ops::Range<usize>,
+        sc: &mut Scratch,
+        vis: Option<u32>,
+        npad: usize,
+    ) -> (Vec<[u64; 4]>, Ops) {
+        let mut ops = Ops::default();
+        let cols = geo.wb + 1;
+        geo.fetch(rows.start, &mut sc.cur, &mut ops);
+        if vis.is_some() {
+            beam_maxima(&sc.cur, cols, &mut sc.cur_max);
+        }
+        let mut out = Vec::with_capacity(rows.len() * geo.wb);
+        for j in rows {
+            geo.fetch(j + 1, &mut sc.up, &mut ops);
+            if vis.is_some() {
+                beam_maxima(&sc.up, cols, &mut sc.up_max);
+            }
+            self.interpolate_plane(geo, j, sc, vis, self.sparse(), &mut ops);
+            self.project_plane(geo, j, sc, npad, &mut out, &mut ops);
+            std::mem::swap(&mut sc.cur, &mut sc.up);
+            std::mem::swap(&mut sc.cur_max, &mut sc.up_max);
+        }
+        (out, ops)
+    }
+
+    /// Whether a frame without a gradient may leave the samples outside
+    /// each slice's live rays (and, compositing, of blocks that cannot be
+    /// visible) unwritten: its projection reads only those (exact: a dead
+    /// sample is 0, which MIP, x-ray and MinIP ignore and compositing
+    /// skips). First opaque keeps the zeros (a 0 sample meets a 0 threshold).
+    fn sparse(&self) -> bool {
+        self.skip && !matches!(self.projection, RtlProjection::FirstOpaque { .. })
+    }
+
+    /// [`Pipeline::plain_rows`] compiled for AVX2.
+    #[cfg_attr(
+        target_arch = "x86_64",
+        target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")
+    )]
+    fn plain_rows_avx2(
+        &self,
+        geo: &Geo,
+        rows: std::ops::Range<usize>,
+        sc: &mut Scratch,
+        vis: Option<u32>,
+        npad: usize,
+    ) -> (Vec<[u64; 4]>, Ops) {
+        self.plain_rows(geo, rows, sc, vis, npad)
+    }
+
+    /// [`Pipeline::shaded_rows`] compiled for AVX2.
+    #[cfg_attr(
+        target_arch = "x86_64",
+        target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")
+    )]
+    #[allow(clippy::too_many_arguments)]
+    fn shaded_rows_avx2(
+        &self,
+        geo: &Geo,
+        gs: &GradientStage,
+        gv: &GradView,
+        rows: std::ops::Range<usize>,
+        hb: usize,
+        sc: &mut Scratch,
+        npad: usize,
+    ) -> (Vec<[u64; 4]>, Ops) {
+        self.shaded_rows(geo, gs, gv, rows, hb, sc, npad)
     }
 
     fn finish(
@@ -725,7 +883,7 @@ impl Pipeline {
             if loaded != Some(j) {
                 geo.fetch(j, &mut sc.cur, &mut ops);
                 geo.fetch(j + 1, &mut sc.up, &mut ops);
-                self.interpolate_plane(&geo, j, &mut sc, None, &mut ops);
+                self.interpolate_plane(&geo, j, &mut sc, None, false, &mut ops);
                 loaded = Some(j);
             }
             let (f, b) = (s * cols + r, (s + 1) * cols + r);
@@ -751,20 +909,24 @@ impl Pipeline {
     /// TRILIN over one PRP pair: `samples[s * wb + r]`.
     /// `vis`: with `Some(t)`, blocks whose voxels are all below `t` (data
     /// units) are not interpolated (see [`Pipeline::render`]).
+    #[inline(always)]
     fn interpolate_plane(
         &self,
         geo: &Geo,
         j: usize,
         sc: &mut Scratch,
         vis: Option<u32>,
+        sparse: bool,
         ops: &mut Ops,
     ) {
         let (cur, up, samples, bmax) = (&sc.cur, &sc.up, &mut sc.samples, &mut sc.bmax);
+        let live = &mut sc.live;
         let (cmax, umax) = (&sc.cur_max, &sc.up_max);
         let nb = wb_blocks(geo.wb);
         let (wb, nw) = (geo.wb, geo.nw);
         let cols = wb + 1;
         let mut evaluated = 0u64;
+        let need_bmax = self.skip && matches!(self.projection, RtlProjection::Composite { .. });
         for s in 0..nw {
             let row = &mut samples[s * wb..(s + 1) * wb];
             let (lo, hi) = if !self.skip {
@@ -774,8 +936,11 @@ impl Pipeline {
             } else {
                 (0, 0)
             };
-            row[..lo].fill(0);
-            row[hi..].fill(0);
+            live[s] = (lo, hi);
+            if !sparse {
+                row[..lo].fill(0);
+                row[hi..].fill(0);
+            }
             let st = geo.tp.steps[s];
             let mut run = |a: usize, b: usize, row: &mut [u32]| {
                 let f0 = &cur[s * cols + a..(s + 1) * cols];
@@ -786,42 +951,71 @@ impl Pipeline {
                     .eval_row(f0, f1, b0, b1, geo.tp.offset, st.wx, st.wy, &mut row[a..b]);
                 evaluated += (b - a) as u64;
             };
+            let m = &mut bmax[s * nb..(s + 1) * nb];
+            if need_bmax {
+                m.fill(0);
+            }
+            // Largest sample of blocks `b0..b1` (whose samples outside
+            // `lo..hi` are 0), for the compositing RPC's skipping.
+            let block_max = |row: &[u32], m: &mut [u32], b0: usize, b1: usize| {
+                for b in b0..b1 {
+                    let e = ((b + 1) * BLOCK).min(wb);
+                    m[b] = match <&[u32; BLOCK]>::try_from(&row[b * BLOCK..e]) {
+                        Ok(c) => c.iter().fold(0, |a, &v| a.max(v)),
+                        Err(_) => row[b * BLOCK..e].iter().fold(0, |a, &v| a.max(v)),
+                    };
+                }
+            };
+            if lo >= hi {
+                continue;
+            }
+            let (blo, bhi) = (lo / BLOCK, hi.div_ceil(BLOCK));
             match vis {
-                _ if lo >= hi => {}
-                None => run(lo, hi, row),
+                None => {
+                    run(lo, hi, row);
+                    if need_bmax {
+                        if sparse {
+                            // The edge blocks' samples outside `lo..hi`.
+                            row[blo * BLOCK..lo].fill(0);
+                            row[hi..(bhi * BLOCK).min(wb)].fill(0);
+                        }
+                        block_max(row, m, blo, bhi);
+                    }
+                }
                 Some(t) => {
-                    // Runs of blocks that may hold a visible sample.
-                    let live = |b: usize| {
+                    // Runs of blocks that may hold a visible sample; the
+                    // others are not interpolated, their maxima stay 0 and
+                    // (sparse) their samples are not written: the RPC never
+                    // reads a block whose maximum is below the first visible
+                    // sample.
+                    let may_show = |b: usize| {
                         let m = cmax[s * nb + b]
                             .max(cmax[(s + 1) * nb + b])
                             .max(umax[s * nb + b])
                             .max(umax[(s + 1) * nb + b]);
                         m as u32 >= t
                     };
-                    let mut b = lo / BLOCK;
-                    while b * BLOCK < hi {
+                    let mut b = blo;
+                    while b < bhi {
                         let start = b;
-                        let is_live = live(b);
-                        while b * BLOCK < hi && live(b) == is_live {
+                        let is_live = may_show(b);
+                        while b < bhi && may_show(b) == is_live {
                             b += 1;
                         }
-                        let (a, e) = ((start * BLOCK).max(lo), (b * BLOCK).min(hi));
+                        let (x0, x1) = (start * BLOCK, (b * BLOCK).min(wb));
+                        let (a, e) = (x0.max(lo), x1.min(hi));
                         if is_live {
+                            row[x0..a].fill(0);
+                            row[e..x1].fill(0);
                             run(a, e, row);
-                        } else {
+                            if need_bmax {
+                                block_max(row, m, start, b);
+                            }
+                        } else if !sparse {
                             row[a..e].fill(0);
                         }
                     }
                 }
-            }
-            // Largest sample of each block of rays, for the RPC's skipping.
-            for (b, m) in bmax[s * nb..(s + 1) * nb].iter_mut().enumerate() {
-                let (a, e) = (b * BLOCK, ((b + 1) * BLOCK).min(wb));
-                *m = if e <= lo || a >= hi {
-                    0
-                } else {
-                    row[a..e].iter().fold(0, |x, &v| x.max(v))
-                };
             }
         }
         ops.count("trilin", evaluated);
@@ -834,6 +1028,7 @@ impl Pipeline {
     /// level over rows of a block (node `k` of a level combines rows `2k` and
     /// `2k + 1`, the same association as a per-ray tree), which keeps the
     /// working set in cache and the inner loops over adjacent rays.
+    #[inline(always)]
     fn project_plane(
         &self,
         geo: &Geo,
@@ -844,6 +1039,7 @@ impl Pipeline {
         ops: &mut Ops,
     ) {
         let (samples, bmax, store, level) = (&sc.samples, &sc.bmax, &mut sc.store, &mut sc.level);
+        let live = &sc.live;
         let nb = wb_blocks(geo.wb);
         let (wb, nw) = (geo.wb, geo.nw);
         let mut tree = TreeOps::default();
@@ -916,17 +1112,32 @@ impl Pipeline {
                         }
                     }
                 };
+                // The rays of slice `s` whose samples may be non-zero (with
+                // sparse planes, the only ones written; a 0 sample changes
+                // neither a maximum, a sum, nor MinIP, which reads only
+                // samples inside the volume).
+                let span = |s: usize| if self.sparse() { live[s] } else { (0, wb) };
                 match proj {
                     RtlProjection::Mip => {
+                        // Samples are u32: the maximum is taken in u32 lanes.
+                        let mut m = vec![0u32; wb];
                         for s in 0..nw {
-                            for (a, &x) in acc.iter_mut().zip(&samples[s * wb..(s + 1) * wb]) {
-                                *a = (*a).max(x as u64);
+                            let (lo, hi) = span(s);
+                            for (a, &x) in
+                                m[lo..hi].iter_mut().zip(&samples[s * wb + lo..s * wb + hi])
+                            {
+                                *a = (*a).max(x);
                             }
                         }
+                        acc.iter_mut().zip(&m).for_each(|(a, &x)| *a = x as u64);
                     }
                     RtlProjection::Xray => {
                         for s in 0..nw {
-                            for (a, &x) in acc.iter_mut().zip(&samples[s * wb..(s + 1) * wb]) {
+                            let (lo, hi) = span(s);
+                            for (a, &x) in acc[lo..hi]
+                                .iter_mut()
+                                .zip(&samples[s * wb + lo..s * wb + hi])
+                            {
                                 *a += x as u64;
                             }
                         }
@@ -934,7 +1145,8 @@ impl Pipeline {
                     RtlProjection::MinIp => {
                         acc.fill(u64::MAX);
                         for s in 0..nw {
-                            for (r, a) in acc.iter_mut().enumerate() {
+                            let (lo, hi) = span(s);
+                            for (r, a) in acc.iter_mut().enumerate().take(hi).skip(lo) {
                                 if geo.inside(j, s, r) {
                                     *a = (*a).min(samples[s * wb + r] as u64);
                                 }
@@ -973,6 +1185,7 @@ impl Pipeline {
     /// is interpolated before row `j` is shaded and projected. Planes
     /// outside the base plane (`−1`, `hb`) and samples outside it read 0.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn shaded_rows(
         &self,
         geo: &Geo,
@@ -989,7 +1202,7 @@ impl Pipeline {
         if start > 0 {
             geo.fetch(start - 1, &mut sc.cur, &mut ops);
             geo.fetch(start, &mut sc.up, &mut ops);
-            self.interpolate_plane(geo, start - 1, sc, None, &mut ops);
+            self.interpolate_plane(geo, start - 1, sc, None, false, &mut ops);
             std::mem::swap(&mut sc.samples, &mut sc.prev);
             std::mem::swap(&mut sc.cur, &mut sc.up);
         } else {
@@ -997,14 +1210,14 @@ impl Pipeline {
             geo.fetch(start, &mut sc.cur, &mut ops);
         }
         geo.fetch(start + 1, &mut sc.up, &mut ops);
-        self.interpolate_plane(geo, start, sc, None, &mut ops);
+        self.interpolate_plane(geo, start, sc, None, false, &mut ops);
         std::mem::swap(&mut sc.samples, &mut sc.mid);
         std::mem::swap(&mut sc.bmax, &mut sc.mid_bmax);
         std::mem::swap(&mut sc.cur, &mut sc.up);
         for j in rows {
             if j + 1 < hb {
                 geo.fetch(j + 2, &mut sc.up, &mut ops);
-                self.interpolate_plane(geo, j + 1, sc, None, &mut ops);
+                self.interpolate_plane(geo, j + 1, sc, None, false, &mut ops);
                 std::mem::swap(&mut sc.samples, &mut sc.next);
                 std::mem::swap(&mut sc.bmax, &mut sc.next_bmax);
                 std::mem::swap(&mut sc.cur, &mut sc.up);
@@ -1026,6 +1239,7 @@ impl Pipeline {
     /// `[0; 4]` whatever their gradient, so with `skip` no ABC or SHADE runs
     /// for them.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn project_shaded(
         &self,
         geo: &Geo,
@@ -1132,7 +1346,15 @@ mod tests {
 
     #[test]
     fn transpose_xy_matches_the_definition_at_ragged_sizes() {
-        for dims in [[1, 1, 1], [16, 16, 2], [17, 33, 3], [40, 7, 2], [5, 48, 1]] {
+        for dims in [
+            [1, 1, 1],
+            [8, 8, 1],
+            [16, 16, 2],
+            [17, 33, 3],
+            [40, 7, 2],
+            [5, 48, 1],
+            [24, 9, 2],
+        ] {
             let mut vol = Volume::zeros(dims, 16).unwrap();
             for (i, v) in vol.data.iter_mut().enumerate() {
                 *v = (i * 7919 % 65521) as u16;

@@ -372,7 +372,7 @@ impl Shade {
     }
 
     /// Step 3: RSQ index and half shift of `q`.
-    #[inline]
+    #[inline(always)]
     pub fn rsqrt_index(&self, q: u128) -> (u32, u32) {
         let r = self.params.rsqrt_bits;
         // The smallest even k with q >> k < 2^R: q needs `bits` bits.
@@ -516,7 +516,7 @@ impl Shade {
     /// Gradient magnitude bin for gradient-modulated opacity: the number of
     /// `edges_sq` (squared bin edges in `q`'s raw units, increasing) that are
     /// `≤ q`.
-    #[inline]
+    #[inline(always)]
     pub fn magnitude_bin(q: u128, edges_sq: &[u128]) -> usize {
         edges_sq.partition_point(|&e| e <= q)
     }
