@@ -369,14 +369,19 @@ fn beam_maxima(buf: &[u16], cols: usize, out: &mut [u16]) {
 }
 
 /// Reduce one block's tree level by level (node `k` of a level combines
-/// rows `2k` and `2k + 1`); returns the root row handle (`None`: the
-/// block's rays are all transparent). With `skip`, identity nodes are not
-/// evaluated (bit-identical).
+/// positions `2k` and `2k + 1`); returns the root row handle (`None`: the
+/// block's rays are all transparent). `leaves` lists the stored rows as
+/// `(position, row handle)` in increasing position; an absent position is a
+/// row transparent in every ray of the block, an identity child (the other
+/// child passes through unchanged, exactly), so only present pairs cost
+/// anything. With `skip`, identity nodes within a row are not evaluated
+/// either (bit-identical). Every one of the `npad − 1` node positions
+/// counts as evaluated or skipped per ray.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn reduce_block(
     store: &mut [[u32; 4]],
-    level: &mut [Option<usize>],
+    leaves: &mut Vec<(usize, usize)>,
     npad: usize,
     bw: usize,
     one: u32,
@@ -386,18 +391,14 @@ fn reduce_block(
     tree: &mut TreeOps,
 ) -> Option<usize> {
     let mut n = npad;
+    let (mut positions, mut pairs) = (0u64, 0u64);
     while n > 1 {
-        for p in 0..n / 2 {
-            level[p] = match (level[2 * p], level[2 * p + 1]) {
-                (None, None) => {
-                    tree.skipped += bw as u64;
-                    None
-                }
-                (Some(l), None) | (None, Some(l)) => {
-                    tree.skipped += bw as u64;
-                    Some(l)
-                }
-                (Some(l), Some(r)) => {
+        let (mut w, mut i) = (0, 0);
+        while i < leaves.len() {
+            let (p, l) = leaves[i];
+            match leaves.get(i + 1) {
+                Some(&(q, r)) if p % 2 == 0 && q == p + 1 => {
+                    // Handles increase with position: `l < r`.
                     let (lo, hi) = store.split_at_mut(r * BLOCK);
                     let (lrow, rrow) = (&mut lo[l * BLOCK..l * BLOCK + bw], &hi[..bw]);
                     for (x, &y) in lrow.iter_mut().zip(rrow) {
@@ -411,13 +412,20 @@ fn reduce_block(
                             *x = rpc::composite_node(*x, y, a, quant);
                         }
                     }
-                    Some(l)
+                    pairs += 1;
+                    i += 2;
                 }
-            };
+                _ => i += 1,
+            }
+            leaves[w] = (p / 2, l);
+            w += 1;
         }
+        leaves.truncate(w);
+        positions += (n / 2) as u64;
         n /= 2;
     }
-    level[0]
+    tree.skipped += (positions - pairs) * bw as u64;
+    leaves.first().map(|&(_, l)| l)
 }
 
 /// Append a block's `bw` roots (row `root` of `store`; transparent when `None`).
@@ -448,8 +456,9 @@ struct Scratch {
     live: Vec<(usize, usize)>,
     /// Tree rows of one block of rays.
     store: Vec<[u32; 4]>,
-    /// Tree level: row handles (`None`: transparent in every ray of the block).
-    level: Vec<Option<usize>>,
+    /// The stored rows of a block's tree, `(position, row handle)` (rows
+    /// transparent in every ray of the block are left out).
+    leaves: Vec<(usize, usize)>,
     /// Largest voxel of each (buffer row, block of 17 columns) of `cur`.
     cur_max: Vec<u16>,
     /// The same for `up`.
@@ -474,7 +483,7 @@ impl Scratch {
             bmax: vec![0; nw * nb],
             live: vec![(0, 0); nw],
             store: vec![[0; 4]; npad * BLOCK],
-            level: vec![None; npad],
+            leaves: Vec::with_capacity(npad),
             cur_max: vec![0; (nw + 1) * nb],
             up_max: vec![0; (nw + 1) * nb],
             prev: Vec::new(),
@@ -1038,7 +1047,7 @@ impl Pipeline {
         out: &mut Vec<[u64; 4]>,
         ops: &mut Ops,
     ) {
-        let (samples, bmax, store, level) = (&sc.samples, &sc.bmax, &mut sc.store, &mut sc.level);
+        let (samples, bmax, store, level) = (&sc.samples, &sc.bmax, &mut sc.store, &mut sc.leaves);
         let live = &sc.live;
         let nb = wb_blocks(geo.wb);
         let (wb, nw) = (geo.wb, geo.nw);
@@ -1058,7 +1067,8 @@ impl Pipeline {
                 let first_visible = classify.first_visible_sample();
                 for r0 in (0..wb).step_by(BLOCK) {
                     let bw = BLOCK.min(wb - r0);
-                    for (s, slot) in level.iter_mut().enumerate() {
+                    level.clear();
+                    for s in 0..npad {
                         let dst = &mut store[s * BLOCK..s * BLOCK + bw];
                         let mut any = false;
                         let row = if s < nw {
@@ -1069,7 +1079,6 @@ impl Pipeline {
                         // Rows whose samples all lie below the first non-transparent
                         // LUT entry are transparent: no lookups, no writes.
                         if skip && (s >= nw || bmax[s * nb + r0 / BLOCK] < first_visible) {
-                            *slot = None;
                             continue;
                         }
                         if s < nw {
@@ -1086,7 +1095,9 @@ impl Pipeline {
                         } else {
                             dst.fill([0; 4]);
                         }
-                        *slot = if any || !skip { Some(s) } else { None };
+                        if any || !skip {
+                            level.push((s, s));
+                        }
                     }
                     let root =
                         reduce_block(store, level, npad, bw, one, a, *quant, skip, &mut tree);
@@ -1263,7 +1274,7 @@ impl Pipeline {
                 planes[p][s as usize * wb + r as usize]
             }
         };
-        let (store, level, bmax) = (&mut sc.store, &mut sc.level, &sc.mid_bmax);
+        let (store, level, bmax) = (&mut sc.store, &mut sc.leaves, &sc.mid_bmax);
         let a = classify.params().alpha_bits;
         let one = 1u32 << a;
         let skip = self.skip;
@@ -1273,15 +1284,15 @@ impl Pipeline {
         let mut tree = TreeOps::default();
         for r0 in (0..wb).step_by(BLOCK) {
             let bw = BLOCK.min(wb - r0);
-            for (s, slot) in level.iter_mut().enumerate() {
+            level.clear();
+            for s in 0..npad {
                 if skip && (s >= nw || bmax[s * nb + r0 / BLOCK] < first_visible) {
-                    *slot = None;
                     continue;
                 }
                 let dst = &mut store[s * BLOCK..s * BLOCK + bw];
                 if s >= nw {
                     dst.fill([0; 4]);
-                    *slot = Some(s);
+                    level.push((s, s));
                     continue;
                 }
                 let mut any = false;
@@ -1313,7 +1324,9 @@ impl Pipeline {
                     any |= (v[0] | v[1] | v[2] | v[3]) != 0;
                     *d = v;
                 }
-                *slot = if any || !skip { Some(s) } else { None };
+                if any || !skip {
+                    level.push((s, s));
+                }
             }
             let root = reduce_block(store, level, npad, bw, one, a, *quant, skip, &mut tree);
             emit_roots(out, store, root, bw);
