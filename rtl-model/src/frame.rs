@@ -322,8 +322,8 @@ static TRANSPOSE_BUF: std::sync::Mutex<Vec<u16>> = std::sync::Mutex::new(Vec::ne
 /// integer loops — maxima, folds, compositing nodes, ABC, SHADE — then use
 /// 256-bit lanes and unsigned 16/32-bit min/max, which the x86-64 baseline
 /// lacks). The operations are the same integer operations either way, so the
-/// bits are the same; `tests::frame_is_the_same_without_wide_lanes` renders
-/// on both paths and compares.
+/// bits are the same; the test `frames_are_the_same_without_wide_lanes`
+/// (`tests/tests/render.rs`) renders on both paths and compares.
 fn wide_lanes() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
@@ -342,6 +342,13 @@ fn wide_lanes() -> bool {
 /// compare the baseline path).
 static WIDE_LANES: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
 
+/// Allow (default) or forbid the AVX2 build of the frame loops; with
+/// `false` every frame runs the x86-64 baseline build. For the test that
+/// both give the same bits, and for timing one against the other.
+pub fn set_wide_lanes(allowed: bool) {
+    WIDE_LANES.store(allowed, std::sync::atomic::Ordering::Relaxed);
+}
+
 /// Rays per block in the projection trees.
 const BLOCK: usize = 16;
 
@@ -352,18 +359,84 @@ fn wb_blocks(wb: usize) -> usize {
 /// Largest voxel of columns `16b ..= 16b + 16` (the voxels the samples of
 /// block `b` read) of every buffer row.
 #[inline(always)]
-fn beam_maxima(buf: &[u16], cols: usize, out: &mut [u16]) {
+fn beam_maxima(buf: &[u16], geo: &Geo, j: usize, out: &mut [u16]) {
+    let cols = geo.wb + 1;
     let nb = wb_blocks(cols - 1);
-    for (row, m) in buf.chunks_exact(cols).zip(out.chunks_exact_mut(nb)) {
+    for (s, (row, m)) in buf
+        .chunks_exact(cols)
+        .zip(out.chunks_exact_mut(nb))
+        .enumerate()
+    {
+        // Only blocks reaching the beam's in-volume columns can be non-zero.
+        let (lo, hi) = geo.beam_span(j, s);
+        let (b0, b1) = block_span(lo, hi, nb);
+        m[..b0].fill(0);
+        m[b1..].fill(0);
         // Whole 16-column chunks reduce in vector registers; the 17th
         // column of a block is the first of the next chunk.
         let (chunks, tail) = row.as_chunks::<BLOCK>();
-        for (b, x) in m.iter_mut().enumerate() {
+        for (b, x) in m.iter_mut().enumerate().take(b1).skip(b0) {
             let inner = match chunks.get(b) {
                 Some(c) => c.iter().fold(0, |a, &v| a.max(v)),
                 None => tail.iter().fold(0, |a, &v| a.max(v)),
             };
             *x = inner.max(row.get((b + 1) * BLOCK).copied().unwrap_or(0));
+        }
+    }
+}
+
+/// The blocks `b0..b1` (of `nb`) whose windows, columns `16b − 1 ..=
+/// 16b + 17`, may reach columns `lo..hi` (a superset; empty when `lo ≥ hi`).
+#[inline(always)]
+fn block_span(lo: usize, hi: usize, nb: usize) -> (usize, usize) {
+    if lo >= hi {
+        return (0, 0);
+    }
+    let b0 = (lo.saturating_sub(BLOCK + 2) / BLOCK).min(nb);
+    let b1 = (hi / BLOCK + 2).min(nb);
+    (b0, b1.max(b0))
+}
+
+/// For every slice `s < nw` and block `b` of a PRP buffer (`nw + 1` rows
+/// of `cols`): the largest voxel of columns `16b − 1 ..= 16b + 17` of rows
+/// `s − 1 ..= s + 2` (clipped to the buffer). It bounds every voxel that the
+/// samples of block `b`, one ray to either side, in slices `s − 1 ..= s + 1`
+/// of either plane this PRP borders read. `row_max` is scratch
+/// (`(nw + 1) × nb`); `out` is `nw × nb`.
+#[inline(always)]
+fn dilated_maxima(buf: &[u16], geo: &Geo, j: usize, row_max: &mut [u16], out: &mut [u16]) {
+    let (cols, nw) = (geo.wb + 1, geo.nw);
+    let nb = wb_blocks(cols - 1);
+    for (s, (row, m)) in buf
+        .chunks_exact(cols)
+        .zip(row_max.chunks_exact_mut(nb))
+        .enumerate()
+    {
+        let (lo, hi) = geo.beam_span(j, s);
+        let (b0, b1) = block_span(lo, hi, nb);
+        m[..b0].fill(0);
+        m[b1..].fill(0);
+        let (chunks, tail) = row.as_chunks::<BLOCK>();
+        for (b, x) in m.iter_mut().enumerate().take(b1).skip(b0) {
+            let inner = match chunks.get(b) {
+                Some(c) => c.iter().fold(0, |a, &v| a.max(v)),
+                None => tail.iter().fold(0, |a, &v| a.max(v)),
+            };
+            let at = |c: usize| row.get(c).copied().unwrap_or(0);
+            let left = if b > 0 { at(b * BLOCK - 1) } else { 0 };
+            *x = inner
+                .max(left)
+                .max(at((b + 1) * BLOCK))
+                .max(at((b + 1) * BLOCK + 1));
+        }
+    }
+    for (s, o) in out.chunks_exact_mut(nb).enumerate().take(nw) {
+        let (r0, r1) = (s.saturating_sub(1), (s + 2).min(nw));
+        o.copy_from_slice(&row_max[r0 * nb..(r0 + 1) * nb]);
+        for r in r0 + 1..=r1 {
+            for (x, &y) in o.iter_mut().zip(&row_max[r * nb..(r + 1) * nb]) {
+                *x = (*x).max(y);
+            }
         }
     }
 }
@@ -471,6 +544,13 @@ struct Scratch {
     mid: Vec<u32>,
     mid_bmax: Vec<u32>,
     next_bmax: Vec<u32>,
+    /// The gradient frame's ring of PRP buffers (`ring_tag`: which PRP each
+    /// holds), their [`dilated_maxima`], all-zero maxima, and scratch.
+    ring_tag: [Option<usize>; 4],
+    ring_buf: [Vec<u16>; 4],
+    ring_wv: [Vec<u16>; 4],
+    zero_wv: Vec<u16>,
+    row_max: Vec<u16>,
 }
 
 impl Scratch {
@@ -491,6 +571,11 @@ impl Scratch {
             mid: Vec::new(),
             mid_bmax: Vec::new(),
             next_bmax: Vec::new(),
+            ring_tag: [None; 4],
+            ring_buf: Default::default(),
+            ring_wv: Default::default(),
+            zero_wv: Vec::new(),
+            row_max: Vec::new(),
         }
     }
 
@@ -501,6 +586,10 @@ impl Scratch {
         self.mid = vec![0; n];
         self.mid_bmax = vec![0; self.bmax.len()];
         self.next_bmax = vec![0; self.bmax.len()];
+        self.ring_buf = std::array::from_fn(|_| vec![0; self.cur.len()]);
+        self.ring_wv = std::array::from_fn(|_| vec![0; self.bmax.len()]);
+        self.zero_wv = vec![0; self.bmax.len()];
+        self.row_max = vec![0; self.cur_max.len()];
         self
     }
 }
@@ -542,7 +631,6 @@ impl<'a> Geo<'a> {
     fn fetch(&self, j: usize, buf: &mut [u16], ops: &mut Ops) {
         let cols = self.wb + 1;
         let bv = self.v0 + j as i64;
-        let n = self.view.n;
         let idx =
             |p: [i64; 3]| p[0] * self.strides[0] + p[1] * self.strides[1] + p[2] * self.strides[2];
         let mut fetched = 0u64;
@@ -550,17 +638,12 @@ impl<'a> Geo<'a> {
             let st = self.tp.steps[s];
             let v = bv + st.y as i64;
             let row = &mut buf[s * cols..(s + 1) * cols];
-            if v < 0 || v >= n[1] as i64 {
-                row.fill(0);
-                continue;
-            }
-            let off = self.u0 + st.x as i64;
-            let lo = (-off).max(0) as usize;
-            let hi = ((n[0] as i64 - off).min(cols as i64)).max(0) as usize;
+            let (lo, hi) = self.beam_span(j, s);
             if lo >= hi {
                 row.fill(0);
                 continue;
             }
+            let off = self.u0 + st.x as i64;
             // Only the columns outside the volume are cleared.
             row[..lo].fill(0);
             row[hi..].fill(0);
@@ -580,6 +663,26 @@ impl<'a> Geo<'a> {
         // The row behind the last slice (the back plane of the last sample).
         buf[self.nw * cols..(self.nw + 1) * cols].fill(0);
         ops.count("prp_fetch", fetched);
+    }
+
+    /// The columns `lo..hi` of beam `s` of PRP `j`'s buffer that lie in
+    /// the volume (empty when the beam's row is outside it; the rest of the
+    /// buffer row is 0).
+    #[inline(always)]
+    fn beam_span(&self, j: usize, s: usize) -> (usize, usize) {
+        let n = self.view.n;
+        if s >= self.nw {
+            return (0, 0);
+        }
+        let st = self.tp.steps[s];
+        let v = self.v0 + j as i64 + st.y as i64;
+        if v < 0 || v >= n[1] as i64 {
+            return (0, 0);
+        }
+        let off = self.u0 + st.x as i64;
+        let lo = (-off).max(0) as usize;
+        let hi = ((n[0] as i64 - off).min((self.wb + 1) as i64)).max(0) as usize;
+        (lo.min(hi), hi)
     }
 
     /// Rays `r` of slice `s` whose neighbourhood may touch the volume.
@@ -619,6 +722,68 @@ impl<'a> Geo<'a> {
         let v_hi = bv + 1 + b.y as i64;
         u_lo >= 0 && u_hi < n[0] as i64 && v_lo >= 0 && v_hi < n[1] as i64
     }
+}
+
+/// Which blocks of rays of a plane TRILIN interpolates.
+#[derive(Clone, Copy)]
+enum Select<'a> {
+    /// Every live ray.
+    All,
+    /// Blocks whose voxels (`cmax`, `umax`: [`beam_maxima`] of the two PRPs)
+    /// reach `t` (data units): the only ones that may hold a visible
+    /// sample.
+    Visible {
+        t: u32,
+        cmax: &'a [u16],
+        umax: &'a [u16],
+    },
+    /// Blocks where a sample, or a gradient neighbour of one, may be
+    /// visible: `wv` are the [`dilated_maxima`] of PRPs `j − 1 ..= j + 2`
+    /// (0 for PRPs outside the base plane's neighbours); blocks outside the
+    /// live rays are picked too (their samples are written as 0, which a
+    /// neighbour reads).
+    Needed { t: u32, wv: [&'a [u16]; 4] },
+}
+
+impl Select<'_> {
+    /// Whether block `b` of slice `s` (of `nb` per slice) is interpolated.
+    #[inline(always)]
+    fn picks(&self, s: usize, nb: usize, b: usize) -> bool {
+        match *self {
+            Select::All => true,
+            Select::Visible { t, cmax, umax } => {
+                let m = cmax[s * nb + b]
+                    .max(cmax[(s + 1) * nb + b])
+                    .max(umax[s * nb + b])
+                    .max(umax[(s + 1) * nb + b]);
+                m as u32 >= t
+            }
+            Select::Needed { t, wv } => {
+                let k = s * nb + b;
+                wv[0][k].max(wv[1][k]).max(wv[2][k]).max(wv[3][k]) as u32 >= t
+            }
+        }
+    }
+}
+
+/// Largest sample of blocks `b0..b1` of a row (in `m[b]`).
+#[inline(always)]
+fn block_max(row: &[u32], m: &mut [u32], b0: usize, b1: usize) {
+    let wb = row.len();
+    for b in b0..b1 {
+        let e = ((b + 1) * BLOCK).min(wb);
+        m[b] = match <&[u32; BLOCK]>::try_from(&row[b * BLOCK..e]) {
+            Ok(c) => c.iter().fold(0, |a, &v| a.max(v)),
+            Err(_) => row[b * BLOCK..e].iter().fold(0, |a, &v| a.max(v)),
+        };
+    }
+}
+
+/// Where [`Pipeline::interpolate_plane`] writes.
+struct PlaneOut<'a> {
+    samples: &'a mut [u32],
+    bmax: &'a mut [u32],
+    live: &'a mut [(usize, usize)],
 }
 
 impl Pipeline {
@@ -661,19 +826,11 @@ impl Pipeline {
         // reads is below the first visible density, the block's samples
         // classify as transparent whatever their value: TRILIN is not run
         // there and the samples are 0 (also transparent). Exact.
-        let g = self.trilin.params().guard_bits;
-        let vis: Option<u32> = match &self.projection {
-            RtlProjection::Composite { classify, .. } if self.skip => {
-                Some(classify.first_visible_sample())
-                    .filter(|&t| t > 0 && t != u32::MAX)
-                    .map(|t| t.div_ceil(1 << g))
-            }
-            _ => None,
-        };
+        let vis = self.visible_from();
         if let Some(gs) = &self.gradient {
-            // A gradient reads the neighbouring samples: no visible-density
-            // skipping of TRILIN (a transparent sample may be the neighbour
-            // of a visible one).
+            // A gradient reads the neighbouring samples: TRILIN skips only
+            // blocks none of whose samples is a visible sample or the
+            // gradient neighbour of one (`Select::Needed`).
             let gv = gs.setup(view);
             let chunk = 16usize;
             let results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
@@ -723,23 +880,60 @@ impl Pipeline {
         npad: usize,
     ) -> (Vec<[u64; 4]>, Ops) {
         let mut ops = Ops::default();
-        let cols = geo.wb + 1;
         geo.fetch(rows.start, &mut sc.cur, &mut ops);
         if vis.is_some() {
-            beam_maxima(&sc.cur, cols, &mut sc.cur_max);
+            beam_maxima(&sc.cur, geo, rows.start, &mut sc.cur_max);
         }
         let mut out = Vec::with_capacity(rows.len() * geo.wb);
         for j in rows {
             geo.fetch(j + 1, &mut sc.up, &mut ops);
             if vis.is_some() {
-                beam_maxima(&sc.up, cols, &mut sc.up_max);
+                beam_maxima(&sc.up, geo, j + 1, &mut sc.up_max);
             }
-            self.interpolate_plane(geo, j, sc, vis, self.sparse(), &mut ops);
+            let sel = match vis {
+                Some(t) => Select::Visible {
+                    t,
+                    cmax: &sc.cur_max,
+                    umax: &sc.up_max,
+                },
+                None => Select::All,
+            };
+            let out_plane = PlaneOut {
+                samples: &mut sc.samples,
+                bmax: &mut sc.bmax,
+                live: &mut sc.live,
+            };
+            self.interpolate_plane(
+                geo,
+                j,
+                &sc.cur,
+                &sc.up,
+                sel,
+                self.sparse(),
+                out_plane,
+                &mut ops,
+            );
             self.project_plane(geo, j, sc, npad, &mut out, &mut ops);
             std::mem::swap(&mut sc.cur, &mut sc.up);
             std::mem::swap(&mut sc.cur_max, &mut sc.up_max);
         }
         (out, ops)
+    }
+
+    /// The smallest voxel value (data units) a visible sample's
+    /// neighbourhood must reach, when compositing with skipping: a sample
+    /// never exceeds the largest of its eight voxels times `2^G`, so a block
+    /// whose voxels are all below this holds only transparent samples.
+    fn visible_from(&self) -> Option<u32> {
+        let g = self.trilin.params().guard_bits;
+        match &self.projection {
+            RtlProjection::Composite { classify, .. } if self.skip => {
+                Some(classify.first_visible_sample())
+                    .filter(|&t| t > 0 && t != u32::MAX)
+                    .map(|t| t.div_ceil(1 << g))
+            }
+            _ => None,
+        }
     }
 
     /// Whether a frame without a gradient may leave the samples outside
@@ -892,7 +1086,21 @@ impl Pipeline {
             if loaded != Some(j) {
                 geo.fetch(j, &mut sc.cur, &mut ops);
                 geo.fetch(j + 1, &mut sc.up, &mut ops);
-                self.interpolate_plane(&geo, j, &mut sc, None, false, &mut ops);
+                let out_plane = PlaneOut {
+                    samples: &mut sc.samples,
+                    bmax: &mut sc.bmax,
+                    live: &mut sc.live,
+                };
+                self.interpolate_plane(
+                    &geo,
+                    j,
+                    &sc.cur,
+                    &sc.up,
+                    Select::All,
+                    false,
+                    out_plane,
+                    &mut ops,
+                );
                 loaded = Some(j);
             }
             let (f, b) = (s * cols + r, (s + 1) * cols + r);
@@ -915,22 +1123,52 @@ impl Pipeline {
         out
     }
 
-    /// TRILIN over one PRP pair: `samples[s * wb + r]`.
-    /// `vis`: with `Some(t)`, blocks whose voxels are all below `t` (data
-    /// units) are not interpolated (see [`Pipeline::render`]).
+    /// TRILIN for rays `a .. a + out.len()` of slice `s` from the PRP pair
+    /// `(cur, up, cols)`; returns the number of samples.
+    #[inline(always)]
+    fn trilin_run(
+        &self,
+        geo: &Geo,
+        st: crate::template::Step,
+        (cur, up, cols): (&[u16], &[u16], usize),
+        s: usize,
+        a: usize,
+        out: &mut [u32],
+    ) -> u64 {
+        let f0 = &cur[s * cols + a..(s + 1) * cols];
+        let f1 = &up[s * cols + a..(s + 1) * cols];
+        let b0 = &cur[(s + 1) * cols + a..(s + 2) * cols];
+        let b1 = &up[(s + 1) * cols + a..(s + 2) * cols];
+        self.trilin
+            .eval_row(f0, f1, b0, b1, geo.tp.offset, st.wx, st.wy, out);
+        out.len() as u64
+    }
+
+    /// TRILIN over one PRP pair (`cur`: PRP `j`, `up`: PRP `j + 1`):
+    /// `out.samples[s * wb + r]`, the block maxima `out.bmax` (compositing
+    /// with skipping) and the live rays of each slice `out.live`.
+    ///
+    /// `sel` chooses the blocks of rays interpolated (see [`Select`]); the
+    /// others hold 0, or with `sparse` are left unwritten (their maxima are
+    /// 0 and nothing reads them).
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn interpolate_plane(
         &self,
         geo: &Geo,
         j: usize,
-        sc: &mut Scratch,
-        vis: Option<u32>,
+        cur: &[u16],
+        up: &[u16],
+        sel: Select,
         sparse: bool,
+        out: PlaneOut,
         ops: &mut Ops,
     ) {
-        let (cur, up, samples, bmax) = (&sc.cur, &sc.up, &mut sc.samples, &mut sc.bmax);
-        let live = &mut sc.live;
-        let (cmax, umax) = (&sc.cur_max, &sc.up_max);
+        let PlaneOut {
+            samples,
+            bmax,
+            live,
+        } = out;
         let nb = wb_blocks(geo.wb);
         let (wb, nw) = (geo.wb, geo.nw);
         let cols = wb + 1;
@@ -951,79 +1189,40 @@ impl Pipeline {
                 row[hi..].fill(0);
             }
             let st = geo.tp.steps[s];
-            let mut run = |a: usize, b: usize, row: &mut [u32]| {
-                let f0 = &cur[s * cols + a..(s + 1) * cols];
-                let f1 = &up[s * cols + a..(s + 1) * cols];
-                let b0 = &cur[(s + 1) * cols + a..(s + 2) * cols];
-                let b1 = &up[(s + 1) * cols + a..(s + 2) * cols];
-                self.trilin
-                    .eval_row(f0, f1, b0, b1, geo.tp.offset, st.wx, st.wy, &mut row[a..b]);
-                evaluated += (b - a) as u64;
-            };
             let m = &mut bmax[s * nb..(s + 1) * nb];
             if need_bmax {
                 m.fill(0);
             }
-            // Largest sample of blocks `b0..b1` (whose samples outside
-            // `lo..hi` are 0), for the compositing RPC's skipping.
-            let block_max = |row: &[u32], m: &mut [u32], b0: usize, b1: usize| {
-                for b in b0..b1 {
-                    let e = ((b + 1) * BLOCK).min(wb);
-                    m[b] = match <&[u32; BLOCK]>::try_from(&row[b * BLOCK..e]) {
-                        Ok(c) => c.iter().fold(0, |a, &v| a.max(v)),
-                        Err(_) => row[b * BLOCK..e].iter().fold(0, |a, &v| a.max(v)),
-                    };
-                }
-            };
-            if lo >= hi {
-                continue;
-            }
+            // The blocks a selection may pick, and whether it picks `b`.
             let (blo, bhi) = (lo / BLOCK, hi.div_ceil(BLOCK));
-            match vis {
-                None => {
-                    run(lo, hi, row);
-                    if need_bmax {
-                        if sparse {
-                            // The edge blocks' samples outside `lo..hi`.
-                            row[blo * BLOCK..lo].fill(0);
-                            row[hi..(bhi * BLOCK).min(wb)].fill(0);
-                        }
-                        block_max(row, m, blo, bhi);
-                    }
+            let (from, to) = match sel {
+                _ if lo >= hi && !matches!(sel, Select::Needed { .. }) => continue,
+                Select::Needed { .. } => (0, nb),
+                _ => (blo, bhi),
+            };
+            let mut b = from;
+            while b < to {
+                let start = b;
+                let picked = sel.picks(s, nb, b);
+                while b < to && sel.picks(s, nb, b) == picked {
+                    b += 1;
                 }
-                Some(t) => {
-                    // Runs of blocks that may hold a visible sample; the
-                    // others are not interpolated, their maxima stay 0 and
-                    // (sparse) their samples are not written: the RPC never
-                    // reads a block whose maximum is below the first visible
-                    // sample.
-                    let may_show = |b: usize| {
-                        let m = cmax[s * nb + b]
-                            .max(cmax[(s + 1) * nb + b])
-                            .max(umax[s * nb + b])
-                            .max(umax[(s + 1) * nb + b]);
-                        m as u32 >= t
-                    };
-                    let mut b = blo;
-                    while b < bhi {
-                        let start = b;
-                        let is_live = may_show(b);
-                        while b < bhi && may_show(b) == is_live {
-                            b += 1;
+                let (x0, x1) = (start * BLOCK, (b * BLOCK).min(wb));
+                let (a, e) = (x0.max(lo), x1.min(hi));
+                if picked {
+                    if a < e {
+                        row[x0..a].fill(0);
+                        row[e..x1].fill(0);
+                        let cb = (cur, up, cols);
+                        evaluated += self.trilin_run(geo, st, cb, s, a, &mut row[a..e]);
+                        if need_bmax {
+                            block_max(row, m, start, b);
                         }
-                        let (x0, x1) = (start * BLOCK, (b * BLOCK).min(wb));
-                        let (a, e) = (x0.max(lo), x1.min(hi));
-                        if is_live {
-                            row[x0..a].fill(0);
-                            row[e..x1].fill(0);
-                            run(a, e, row);
-                            if need_bmax {
-                                block_max(row, m, start, b);
-                            }
-                        } else if !sparse {
-                            row[a..e].fill(0);
-                        }
+                    } else {
+                        row[x0..x1].fill(0);
                     }
+                } else if !sparse && a < e {
+                    row[a..e].fill(0);
                 }
             }
         }
@@ -1210,28 +1409,25 @@ impl Pipeline {
         let mut ops = Ops::default();
         let mut out = Vec::with_capacity(rows.len() * geo.wb);
         let start = rows.start;
+        // PRPs in a ring of four (plane `p` is interpolated from PRPs `p`
+        // and `p + 1`; choosing its blocks reads the maxima of PRPs
+        // `p − 1 ..= p + 2`).
+        sc.ring_tag = [None; 4];
+        let vis = self.visible_from();
         if start > 0 {
-            geo.fetch(start - 1, &mut sc.cur, &mut ops);
-            geo.fetch(start, &mut sc.up, &mut ops);
-            self.interpolate_plane(geo, start - 1, sc, None, false, &mut ops);
+            self.ring_plane(geo, vis, sc, start - 1, &mut ops);
             std::mem::swap(&mut sc.samples, &mut sc.prev);
-            std::mem::swap(&mut sc.cur, &mut sc.up);
         } else {
             sc.prev.fill(0);
-            geo.fetch(start, &mut sc.cur, &mut ops);
         }
-        geo.fetch(start + 1, &mut sc.up, &mut ops);
-        self.interpolate_plane(geo, start, sc, None, false, &mut ops);
+        self.ring_plane(geo, vis, sc, start, &mut ops);
         std::mem::swap(&mut sc.samples, &mut sc.mid);
         std::mem::swap(&mut sc.bmax, &mut sc.mid_bmax);
-        std::mem::swap(&mut sc.cur, &mut sc.up);
         for j in rows {
             if j + 1 < hb {
-                geo.fetch(j + 2, &mut sc.up, &mut ops);
-                self.interpolate_plane(geo, j + 1, sc, None, false, &mut ops);
+                self.ring_plane(geo, vis, sc, j + 1, &mut ops);
                 std::mem::swap(&mut sc.samples, &mut sc.next);
                 std::mem::swap(&mut sc.bmax, &mut sc.next_bmax);
-                std::mem::swap(&mut sc.cur, &mut sc.up);
             } else {
                 sc.next.fill(0);
                 sc.next_bmax.fill(0);
@@ -1242,6 +1438,46 @@ impl Pipeline {
             std::mem::swap(&mut sc.mid_bmax, &mut sc.next_bmax);
         }
         (out, ops)
+    }
+
+    /// Interpolate plane `p` of a gradient frame into `sc.samples` /
+    /// `sc.bmax` from the ring of PRPs (fetching those missing). With
+    /// `vis` (see [`Pipeline::visible_from`]) only the blocks
+    /// [`Select::Needed`] picks are interpolated, from the
+    /// [`dilated_maxima`] of PRPs `p − 1 ..= p + 2`.
+    #[inline(always)]
+    fn ring_plane(&self, geo: &Geo, vis: Option<u32>, sc: &mut Scratch, p: usize, ops: &mut Ops) {
+        for q in p.saturating_sub(1)..=p + 2 {
+            let k = q % 4;
+            if sc.ring_tag[k] != Some(q) {
+                geo.fetch(q, &mut sc.ring_buf[k], ops);
+                if vis.is_some() {
+                    dilated_maxima(&sc.ring_buf[k], geo, q, &mut sc.row_max, &mut sc.ring_wv[k]);
+                }
+                sc.ring_tag[k] = Some(q);
+            }
+        }
+        let sel = match vis {
+            Some(t) => {
+                // PRP −1 borders no plane that is shaded: its maxima are 0.
+                let wv = [p.wrapping_sub(1), p, p + 1, p + 2].map(|q| {
+                    if q == usize::MAX {
+                        &sc.zero_wv[..]
+                    } else {
+                        &sc.ring_wv[q % 4][..]
+                    }
+                });
+                Select::Needed { t, wv }
+            }
+            None => Select::All,
+        };
+        let out_plane = PlaneOut {
+            samples: &mut sc.samples,
+            bmax: &mut sc.bmax,
+            live: &mut sc.live,
+        };
+        let (cur, up) = (&sc.ring_buf[p % 4], &sc.ring_buf[(p + 1) % 4]);
+        self.interpolate_plane(geo, p, cur, up, sel, vis.is_some(), out_plane, ops);
     }
 
     /// The compositing tree of every ray of the middle plane of the window,

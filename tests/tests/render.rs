@@ -325,21 +325,72 @@ fn render_skipping_changes_nothing() {
         Projection::Xray,
         Projection::FirstOpaque { threshold: 120.0 },
     ] {
-        for angle in [0.0, 45.0, 80.0] {
-            let s = scene(
-                VolumeSource::Phantom {
-                    dims: [26, 24, 22],
-                    bits: 8,
-                },
-                [70.0, angle, 0.0],
-                p,
-            );
-            let vol = s.volume.load().unwrap();
-            assert_eq!(
-                rtl_raw(&s, &vol, true),
-                rtl_raw(&s, &vol, false),
-                "{p:?} at {angle}"
-            );
+        // The small volume has one block of rays; the larger one several
+        // blocks, dead blocks inside the base plane and several row chunks
+        // (the sparse sample planes and the visible-block selection).
+        for (dims, size) in [([26, 24, 22], 64), ([72, 66, 60], 96)] {
+            for angle in [0.0, 45.0, 80.0] {
+                let mut s = scene(
+                    VolumeSource::Phantom { dims, bits: 8 },
+                    [70.0, angle, 0.0],
+                    p,
+                );
+                s.size = [size, size];
+                let vol = s.volume.load().unwrap();
+                assert_eq!(
+                    rtl_raw(&s, &vol, true),
+                    rtl_raw(&s, &vol, false),
+                    "{p:?} {dims:?} at {angle}"
+                );
+            }
+        }
+    }
+    // First opaque at threshold 0: a 0 sample is opaque.
+    let s = scene(
+        VolumeSource::Phantom {
+            dims: [72, 66, 60],
+            bits: 8,
+        },
+        [70.0, 45.0, 0.0],
+        Projection::FirstOpaque { threshold: 0.0 },
+    );
+    let vol = s.volume.load().unwrap();
+    assert_eq!(rtl_raw(&s, &vol, true), rtl_raw(&s, &vol, false));
+}
+
+/// The frame loops built for AVX2 (chosen at run time) and the x86-64
+/// baseline build give the same bits, for every projection, unlit and lit.
+#[test]
+fn frames_are_the_same_without_wide_lanes() {
+    for p in [
+        Projection::Composite,
+        Projection::Mip,
+        Projection::MinIp,
+        Projection::Xray,
+        Projection::FirstOpaque { threshold: 120.0 },
+    ] {
+        let mut s = scene(
+            VolumeSource::Phantom {
+                dims: [72, 66, 60],
+                bits: 8,
+            },
+            [70.0, 45.0, 0.0],
+            p,
+        );
+        s.size = [96, 96];
+        let vol = s.volume.load().unwrap();
+        let mut lit = vec![false];
+        if p == Projection::Composite {
+            lit.push(true);
+        }
+        for l in lit {
+            s.lighting = l.then(cube3_core::scene::Lighting::default);
+            cube3_rtl::frame::set_wide_lanes(true);
+            let wide = rtl_raw(&s, &vol, true);
+            cube3_rtl::frame::set_wide_lanes(false);
+            let base = rtl_raw(&s, &vol, true);
+            cube3_rtl::frame::set_wide_lanes(true);
+            assert_eq!(wide, base, "{p:?} lit {l}");
         }
     }
 }

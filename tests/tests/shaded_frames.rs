@@ -81,6 +81,27 @@ fn shaded_skipping_changes_nothing() {
     }
 }
 
+/// TRILIN skips the blocks where no sample, nor any gradient neighbour of
+/// one, can be visible: on a volume large enough for several blocks of rays
+/// and several row chunks (the planes at chunk edges are shared), the image
+/// is the same as without skipping and far fewer samples are interpolated.
+#[test]
+fn shaded_dilated_trilin_skip_is_exact_and_skips() {
+    for m in Method::ALL {
+        for rotate in [[70.0, 45.0, 0.0], [0.0, 0.0, 0.0], [20.0, 90.0, 0.0], [-35.0, 10.0, 5.0]] {
+            let mut s = lit([72, 66, 60], rotate, m);
+            s.size = [96, 96];
+            let vol = s.volume.load().unwrap();
+            let view = View::new(s.rotate, vol.dims).unwrap();
+            let on = pipeline(&s, &vol, true).unwrap().render(&vol, &view);
+            let off = pipeline(&s, &vol, false).unwrap().render(&vol, &view);
+            assert_eq!(on.base.raw, off.base.raw, "{m:?} {rotate:?}");
+            let (a, b) = (on.ops.units["trilin"], off.ops.units["trilin"]);
+            assert!(a * 2 < b, "{m:?} {rotate:?}: {a} of {b} samples interpolated");
+        }
+    }
+}
+
 #[test]
 fn shaded_report_has_abc_only_when_a_gradient_is_read() {
     let mut s = lit([16, 16, 16], [70.0, 30.0, 0.0], Method::N10);
