@@ -88,7 +88,12 @@ fn shaded_skipping_changes_nothing() {
 #[test]
 fn shaded_dilated_trilin_skip_is_exact_and_skips() {
     for m in Method::ALL {
-        for rotate in [[70.0, 45.0, 0.0], [0.0, 0.0, 0.0], [20.0, 90.0, 0.0], [-35.0, 10.0, 5.0]] {
+        for rotate in [
+            [70.0, 45.0, 0.0],
+            [0.0, 0.0, 0.0],
+            [20.0, 90.0, 0.0],
+            [-35.0, 10.0, 5.0],
+        ] {
             let mut s = lit([72, 66, 60], rotate, m);
             s.size = [96, 96];
             let vol = s.volume.load().unwrap();
@@ -97,7 +102,10 @@ fn shaded_dilated_trilin_skip_is_exact_and_skips() {
             let off = pipeline(&s, &vol, false).unwrap().render(&vol, &view);
             assert_eq!(on.base.raw, off.base.raw, "{m:?} {rotate:?}");
             let (a, b) = (on.ops.units["trilin"], off.ops.units["trilin"]);
-            assert!(a * 2 < b, "{m:?} {rotate:?}: {a} of {b} samples interpolated");
+            assert!(
+                a * 2 < b,
+                "{m:?} {rotate:?}: {a} of {b} samples interpolated"
+            );
         }
     }
 }
