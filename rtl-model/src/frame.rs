@@ -471,20 +471,7 @@ fn reduce_block(
             let (p, l) = leaves[i];
             match leaves.get(i + 1) {
                 Some(&(q, r)) if p % 2 == 0 && q == p + 1 => {
-                    // Handles increase with position: `l < r`.
-                    let (lo, hi) = store.split_at_mut(r * BLOCK);
-                    let (lrow, rrow) = (&mut lo[l * BLOCK..l * BLOCK + bw], &hi[..bw]);
-                    for (x, &y) in lrow.iter_mut().zip(rrow) {
-                        if skip && (x[0] == one || y == [0; 4]) {
-                            tree.skipped += 1;
-                        } else if skip && *x == [0; 4] {
-                            tree.skipped += 1;
-                            *x = y;
-                        } else {
-                            tree.nodes += 1;
-                            *x = rpc::composite_node(*x, y, a, quant);
-                        }
-                    }
+                    merge_rows(store, l, r, bw, one, a, quant, skip, tree);
                     pairs += 1;
                     i += 2;
                 }
@@ -499,6 +486,162 @@ fn reduce_block(
     }
     tree.skipped += (positions - pairs) * bw as u64;
     leaves.first().map(|&(_, l)| l)
+}
+
+/// One tree node per ray of a block: row `l` (front) ← node(row `l`, row
+/// `r`), `l < r`. With `skip`, a node whose left child is opaque or whose
+/// right child is transparent keeps the left child, and a transparent left
+/// child takes the right one, without evaluating Eq. 1 (bit-identical).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn merge_rows(
+    store: &mut [[u32; 4]],
+    l: usize,
+    r: usize,
+    bw: usize,
+    one: u32,
+    a: u32,
+    quant: Quant,
+    skip: bool,
+    tree: &mut TreeOps,
+) {
+    let (lo, hi) = store.split_at_mut(r * BLOCK);
+    let (lrow, rrow) = (&mut lo[l * BLOCK..l * BLOCK + bw], &hi[..bw]);
+    for (x, &y) in lrow.iter_mut().zip(rrow) {
+        if skip && (x[0] == one || y == [0; 4]) {
+            tree.skipped += 1;
+        } else if skip && *x == [0; 4] {
+            tree.skipped += 1;
+            *x = y;
+        } else {
+            tree.nodes += 1;
+            *x = rpc::composite_node(*x, y, a, quant);
+        }
+    }
+}
+
+/// The rays (bit `k` for ray `k`) of row `h` of a block whose opacity is
+/// exactly the fixed-point 1.0.
+#[inline(always)]
+fn opaque_rays(store: &[[u32; 4]], h: usize, bw: usize, one: u32) -> u32 {
+    store[h * BLOCK..h * BLOCK + bw]
+        .iter()
+        .enumerate()
+        .fold(0, |m, (k, v)| m | (((v[0] == one) as u32) << k))
+}
+
+/// A block's compositing tree built as its stored rows arrive front to
+/// back. Rows absent from the stream are transparent in every ray of the
+/// block (identity children). The stack holds completed subtrees
+/// `(first leaf, level, row)`; a subtree whose parent's range ends before
+/// the next row's position is merged with its left sibling (when that is on
+/// the stack) or passes up unchanged (its sibling is absent): the same
+/// association as [`reduce_block`], the same nodes evaluated.
+///
+/// Once a completed subtree of a ray is opaque (opacity exactly the
+/// fixed-point 1.0), nothing behind it changes the ray's root: every node
+/// containing it is opaque (a node with an opaque right child has opacity
+/// `αL + (1 − αL)·1`, exact) and a node with an opaque left child is that
+/// child. `done` marks those rays; their later samples may be taken as
+/// transparent.
+struct StreamTree {
+    stack: Vec<(usize, u32, usize)>,
+    top: u32,
+    pairs: u64,
+    done: u32,
+}
+
+impl StreamTree {
+    fn new(npad: usize) -> StreamTree {
+        StreamTree {
+            stack: Vec::with_capacity(64),
+            top: npad.trailing_zeros(),
+            pairs: 0,
+            done: 0,
+        }
+    }
+
+    fn reset(&mut self) {
+        self.stack.clear();
+        self.pairs = 0;
+        self.done = 0;
+    }
+
+    /// Close every subtree whose parent ends at or before leaf `p`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn collapse(
+        &mut self,
+        p: usize,
+        store: &mut [[u32; 4]],
+        bw: usize,
+        one: u32,
+        a: u32,
+        quant: Quant,
+        tree: &mut TreeOps,
+    ) {
+        while let Some(&(lo, l, h)) = self.stack.last() {
+            if l == self.top {
+                break;
+            }
+            let plo = lo & !((2usize << l) - 1);
+            if plo + (2usize << l) > p {
+                break;
+            }
+            self.stack.pop();
+            let merged = match self.stack.last() {
+                Some(&(llo, ll, lh)) if lo != plo && llo == plo && ll == l => {
+                    self.stack.pop();
+                    merge_rows(store, lh, h, bw, one, a, quant, true, tree);
+                    self.pairs += 1;
+                    self.done |= opaque_rays(store, lh, bw, one);
+                    lh
+                }
+                _ => h,
+            };
+            self.stack.push((plo, l + 1, merged));
+        }
+    }
+
+    /// Row `h` (stored) is leaf `p`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn push(
+        &mut self,
+        p: usize,
+        h: usize,
+        store: &mut [[u32; 4]],
+        bw: usize,
+        one: u32,
+        a: u32,
+        quant: Quant,
+        tree: &mut TreeOps,
+    ) {
+        self.collapse(p, store, bw, one, a, quant, tree);
+        self.done |= opaque_rays(store, h, bw, one);
+        self.stack.push((p, 0, h));
+        // The subtrees leaf `p` completes, now (so opacity is seen early).
+        self.collapse(p + 1, store, bw, one, a, quant, tree);
+    }
+
+    /// The root row (`None`: transparent in every ray); counts the node
+    /// positions not evaluated.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn finish(
+        &mut self,
+        npad: usize,
+        store: &mut [[u32; 4]],
+        bw: usize,
+        one: u32,
+        a: u32,
+        quant: Quant,
+        tree: &mut TreeOps,
+    ) -> Option<usize> {
+        self.collapse(npad, store, bw, one, a, quant, tree);
+        tree.skipped += ((npad - 1) as u64 - self.pairs) * bw as u64;
+        self.stack.first().map(|&(_, _, h)| h)
+    }
 }
 
 /// Append a block's `bw` roots (row `root` of `store`; transparent when `None`).
@@ -1264,10 +1407,18 @@ impl Pipeline {
                 // unchanged, exactly). Without `skip` every row is stored and
                 // every node evaluated.
                 let first_visible = classify.first_visible_sample();
+                // With `skip` the tree is built as the rows stream in, and the
+                // rays already opaque take transparent samples ([`StreamTree`]).
+                let mut stream = StreamTree::new(npad);
                 for r0 in (0..wb).step_by(BLOCK) {
                     let bw = BLOCK.min(wb - r0);
+                    let all = (1u32 << bw) - 1;
                     level.clear();
+                    stream.reset();
                     for s in 0..npad {
+                        if skip && (s >= nw || stream.done == all) {
+                            break;
+                        }
                         let dst = &mut store[s * BLOCK..s * BLOCK + bw];
                         let mut any = false;
                         let row = if s < nw {
@@ -1277,12 +1428,13 @@ impl Pipeline {
                         };
                         // Rows whose samples all lie below the first non-transparent
                         // LUT entry are transparent: no lookups, no writes.
-                        if skip && (s >= nw || bmax[s * nb + r0 / BLOCK] < first_visible) {
+                        if skip && bmax[s * nb + r0 / BLOCK] < first_visible {
                             continue;
                         }
+                        let done = stream.done;
                         if s < nw {
-                            for (d, &x) in dst.iter_mut().zip(row) {
-                                let v = if skip_zero && x == 0 {
+                            for (k, (d, &x)) in dst.iter_mut().zip(row).enumerate() {
+                                let v = if skip && (done >> k & 1 == 1 || skip_zero && x == 0) {
                                     [0; 4]
                                 } else {
                                     lookups += 1;
@@ -1294,12 +1446,17 @@ impl Pipeline {
                         } else {
                             dst.fill([0; 4]);
                         }
-                        if any || !skip {
+                        if !skip {
                             level.push((s, s));
+                        } else if any {
+                            stream.push(s, s, store, bw, one, a, *quant, &mut tree);
                         }
                     }
-                    let root =
-                        reduce_block(store, level, npad, bw, one, a, *quant, skip, &mut tree);
+                    let root = if skip {
+                        stream.finish(npad, store, bw, one, a, *quant, &mut tree)
+                    } else {
+                        reduce_block(store, level, npad, bw, one, a, *quant, skip, &mut tree)
+                    };
                     emit_roots(out, store, root, bw);
                 }
                 ops.count("classify", lookups);
@@ -1518,13 +1675,30 @@ impl Pipeline {
         let modulated = gs.mag_edges.is_some();
         let (mut lookups, mut grads, mut shaded) = (0u64, 0u64, 0u64);
         let mut tree = TreeOps::default();
+        let mut stream = StreamTree::new(npad);
         for r0 in (0..wb).step_by(BLOCK) {
             let bw = BLOCK.min(wb - r0);
             level.clear();
+            // With `skip`, the tree is built as the samples stream in, front
+            // to back (a binary counter of completed subtrees: the same
+            // association as level by level). Once a completed subtree of a
+            // ray is opaque — opacity exactly the fixed-point 1.0 — nothing
+            // behind it changes the root: every node containing it is
+            // opaque (a node with an opaque right child has opacity
+            // αL + (1 − αL)·1, exact) and a node with an opaque left child is
+            // that child. Such a ray's later samples are taken as
+            // transparent without ABC or SHADE; when all the block's rays
+            // are opaque the rest of the block is not visited.
+            let all = (1u32 << bw) - 1;
+            stream.reset();
             for s in 0..npad {
-                if skip && (s >= nw || bmax[s * nb + r0 / BLOCK] < first_visible) {
+                if skip && (s >= nw || stream.done == all) {
+                    break;
+                }
+                if skip && bmax[s * nb + r0 / BLOCK] < first_visible {
                     continue;
                 }
+                let done = stream.done;
                 let dst = &mut store[s * BLOCK..s * BLOCK + bw];
                 if s >= nw {
                     dst.fill([0; 4]);
@@ -1537,7 +1711,7 @@ impl Pipeline {
                     let x = planes[1][s * wb + r];
                     // Computed into a local and tested before the store (reading
                     // the just-stored entry back stalls on store forwarding).
-                    let v = if skip && classify.transparent_in_all_bins(x) {
+                    let v = if skip && (done >> k & 1 == 1 || classify.transparent_in_all_bins(x)) {
                         [0; 4]
                     } else {
                         grads += 1;
@@ -1560,11 +1734,17 @@ impl Pipeline {
                     any |= (v[0] | v[1] | v[2] | v[3]) != 0;
                     *d = v;
                 }
-                if any || !skip {
+                if !skip {
                     level.push((s, s));
+                } else if any {
+                    stream.push(s, s, store, bw, one, a, *quant, &mut tree);
                 }
             }
-            let root = reduce_block(store, level, npad, bw, one, a, *quant, skip, &mut tree);
+            let root = if skip {
+                stream.finish(npad, store, bw, one, a, *quant, &mut tree)
+            } else {
+                reduce_block(store, level, npad, bw, one, a, *quant, skip, &mut tree)
+            };
             emit_roots(out, store, root, bw);
         }
         ops.count("classify", lookups);
@@ -1592,6 +1772,89 @@ impl Pipeline {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The streaming tree (rows pushed as they arrive, absent rows left
+    /// out, rays that became opaque fed transparent samples) gives the
+    /// root of the full level-by-level tree evaluating every node.
+    #[test]
+    fn stream_tree_equals_the_full_tree() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let (a, one) = (12u32, 1u32 << 12);
+        for case in 0..400 {
+            let nw = 1 + (next() % 70) as usize;
+            let npad = nw.next_power_of_two();
+            let bw = 1 + (next() % BLOCK as u64) as usize;
+            let quant = [Quant::Trunc, Quant::HalfUp, Quant::HalfEven][case % 3];
+            // Rows: mostly transparent, some opaque samples, some heavy.
+            let rows: Vec<Vec<[u32; 4]>> = (0..nw)
+                .map(|_| {
+                    let kind = next() % 4;
+                    (0..bw)
+                        .map(|_| {
+                            let al = match (kind, next() % 5) {
+                                (0, _) => 0,
+                                (_, 0) => one,
+                                (_, 1) => 0,
+                                _ => (next() % one as u64) as u32,
+                            };
+                            let mut c = || (next() % (al as u64 + 1)) as u32;
+                            [al, c(), c(), c()]
+                        })
+                        .collect()
+                })
+                .collect();
+            let mut store = vec![[0u32; 4]; npad * BLOCK];
+            let mut leaves = Vec::new();
+            for s in 0..npad {
+                if s < nw {
+                    store[s * BLOCK..s * BLOCK + bw].copy_from_slice(&rows[s]);
+                }
+                leaves.push((s, s));
+            }
+            let mut t = TreeOps::default();
+            let h = reduce_block(
+                &mut store,
+                &mut leaves,
+                npad,
+                bw,
+                one,
+                a,
+                quant,
+                false,
+                &mut t,
+            );
+            let h = h.expect("every row stored");
+            let want = store[h * BLOCK..h * BLOCK + bw].to_vec();
+
+            let mut store = vec![[0u32; 4]; npad * BLOCK];
+            let mut st = StreamTree::new(npad);
+            let mut t = TreeOps::default();
+            for (s, row) in rows.iter().enumerate() {
+                let done = st.done;
+                let mut any = false;
+                for (k, v) in row.iter().enumerate() {
+                    let v = if done >> k & 1 == 1 { [0; 4] } else { *v };
+                    any |= v != [0; 4];
+                    store[s * BLOCK + k] = v;
+                }
+                if any {
+                    st.push(s, s, &mut store, bw, one, a, quant, &mut t);
+                }
+            }
+            let got = match st.finish(npad, &mut store, bw, one, a, quant, &mut t) {
+                Some(h) => store[h * BLOCK..h * BLOCK + bw].to_vec(),
+                None => vec![[0; 4]; bw],
+            };
+            assert_eq!(got, want, "case {case}: nw {nw}, bw {bw}");
+            assert_eq!(t.nodes + t.skipped, ((npad - 1) * bw) as u64, "case {case}");
+        }
+    }
 
     #[test]
     fn transpose_xy_matches_the_definition_at_ragged_sizes() {
