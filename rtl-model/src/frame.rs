@@ -670,6 +670,8 @@ struct Scratch {
     /// The rays `lo..hi` of each slice whose samples the last
     /// interpolated plane holds (with `sparse`, only those are written).
     live: Vec<(usize, usize)>,
+    /// MIP with skipping: each ray's running maximum.
+    mip: Vec<u32>,
     /// Tree rows of one block of rays.
     store: Vec<[u32; 4]>,
     /// The stored rows of a block's tree, `(position, row handle)` (rows
@@ -705,6 +707,7 @@ impl Scratch {
             samples: vec![0; npad * wb],
             bmax: vec![0; nw * nb],
             live: vec![(0, 0); nw],
+            mip: vec![0; wb],
             store: vec![[0; 4]; npad * BLOCK],
             leaves: Vec::with_capacity(npad),
             cur_max: vec![0; (nw + 1) * nb],
@@ -886,6 +889,16 @@ enum Select<'a> {
     /// live rays are picked too (their samples are written as 0, which a
     /// neighbour reads).
     Needed { t: u32, wv: [&'a [u16]; 4] },
+    /// MIP: blocks where some sample may exceed its ray's running maximum
+    /// (`PlaneOut::mip`, folded slice by slice here): a sample never exceeds
+    /// the largest of its eight voxels times `2^g`, so a block whose voxels
+    /// times `2^g` do not exceed the smallest running maximum of its rays
+    /// changes no maximum and is not interpolated.
+    Mip {
+        g: u32,
+        cmax: &'a [u16],
+        umax: &'a [u16],
+    },
 }
 
 impl Select<'_> {
@@ -905,6 +918,7 @@ impl Select<'_> {
                 let k = s * nb + b;
                 wv[0][k].max(wv[1][k]).max(wv[2][k]).max(wv[3][k]) as u32 >= t
             }
+            Select::Mip { .. } => true,
         }
     }
 }
@@ -927,6 +941,8 @@ struct PlaneOut<'a> {
     samples: &'a mut [u32],
     bmax: &'a mut [u32],
     live: &'a mut [(usize, usize)],
+    /// With [`Select::Mip`]: every ray's running maximum (reset here).
+    mip: &'a mut [u32],
 }
 
 impl Pipeline {
@@ -1023,19 +1039,25 @@ impl Pipeline {
         npad: usize,
     ) -> (Vec<[u64; 4]>, Ops) {
         let mut ops = Ops::default();
+        let mip = self.skip && matches!(self.projection, RtlProjection::Mip);
         geo.fetch(rows.start, &mut sc.cur, &mut ops);
-        if vis.is_some() {
+        if vis.is_some() || mip {
             beam_maxima(&sc.cur, geo, rows.start, &mut sc.cur_max);
         }
         let mut out = Vec::with_capacity(rows.len() * geo.wb);
         for j in rows {
             geo.fetch(j + 1, &mut sc.up, &mut ops);
-            if vis.is_some() {
+            if vis.is_some() || mip {
                 beam_maxima(&sc.up, geo, j + 1, &mut sc.up_max);
             }
             let sel = match vis {
                 Some(t) => Select::Visible {
                     t,
+                    cmax: &sc.cur_max,
+                    umax: &sc.up_max,
+                },
+                None if mip => Select::Mip {
+                    g: self.trilin.params().guard_bits,
                     cmax: &sc.cur_max,
                     umax: &sc.up_max,
                 },
@@ -1045,6 +1067,7 @@ impl Pipeline {
                 samples: &mut sc.samples,
                 bmax: &mut sc.bmax,
                 live: &mut sc.live,
+                mip: &mut sc.mip,
             };
             self.interpolate_plane(
                 geo,
@@ -1233,6 +1256,7 @@ impl Pipeline {
                     samples: &mut sc.samples,
                     bmax: &mut sc.bmax,
                     live: &mut sc.live,
+                    mip: &mut sc.mip,
                 };
                 self.interpolate_plane(
                     &geo,
@@ -1311,7 +1335,11 @@ impl Pipeline {
             samples,
             bmax,
             live,
+            mip,
         } = out;
+        if matches!(sel, Select::Mip { .. }) {
+            mip.fill(0);
+        }
         let nb = wb_blocks(geo.wb);
         let (wb, nw) = (geo.wb, geo.nw);
         let cols = wb + 1;
@@ -1343,6 +1371,36 @@ impl Pipeline {
                 Select::Needed { .. } => (0, nb),
                 _ => (blo, bhi),
             };
+            if let Select::Mip { g, cmax, umax } = sel {
+                // Runs of blocks that may raise a running maximum.
+                let raises = |b: usize, mip: &[u32]| {
+                    let v = cmax[s * nb + b]
+                        .max(cmax[(s + 1) * nb + b])
+                        .max(umax[s * nb + b])
+                        .max(umax[(s + 1) * nb + b]);
+                    let (a, e) = ((b * BLOCK).max(lo), ((b + 1) * BLOCK).min(hi));
+                    let floor = mip[a..e].iter().fold(u32::MAX, |x, &y| x.min(y));
+                    ((v as u32) << g) > floor
+                };
+                let mut b = blo;
+                while b < bhi {
+                    if !raises(b, mip) {
+                        b += 1;
+                        continue;
+                    }
+                    let start = b;
+                    while b < bhi && raises(b, mip) {
+                        b += 1;
+                    }
+                    let (a, e) = ((start * BLOCK).max(lo), (b * BLOCK).min(hi));
+                    let cb = (cur, up, cols);
+                    evaluated += self.trilin_run(geo, st, cb, s, a, &mut row[a..e]);
+                    for (m, &x) in mip[a..e].iter_mut().zip(&row[a..e]) {
+                        *m = (*m).max(x);
+                    }
+                }
+                continue;
+            }
             let mut b = from;
             while b < to {
                 let start = b;
@@ -1390,7 +1448,7 @@ impl Pipeline {
         ops: &mut Ops,
     ) {
         let (samples, bmax, store, level) = (&sc.samples, &sc.bmax, &mut sc.store, &mut sc.leaves);
-        let live = &sc.live;
+        let (live, mip) = (&sc.live, &sc.mip);
         let nb = wb_blocks(geo.wb);
         let (wb, nw) = (geo.wb, geo.nw);
         let mut tree = TreeOps::default();
@@ -1485,6 +1543,10 @@ impl Pipeline {
                 // samples inside the volume).
                 let span = |s: usize| if self.sparse() { live[s] } else { (0, wb) };
                 match proj {
+                    RtlProjection::Mip if self.skip => {
+                        // Folded during interpolation (`Select::Mip`).
+                        acc.iter_mut().zip(mip).for_each(|(a, &x)| *a = x as u64);
+                    }
                     RtlProjection::Mip => {
                         // Samples are u32: the maximum is taken in u32 lanes.
                         let mut m = vec![0u32; wb];
@@ -1632,6 +1694,7 @@ impl Pipeline {
             samples: &mut sc.samples,
             bmax: &mut sc.bmax,
             live: &mut sc.live,
+            mip: &mut sc.mip,
         };
         let (cur, up) = (&sc.ring_buf[p % 4], &sc.ring_buf[(p + 1) % 4]);
         self.interpolate_plane(geo, p, cur, up, sel, vis.is_some(), out_plane, ops);
