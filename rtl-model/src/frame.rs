@@ -740,6 +740,30 @@ impl Scratch {
     }
 }
 
+thread_local! {
+    /// Each worker thread's frame buffers, kept between chunks and frames
+    /// of the same sizes (so their pages are not faulted in again; every
+    /// chunk rewrites what it reads: nothing computed carries over).
+    static SCRATCH: std::cell::RefCell<Option<([usize; 4], bool, Scratch)>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// Run `f` with this thread's [`Scratch`] for sizes `[nw, wb, npad, nb]`
+/// (with the gradient window when `window`), reallocated when they change.
+fn with_scratch<R>(key: [usize; 4], window: bool, f: impl FnOnce(&mut Scratch) -> R) -> R {
+    SCRATCH.with(|cell| {
+        let mut slot = cell.borrow_mut();
+        let fits = matches!(&*slot, Some((k, w, _)) if *k == key && *w == window);
+        if !fits {
+            let [nw, wb, npad, nb] = key;
+            let sc = Scratch::new(nw, wb, npad, nb);
+            *slot = Some((key, window, if window { sc.with_window() } else { sc }));
+        }
+        let (_, _, sc) = slot.as_mut().expect("scratch just set");
+        f(sc)
+    })
+}
+
 /// Geometry shared by the PRPs of one frame.
 struct Geo<'a> {
     /// Voxels, laid out with `strides` (object x, y, z).
@@ -994,9 +1018,8 @@ impl Pipeline {
             let chunk = 16usize;
             let results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
                 .into_par_iter()
-                .map_init(
-                    || Scratch::new(nw, wb, npad, nb).with_window(),
-                    |sc, c| {
+                .map(|c| {
+                    with_scratch([nw, wb, npad, nb], true, |sc| {
                         let rows = (c * chunk)..((c + 1) * chunk).min(hb);
                         if wide_lanes() {
                             // SAFETY: the CPU has the features (checked by `wide_lanes`).
@@ -1004,16 +1027,15 @@ impl Pipeline {
                         } else {
                             self.shaded_rows(&geo, gs, &gv, rows, hb, sc, npad)
                         }
-                    },
-                )
+                    })
+                })
                 .collect();
             return self.finish(results, vol, nw, [wb, hb], tp, guard);
         }
         let results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
             .into_par_iter()
-            .map_init(
-                || Scratch::new(nw, wb, npad, nb),
-                |sc, c| {
+            .map(|c| {
+                with_scratch([nw, wb, npad, nb], false, |sc| {
                     let rows = (c * chunk)..((c + 1) * chunk).min(hb);
                     if wide_lanes() {
                         // SAFETY: the CPU has the features (checked by `wide_lanes`).
@@ -1021,8 +1043,8 @@ impl Pipeline {
                     } else {
                         self.plain_rows(&geo, rows, sc, vis, npad)
                     }
-                },
-            )
+                })
+            })
             .collect();
         self.finish(results, vol, nw, [wb, hb], tp, guard)
     }
