@@ -51,6 +51,101 @@ pub struct GoldenGradient {
     pub opacity: Option<[f64; 2]>,
 }
 
+/// Where a compositing sample is exactly transparent, known without
+/// interpolating it: the transfer function's opacity is 0 up to `d0`, and a
+/// trilinear or sheared sample is a convex combination of its voxels, so
+/// when every voxel of its neighbourhood is at most `d0 − 1` (integers) its
+/// opacity is exactly 0 and it changes nothing (front-to-back compositing
+/// adds `(1 − A)·0`). `cells[c]` is the largest voxel of `[2c, 2c + 4)` along
+/// each axis (a 2-voxel cell and the next), computed per frame from the
+/// voxels, so one lookup bounds any neighbourhood whose lower corner lies in
+/// cell `c` and that spans at most 3 voxels per axis (the discrete models'
+/// neighbourhoods do; trilinear's spans 2).
+pub(crate) struct Clear {
+    d0: f64,
+    cells: Vec<u16>,
+    nc: [usize; 3],
+}
+
+impl Clear {
+    /// `None` unless compositing with a transfer function that is
+    /// transparent over some densities from 0 up.
+    pub(crate) fn new(vol: &Volume, sh: &Shading) -> Option<Clear> {
+        if !matches!(sh.projection, Projection::Composite) {
+            return None;
+        }
+        let pts = &sh.transfer.opacity;
+        let d0 = pts.iter().take_while(|p| p[1] == 0.0).last()?[0];
+        if d0 < 1.0 {
+            return None;
+        }
+        let [nx, ny, nz] = vol.dims;
+        let nc = [nx.div_ceil(2), ny.div_ceil(2), nz.div_ceil(2)];
+        // 2-cube maxima, by cell slab.
+        let mut m2 = vec![0u16; nc[0] * nc[1] * nc[2]];
+        m2.par_chunks_mut(nc[0] * nc[1])
+            .enumerate()
+            .for_each(|(cz, m)| {
+                for z in 2 * cz..(2 * cz + 2).min(nz) {
+                    for y in 0..ny {
+                        let row = &vol.data[nx * (y + ny * z)..nx * (y + ny * z + 1)];
+                        let mrow = &mut m[nc[0] * (y / 2)..nc[0] * (y / 2 + 1)];
+                        for (x, c) in mrow.iter_mut().zip(row.chunks(2)) {
+                            *x = c.iter().fold(*x, |a, &v| a.max(v));
+                        }
+                    }
+                }
+            });
+        // Each cell with its upper neighbours.
+        let at = |c: [usize; 3]| {
+            if c[0] < nc[0] && c[1] < nc[1] && c[2] < nc[2] {
+                m2[c[0] + nc[0] * (c[1] + nc[1] * c[2])]
+            } else {
+                0
+            }
+        };
+        let mut cells = vec![0u16; m2.len()];
+        cells
+            .par_chunks_mut(nc[0] * nc[1])
+            .enumerate()
+            .for_each(|(cz, out)| {
+                for cy in 0..nc[1] {
+                    for cx in 0..nc[0] {
+                        let mut v = 0;
+                        for d in 0..8 {
+                            v = v.max(at([cx + (d & 1), cy + (d >> 1 & 1), cz + (d >> 2)]));
+                        }
+                        out[cx + nc[0] * cy] = v;
+                    }
+                }
+            });
+        Some(Clear { d0, cells, nc })
+    }
+
+    /// Whether every voxel of the neighbourhood with lower corner `p`
+    /// (object voxel coordinates, at most 3 voxels per axis) is below the
+    /// first non-transparent density. Corners outside the volume: `false`.
+    #[inline]
+    pub(crate) fn clear(&self, p: [i64; 3]) -> bool {
+        let c = [0, 1, 2].map(|k| p[k].div_euclid(2));
+        if (0..3).any(|k| c[k] < 0 || c[k] as usize >= self.nc[k]) {
+            return false;
+        }
+        let i = c[0] as usize + self.nc[0] * (c[1] as usize + self.nc[1] * c[2] as usize);
+        self.cells[i] as f64 + 1.0 <= self.d0
+    }
+}
+
+/// Whether the golden models skip exactly transparent samples ([`Clear`]).
+static SKIP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Allow (default) or forbid the golden models' skipping of samples that
+/// are exactly transparent; for the test that the images are the same
+/// either way.
+pub fn set_transparent_skip(allowed: bool) {
+    SKIP.store(allowed, std::sync::atomic::Ordering::Relaxed);
+}
+
 /// Accumulates one ray's samples (front to back).
 struct RayAcc {
     a: f64,
@@ -174,6 +269,8 @@ pub fn volren(vol: &Volume, view: &View, sh: &Shading, size: [usize; 2], zoom: f
     let steps = (2.0 * view.image_plane_distance()).ceil() as usize + 1;
     let lo = DVec3::splat(-1.0);
     let hi = DVec3::new(vol.dims[0] as f64, vol.dims[1] as f64, vol.dims[2] as f64);
+    // Exactly transparent samples are not interpolated (see [`Clear`]).
+    let clear = Clear::new(vol, sh).filter(|_| SKIP.load(std::sync::atomic::Ordering::Relaxed));
     let rows: Vec<(Vec<[f64; 3]>, u64)> = (0..size[1])
         .into_par_iter()
         .map(|py| {
@@ -187,8 +284,14 @@ pub fn volren(vol: &Volume, view: &View, sh: &Shading, size: [usize; 2], zoom: f
                     if p.cmplt(lo).any() || p.cmpgt(hi).any() {
                         continue;
                     }
-                    let (v, inside) = trilinear(vol, p);
                     n += 1;
+                    if let Some(cl) = &clear {
+                        let f = p.floor();
+                        if cl.clear([f.x as i64, f.y as i64, f.z as i64]) {
+                            continue;
+                        }
+                    }
+                    let (v, inside) = trilinear(vol, p);
                     // VolRen's gradient: central differences of trilinear
                     // values one voxel along each object axis (§6).
                     let grad = || {
@@ -364,6 +467,8 @@ pub fn discrete(
     let [u0, v0] = view.base_origin();
     let n = view.n;
     let pv = Perm::new(vol, view);
+    // Exactly transparent samples are not interpolated (see [`Clear`]).
+    let clear = Clear::new(vol, sh).filter(|_| SKIP.load(std::sync::atomic::Ordering::Relaxed));
     let rows: Vec<(Vec<[f64; 3]>, u64)> = (0..hb)
         .into_par_iter()
         .map(|j| {
@@ -383,7 +488,22 @@ pub fn discrete(
                         && vlo >= 0
                         && vhi < n[1] as i64
                         && s + 1 < nw;
-                    let val = if uhi < 0 || ulo >= n[0] as i64 || vhi < 0 || vlo >= n[1] as i64 {
+                    let outside = uhi < 0 || ulo >= n[0] as i64 || vhi < 0 || vlo >= n[1] as i64;
+                    if !outside {
+                        if let Some(cl) = &clear {
+                            // The neighbourhood's lowest object corner: the
+                            // permuted box `[ulo, uhi] × [vlo, vhi] × [s, s + 1]`
+                            // (True3D's point lies inside it too).
+                            let c0 = view.voxel_of(ulo, vlo, s as i64);
+                            let c1 = view.voxel_of(uhi, vhi, s as i64 + 1);
+                            let lo = [0, 1, 2].map(|k| c0[k].min(c1[k]));
+                            if cl.clear(lo) {
+                                count += 1;
+                                continue;
+                            }
+                        }
+                    }
+                    let val = if outside {
                         0.0
                     } else {
                         count += 1;

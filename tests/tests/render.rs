@@ -460,3 +460,32 @@ fn render_captured_vectors_reproduce_frame_samples() {
         assert_eq!(a.manifest.classes[0].name, "scene");
     }
 }
+
+/// The golden models skip samples whose neighbourhood is below the first
+/// non-transparent density without interpolating them; the images are the
+/// same to the last bit with the skipping off, lit and unlit, every model.
+#[test]
+fn golden_transparent_skip_changes_nothing() {
+    for lit in [false, true] {
+        for rotate in [[70.0, 45.0, 0.0], [0.0, 0.0, 0.0], [-30.0, 120.0, 10.0]] {
+            let mut s = scene(
+                VolumeSource::Phantom {
+                    dims: [48, 44, 40],
+                    bits: 8,
+                },
+                rotate,
+                Projection::Composite,
+            );
+            s.lighting = lit.then(cube3_core::scene::Lighting::default);
+            let vol = s.volume.load().unwrap();
+            for m in [Model::VolRen, Model::True3D, Model::ShearedF64] {
+                cube3_golden::render::set_transparent_skip(true);
+                let a = render(&s, &vol, m, true).unwrap();
+                cube3_golden::render::set_transparent_skip(false);
+                let b = render(&s, &vol, m, true).unwrap();
+                cube3_golden::render::set_transparent_skip(true);
+                assert_eq!(a.image.data, b.image.data, "{m:?} lit {lit} {rotate:?}");
+            }
+        }
+    }
+}
