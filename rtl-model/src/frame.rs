@@ -689,6 +689,10 @@ struct Scratch {
     mid: Vec<u32>,
     mid_bmax: Vec<u32>,
     next_bmax: Vec<u32>,
+    /// Visible-slice masks of the planes (see `PlaneOut::vmask`).
+    vmask: Vec<u64>,
+    mid_vmask: Vec<u64>,
+    next_vmask: Vec<u64>,
     /// The gradient frame's ring of PRP buffers (`ring_tag`: which PRP each
     /// holds), their [`dilated_maxima`], all-zero maxima, and scratch.
     ring_tag: [Option<usize>; 4],
@@ -717,6 +721,9 @@ impl Scratch {
             mid: Vec::new(),
             mid_bmax: Vec::new(),
             next_bmax: Vec::new(),
+            vmask: vec![0; nb * nw.div_ceil(64)],
+            mid_vmask: Vec::new(),
+            next_vmask: Vec::new(),
             ring_tag: [None; 4],
             ring_buf: Default::default(),
             ring_wv: Default::default(),
@@ -732,6 +739,8 @@ impl Scratch {
         self.mid = vec![0; n];
         self.mid_bmax = vec![0; self.bmax.len()];
         self.next_bmax = vec![0; self.bmax.len()];
+        self.mid_vmask = vec![0; self.vmask.len()];
+        self.next_vmask = vec![0; self.vmask.len()];
         self.ring_buf = std::array::from_fn(|_| vec![0; self.cur.len()]);
         self.ring_wv = std::array::from_fn(|_| vec![0; self.bmax.len()]);
         self.zero_wv = vec![0; self.bmax.len()];
@@ -775,6 +784,9 @@ struct Geo<'a> {
     v0: i64,
     wb: usize,
     nw: usize,
+    /// Compositing: the smallest sample that is not transparent (the
+    /// visible-slice masks mark blocks reaching it); `u32::MAX` otherwise.
+    first_visible: u32,
 }
 
 impl<'a> Geo<'a> {
@@ -791,6 +803,7 @@ impl<'a> Geo<'a> {
             v0,
             wb,
             nw: view.n[2],
+            first_visible: u32::MAX,
         }
     }
 
@@ -947,6 +960,50 @@ impl Select<'_> {
     }
 }
 
+/// The slices a block's tree visits: with `bits` (compositing with
+/// skipping) those whose bit is set, in increasing order; otherwise `range`.
+struct Slices<'a> {
+    bits: Option<&'a [u64]>,
+    next_word: usize,
+    word: usize,
+    cur: u64,
+    range: std::ops::Range<usize>,
+}
+
+impl<'a> Slices<'a> {
+    fn new(bits: Option<&'a [u64]>, range: std::ops::Range<usize>) -> Slices<'a> {
+        Slices {
+            bits,
+            next_word: 0,
+            word: 0,
+            cur: 0,
+            range,
+        }
+    }
+}
+
+impl Iterator for Slices<'_> {
+    type Item = usize;
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<usize> {
+        let Some(bits) = self.bits else {
+            return self.range.next();
+        };
+        while self.cur == 0 {
+            if self.next_word >= bits.len() {
+                return None;
+            }
+            self.cur = bits[self.next_word];
+            self.word = self.next_word;
+            self.next_word += 1;
+        }
+        let t = self.cur.trailing_zeros() as usize;
+        self.cur &= self.cur - 1;
+        Some(self.word * 64 + t)
+    }
+}
+
 /// Largest sample of blocks `b0..b1` of a row (in `m[b]`).
 #[inline(always)]
 fn block_max(row: &[u32], m: &mut [u32], b0: usize, b1: usize) {
@@ -964,6 +1021,9 @@ fn block_max(row: &[u32], m: &mut [u32], b0: usize, b1: usize) {
 struct PlaneOut<'a> {
     samples: &'a mut [u32],
     bmax: &'a mut [u32],
+    /// Compositing with skipping: per block of rays, a bit per slice whose
+    /// block maximum reaches the first visible sample (`nb × words`).
+    vmask: &'a mut [u64],
     live: &'a mut [(usize, usize)],
     /// With [`Select::Mip`]: every ray's running maximum (reset here).
     mip: &'a mut [u32],
@@ -998,7 +1058,11 @@ impl Pipeline {
         } else {
             (&vol.data, [1, nx as i64, (nx * ny) as i64])
         };
-        let geo = Geo::new(data, strides, view, &tp);
+        let mut geo = Geo::new(data, strides, view, &tp);
+        if let RtlProjection::Composite { classify, .. } = &self.projection {
+            geo.first_visible = classify.first_visible_sample();
+        }
+        let geo = geo;
         let npad = nw.next_power_of_two();
         // PRPs in chunks; each chunk slides a pair of buffers down its rows.
         // Scratch buffers are allocated once per worker job, not per chunk.
@@ -1088,6 +1152,7 @@ impl Pipeline {
             let out_plane = PlaneOut {
                 samples: &mut sc.samples,
                 bmax: &mut sc.bmax,
+                vmask: &mut sc.vmask,
                 live: &mut sc.live,
                 mip: &mut sc.mip,
             };
@@ -1277,6 +1342,7 @@ impl Pipeline {
                 let out_plane = PlaneOut {
                     samples: &mut sc.samples,
                     bmax: &mut sc.bmax,
+                    vmask: &mut sc.vmask,
                     live: &mut sc.live,
                     mip: &mut sc.mip,
                 };
@@ -1356,6 +1422,7 @@ impl Pipeline {
         let PlaneOut {
             samples,
             bmax,
+            vmask,
             live,
             mip,
         } = out;
@@ -1367,6 +1434,10 @@ impl Pipeline {
         let cols = wb + 1;
         let mut evaluated = 0u64;
         let need_bmax = self.skip && matches!(self.projection, RtlProjection::Composite { .. });
+        let words = nw.div_ceil(64);
+        if need_bmax {
+            vmask.fill(0);
+        }
         for s in 0..nw {
             let row = &mut samples[s * wb..(s + 1) * wb];
             let (lo, hi) = if !self.skip {
@@ -1440,6 +1511,11 @@ impl Pipeline {
                         evaluated += self.trilin_run(geo, st, cb, s, a, &mut row[a..e]);
                         if need_bmax {
                             block_max(row, m, start, b);
+                            for (bb, &x) in m.iter().enumerate().take(b).skip(start) {
+                                if x >= geo.first_visible {
+                                    vmask[bb * words + s / 64] |= 1 << (s % 64);
+                                }
+                            }
                         }
                     } else {
                         row[x0..x1].fill(0);
@@ -1470,6 +1546,7 @@ impl Pipeline {
         ops: &mut Ops,
     ) {
         let (samples, bmax, store, level) = (&sc.samples, &sc.bmax, &mut sc.store, &mut sc.leaves);
+        let (vmask, words) = (&sc.vmask, geo.nw.div_ceil(64));
         let (live, mip) = (&sc.live, &sc.mip);
         let nb = wb_blocks(geo.wb);
         let (wb, nw) = (geo.wb, geo.nw);
@@ -1495,7 +1572,12 @@ impl Pipeline {
                     let all = (1u32 << bw) - 1;
                     level.clear();
                     stream.reset();
-                    for s in 0..npad {
+                    let b = r0 / BLOCK;
+                    // Masks mark the slices reaching the first visible
+                    // sample; when 0 is visible every slice is visited.
+                    let bits =
+                        (skip && first_visible > 0).then(|| &vmask[b * words..(b + 1) * words]);
+                    for s in Slices::new(bits, 0..npad) {
                         if skip && (s >= nw || stream.done == all) {
                             break;
                         }
@@ -1664,19 +1746,23 @@ impl Pipeline {
         self.ring_plane(geo, vis, sc, start, &mut ops);
         std::mem::swap(&mut sc.samples, &mut sc.mid);
         std::mem::swap(&mut sc.bmax, &mut sc.mid_bmax);
+        std::mem::swap(&mut sc.vmask, &mut sc.mid_vmask);
         for j in rows {
             if j + 1 < hb {
                 self.ring_plane(geo, vis, sc, j + 1, &mut ops);
                 std::mem::swap(&mut sc.samples, &mut sc.next);
                 std::mem::swap(&mut sc.bmax, &mut sc.next_bmax);
+                std::mem::swap(&mut sc.vmask, &mut sc.next_vmask);
             } else {
                 sc.next.fill(0);
                 sc.next_bmax.fill(0);
+                sc.next_vmask.fill(0);
             }
             self.project_shaded(geo, gs, gv, sc, npad, &mut out, &mut ops);
             std::mem::swap(&mut sc.prev, &mut sc.mid);
             std::mem::swap(&mut sc.mid, &mut sc.next);
             std::mem::swap(&mut sc.mid_bmax, &mut sc.next_bmax);
+            std::mem::swap(&mut sc.mid_vmask, &mut sc.next_vmask);
         }
         (out, ops)
     }
@@ -1715,6 +1801,7 @@ impl Pipeline {
         let out_plane = PlaneOut {
             samples: &mut sc.samples,
             bmax: &mut sc.bmax,
+            vmask: &mut sc.vmask,
             live: &mut sc.live,
             mip: &mut sc.mip,
         };
@@ -1753,6 +1840,7 @@ impl Pipeline {
             }
         };
         let (store, level, bmax) = (&mut sc.store, &mut sc.leaves, &sc.mid_bmax);
+        let (vmask, words) = (&sc.mid_vmask, nw.div_ceil(64));
         let a = classify.params().alpha_bits;
         let one = 1u32 << a;
         let skip = self.skip;
@@ -1776,7 +1864,11 @@ impl Pipeline {
             // are opaque the rest of the block is not visited.
             let all = (1u32 << bw) - 1;
             stream.reset();
-            for s in 0..npad {
+            let b = r0 / BLOCK;
+            // Masks mark the slices reaching the first visible sample; when
+            // 0 is visible every slice is visited.
+            let bits = (skip && first_visible > 0).then(|| &vmask[b * words..(b + 1) * words]);
+            for s in Slices::new(bits, 0..npad) {
                 if skip && (s >= nw || stream.done == all) {
                     break;
                 }
