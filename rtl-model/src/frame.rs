@@ -1066,7 +1066,7 @@ impl Pipeline {
         let npad = nw.next_power_of_two();
         // PRPs in chunks; each chunk slides a pair of buffers down its rows.
         // Scratch buffers are allocated once per worker job, not per chunk.
-        let chunk = 8usize;
+        let chunk = 16usize;
         let nb = wb.div_ceil(BLOCK);
         // Compositing with skipping: a sample never exceeds the largest of
         // its eight voxels (times 2^G), so where every voxel a block of rays
@@ -1079,7 +1079,7 @@ impl Pipeline {
             // blocks none of whose samples is a visible sample or the
             // gradient neighbour of one (`Select::Needed`).
             let gv = gs.setup(view);
-            let chunk = 16usize;
+            let chunk = 32usize;
             let results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
                 .into_par_iter()
                 .map(|c| {
