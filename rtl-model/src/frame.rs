@@ -15,9 +15,14 @@
 //! The pipeline is assembled from the projection: no CLASSIFY for MIP,
 //! MinIP, x-ray and first opaque. Exact skipping (`skip = true`): samples
 //! whose eight voxels all lie outside the volume are 0 without evaluating
-//! TRILIN (its output for zero inputs is exactly 0), and RPC nodes with a
-//! transparent child or an opaque left child are not evaluated; the result
-//! is bit-identical with `skip = false` (tested).
+//! TRILIN (its output for zero inputs is exactly 0); RPC nodes with a
+//! transparent child or an opaque left child are not evaluated; blocks of
+//! rays that cannot hold a visible sample (or, with a gradient, a gradient
+//! neighbour of one; or, for MIP, a sample above their rays' running
+//! maxima) are not interpolated ([`Select`]); and a ray's samples behind an
+//! exactly opaque subtree of its tree are taken as transparent
+//! ([`StreamTree`]). The result is bit-identical with `skip = false`
+//! (tested); `docs/performance.md` has the measurements.
 
 use crate::abc::{Abc, Abc10In, Abc26In, Abc6In};
 use crate::classify::Classify;
@@ -1065,7 +1070,7 @@ impl Pipeline {
         let geo = geo;
         let npad = nw.next_power_of_two();
         // PRPs in chunks; each chunk slides a pair of buffers down its rows.
-        // Scratch buffers are allocated once per worker job, not per chunk.
+        // Scratch buffers are per worker thread, kept between frames.
         let chunk = 16usize;
         let nb = wb.div_ceil(BLOCK);
         // Compositing with skipping: a sample never exceeds the largest of
