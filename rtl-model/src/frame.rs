@@ -19,9 +19,9 @@
 //! transparent child or an opaque left child are not evaluated; blocks of
 //! rays that cannot hold a visible sample (or, with a gradient, a gradient
 //! neighbour of one; or, for MIP, a sample above their rays' running
-//! maxima) are not interpolated ([`Select`]); and a ray's samples behind an
+//! maxima) are not interpolated (`Select`); and a ray's samples behind an
 //! exactly opaque subtree of its tree are taken as transparent
-//! ([`StreamTree`]). The result is bit-identical with `skip = false`
+//! (`StreamTree`). The result is bit-identical with `skip = false`
 //! (tested); `docs/performance.md` has the measurements.
 
 use crate::abc::{Abc, Abc10In, Abc26In, Abc6In};
