@@ -274,40 +274,45 @@ fn transpose8(rows: [&[u16; 8]; 8]) -> [[u16; 8]; 8] {
         // SSE2 is part of x86-64: three rounds of interleaves (16-, 32-,
         // 64-bit) transpose eight 8-lane rows held in registers.
         let mut out = [[0u16; 8]; 8];
+        // One round: output `2k` / `2k + 1` interleaves the low / high
+        // halves of inputs `pairs[k]`.
+        fn round(
+            x: [__m128i; 8],
+            pairs: [(usize, usize); 4],
+            lo: impl Fn(__m128i, __m128i) -> __m128i,
+            hi: impl Fn(__m128i, __m128i) -> __m128i,
+        ) -> [__m128i; 8] {
+            std::array::from_fn(|k| {
+                let (i, j) = pairs[k / 2];
+                if k % 2 == 0 {
+                    lo(x[i], x[j])
+                } else {
+                    hi(x[i], x[j])
+                }
+            })
+        }
         // SAFETY: every pointer is to a whole `[u16; 8]` (16 bytes); the
-        // loads and stores are unaligned.
+        // loads and stores are unaligned; SSE2 is always present on x86-64.
         unsafe {
             let a: [__m128i; 8] = std::array::from_fn(|k| _mm_loadu_si128(rows[k].as_ptr().cast()));
-            let b = [
-                _mm_unpacklo_epi16(a[0], a[1]),
-                _mm_unpackhi_epi16(a[0], a[1]),
-                _mm_unpacklo_epi16(a[2], a[3]),
-                _mm_unpackhi_epi16(a[2], a[3]),
-                _mm_unpacklo_epi16(a[4], a[5]),
-                _mm_unpackhi_epi16(a[4], a[5]),
-                _mm_unpacklo_epi16(a[6], a[7]),
-                _mm_unpackhi_epi16(a[6], a[7]),
-            ];
-            let c = [
-                _mm_unpacklo_epi32(b[0], b[2]),
-                _mm_unpackhi_epi32(b[0], b[2]),
-                _mm_unpacklo_epi32(b[1], b[3]),
-                _mm_unpackhi_epi32(b[1], b[3]),
-                _mm_unpacklo_epi32(b[4], b[6]),
-                _mm_unpackhi_epi32(b[4], b[6]),
-                _mm_unpacklo_epi32(b[5], b[7]),
-                _mm_unpackhi_epi32(b[5], b[7]),
-            ];
-            let r = [
-                _mm_unpacklo_epi64(c[0], c[4]),
-                _mm_unpackhi_epi64(c[0], c[4]),
-                _mm_unpacklo_epi64(c[1], c[5]),
-                _mm_unpackhi_epi64(c[1], c[5]),
-                _mm_unpacklo_epi64(c[2], c[6]),
-                _mm_unpackhi_epi64(c[2], c[6]),
-                _mm_unpacklo_epi64(c[3], c[7]),
-                _mm_unpackhi_epi64(c[3], c[7]),
-            ];
+            let b = round(
+                a,
+                [(0, 1), (2, 3), (4, 5), (6, 7)],
+                |x, y| _mm_unpacklo_epi16(x, y),
+                |x, y| _mm_unpackhi_epi16(x, y),
+            );
+            let c = round(
+                b,
+                [(0, 2), (1, 3), (4, 6), (5, 7)],
+                |x, y| _mm_unpacklo_epi32(x, y),
+                |x, y| _mm_unpackhi_epi32(x, y),
+            );
+            let r = round(
+                c,
+                [(0, 4), (1, 5), (2, 6), (3, 7)],
+                |x, y| _mm_unpacklo_epi64(x, y),
+                |x, y| _mm_unpackhi_epi64(x, y),
+            );
             for (o, v) in out.iter_mut().zip(r) {
                 _mm_storeu_si128(o.as_mut_ptr().cast(), v);
             }
@@ -361,10 +366,10 @@ fn wb_blocks(wb: usize) -> usize {
     wb.div_ceil(BLOCK)
 }
 
-/// Largest voxel of columns `16b ..= 16b + 16` (the voxels the samples of
-/// block `b` read) of every buffer row.
+/// Largest voxel of columns `16b − left ..= 16b + 15 + right` of every
+/// buffer row of PRP `j` (`out`: a row of `nb` per buffer row).
 #[inline(always)]
-fn beam_maxima(buf: &[u16], geo: &Geo, j: usize, out: &mut [u16]) {
+fn row_maxima(buf: &[u16], geo: &Geo, j: usize, left: usize, right: usize, out: &mut [u16]) {
     let cols = geo.wb + 1;
     let nb = wb_blocks(cols - 1);
     for (s, (row, m)) in buf
@@ -377,17 +382,31 @@ fn beam_maxima(buf: &[u16], geo: &Geo, j: usize, out: &mut [u16]) {
         let (b0, b1) = block_span(lo, hi, nb);
         m[..b0].fill(0);
         m[b1..].fill(0);
-        // Whole 16-column chunks reduce in vector registers; the 17th
-        // column of a block is the first of the next chunk.
+        // Whole 16-column chunks reduce in vector registers; the columns
+        // beyond a block's chunk are read one by one.
         let (chunks, tail) = row.as_chunks::<BLOCK>();
+        let at = |c: usize| row.get(c).copied().unwrap_or(0);
         for (b, x) in m.iter_mut().enumerate().take(b1).skip(b0) {
-            let inner = match chunks.get(b) {
+            let mut v = match chunks.get(b) {
                 Some(c) => c.iter().fold(0, |a, &v| a.max(v)),
                 None => tail.iter().fold(0, |a, &v| a.max(v)),
             };
-            *x = inner.max(row.get((b + 1) * BLOCK).copied().unwrap_or(0));
+            for l in 1..=left.min(b * BLOCK) {
+                v = v.max(at(b * BLOCK - l));
+            }
+            for r in 0..right {
+                v = v.max(at((b + 1) * BLOCK + r));
+            }
+            *x = v;
         }
     }
+}
+
+/// Largest voxel of columns `16b ..= 16b + 16` (the voxels the samples of
+/// block `b` read) of every buffer row.
+#[inline(always)]
+fn beam_maxima(buf: &[u16], geo: &Geo, j: usize, out: &mut [u16]) {
+    row_maxima(buf, geo, j, 0, 1, out);
 }
 
 /// The blocks `b0..b1` (of `nb`) whose windows, columns `16b − 1 ..=
@@ -410,31 +429,8 @@ fn block_span(lo: usize, hi: usize, nb: usize) -> (usize, usize) {
 /// (`(nw + 1) × nb`); `out` is `nw × nb`.
 #[inline(always)]
 fn dilated_maxima(buf: &[u16], geo: &Geo, j: usize, row_max: &mut [u16], out: &mut [u16]) {
-    let (cols, nw) = (geo.wb + 1, geo.nw);
-    let nb = wb_blocks(cols - 1);
-    for (s, (row, m)) in buf
-        .chunks_exact(cols)
-        .zip(row_max.chunks_exact_mut(nb))
-        .enumerate()
-    {
-        let (lo, hi) = geo.beam_span(j, s);
-        let (b0, b1) = block_span(lo, hi, nb);
-        m[..b0].fill(0);
-        m[b1..].fill(0);
-        let (chunks, tail) = row.as_chunks::<BLOCK>();
-        for (b, x) in m.iter_mut().enumerate().take(b1).skip(b0) {
-            let inner = match chunks.get(b) {
-                Some(c) => c.iter().fold(0, |a, &v| a.max(v)),
-                None => tail.iter().fold(0, |a, &v| a.max(v)),
-            };
-            let at = |c: usize| row.get(c).copied().unwrap_or(0);
-            let left = if b > 0 { at(b * BLOCK - 1) } else { 0 };
-            *x = inner
-                .max(left)
-                .max(at((b + 1) * BLOCK))
-                .max(at((b + 1) * BLOCK + 1));
-        }
-    }
+    let (nw, nb) = (geo.nw, wb_blocks(geo.wb));
+    row_maxima(buf, geo, j, 1, 2, row_max);
     for (s, o) in out.chunks_exact_mut(nb).enumerate().take(nw) {
         let (r0, r1) = (s.saturating_sub(1), (s + 2).min(nw));
         o.copy_from_slice(&row_max[r0 * nb..(r0 + 1) * nb]);
@@ -646,6 +642,56 @@ impl StreamTree {
         self.collapse(npad, store, bw, one, a, quant, tree);
         tree.skipped += ((npad - 1) as u64 - self.pairs) * bw as u64;
         self.stack.first().map(|&(_, _, h)| h)
+    }
+}
+
+/// A block's width and the Eq. 1 node's parameters.
+#[derive(Clone, Copy)]
+struct NodeArgs {
+    bw: usize,
+    one: u32,
+    a: u32,
+    quant: Quant,
+}
+
+/// Row `s` of a block has been stored (`any`: not transparent in every
+/// ray): with `skip` it streams into `stream` (when `any`), otherwise it
+/// joins the level-by-level leaves.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn add_row(
+    skip: bool,
+    any: bool,
+    s: usize,
+    level: &mut Vec<(usize, usize)>,
+    stream: &mut StreamTree,
+    store: &mut [[u32; 4]],
+    n: NodeArgs,
+    tree: &mut TreeOps,
+) {
+    if !skip {
+        level.push((s, s));
+    } else if any {
+        stream.push(s, s, store, n.bw, n.one, n.a, n.quant, tree);
+    }
+}
+
+/// The root row of a block's tree (see [`add_row`]).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn block_root(
+    skip: bool,
+    level: &mut Vec<(usize, usize)>,
+    stream: &mut StreamTree,
+    npad: usize,
+    store: &mut [[u32; 4]],
+    n: NodeArgs,
+    tree: &mut TreeOps,
+) -> Option<usize> {
+    if skip {
+        stream.finish(npad, store, n.bw, n.one, n.a, n.quant, tree)
+    } else {
+        reduce_block(store, level, npad, n.bw, n.one, n.a, n.quant, skip, tree)
     }
 }
 
@@ -1574,6 +1620,12 @@ impl Pipeline {
                 let mut stream = StreamTree::new(npad);
                 for r0 in (0..wb).step_by(BLOCK) {
                     let bw = BLOCK.min(wb - r0);
+                    let na = NodeArgs {
+                        bw,
+                        one,
+                        a,
+                        quant: *quant,
+                    };
                     let all = (1u32 << bw) - 1;
                     level.clear();
                     stream.reset();
@@ -1613,17 +1665,9 @@ impl Pipeline {
                         } else {
                             dst.fill([0; 4]);
                         }
-                        if !skip {
-                            level.push((s, s));
-                        } else if any {
-                            stream.push(s, s, store, bw, one, a, *quant, &mut tree);
-                        }
+                        add_row(skip, any, s, level, &mut stream, store, na, &mut tree);
                     }
-                    let root = if skip {
-                        stream.finish(npad, store, bw, one, a, *quant, &mut tree)
-                    } else {
-                        reduce_block(store, level, npad, bw, one, a, *quant, skip, &mut tree)
-                    };
+                    let root = block_root(skip, level, &mut stream, npad, store, na, &mut tree);
                     emit_roots(out, store, root, bw);
                 }
                 ops.count("classify", lookups);
@@ -1856,6 +1900,12 @@ impl Pipeline {
         let mut stream = StreamTree::new(npad);
         for r0 in (0..wb).step_by(BLOCK) {
             let bw = BLOCK.min(wb - r0);
+            let na = NodeArgs {
+                bw,
+                one,
+                a,
+                quant: *quant,
+            };
             level.clear();
             // With `skip`, the tree is built as the samples stream in, front
             // to back (a binary counter of completed subtrees: the same
@@ -1916,17 +1966,9 @@ impl Pipeline {
                     any |= (v[0] | v[1] | v[2] | v[3]) != 0;
                     *d = v;
                 }
-                if !skip {
-                    level.push((s, s));
-                } else if any {
-                    stream.push(s, s, store, bw, one, a, *quant, &mut tree);
-                }
+                add_row(skip, any, s, level, &mut stream, store, na, &mut tree);
             }
-            let root = if skip {
-                stream.finish(npad, store, bw, one, a, *quant, &mut tree)
-            } else {
-                reduce_block(store, level, npad, bw, one, a, *quant, skip, &mut tree)
-            };
+            let root = block_root(skip, level, &mut stream, npad, store, na, &mut tree);
             emit_roots(out, store, root, bw);
         }
         ops.count("classify", lookups);

@@ -18,6 +18,15 @@ fn scene(volume: VolumeSource, rotate: [f64; 3], projection: Projection) -> Scen
     s
 }
 
+/// Every projection mode (first opaque at a mid-grey threshold).
+const EVERY_PROJECTION: [Projection; 5] = [
+    Projection::Composite,
+    Projection::Mip,
+    Projection::MinIp,
+    Projection::Xray,
+    Projection::FirstOpaque { threshold: 120.0 },
+];
+
 fn rtl_raw(s: &Scene, v: &Volume, skip: bool) -> Vec<[u64; 4]> {
     let view = View::new(s.rotate, v.dims).unwrap();
     pipeline(s, v, skip).unwrap().render(v, &view).base.raw
@@ -318,13 +327,7 @@ fn render_same_result_with_one_and_two_threads() {
 
 #[test]
 fn render_skipping_changes_nothing() {
-    for p in [
-        Projection::Composite,
-        Projection::Mip,
-        Projection::MinIp,
-        Projection::Xray,
-        Projection::FirstOpaque { threshold: 120.0 },
-    ] {
+    for p in EVERY_PROJECTION {
         // The small volume has one block of rays; the larger one several
         // blocks, dead blocks inside the base plane and several row chunks
         // (the sparse sample planes and the visible-block selection).
@@ -362,13 +365,7 @@ fn render_skipping_changes_nothing() {
 /// baseline build give the same bits, for every projection, unlit and lit.
 #[test]
 fn frames_are_the_same_without_wide_lanes() {
-    for p in [
-        Projection::Composite,
-        Projection::Mip,
-        Projection::MinIp,
-        Projection::Xray,
-        Projection::FirstOpaque { threshold: 120.0 },
-    ] {
+    for p in EVERY_PROJECTION {
         let mut s = scene(
             VolumeSource::Phantom {
                 dims: [72, 66, 60],
