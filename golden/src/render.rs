@@ -565,3 +565,50 @@ pub fn discrete(
     }
     (base, count)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cube3_core::volume::builtin;
+
+    /// The transparent-skip table is sound — wherever it says "clear", every
+    /// voxel of the 3-voxel box at that corner is below the first density
+    /// of non-zero opacity — and it does fire on the phantom (air and soft
+    /// tissue), but not everywhere (bone).
+    #[test]
+    fn clear_table_is_sound_and_fires() {
+        let vol = builtin::phantom([37, 30, 26], 8).unwrap();
+        let transfer = Transfer::paper(255.0);
+        let sh = Shading {
+            transfer: &transfer,
+            projection: Projection::Composite,
+            max: 255.0,
+            gradient: None,
+        };
+        let cl = Clear::new(&vol, &sh).expect("the paper's function is transparent below 80");
+        let [nx, ny, nz] = vol.dims.map(|d| d as i64);
+        let (mut clear, mut not) = (0, 0);
+        for z in -2..nz + 1 {
+            for y in -2..ny + 1 {
+                for x in -2..nx + 1 {
+                    if !cl.clear([x, y, z]) {
+                        not += 1;
+                        continue;
+                    }
+                    clear += 1;
+                    for d in 0..27 {
+                        let v = vol.get(x + d % 3, y + d / 3 % 3, z + d / 9);
+                        assert!((v as f64) + 1.0 <= 80.0, "({x}, {y}, {z}) + {d}: {v}");
+                    }
+                }
+            }
+        }
+        assert!(clear > 0 && not > 0, "clear {clear}, not {not}");
+        // MIP reads every value: no table.
+        let mip = Shading {
+            projection: Projection::Mip,
+            ..sh
+        };
+        assert!(Clear::new(&vol, &mip).is_none());
+    }
+}
