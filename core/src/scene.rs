@@ -334,9 +334,11 @@ pub struct Transfer {
     pub color: Vec<[f64; 4]>,
 }
 
-fn interp(points: &[[f64; 2]], x: f64) -> f64 {
+/// Piecewise-linear value of column `k` at `x` over points sorted by
+/// column 0.
+fn interp<const K: usize>(points: &[[f64; K]], k: usize, x: f64) -> f64 {
     if x <= points[0][0] {
-        return points[0][1];
+        return points[0][k];
     }
     for w in points.windows(2) {
         if x <= w[1][0] {
@@ -345,10 +347,10 @@ fn interp(points: &[[f64; 2]], x: f64) -> f64 {
             } else {
                 1.0
             };
-            return w[0][1] + t * (w[1][1] - w[0][1]);
+            return w[0][k] + t * (w[1][k] - w[0][k]);
         }
     }
-    points[points.len() - 1][1]
+    points[points.len() - 1][k]
 }
 
 impl Transfer {
@@ -364,16 +366,12 @@ impl Transfer {
 
     /// Opacity at a density.
     pub fn alpha(&self, d: f64) -> f64 {
-        interp(&self.opacity, d)
+        interp(&self.opacity, 1, d)
     }
 
     /// Colour at a density.
     pub fn rgb(&self, d: f64) -> [f64; 3] {
-        let ch = |k: usize| {
-            let pts: Vec<[f64; 2]> = self.color.iter().map(|p| [p[0], p[k]]).collect();
-            interp(&pts, d)
-        };
-        [ch(1), ch(2), ch(3)]
+        [1, 2, 3].map(|k| interp(&self.color, k, d))
     }
 }
 

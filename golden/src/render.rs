@@ -56,14 +56,16 @@ pub struct GoldenGradient {
 /// trilinear or sheared sample is a convex combination of its voxels, so
 /// when every voxel of its neighbourhood is at most `d0 − 1` (integers) its
 /// opacity is exactly 0 and it changes nothing (front-to-back compositing
-/// adds `(1 − A)·0`). `cells[c]` is the largest voxel of `[2c, 2c + 4)` along
-/// each axis (a 2-voxel cell and the next), computed per frame from the
-/// voxels, so one lookup bounds any neighbourhood whose lower corner lies in
-/// cell `c` and that spans at most 3 voxels per axis (the discrete models'
-/// neighbourhoods do; trilinear's spans 2).
+/// adds `(1 − A)·0`). Cell `c` is clear when the largest voxel of
+/// `[2c, 2c + 4)` along each axis (a 2-voxel cell and the next), computed per
+/// frame from the voxels, is below `d0`, so one lookup bounds any
+/// neighbourhood whose lower corner lies in cell `c` and that spans at most
+/// 3 voxels per axis (the discrete models' neighbourhoods do; trilinear's
+/// spans 2).
 pub(crate) struct Clear {
-    d0: f64,
-    cells: Vec<u16>,
+    /// Bit `c` set: cell `c`'s maximum is below the first non-transparent
+    /// density.
+    bits: Vec<u64>,
     nc: [usize; 3],
 }
 
@@ -119,7 +121,17 @@ impl Clear {
                     }
                 }
             });
-        Some(Clear { d0, cells, nc })
+        // One bit per cell (a 256³ volume's table is 256 KiB, and the rays
+        // walk it in every direction).
+        let mut bits = vec![0u64; cells.len().div_ceil(64)];
+        for (b, c) in bits.iter_mut().zip(cells.chunks(64)) {
+            for (k, &m) in c.iter().enumerate() {
+                if m as f64 + 1.0 <= d0 {
+                    *b |= 1 << k;
+                }
+            }
+        }
+        Some(Clear { bits, nc })
     }
 
     /// Whether every voxel of the neighbourhood with lower corner `p`
@@ -132,18 +144,25 @@ impl Clear {
             return false;
         }
         let i = c[0] as usize + self.nc[0] * (c[1] as usize + self.nc[1] * c[2] as usize);
-        self.cells[i] as f64 + 1.0 <= self.d0
+        self.bits[i / 64] >> (i % 64) & 1 == 1
     }
 }
 
-/// Whether the golden models skip exactly transparent samples ([`Clear`]).
-static SKIP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+/// Whether the golden models take their exact shortcuts: skipping exactly
+/// transparent samples ([`Clear`]), and remembering each interpolated value
+/// of a chunk of rows for the gradients of its neighbours.
+static SHORTCUTS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
 
-/// Allow (default) or forbid the golden models' skipping of samples that
-/// are exactly transparent; for the test that the images are the same
-/// either way.
-pub fn set_transparent_skip(allowed: bool) {
-    SKIP.store(allowed, std::sync::atomic::Ordering::Relaxed);
+/// Allow (default) or forbid the golden models' exact shortcuts — skipping
+/// samples that are exactly transparent, and interpolating a value shared by
+/// a sample and the gradients of its neighbours once — for the test that
+/// the images are the same either way.
+pub fn set_shortcuts(allowed: bool) {
+    SHORTCUTS.store(allowed, std::sync::atomic::Ordering::Relaxed);
+}
+
+fn shortcuts() -> bool {
+    SHORTCUTS.load(std::sync::atomic::Ordering::Relaxed)
 }
 
 /// Accumulates one ray's samples (front to back).
@@ -270,7 +289,7 @@ pub fn volren(vol: &Volume, view: &View, sh: &Shading, size: [usize; 2], zoom: f
     let lo = DVec3::splat(-1.0);
     let hi = DVec3::new(vol.dims[0] as f64, vol.dims[1] as f64, vol.dims[2] as f64);
     // Exactly transparent samples are not interpolated (see [`Clear`]).
-    let clear = Clear::new(vol, sh).filter(|_| SKIP.load(std::sync::atomic::Ordering::Relaxed));
+    let clear = Clear::new(vol, sh).filter(|_| shortcuts());
     let rows: Vec<(Vec<[f64; 3]>, u64)> = (0..size[1])
         .into_par_iter()
         .map(|py| {
@@ -468,98 +487,137 @@ pub fn discrete(
     let n = view.n;
     let pv = Perm::new(vol, view);
     // Exactly transparent samples are not interpolated (see [`Clear`]).
-    let clear = Clear::new(vol, sh).filter(|_| SKIP.load(std::sync::atomic::Ordering::Relaxed));
-    let rows: Vec<(Vec<[f64; 3]>, u64)> = (0..hb)
+    let clear = Clear::new(vol, sh).filter(|_| shortcuts());
+    // The model's value at base pixel `(u, v)`, slice `w` (0 outside the
+    // base plane and the slices), interpolated from the voxels.
+    let value = |u: i64, v: i64, w: i64| -> f64 {
+        if u < u0 || u >= u0 + wb as i64 || v < v0 || v >= v0 + hb as i64 || w < 0 || w >= nw as i64
+        {
+            return 0.0;
+        }
+        match model {
+            DiscreteModel::Sheared3D => sheared_at(&pv, view, &tp, o, u, v, w),
+            DiscreteModel::True3D => {
+                trilinear(vol, view.sample_point(u as f64, v as f64, w as f64, o)).0
+            }
+        }
+    };
+    let stencil = sh
+        .gradient
+        .as_ref()
+        .map(|gg| (gg.method, Stencil::new(gg.method, view.dx, view.dy)));
+    // Rows of rays go in chunks of `ROWS`; each chunk remembers every value
+    // it interpolates (its rows and one row either side), so a value that
+    // is a sample of one ray and a gradient neighbour of up to 26 others is
+    // interpolated once per chunk. Values are a pure function of
+    // `(u, v, w)`: remembering them changes no bit of the image.
+    const ROWS: usize = 8;
+    let remember = shortcuts();
+    let chunks: Vec<(Vec<[f64; 3]>, u64)> = (0..hb.div_ceil(ROWS))
         .into_par_iter()
-        .map(|j| {
-            let bv = v0 + j as i64;
-            let mut row = Vec::with_capacity(wb);
+        .map(|c| {
+            let (j0, j1) = (c * ROWS, ((c + 1) * ROWS).min(hb));
+            let vlo = v0 + j0 as i64 - 1;
+            let mut store = vec![f64::NAN; if remember { (j1 - j0 + 2) * wb * nw } else { 0 }];
+            let memo = std::cell::Cell::from_mut(&mut store[..]).as_slice_of_cells();
+            // Remembered `value` (a value is never NaN).
+            let smp = |u: i64, v: i64, w: i64| -> f64 {
+                let (i, r) = (u - u0, v - vlo);
+                if !remember
+                    || i < 0
+                    || i >= wb as i64
+                    || r < 0
+                    || r >= (j1 - j0 + 2) as i64
+                    || w < 0
+                    || w >= nw as i64
+                {
+                    return value(u, v, w);
+                }
+                let cell = &memo[(r as usize * wb + i as usize) * nw + w as usize];
+                let x = cell.get();
+                if !x.is_nan() {
+                    return x;
+                }
+                let x = value(u, v, w);
+                cell.set(x);
+                x
+            };
+            let mut rows = Vec::with_capacity((j1 - j0) * wb);
             let mut count = 0u64;
-            for i in 0..wb {
-                let bu = u0 + i as i64;
-                let mut acc = RayAcc::new(&sh.projection);
-                for s in 0..nw {
-                    let (a, b) = (tp[s], tp[s + 1]);
-                    // Skip samples whose neighbourhood is entirely outside (value 0).
-                    let (ulo, uhi) = (bu + a.x, bu + 1 + b.x);
-                    let (vlo, vhi) = (bv + a.y, bv + 1 + b.y);
-                    let inside = ulo >= 0
-                        && uhi < n[0] as i64
-                        && vlo >= 0
-                        && vhi < n[1] as i64
-                        && s + 1 < nw;
-                    let outside = uhi < 0 || ulo >= n[0] as i64 || vhi < 0 || vlo >= n[1] as i64;
-                    if !outside {
-                        if let Some(cl) = &clear {
-                            // The neighbourhood's lowest object corner: the
-                            // permuted box `[ulo, uhi] × [vlo, vhi] × [s, s + 1]`
-                            // (True3D's point lies inside it too).
-                            let c0 = view.voxel_of(ulo, vlo, s as i64);
-                            let c1 = view.voxel_of(uhi, vhi, s as i64 + 1);
-                            let lo = [0, 1, 2].map(|k| c0[k].min(c1[k]));
-                            if cl.clear(lo) {
-                                count += 1;
-                                continue;
-                            }
-                        }
-                    }
-                    let val = if outside {
-                        0.0
+            for j in j0..j1 {
+                let bv = v0 + j as i64;
+                for i in 0..wb {
+                    let bu = u0 + i as i64;
+                    let mut acc = RayAcc::new(&sh.projection);
+                    // With a transparent-skip table, opacity is 0 at density 0,
+                    // so samples whose neighbourhood lies wholly outside the
+                    // volume change nothing either: walk only the slices where
+                    // it meets the volume (an interval, the template's steps
+                    // being nondecreasing).
+                    let slices = if clear.is_some() {
+                        let lo = tp[1..].partition_point(|t| bu + 1 + t.x < 0 || bv + 1 + t.y < 0);
+                        let hi = tp[..nw]
+                            .partition_point(|t| bu + t.x < n[0] as i64 && bv + t.y < n[1] as i64);
+                        lo..hi.max(lo)
                     } else {
-                        count += 1;
-                        match model {
-                            DiscreteModel::Sheared3D => {
-                                sheared_at(&pv, view, &tp, o, bu, bv, s as i64)
-                            }
-                            DiscreteModel::True3D => {
-                                let p = view.sample_point(bu as f64, bv as f64, s as f64, o);
-                                trilinear(vol, p).0
-                            }
-                        }
+                        0..nw
                     };
-                    // The gradient from the neighbouring samples of the
-                    // same model (0 outside the base plane), with the ABC
-                    // stencil of the rtl pipeline.
-                    let grad = || {
-                        let gg = sh.gradient.as_ref().expect("asked only with a gradient");
-                        let smp = |di: i64, dj: i64, ds: i64| -> f64 {
-                            let (u, v, w) = (bu + di, bv + dj, s as i64 + ds);
-                            if u < u0
-                                || u >= u0 + wb as i64
-                                || v < v0
-                                || v >= v0 + hb as i64
-                                || w < 0
-                                || w >= nw as i64
-                            {
-                                return 0.0;
-                            }
-                            match model {
-                                DiscreteModel::Sheared3D => sheared_at(&pv, view, &tp, o, u, v, w),
-                                DiscreteModel::True3D => {
-                                    trilinear(
-                                        vol,
-                                        view.sample_point(u as f64, v as f64, w as f64, o),
-                                    )
-                                    .0
+                    for s in slices {
+                        let (a, b) = (tp[s], tp[s + 1]);
+                        // Skip samples whose neighbourhood is entirely outside (value 0).
+                        let (ulo, uhi) = (bu + a.x, bu + 1 + b.x);
+                        let (vlo, vhi) = (bv + a.y, bv + 1 + b.y);
+                        let inside = ulo >= 0
+                            && uhi < n[0] as i64
+                            && vlo >= 0
+                            && vhi < n[1] as i64
+                            && s + 1 < nw;
+                        let outside =
+                            uhi < 0 || ulo >= n[0] as i64 || vhi < 0 || vlo >= n[1] as i64;
+                        if !outside {
+                            if let Some(cl) = &clear {
+                                // The neighbourhood's lowest object corner: the
+                                // permuted box `[ulo, uhi] × [vlo, vhi] × [s, s + 1]`
+                                // (True3D's point lies inside it too).
+                                let c0 = view.voxel_of(ulo, vlo, s as i64);
+                                let c1 = view.voxel_of(uhi, vhi, s as i64 + 1);
+                                let lo = [0, 1, 2].map(|k| c0[k].min(c1[k]));
+                                if cl.clear(lo) {
+                                    count += 1;
+                                    continue;
                                 }
                             }
+                        }
+                        let val = if outside {
+                            0.0
+                        } else {
+                            count += 1;
+                            smp(bu, bv, s as i64)
                         };
-                        let st = Stencil::new(gg.method, view.dx, view.dy);
-                        let d = stencil_differences(gg.method, &st, smp);
-                        st.gradient_object(view, d)
-                    };
-                    if !acc.add(sh, val, inside, grad) {
-                        break;
+                        // The gradient from the neighbouring samples of the
+                        // same model (0 outside the base plane), with the ABC
+                        // stencil of the rtl pipeline.
+                        let grad = || {
+                            let (method, st) =
+                                stencil.as_ref().expect("asked only with a gradient");
+                            let d = stencil_differences(*method, st, |di, dj, ds| {
+                                smp(bu + di, bv + dj, s as i64 + ds)
+                            });
+                            st.gradient_object(view, d)
+                        };
+                        if !acc.add(sh, val, inside, grad) {
+                            break;
+                        }
                     }
+                    rows.push(acc.rgb(sh, nw));
                 }
-                row.push(acc.rgb(sh, nw));
             }
-            (row, count)
+            (rows, count)
         })
         .collect();
     let mut base = Vec::with_capacity(wb * hb);
     let mut count = 0;
-    for (r, c) in rows {
+    for (r, c) in chunks {
         base.extend(r);
         count += c;
     }

@@ -458,12 +458,17 @@ fn render_captured_vectors_reproduce_frame_samples() {
     }
 }
 
-/// The golden models skip samples whose neighbourhood is below the first
-/// non-transparent density without interpolating them; the images are the
-/// same to the last bit with the skipping off, lit and unlit, every model.
+/// The golden models' exact shortcuts — skipping samples whose
+/// neighbourhood is below the first non-transparent density (or wholly
+/// outside the volume) without interpolating them, and interpolating a value
+/// shared by a sample and its neighbours' gradients once — leave the images
+/// the same to the last bit, lit (every gradient method) and unlit, every
+/// model.
 #[test]
-fn golden_transparent_skip_changes_nothing() {
-    for lit in [false, true] {
+fn golden_shortcuts_change_nothing() {
+    use cube3_core::gradient::Method;
+    let lightings = [None, Some(Method::N6), Some(Method::N26), Some(Method::N10)];
+    for lit in lightings {
         for rotate in [[70.0, 45.0, 0.0], [0.0, 0.0, 0.0], [-30.0, 120.0, 10.0]] {
             let mut s = scene(
                 VolumeSource::Phantom {
@@ -473,15 +478,27 @@ fn golden_transparent_skip_changes_nothing() {
                 rotate,
                 Projection::Composite,
             );
-            s.lighting = lit.then(cube3_core::scene::Lighting::default);
+            s.lighting = lit.map(|_| cube3_core::scene::Lighting::default());
+            if let Some(m) = lit {
+                s.gradient_method = m;
+            }
             let vol = s.volume.load().unwrap();
-            for m in [Model::VolRen, Model::True3D, Model::ShearedF64] {
-                cube3_golden::render::set_transparent_skip(true);
-                let a = render(&s, &vol, m, true).unwrap();
-                cube3_golden::render::set_transparent_skip(false);
-                let b = render(&s, &vol, m, true).unwrap();
-                cube3_golden::render::set_transparent_skip(true);
-                assert_eq!(a.image.data, b.image.data, "{m:?} lit {lit} {rotate:?}");
+            // Also the phantom inverted: dense at the volume's faces, where
+            // the slices a ray walks begin and end.
+            let mut inv = vol.clone();
+            inv.data.iter_mut().for_each(|v| *v = 255 - *v);
+            for (vol, name) in [(&vol, "phantom"), (&inv, "inverted")] {
+                for m in [Model::VolRen, Model::True3D, Model::ShearedF64] {
+                    cube3_golden::render::set_shortcuts(true);
+                    let a = render(&s, vol, m, true).unwrap();
+                    cube3_golden::render::set_shortcuts(false);
+                    let b = render(&s, vol, m, true).unwrap();
+                    cube3_golden::render::set_shortcuts(true);
+                    assert_eq!(
+                        a.image.data, b.image.data,
+                        "{name} {m:?} lit {lit:?} {rotate:?}"
+                    );
+                }
             }
         }
     }
