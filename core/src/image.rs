@@ -213,14 +213,19 @@ pub fn warp(
         [-m[1][0] / det, m[0][0] / det],
     ];
     let mut out = Rgb::new(size[0], size[1]);
-    for y in 0..size[1] {
-        for x in 0..size[0] {
-            let (cx, cy) = (x as f64 - m[0][2], y as f64 - m[1][2]);
-            let i = inv[0][0] * cx + inv[0][1] * cy;
-            let j = inv[1][0] * cx + inv[1][1] * cy;
-            out.data[x + size[0] * y] = bilinear(base, base_size[0], base_size[1], i, j);
-        }
-    }
+    // Rows in parallel (each pixel depends on the base image only).
+    use rayon::prelude::*;
+    out.data
+        .par_chunks_mut(size[0].max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            for (x, px) in row.iter_mut().enumerate() {
+                let (cx, cy) = (x as f64 - m[0][2], y as f64 - m[1][2]);
+                let i = inv[0][0] * cx + inv[0][1] * cy;
+                let j = inv[1][0] * cx + inv[1][1] * cy;
+                *px = bilinear(base, base_size[0], base_size[1], i, j);
+            }
+        });
     out
 }
 

@@ -990,24 +990,84 @@ enum Select<'a> {
 }
 
 impl Select<'_> {
-    /// Whether block `b` of slice `s` (of `nb` per slice) is interpolated.
+    /// Whether it picks each block `b < nb` of slice `s`, as bit `b` of
+    /// `out` (`nb` bits; no branch per block).
     #[inline(always)]
-    fn picks(&self, s: usize, nb: usize, b: usize) -> bool {
+    fn mask(&self, s: usize, nb: usize, out: &mut [u64]) {
+        #[inline(always)]
+        fn fill(out: &mut [u64], nb: usize, f: impl Fn(usize) -> bool) {
+            for (w, o) in out.iter_mut().enumerate() {
+                let (lo, hi) = (64 * w, (64 * w + 64).min(nb));
+                *o = (lo..hi).fold(0u64, |x, b| x | (f(b) as u64) << (b - lo));
+            }
+        }
         match *self {
-            Select::All => true,
+            Select::All | Select::Mip { .. } => out.fill(u64::MAX),
             Select::Visible { t, cmax, umax } => {
-                let m = cmax[s * nb + b]
-                    .max(cmax[(s + 1) * nb + b])
-                    .max(umax[s * nb + b])
-                    .max(umax[(s + 1) * nb + b]);
-                m as u32 >= t
+                let (c0, c1) = (
+                    &cmax[s * nb..(s + 1) * nb],
+                    &cmax[(s + 1) * nb..(s + 2) * nb],
+                );
+                let (u0, u1) = (
+                    &umax[s * nb..(s + 1) * nb],
+                    &umax[(s + 1) * nb..(s + 2) * nb],
+                );
+                fill(out, nb, |b| {
+                    c0[b].max(c1[b]).max(u0[b]).max(u1[b]) as u32 >= t
+                });
             }
             Select::Needed { t, wv } => {
-                let k = s * nb + b;
-                wv[0][k].max(wv[1][k]).max(wv[2][k]).max(wv[3][k]) as u32 >= t
+                let k = s * nb..(s + 1) * nb;
+                let w = wv.map(|w| &w[k.clone()]);
+                fill(out, nb, |b| {
+                    w[0][b].max(w[1][b]).max(w[2][b]).max(w[3][b]) as u32 >= t
+                });
             }
-            Select::Mip { .. } => true,
         }
+    }
+}
+
+/// The maximal runs `(start, end, bit)` of equal bits of a bit set over
+/// `from..to`, in order.
+struct Runs<'a> {
+    words: &'a [u64],
+    at: usize,
+    to: usize,
+}
+
+impl<'a> Runs<'a> {
+    fn new(words: &'a [u64], from: usize, to: usize) -> Runs<'a> {
+        Runs {
+            words,
+            at: from,
+            to,
+        }
+    }
+}
+
+impl Iterator for Runs<'_> {
+    type Item = (usize, usize, bool);
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<(usize, usize, bool)> {
+        let start = self.at;
+        if start >= self.to {
+            return None;
+        }
+        let bit = self.words[start / 64] >> (start % 64) & 1 == 1;
+        // The first position from `start` on whose bit differs.
+        let mut e = start;
+        while e < self.to {
+            let w = self.words[e / 64];
+            let differs = if bit { !w } else { w } >> (e % 64);
+            if differs != 0 {
+                e += differs.trailing_zeros() as usize;
+                break;
+            }
+            e = (e / 64 + 1) * 64;
+        }
+        self.at = e.min(self.to);
+        Some((start, self.at, bit))
     }
 }
 
@@ -1300,7 +1360,8 @@ impl Pipeline {
             raw.extend(r);
             ops.add(&o);
         }
-        let pixels = raw.iter().map(|p| self.to_rgb(p, vol, nw)).collect();
+        let to_rgb = self.to_rgb(vol, nw);
+        let pixels = raw.par_iter().map(to_rgb).collect();
         if let Some(buf) = guard {
             if let Ok(mut pool) = TRANSPOSE_BUF.lock() {
                 *pool = buf;
@@ -1489,6 +1550,8 @@ impl Pipeline {
         if need_bmax {
             vmask.fill(0);
         }
+        // The blocks a selection picks in a slice, one bit each.
+        let mut pick = vec![0u64; nb.div_ceil(64)];
         for s in 0..nw {
             let row = &mut samples[s * wb..(s + 1) * wb];
             let (lo, hi) = if !self.skip {
@@ -1545,13 +1608,8 @@ impl Pipeline {
                 }
                 continue;
             }
-            let mut b = from;
-            while b < to {
-                let start = b;
-                let picked = sel.picks(s, nb, b);
-                while b < to && sel.picks(s, nb, b) == picked {
-                    b += 1;
-                }
+            sel.mask(s, nb, &mut pick);
+            for (start, b, picked) in Runs::new(&pick, from, to) {
                 let (x0, x1) = (start * BLOCK, (b * BLOCK).min(wb));
                 let (a, e) = (x0.max(lo), x1.min(hi));
                 if picked {
@@ -1979,16 +2037,21 @@ impl Pipeline {
     }
 
     /// A ray's root as an RGB pixel in `[0, 1]`.
-    fn to_rgb(&self, p: &[u64; 4], vol: &Volume, nw: usize) -> [f64; 3] {
+    fn to_rgb(&self, vol: &Volume, nw: usize) -> impl Fn(&[u64; 4]) -> [f64; 3] + Sync {
         let g = self.trilin.params().guard_bits;
         let full = vol.max_value() as f64 * (g as f64).exp2();
-        match &self.projection {
+        // `None`: compositing, colour channels over the fixed-point 1.0;
+        // otherwise the value over its full scale.
+        let (one, scale) = match &self.projection {
             RtlProjection::Composite { classify, .. } => {
-                let one = (classify.params().alpha_bits as f64).exp2();
-                [p[1] as f64 / one, p[2] as f64 / one, p[3] as f64 / one]
+                (Some((classify.params().alpha_bits as f64).exp2()), 0.0)
             }
-            RtlProjection::Xray => [(p[0] as f64 / (nw as f64 * full)).min(1.0); 3],
-            _ => [(p[0] as f64 / full).min(1.0); 3],
+            RtlProjection::Xray => (None, nw as f64 * full),
+            _ => (None, full),
+        };
+        move |p| match one {
+            Some(one) => [p[1] as f64 / one, p[2] as f64 / one, p[3] as f64 / one],
+            None => [(p[0] as f64 / scale).min(1.0); 3],
         }
     }
 }
@@ -1996,6 +2059,42 @@ impl Pipeline {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `Runs` gives the maximal runs of equal bits, in order, covering
+    /// `from..to` exactly, also across word boundaries.
+    #[test]
+    fn runs_are_the_maximal_runs_of_equal_bits() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for case in 0..300usize {
+            let n = 1 + case % 200;
+            let words: Vec<u64> = (0..n.div_ceil(64))
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    // Long runs too: whole words of ones or zeros.
+                    match x % 4 {
+                        0 => 0,
+                        1 => u64::MAX,
+                        _ => x,
+                    }
+                })
+                .collect();
+            let bit = |b: usize| words[b / 64] >> (b % 64) & 1 == 1;
+            let (from, to) = ((x as usize >> 8) % n, n - (x as usize >> 20) % 3.min(n));
+            let mut want = Vec::new();
+            let mut b = from;
+            while b < to {
+                let start = b;
+                while b < to && bit(b) == bit(start) {
+                    b += 1;
+                }
+                want.push((start, b, bit(start)));
+            }
+            let got: Vec<_> = Runs::new(&words, from, to).collect();
+            assert_eq!(got, want, "case {case}: {from}..{to}");
+        }
+    }
 
     /// The streaming tree (rows pushed as they arrive, absent rows left
     /// out, rays that became opaque fed transparent samples) gives the
