@@ -10,6 +10,7 @@ use cube3_vectors::hdlsim::{self, Sim};
 use cube3_vectors::manifest::Manifest;
 use cube3_vectors::VectorError;
 use indicatif::{ProgressBar, ProgressStyle};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -252,6 +253,10 @@ struct BenchArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Also show where the rtl frame's time goes, stage by stage (median
+    /// milliseconds per frame; the row stages summed over worker threads).
+    #[arg(long)]
+    stages: bool,
 }
 
 /// TRILIN parameters (defaults: the documented ones of `cube3_rtl::trilin`).
@@ -528,6 +533,20 @@ fn main() -> ExitCode {
     // starts; no handler is installed.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+    // A frame allocates its large buffers anew (roots, base and view
+    // images, a time series' volumes). By default glibc maps each block
+    // over 128 KiB fresh from the kernel and unmaps it when freed, so every
+    // frame faults all their pages in again (about 3 ms of a 256³ frame:
+    // the `finish` stage of `cube3 bench --stages`). Serve them from the
+    // heap and keep freed memory there instead.
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only changes allocator thresholds, before any thread
+    // starts.
+    unsafe {
+        // 32 MiB: glibc's largest mmap threshold on 64-bit.
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 256 << 20);
     }
     let cli = Cli::parse();
     let r = match cli.cmd {
@@ -1338,6 +1357,7 @@ fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
     for (name, m, sc) in &runs {
         let pb = progress_bar(a.frames as u64, name);
         let (mut times, mut arrivals) = (Vec::new(), Vec::new());
+        let mut stages: BTreeMap<String, Vec<f64>> = BTreeMap::new();
         let mut samples = 0;
         for t in 0..a.frames {
             let owned;
@@ -1352,6 +1372,9 @@ fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
             };
             let r = pool.install(|| cube3_sim::render(sc, vol, *m, true))?;
             times.push(r.report.seconds);
+            for (k, ms) in &r.report.stages_ms {
+                stages.entry(k.clone()).or_default().push(*ms);
+            }
             samples = r.report.samples;
             pb.inc(1);
         }
@@ -1362,16 +1385,23 @@ fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
         } else {
             median(&mut arrivals)
         };
-        rows.push((name.clone(), t * 1e3, samples as f64 / t, arr * 1e3));
+        let stages: BTreeMap<String, f64> = stages
+            .into_iter()
+            .map(|(k, mut v)| (k, median(&mut v)))
+            .collect();
+        rows.push((name.clone(), t * 1e3, samples as f64 / t, arr * 1e3, stages));
     }
     if a.json {
         let models: Vec<serde_json::Value> = rows
             .iter()
-            .map(|(m, ms, sps, arr)| {
+            .map(|(m, ms, sps, arr, st)| {
                 let mut v =
                     serde_json::json!({"model": m, "ms_per_frame": ms, "samples_per_s": sps});
                 if a.dynamic {
                     v["arrival_ms"] = serde_json::json!(arr);
+                }
+                if a.stages && !st.is_empty() {
+                    v["stages_ms"] = serde_json::json!(st);
                 }
                 v
             })
@@ -1399,7 +1429,7 @@ fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
             "{:<12} {:>12} {:>16} {:>12}",
             "model", "ms/frame", "Msamples/s", "arrival ms"
         );
-        for (m, ms, sps, arr) in &rows {
+        for (m, ms, sps, arr, _) in &rows {
             let arr = if a.dynamic {
                 format!("{arr:.1}")
             } else {
@@ -1407,8 +1437,45 @@ fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
             };
             println!("{m:<12} {ms:>12.1} {:>16.1} {arr:>12}", sps / 1e6);
         }
+        if a.stages {
+            print_stages(&rows);
+        }
     }
     Ok(())
+}
+
+/// A `cube3 bench` row: model, ms per frame, samples per second, arrival
+/// ms, stage ms (rtl).
+type BenchRow = (String, f64, f64, f64, BTreeMap<String, f64>);
+
+/// The rtl rows' stage table of `cube3 bench --stages`.
+fn print_stages(rows: &[BenchRow]) {
+    // Wall-clock stages, then the row work summed over threads.
+    const WALL: [&str; 4] = ["transpose", "rows", "finish", "warp"];
+    const THREADS: [&str; 4] = ["fetch", "maxima", "trilin", "project"];
+    println!();
+    println!("where the rtl frame's time goes (median ms per frame)");
+    print!("{:<12}", "model");
+    for k in WALL {
+        print!(" {k:>10}");
+    }
+    print!("  |");
+    for k in THREADS {
+        print!(" {k:>10}");
+    }
+    println!();
+    for (m, _, _, _, st) in rows.iter().filter(|r| !r.4.is_empty()) {
+        print!("{m:<12}");
+        for k in WALL {
+            print!(" {:>10.1}", st.get(k).copied().unwrap_or(0.0));
+        }
+        print!("  |");
+        for k in THREADS {
+            print!(" {:>10.1}", st.get(k).copied().unwrap_or(0.0));
+        }
+        println!();
+    }
+    println!("(left: wall-clock; right: thread time within `rows`, summed over worker threads)");
 }
 
 fn cmd_demo(a: DemoArgs) -> Result<(), Fail> {

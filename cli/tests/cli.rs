@@ -343,6 +343,56 @@ fn cli_bench_json_has_a_row_per_model() {
     }
 }
 
+/// `bench --stages`: the rtl row says where its frame's time went — the
+/// wall-clock stages are disjoint parts of the frame, so they sum to at
+/// most its time; the golden rows have no stages.
+#[test]
+fn cli_bench_stages_account_for_the_rtl_frame() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = tiny_scene(d.path(), "");
+    let o = cube3(&[
+        "bench",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--frames",
+        "1",
+        "--models",
+        "rtl,volren",
+        "--stages",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    let rows = v["models"].as_array().unwrap();
+    let st = rows[0]["stages_ms"].as_object().expect("rtl stages");
+    for k in ["rows", "finish", "warp", "fetch", "trilin", "project"] {
+        assert!(st[k].as_f64().unwrap() >= 0.0, "{k}: {st:?}");
+    }
+    let wall: f64 = ["transpose", "rows", "finish", "warp"]
+        .iter()
+        .filter_map(|k| st.get(*k).and_then(|x| x.as_f64()))
+        .sum();
+    let frame = rows[0]["ms_per_frame"].as_f64().unwrap();
+    assert!(
+        wall > 0.0 && wall <= frame,
+        "stages {wall} ms, frame {frame} ms"
+    );
+    assert!(rows[1].get("stages_ms").is_none());
+    // The table form names the stages.
+    let o = cube3(&[
+        "bench",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--frames",
+        "1",
+        "--models",
+        "rtl",
+        "--stages",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("project"), "{}", stdout(&o));
+}
+
 #[test]
 fn cli_experiment_interpolation_writes_csv_plot_and_45_degree_images() {
     let d = tempfile::tempdir().unwrap();

@@ -36,6 +36,7 @@ use cube3_core::view::View;
 use cube3_core::volume::Volume;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
+use std::time::Instant;
 
 /// The projection as the RPC computes it.
 #[derive(Debug, Clone, PartialEq)]
@@ -193,6 +194,11 @@ pub struct Ops {
     pub samples_skipped: u64,
     /// RPC nodes skipped exactly.
     pub nodes_skipped: u64,
+    /// Where the frame's time went, nanoseconds by stage (see
+    /// [`Frame::ops`]): `transpose`, `rows`, `finish` are wall-clock;
+    /// `fetch`, `maxima`, `trilin`, `project` are summed over the worker
+    /// threads running the rows.
+    pub stage_ns: BTreeMap<&'static str, u64>,
 }
 
 impl Ops {
@@ -202,6 +208,21 @@ impl Ops {
         }
         self.samples_skipped += o.samples_skipped;
         self.nodes_skipped += o.nodes_skipped;
+        for (k, v) in &o.stage_ns {
+            *self.stage_ns.entry(k).or_insert(0) += v;
+        }
+    }
+    /// Add the time since `t0` to `stage`.
+    #[inline(always)]
+    fn lap(&mut self, stage: &'static str, t0: Instant) {
+        self.lap_to(stage, t0);
+    }
+    /// [`Ops::lap`], returning now.
+    #[inline(always)]
+    fn lap_to(&mut self, stage: &'static str, t0: Instant) -> Instant {
+        let now = Instant::now();
+        *self.stage_ns.entry(stage).or_insert(0) += (now - t0).as_nanos() as u64;
+        now
     }
     fn count(&mut self, unit: &'static str, n: u64) {
         *self.units.entry(unit).or_insert(0) += n;
@@ -994,34 +1015,37 @@ impl Select<'_> {
     /// `out` (`nb` bits; no branch per block).
     #[inline(always)]
     fn mask(&self, s: usize, nb: usize, out: &mut [u64]) {
+        /// Bit `b` of `out`: whether the largest of `rows[..][b]` is at
+        /// least `t` (64 blocks at a time: a vector maximum, then a compare
+        /// gathered into a word).
         #[inline(always)]
-        fn fill(out: &mut [u64], nb: usize, f: impl Fn(usize) -> bool) {
+        fn fill(out: &mut [u64], rows: [&[u16]; 4], t: u32) {
+            let nb = rows[0].len();
             for (w, o) in out.iter_mut().enumerate() {
                 let (lo, hi) = (64 * w, (64 * w + 64).min(nb));
-                *o = (lo..hi).fold(0u64, |x, b| x | (f(b) as u64) << (b - lo));
+                let mut m = [0u16; 64];
+                for r in rows {
+                    for (x, &y) in m.iter_mut().zip(&r[lo..hi]) {
+                        *x = (*x).max(y);
+                    }
+                }
+                let mut bits = 0u64;
+                for (k, &x) in m.iter().enumerate() {
+                    bits |= ((x as u32 >= t) as u64) << k;
+                }
+                *o = bits;
             }
         }
         match *self {
             Select::All | Select::Mip { .. } => out.fill(u64::MAX),
             Select::Visible { t, cmax, umax } => {
-                let (c0, c1) = (
-                    &cmax[s * nb..(s + 1) * nb],
-                    &cmax[(s + 1) * nb..(s + 2) * nb],
-                );
-                let (u0, u1) = (
-                    &umax[s * nb..(s + 1) * nb],
-                    &umax[(s + 1) * nb..(s + 2) * nb],
-                );
-                fill(out, nb, |b| {
-                    c0[b].max(c1[b]).max(u0[b]).max(u1[b]) as u32 >= t
-                });
+                let (a, b) = (s * nb..(s + 1) * nb, (s + 1) * nb..(s + 2) * nb);
+                let rows = [&cmax[a.clone()], &cmax[b.clone()], &umax[a], &umax[b]];
+                fill(out, rows, t);
             }
             Select::Needed { t, wv } => {
                 let k = s * nb..(s + 1) * nb;
-                let w = wv.map(|w| &w[k.clone()]);
-                fill(out, nb, |b| {
-                    w[0][b].max(w[1][b]).max(w[2][b]).max(w[3][b]) as u32 >= t
-                });
+                fill(out, wv.map(|w| &w[k.clone()]), t);
             }
         }
     }
@@ -1158,6 +1182,8 @@ impl Pipeline {
         // frame's time), so that every beam is a contiguous run, as the CFB's
         // skewed memory delivers a beam in one access.
         let [nx, ny, _] = vol.dims;
+        let mut timing = Ops::default();
+        let t = Instant::now();
         let mut guard = None;
         let (data, strides): (&[u16], [i64; 3]) = if view.axes[0] == 1 && nx > 1 {
             let mut buf = TRANSPOSE_BUF
@@ -1165,6 +1191,7 @@ impl Pipeline {
                 .map(|mut g| std::mem::take(&mut *g))
                 .unwrap_or_default();
             transpose_xy(vol, &mut buf);
+            timing.lap("transpose", t);
             (&*guard.insert(buf), [ny as i64, 1, (nx * ny) as i64])
         } else {
             (&vol.data, [1, nx as i64, (nx * ny) as i64])
@@ -1191,7 +1218,8 @@ impl Pipeline {
             // gradient neighbour of one (`Select::Needed`).
             let gv = gs.setup(view);
             let chunk = 32usize;
-            let results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
+            let t = Instant::now();
+            let mut results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
                 .into_par_iter()
                 .map(|c| {
                     with_scratch([nw, wb, npad, nb], true, |sc| {
@@ -1205,9 +1233,12 @@ impl Pipeline {
                     })
                 })
                 .collect();
+            timing.lap("rows", t);
+            results.push((Vec::new(), timing));
             return self.finish(results, vol, nw, [wb, hb], tp, guard);
         }
-        let results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
+        let t = Instant::now();
+        let mut results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
             .into_par_iter()
             .map(|c| {
                 with_scratch([nw, wb, npad, nb], false, |sc| {
@@ -1221,6 +1252,8 @@ impl Pipeline {
                 })
             })
             .collect();
+        timing.lap("rows", t);
+        results.push((Vec::new(), timing));
         self.finish(results, vol, nw, [wb, hb], tp, guard)
     }
 
@@ -1237,15 +1270,23 @@ impl Pipeline {
     ) -> (Vec<[u64; 4]>, Ops) {
         let mut ops = Ops::default();
         let mip = self.skip && matches!(self.projection, RtlProjection::Mip);
+        let t = Instant::now();
         geo.fetch(rows.start, &mut sc.cur, &mut ops);
+        ops.lap("fetch", t);
         if vis.is_some() || mip {
+            let t = Instant::now();
             beam_maxima(&sc.cur, geo, rows.start, &mut sc.cur_max);
+            ops.lap("maxima", t);
         }
         let mut out = Vec::with_capacity(rows.len() * geo.wb);
         for j in rows {
+            let t = Instant::now();
             geo.fetch(j + 1, &mut sc.up, &mut ops);
+            ops.lap("fetch", t);
             if vis.is_some() || mip {
+                let t = Instant::now();
                 beam_maxima(&sc.up, geo, j + 1, &mut sc.up_max);
+                ops.lap("maxima", t);
             }
             let sel = match vis {
                 Some(t) => Select::Visible {
@@ -1267,6 +1308,7 @@ impl Pipeline {
                 live: &mut sc.live,
                 mip: &mut sc.mip,
             };
+            let t = Instant::now();
             self.interpolate_plane(
                 geo,
                 j,
@@ -1277,7 +1319,9 @@ impl Pipeline {
                 out_plane,
                 &mut ops,
             );
+            let t = ops.lap_to("trilin", t);
             self.project_plane(geo, j, sc, npad, &mut out, &mut ops);
+            ops.lap("project", t);
             std::mem::swap(&mut sc.cur, &mut sc.up);
             std::mem::swap(&mut sc.cur_max, &mut sc.up_max);
         }
@@ -1353,6 +1397,7 @@ impl Pipeline {
         tp: Template,
         guard: Option<Vec<u16>>,
     ) -> Frame {
+        let t = Instant::now();
         let mut raw = Vec::with_capacity(wb * hb);
         let mut ops = Ops::default();
         ops.count("template", tp.steps.len() as u64);
@@ -1367,6 +1412,7 @@ impl Pipeline {
                 *pool = buf;
             }
         }
+        ops.lap("finish", t);
         Frame {
             base: BaseImage {
                 size: [wb, hb],
@@ -1865,7 +1911,9 @@ impl Pipeline {
                 sc.next_bmax.fill(0);
                 sc.next_vmask.fill(0);
             }
+            let t = Instant::now();
             self.project_shaded(geo, gs, gv, sc, npad, &mut out, &mut ops);
+            ops.lap("project", t);
             std::mem::swap(&mut sc.prev, &mut sc.mid);
             std::mem::swap(&mut sc.mid, &mut sc.next);
             std::mem::swap(&mut sc.mid_bmax, &mut sc.next_bmax);
@@ -1884,9 +1932,12 @@ impl Pipeline {
         for q in p.saturating_sub(1)..=p + 2 {
             let k = q % 4;
             if sc.ring_tag[k] != Some(q) {
+                let t = Instant::now();
                 geo.fetch(q, &mut sc.ring_buf[k], ops);
+                let t = ops.lap_to("fetch", t);
                 if vis.is_some() {
                     dilated_maxima(&sc.ring_buf[k], geo, q, &mut sc.row_max, &mut sc.ring_wv[k]);
+                    ops.lap("maxima", t);
                 }
                 sc.ring_tag[k] = Some(q);
             }
@@ -1913,7 +1964,9 @@ impl Pipeline {
             mip: &mut sc.mip,
         };
         let (cur, up) = (&sc.ring_buf[p % 4], &sc.ring_buf[(p + 1) % 4]);
+        let t = Instant::now();
         self.interpolate_plane(geo, p, cur, up, sel, vis.is_some(), out_plane, ops);
+        ops.lap("trilin", t);
     }
 
     /// The compositing tree of every ray of the middle plane of the window,

@@ -287,6 +287,14 @@ pub struct Report {
     pub units: BTreeMap<String, UnitOps>,
     /// The view: major axis, shears, offset.
     pub view: serde_json::Value,
+    /// rtl: where the frame's time went, milliseconds by stage —
+    /// `transpose` (the x/y copy when the major axis is x), `rows` (all the
+    /// PRP work), `finish` (roots to pixels), `warp`: wall-clock;
+    /// `fetch`, `maxima` (block maxima of the PRP buffers), `trilin`
+    /// (selection and TRILIN), `project` (classification, ABC, SHADE and
+    /// the compositing tree): summed over worker threads, within `rows`.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub stages_ms: BTreeMap<String, f64>,
 }
 
 /// A rendered frame.
@@ -312,11 +320,17 @@ pub fn render(scene: &Scene, vol: &Volume, model: Model, skip: bool) -> Result<R
     };
     let base_size = view.base_size();
     let mut units = BTreeMap::new();
+    let mut stages_ms = BTreeMap::new();
     let (image, samples, raw) = match model {
         Model::Rtl => {
             let p = pipeline(scene, vol, skip)?;
             let f = p.render(vol, &view);
+            let tw = Instant::now();
             let img = warp(&view, &f.base.pixels, f.base.size, scene.size, scene.zoom);
+            stages_ms.insert("warp".to_string(), tw.elapsed().as_secs_f64() * 1e3);
+            for (k, ns) in &f.ops.stage_ns {
+                stages_ms.insert(k.to_string(), *ns as f64 / 1e6);
+            }
             let Ops { units: u, .. } = &f.ops;
             for (k, v) in u {
                 units.insert(k.to_string(), UnitOps { ops: *v });
@@ -360,6 +374,7 @@ pub fn render(scene: &Scene, vol: &Volume, model: Model, skip: bool) -> Result<R
             "offset": view.offset,
             "base_plane": base_size,
         }),
+        stages_ms,
     };
     Ok(Rendered { image, report, raw })
 }
