@@ -1999,6 +1999,9 @@ impl Pipeline {
                 planes[p][s as usize * wb + r as usize]
             }
         };
+        // Samples away from the plane's edges read every neighbour inside it.
+        let at_inner =
+            |p: usize, s: i64, r: i64| -> u32 { planes[p][s as usize * wb + r as usize] };
         let (store, level, bmax) = (&mut sc.store, &mut sc.leaves, &sc.mid_bmax);
         let (vmask, words) = (&sc.mid_vmask, nw.div_ceil(64));
         let a = classify.params().alpha_bits;
@@ -2058,7 +2061,11 @@ impl Pipeline {
                         [0; 4]
                     } else {
                         grads += 1;
-                        let dd = gs.differences(gv, at, s as i64, r as i64);
+                        let dd = if s >= 1 && s + 1 < nw && r >= 1 && r + 1 < wb {
+                            gs.differences(gv, at_inner, s as i64, r as i64)
+                        } else {
+                            gs.differences(gv, at, s as i64, r as i64)
+                        };
                         let g = gs.shade.gradient(&gv.sv, dd);
                         lookups += 1;
                         let leaf = if modulated {

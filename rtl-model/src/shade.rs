@@ -157,6 +157,10 @@ pub struct ShadeTrace {
 pub struct Shade {
     params: Params,
     rsq: Vec<u64>,
+    /// Whether every intermediate of steps 2–4 fits 64-bit integers at
+    /// these widths (see [`Shade::fits_64`]): the same arithmetic is then
+    /// done in `u64`/`i64` instead of 128-bit.
+    narrow: bool,
 }
 
 impl Shade {
@@ -200,7 +204,24 @@ impl Shade {
                 }
             })
             .collect();
-        Ok(Shade { params, rsq })
+        let narrow = Shade::fits_64(p);
+        Ok(Shade {
+            params,
+            rsq,
+            narrow,
+        })
+    }
+
+    /// Whether steps 2–4 fit 64-bit integers. With
+    /// `s = in_frac + coef_frac − grad_frac`, `|g| ≤ 2^G` for
+    /// `G = coef_frac + in_bits + 2 − s` (`|t| < 2^(F_T+1)`, `|D| ≤ 2^(in_bits−1)`,
+    /// three terms); so `q < 3·2^(2G)` needs `2G + 2 ≤ 63`, and the dot
+    /// product times an RSQ entry (`≤ 2^P`), `< 3·2^(G + F_L + P)` with its
+    /// rounding half, needs `G + F_L + P + 2 ≤ 63`.
+    fn fits_64(p: &Params) -> bool {
+        let g =
+            (p.coef_frac + p.in_bits + 2) as i64 - (p.in_frac + p.coef_frac - p.grad_frac) as i64;
+        2 * g + 2 <= 63 && g + (p.light_frac + p.rsqrt_frac) as i64 + 2 <= 63
     }
 
     /// The parameters.
@@ -410,7 +431,17 @@ impl Shade {
     /// Steps 2–6 from a gradient computed by [`Shade::gradient`].
     #[inline(always)]
     pub fn eval_gradient(&self, sv: &ShadeView, g: [i64; 3], leaf: Rgba) -> ShadeTrace {
-        let a = self.params.alpha_bits;
+        let (q, m, hs, diff, nh) = if self.narrow {
+            self.normalize_64(sv, g)
+        } else {
+            self.normalize_128(sv, g)
+        };
+        self.colour(sv, g, leaf, (q, m, hs, diff, nh))
+    }
+
+    /// Steps 2–4 in 128-bit arithmetic: `(q, m, k/2, diff, nh)`.
+    #[inline(always)]
+    fn normalize_128(&self, sv: &ShadeView, g: [i64; 3]) -> (u128, u32, u32, u32, u32) {
         let q: u128 = g.iter().map(|&x| (x as i128 * x as i128) as u128).sum();
         let (m, hs) = self.rsqrt_index(q);
         let dot = |v: &[i64; 3]| {
@@ -424,6 +455,54 @@ impl Shade {
                 self.normalized(dot(&sv.h), m, hs),
             )
         };
+        (q, m, hs, diff, nh)
+    }
+
+    /// [`Shade::normalize_128`] in 64-bit arithmetic, for widths where every
+    /// intermediate fits ([`Shade::fits_64`]): the same integers.
+    #[inline(always)]
+    fn normalize_64(&self, sv: &ShadeView, g: [i64; 3]) -> (u128, u32, u32, u32, u32) {
+        let p = &self.params;
+        let q = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) as u64;
+        if q == 0 {
+            return (0, 0, 0, 0, 0);
+        }
+        // Step 3 as in `rsqrt_index`.
+        let r = p.rsqrt_bits;
+        let bits = 64 - q.leading_zeros();
+        let k = if bits <= r {
+            0
+        } else {
+            (bits - r).next_multiple_of(2)
+        };
+        let m = if k == 0 {
+            q
+        } else {
+            (q + (1u64 << (k - 1))) >> k
+        } as u32;
+        let hs = k / 2;
+        // Step 4 as in `normalized`.
+        let one = 1u64 << p.alpha_bits;
+        let sh = p.light_frac + p.rsqrt_frac + hs - p.alpha_bits;
+        let rsq = self.rsq[m as usize];
+        let norm = |v: &[i64; 3]| {
+            let dot = g[0] * v[0] + g[1] * v[1] + g[2] * v[2];
+            let x = dot.unsigned_abs() * rsq;
+            ((x + (1u64 << (sh - 1))) >> sh).min(one) as u32
+        };
+        (q as u128, m, hs, norm(&sv.l), norm(&sv.h))
+    }
+
+    /// Steps 5–6.
+    #[inline(always)]
+    fn colour(
+        &self,
+        sv: &ShadeView,
+        g: [i64; 3],
+        leaf: Rgba,
+        (q, m, hs, diff, nh): (u128, u32, u32, u32, u32),
+    ) -> ShadeTrace {
+        let a = self.params.alpha_bits;
         let spec = sv.spc[nh as usize];
         let round = |x: u64| ((x + (1u64 << (a - 1))) >> a) as u32;
         let i = sv.k[0] + round(sv.k[1] as u64 * diff as u64);
@@ -558,6 +637,86 @@ mod tests {
 
     fn unit() -> Shade {
         Shade::new(Params::new(21, 4, 12)).unwrap()
+    }
+
+    /// Where the widths allow it, steps 2–4 run in 64-bit integers; they
+    /// give exactly the 128-bit results for every gradient the transform can
+    /// produce (`|g| ≤ 2^G`, extremes included), and the bound holds for the
+    /// largest differences through the largest coefficients.
+    #[test]
+    fn narrow_normalization_equals_the_wide_one() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let (mut narrow_sets, mut wide_sets) = (0, 0);
+        for in_bits in [6, 13, 17, 21, 26, 32] {
+            for coef_frac in [8, 14, 20] {
+                for (light_frac, rsqrt_frac) in [(14, 18), (20, 30), (8, 10)] {
+                    let mut p = Params::new(in_bits, 4.min(in_bits - 1), 12);
+                    p.coef_frac = coef_frac;
+                    p.light_frac = light_frac;
+                    p.rsqrt_frac = rsqrt_frac;
+                    let Ok(sh) = Shade::new(p) else { continue };
+                    if !sh.narrow {
+                        wide_sets += 1;
+                        continue;
+                    }
+                    narrow_sets += 1;
+                    let sv = view(&sh);
+                    let gexp = (p.coef_frac + p.in_bits + 2) as i64
+                        - (p.in_frac + p.coef_frac - p.grad_frac) as i64;
+                    let gmax = 1i64 << gexp;
+                    // The bound: largest |D| through |t| just below 2.
+                    let t = [[1.999, -1.999, 1.999], [-1.999, 1.999, 1.999], [1.999; 3]];
+                    let big = sh.view(
+                        t,
+                        [0.6, 0.0, 0.8],
+                        [0.0, 0.6, 0.8],
+                        Phong {
+                            ambient: 0.1,
+                            diffuse: 0.6,
+                            specular: 0.3,
+                            shininess: 8,
+                        },
+                    );
+                    let big = big.unwrap();
+                    let dmax = 1i64 << (p.in_bits - 1);
+                    for d in [[dmax - 1, -dmax, dmax - 1], [-dmax, -dmax, -dmax]] {
+                        let g = sh.gradient(&big, d);
+                        assert!(g.iter().all(|c| c.abs() <= gmax), "{p:?}: {g:?} > 2^{gexp}");
+                        assert_eq!(sh.normalize_64(&big, g), sh.normalize_128(&big, g));
+                    }
+                    for n in 0..2000 {
+                        let g: [i64; 3] = std::array::from_fn(|_| {
+                            let r = next();
+                            match (n + (r as usize % 4)) % 4 {
+                                0 => gmax,
+                                1 => -gmax,
+                                _ => (r >> 8) as i64 % (gmax + 1) * if r & 1 == 1 { -1 } else { 1 },
+                            }
+                        });
+                        let g = if n % 97 == 0 { [0; 3] } else { g };
+                        for v in [&sv, &big] {
+                            assert_eq!(
+                                sh.normalize_64(v, g),
+                                sh.normalize_128(v, g),
+                                "{p:?} {g:?}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            narrow_sets > 0 && wide_sets > 0,
+            "{narrow_sets} narrow, {wide_sets} wide"
+        );
+        // The default widths of the built-in pipeline take the narrow path.
+        assert!(Shade::new(Params::new(13, 4, 12)).unwrap().narrow);
     }
 
     fn view(s: &Shade) -> ShadeView {
