@@ -54,6 +54,9 @@ pub struct Classify {
     lut: Vec<Rgba>,
     /// M: gradient-magnitude index bits (0: a 1D table by density).
     mag_bits: u32,
+    /// Bit `i`: density entry `i` is `[0; 4]` in every magnitude bin (a
+    /// function of `lut`, kept for the per-sample test).
+    clear: Vec<u64>,
 }
 
 impl Classify {
@@ -111,7 +114,24 @@ impl Classify {
             shift,
             lut,
             mag_bits,
-        })
+            clear: Vec::new(),
+        }
+        .with_clear())
+    }
+
+    /// Fill [`Classify::clear`] from the table.
+    fn with_clear(mut self) -> Self {
+        let entries = 1usize << self.params.lut_bits;
+        let mut clear = vec![0u64; entries.div_ceil(64)];
+        for i in 0..entries {
+            if (0..1usize << self.mag_bits)
+                .all(|b| self.lut[(b << self.params.lut_bits) + i] == [0; 4])
+            {
+                clear[i / 64] |= 1 << (i % 64);
+            }
+        }
+        self.clear = clear;
+        self
     }
 
     /// A unit from a table given entry by entry (`2^(L+M)` entries,
@@ -136,7 +156,9 @@ impl Classify {
             shift: params.sample_bits as i32 - params.lut_bits as i32,
             lut,
             mag_bits,
-        })
+            clear: Vec::new(),
+        }
+        .with_clear())
     }
 
     /// The parameters.
@@ -174,11 +196,14 @@ impl Classify {
         self.mag_bits
     }
 
-    /// Whether `sample` is transparent in every magnitude bin.
+    /// Whether `sample` is transparent in every magnitude bin: its entry is
+    /// `[0; 4]` (no opacity and no colour; a table given entry by entry may
+    /// hold colour at zero opacity, which still adds to a premultiplied
+    /// composite, so opacity alone is not enough).
     #[inline(always)]
     pub fn transparent_in_all_bins(&self, sample: u32) -> bool {
         let i = self.index(sample);
-        (0..1usize << self.mag_bits).all(|b| self.lut[(b << self.params.lut_bits) + i][0] == 0)
+        self.clear[i / 64] >> (i % 64) & 1 == 1
     }
 
     /// True when every sample of value 0 is fully transparent (so samples
@@ -203,5 +228,39 @@ impl Classify {
     /// The table.
     pub fn table(&self) -> &[Rgba] {
         &self.lut
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sample is transparent in every bin only when its entry is all zero
+    /// in every bin: colour at zero opacity (possible in a table loaded
+    /// entry by entry) still adds to a premultiplied composite.
+    #[test]
+    fn transparent_means_all_zero_in_every_bin() {
+        let params = Params {
+            sample_bits: 4,
+            sample_frac: 0,
+            lut_bits: 2,
+            alpha_bits: 8,
+        };
+        // Two bins × four entries: entry 0 zero everywhere, entry 1 colour
+        // without opacity, entry 2 opaque in bin 1 only, entry 3 opaque.
+        let mut lut = vec![[0; 4]; 8];
+        lut[1] = [0, 9, 0, 0];
+        lut[4 + 2] = [5, 5, 5, 5];
+        lut[3] = [7, 1, 1, 1];
+        lut[4 + 3] = [7, 1, 1, 1];
+        let c = Classify::from_table(params, 1, lut).unwrap();
+        // Samples of 4 bits index 2-bit entries by their top bits.
+        let got: Vec<bool> = [0u32, 4, 8, 12]
+            .iter()
+            .map(|&s| c.transparent_in_all_bins(s))
+            .collect();
+        assert_eq!(got, [true, false, false, false]);
+        assert!(c.zero_is_transparent());
+        assert_eq!(c.first_visible_sample(), 4);
     }
 }

@@ -388,8 +388,11 @@ impl Shade {
                 x
             }
         };
-        let d = d.map(sext);
-        sv.t.map(|r| shift_round(r[0] * d[0] + r[1] * d[1] + r[2] * d[2], sh, Quant::HalfUp).0)
+        let d = [sext(d[0]), sext(d[1]), sext(d[2])];
+        let row = |r: &[i64; 3]| {
+            shift_round(r[0] * d[0] + r[1] * d[1] + r[2] * d[2], sh, Quant::HalfUp).0
+        };
+        [row(&sv.t[0]), row(&sv.t[1]), row(&sv.t[2])]
     }
 
     /// Step 3: RSQ index and half shift of `q`.
