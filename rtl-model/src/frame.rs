@@ -1584,8 +1584,12 @@ impl Pipeline {
             live,
             mip,
         } = out;
+        // MIP: each block's smallest running maximum (over all its rays, at
+        // most the smallest over those a slice reaches).
+        let mut floor = Vec::new();
         if matches!(sel, Select::Mip { .. }) {
             mip.fill(0);
+            floor = vec![0u32; wb_blocks(geo.wb)];
         }
         let nb = wb_blocks(geo.wb);
         let (wb, nw) = (geo.wb, geo.nw);
@@ -1625,24 +1629,25 @@ impl Pipeline {
                 _ => (blo, bhi),
             };
             if let Select::Mip { g, cmax, umax } = sel {
-                // Runs of blocks that may raise a running maximum.
-                let raises = |b: usize, mip: &[u32]| {
+                // Runs of blocks that may raise a running maximum: a sample
+                // is at most its largest voxel × 2^G, so a block whose
+                // voxels stay at or below the smallest running maximum of
+                // its rays (`floor`, kept per block) cannot raise any.
+                let raises = |b: usize, floor: &[u32]| {
                     let v = cmax[s * nb + b]
                         .max(cmax[(s + 1) * nb + b])
                         .max(umax[s * nb + b])
                         .max(umax[(s + 1) * nb + b]);
-                    let (a, e) = ((b * BLOCK).max(lo), ((b + 1) * BLOCK).min(hi));
-                    let floor = mip[a..e].iter().fold(u32::MAX, |x, &y| x.min(y));
-                    ((v as u32) << g) > floor
+                    ((v as u32) << g) > floor[b]
                 };
                 let mut b = blo;
                 while b < bhi {
-                    if !raises(b, mip) {
+                    if !raises(b, &floor) {
                         b += 1;
                         continue;
                     }
                     let start = b;
-                    while b < bhi && raises(b, mip) {
+                    while b < bhi && raises(b, &floor) {
                         b += 1;
                     }
                     let (a, e) = ((start * BLOCK).max(lo), (b * BLOCK).min(hi));
@@ -1650,6 +1655,10 @@ impl Pipeline {
                     evaluated += self.trilin_run(geo, st, cb, s, a, &mut row[a..e]);
                     for (m, &x) in mip[a..e].iter_mut().zip(&row[a..e]) {
                         *m = (*m).max(x);
+                    }
+                    for (bb, f) in floor.iter_mut().enumerate().take(b).skip(start) {
+                        let rays = &mip[bb * BLOCK..((bb + 1) * BLOCK).min(wb)];
+                        *f = rays.iter().fold(u32::MAX, |x, &y| x.min(y));
                     }
                 }
                 continue;
