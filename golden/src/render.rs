@@ -134,6 +134,39 @@ impl Clear {
         Some(Clear { bits, nc })
     }
 
+    /// The view's axis mapping for [`Clear::clear_box`].
+    pub(crate) fn perm(&self, view: &View) -> PermCells {
+        let stride = [1, self.nc[0] as i64, (self.nc[0] * self.nc[1]) as i64];
+        PermCells {
+            stride: view.axes.map(|a| stride[a]),
+            nc: view.axes.map(|a| self.nc[a] as i64),
+            flip: view.flip,
+            n: view.n.map(|x| x as i64),
+        }
+    }
+
+    /// [`Clear::clear`] of the permuted box `lo ..= hi` (`(u, v, w)`): its
+    /// lowest object corner is `lo` along axes that run with the object
+    /// axis and `n − 1 − hi` along flipped ones.
+    #[inline(always)]
+    pub(crate) fn clear_box(&self, pc: &PermCells, lo: [i64; 3], hi: [i64; 3]) -> bool {
+        let mut i = 0i64;
+        for k in 0..3 {
+            let o = if pc.flip[k] {
+                pc.n[k] - 1 - hi[k]
+            } else {
+                lo[k]
+            };
+            let c = o >> 1;
+            if c < 0 || c >= pc.nc[k] {
+                return false;
+            }
+            i += c * pc.stride[k];
+        }
+        let i = i as usize;
+        self.bits[i / 64] >> (i % 64) & 1 == 1
+    }
+
     /// Whether every voxel of the neighbourhood with lower corner `p`
     /// (object voxel coordinates, at most 3 voxels per axis) is below the
     /// first non-transparent density. Corners outside the volume: `false`.
@@ -146,6 +179,15 @@ impl Clear {
         let i = c[0] as usize + self.nc[0] * (c[1] as usize + self.nc[1] * c[2] as usize);
         self.bits[i / 64] >> (i % 64) & 1 == 1
     }
+}
+
+/// A view's permuted axes over [`Clear`]'s cells: per `u, v, w`, the cell
+/// stride and count of its object axis, whether it is flipped, its extent.
+pub(crate) struct PermCells {
+    stride: [i64; 3],
+    nc: [i64; 3],
+    flip: [bool; 3],
+    n: [i64; 3],
 }
 
 /// Whether the golden models take their exact shortcuts: skipping exactly
@@ -262,7 +304,15 @@ pub fn trilinear(vol: &Volume, p: DVec3) -> (f64, bool) {
     let f = p.floor();
     let (x, y, z) = (f.x as i64, f.y as i64, f.z as i64);
     let (a, b, c) = (p.x - f.x, p.y - f.y, p.z - f.z);
-    let g = |i, j, k| vol.get(x + i, y + j, z + k) as f64;
+    let [nx, ny, nz] = vol.dims.map(|d| d as i64);
+    let inside = x >= 0 && y >= 0 && z >= 0 && x + 1 < nx && y + 1 < ny && z + 1 < nz;
+    let g = |i: i64, j: i64, k: i64| {
+        if inside {
+            vol.data[((x + i) + nx * ((y + j) + ny * (z + k))) as usize] as f64
+        } else {
+            vol.get(x + i, y + j, z + k) as f64
+        }
+    };
     let l = |p0: f64, p1: f64, t: f64| p0 + t * (p1 - p0);
     let v = l(
         l(
@@ -277,8 +327,6 @@ pub fn trilinear(vol: &Volume, p: DVec3) -> (f64, bool) {
         ),
         c,
     );
-    let [nx, ny, nz] = vol.dims.map(|d| d as i64);
-    let inside = x >= 0 && y >= 0 && z >= 0 && x + 1 < nx && y + 1 < ny && z + 1 < nz;
     (v, inside)
 }
 
@@ -371,6 +419,12 @@ impl<'a> Perm<'a> {
         }
     }
 
+    /// [`Perm::at`] of a voxel known to be inside.
+    #[inline]
+    fn at_inside(&self, u: i64, v: i64, w: i64) -> f64 {
+        self.data[(self.c0 + self.s[0] * u + self.s[1] * v + self.s[2] * w) as usize] as f64
+    }
+
     #[inline]
     fn at(&self, u: i64, v: i64, w: i64) -> f64 {
         if u < 0 || v < 0 || w < 0 || u >= self.n[0] || v >= self.n[1] || w >= self.n[2] {
@@ -412,13 +466,29 @@ fn sheared_at(
         return 0.0;
     }
     let (a, b) = (tp[s as usize], tp[s as usize + 1]);
+    // The neighbourhood `[bu + X, bu + 1 + X'] × [bv + Y, bv + 1 + Y'] ×
+    // [s, s + 1]` (steps nondecreasing): inside the volume, its voxels are
+    // read without per-voxel bounds.
+    let inside = bu + a.x.min(b.x) >= 0
+        && bu + 1 + a.x.max(b.x) < pv.n[0]
+        && bv + a.y.min(b.y) >= 0
+        && bv + 1 + a.y.max(b.y) < pv.n[1]
+        && s + 1 < pv.n[2];
+    let at = |u: i64, v: i64, w: i64| {
+        if inside {
+            pv.at_inside(u, v, w)
+        } else {
+            pv.at(u, v, w)
+        }
+    };
     let z = |di: i64, dj: i64| {
-        let f = pv.at(bu + di + a.x, bv + dj + a.y, s);
-        let k = pv.at(bu + di + b.x, bv + dj + b.y, s + 1);
+        let f = at(bu + di + a.x, bv + dj + a.y, s);
+        let k = at(bu + di + b.x, bv + dj + b.y, s + 1);
         f + o * (k - f)
     };
-    let x0 = z(0, 0) + a.wx * (z(1, 0) - z(0, 0));
-    let x1 = z(0, 1) + a.wx * (z(1, 1) - z(0, 1));
+    let (z00, z10, z01, z11) = (z(0, 0), z(1, 0), z(0, 1), z(1, 1));
+    let x0 = z00 + a.wx * (z10 - z00);
+    let x1 = z01 + a.wx * (z11 - z01);
     x0 + a.wy * (x1 - x0)
 }
 
@@ -462,6 +532,13 @@ pub fn stencil_differences(
     }
 }
 
+thread_local! {
+    /// Each worker thread's remembered values of the discrete models and
+    /// their "holds a value" bits (see [`discrete`]), kept between chunks.
+    static MEMO: std::cell::RefCell<(Vec<f64>, Vec<u64>)> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+}
+
 /// Which discrete-ray golden model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DiscreteModel {
@@ -488,6 +565,7 @@ pub fn discrete(
     let pv = Perm::new(vol, view);
     // Exactly transparent samples are not interpolated (see [`Clear`]).
     let clear = Clear::new(vol, sh).filter(|_| shortcuts());
+    let pc = clear.as_ref().map(|c| c.perm(view));
     // The model's value at base pixel `(u, v)`, slice `w` (0 outside the
     // base plane and the slices), interpolated from the voxels.
     let value = |u: i64, v: i64, w: i64| -> f64 {
@@ -512,107 +590,123 @@ pub fn discrete(
     // interpolated once per chunk. Values are a pure function of
     // `(u, v, w)`: remembering them changes no bit of the image.
     const ROWS: usize = 8;
-    let remember = shortcuts();
+    // Only gradients read a value twice.
+    let remember = shortcuts() && sh.gradient.is_some();
     let chunks: Vec<(Vec<[f64; 3]>, u64)> = (0..hb.div_ceil(ROWS))
         .into_par_iter()
         .map(|c| {
-            let (j0, j1) = (c * ROWS, ((c + 1) * ROWS).min(hb));
-            let vlo = v0 + j0 as i64 - 1;
-            let mut store = vec![f64::NAN; if remember { (j1 - j0 + 2) * wb * nw } else { 0 }];
-            let memo = std::cell::Cell::from_mut(&mut store[..]).as_slice_of_cells();
-            // Remembered `value` (a value is never NaN).
-            let smp = |u: i64, v: i64, w: i64| -> f64 {
-                let (i, r) = (u - u0, v - vlo);
-                if !remember
-                    || i < 0
-                    || i >= wb as i64
-                    || r < 0
-                    || r >= (j1 - j0 + 2) as i64
-                    || w < 0
-                    || w >= nw as i64
-                {
-                    return value(u, v, w);
+            MEMO.with(|m| {
+                let (j0, j1) = (c * ROWS, ((c + 1) * ROWS).min(hb));
+                let vlo = v0 + j0 as i64 - 1;
+                // The thread's buffers: values (contents from earlier chunks are
+                // never read) and one "holds a value" bit each, cleared per chunk.
+                let len = if remember { (j1 - j0 + 2) * wb * nw } else { 0 };
+                let (store, held) = &mut *m.borrow_mut();
+                if store.len() < len {
+                    store.resize(len, 0.0);
                 }
-                let cell = &memo[(r as usize * wb + i as usize) * nw + w as usize];
-                let x = cell.get();
-                if !x.is_nan() {
-                    return x;
-                }
-                let x = value(u, v, w);
-                cell.set(x);
-                x
-            };
-            let mut rows = Vec::with_capacity((j1 - j0) * wb);
-            let mut count = 0u64;
-            for j in j0..j1 {
-                let bv = v0 + j as i64;
-                for i in 0..wb {
-                    let bu = u0 + i as i64;
-                    let mut acc = RayAcc::new(&sh.projection);
-                    // With a transparent-skip table, opacity is 0 at density 0,
-                    // so samples whose neighbourhood lies wholly outside the
-                    // volume change nothing either: walk only the slices where
-                    // it meets the volume (an interval, the template's steps
-                    // being nondecreasing).
-                    let slices = if clear.is_some() {
-                        let lo = tp[1..].partition_point(|t| bu + 1 + t.x < 0 || bv + 1 + t.y < 0);
-                        let hi = tp[..nw]
-                            .partition_point(|t| bu + t.x < n[0] as i64 && bv + t.y < n[1] as i64);
-                        lo..hi.max(lo)
-                    } else {
-                        0..nw
-                    };
-                    for s in slices {
-                        let (a, b) = (tp[s], tp[s + 1]);
-                        // Skip samples whose neighbourhood is entirely outside (value 0).
-                        let (ulo, uhi) = (bu + a.x, bu + 1 + b.x);
-                        let (vlo, vhi) = (bv + a.y, bv + 1 + b.y);
-                        let inside = ulo >= 0
-                            && uhi < n[0] as i64
-                            && vlo >= 0
-                            && vhi < n[1] as i64
-                            && s + 1 < nw;
-                        let outside =
-                            uhi < 0 || ulo >= n[0] as i64 || vhi < 0 || vlo >= n[1] as i64;
-                        if !outside {
-                            if let Some(cl) = &clear {
-                                // The neighbourhood's lowest object corner: the
-                                // permuted box `[ulo, uhi] × [vlo, vhi] × [s, s + 1]`
-                                // (True3D's point lies inside it too).
-                                let c0 = view.voxel_of(ulo, vlo, s as i64);
-                                let c1 = view.voxel_of(uhi, vhi, s as i64 + 1);
-                                let lo = [0, 1, 2].map(|k| c0[k].min(c1[k]));
-                                if cl.clear(lo) {
-                                    count += 1;
-                                    continue;
+                held.clear();
+                held.resize(len.div_ceil(64), 0);
+                let memo = std::cell::Cell::from_mut(&mut store[..]).as_slice_of_cells();
+                let held = std::cell::Cell::from_mut(&mut held[..]).as_slice_of_cells();
+                // Remembered `value`.
+                let smp = |u: i64, v: i64, w: i64| -> f64 {
+                    let (i, r) = (u - u0, v - vlo);
+                    if !remember
+                        || i < 0
+                        || i >= wb as i64
+                        || r < 0
+                        || r >= (j1 - j0 + 2) as i64
+                        || w < 0
+                        || w >= nw as i64
+                    {
+                        return value(u, v, w);
+                    }
+                    let k = (r as usize * wb + i as usize) * nw + w as usize;
+                    let (word, bit) = (&held[k / 64], 1u64 << (k % 64));
+                    if word.get() & bit != 0 {
+                        return memo[k].get();
+                    }
+                    let x = value(u, v, w);
+                    memo[k].set(x);
+                    word.set(word.get() | bit);
+                    x
+                };
+                let mut rows = Vec::with_capacity((j1 - j0) * wb);
+                let mut count = 0u64;
+                for j in j0..j1 {
+                    let bv = v0 + j as i64;
+                    for i in 0..wb {
+                        let bu = u0 + i as i64;
+                        let mut acc = RayAcc::new(&sh.projection);
+                        // With a transparent-skip table, opacity is 0 at density 0,
+                        // so samples whose neighbourhood lies wholly outside the
+                        // volume change nothing either: walk only the slices where
+                        // it meets the volume (an interval, the template's steps
+                        // being nondecreasing).
+                        let slices = if clear.is_some() {
+                            let lo =
+                                tp[1..].partition_point(|t| bu + 1 + t.x < 0 || bv + 1 + t.y < 0);
+                            let hi = tp[..nw].partition_point(|t| {
+                                bu + t.x < n[0] as i64 && bv + t.y < n[1] as i64
+                            });
+                            lo..hi.max(lo)
+                        } else {
+                            0..nw
+                        };
+                        for s in slices {
+                            let (a, b) = (tp[s], tp[s + 1]);
+                            // Skip samples whose neighbourhood is entirely outside (value 0).
+                            let (ulo, uhi) = (bu + a.x, bu + 1 + b.x);
+                            let (vlo, vhi) = (bv + a.y, bv + 1 + b.y);
+                            let inside = ulo >= 0
+                                && uhi < n[0] as i64
+                                && vlo >= 0
+                                && vhi < n[1] as i64
+                                && s + 1 < nw;
+                            let outside =
+                                uhi < 0 || ulo >= n[0] as i64 || vhi < 0 || vlo >= n[1] as i64;
+                            if !outside {
+                                if let (Some(cl), Some(pc)) = (&clear, &pc) {
+                                    // The neighbourhood's lowest object corner: the
+                                    // permuted box `[ulo, uhi] × [vlo, vhi] × [s, s + 1]`
+                                    // (True3D's point lies inside it too).
+                                    if cl.clear_box(
+                                        pc,
+                                        [ulo, vlo, s as i64],
+                                        [uhi, vhi, s as i64 + 1],
+                                    ) {
+                                        count += 1;
+                                        continue;
+                                    }
                                 }
                             }
+                            let val = if outside {
+                                0.0
+                            } else {
+                                count += 1;
+                                smp(bu, bv, s as i64)
+                            };
+                            // The gradient from the neighbouring samples of the
+                            // same model (0 outside the base plane), with the ABC
+                            // stencil of the rtl pipeline.
+                            let grad = || {
+                                let (method, st) =
+                                    stencil.as_ref().expect("asked only with a gradient");
+                                let d = stencil_differences(*method, st, |di, dj, ds| {
+                                    smp(bu + di, bv + dj, s as i64 + ds)
+                                });
+                                st.gradient_object(view, d)
+                            };
+                            if !acc.add(sh, val, inside, grad) {
+                                break;
+                            }
                         }
-                        let val = if outside {
-                            0.0
-                        } else {
-                            count += 1;
-                            smp(bu, bv, s as i64)
-                        };
-                        // The gradient from the neighbouring samples of the
-                        // same model (0 outside the base plane), with the ABC
-                        // stencil of the rtl pipeline.
-                        let grad = || {
-                            let (method, st) =
-                                stencil.as_ref().expect("asked only with a gradient");
-                            let d = stencil_differences(*method, st, |di, dj, ds| {
-                                smp(bu + di, bv + dj, s as i64 + ds)
-                            });
-                            st.gradient_object(view, d)
-                        };
-                        if !acc.add(sh, val, inside, grad) {
-                            break;
-                        }
+                        rows.push(acc.rgb(sh, nw));
                     }
-                    rows.push(acc.rgb(sh, nw));
                 }
-            }
-            (rows, count)
+                (rows, count)
+            })
         })
         .collect();
     let mut base = Vec::with_capacity(wb * hb);
@@ -662,6 +756,41 @@ mod tests {
             }
         }
         assert!(clear > 0 && not > 0, "clear {clear}, not {not}");
+        // The permuted lookup is the object one at the box's lowest corner,
+        // for views along every axis, flipped or not.
+        for rotate in [
+            [0.0, 0.0, 0.0],
+            [70.0, 45.0, 0.0],
+            [-30.0, 120.0, 10.0],
+            [90.0, 0.0, 200.0],
+        ] {
+            let view = View::new(rotate, vol.dims).unwrap();
+            let pc = cl.perm(&view);
+            let mut seed = 0x9e37_79b9u64;
+            for _ in 0..5000 {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let lo: [i64; 3] = std::array::from_fn(|k| {
+                    (seed >> (8 + 16 * k)) as i64 % (view.n[k] as i64 + 4) - 2
+                });
+                let hi = [
+                    lo[0] + 1 + (seed & 1) as i64,
+                    lo[1] + 1 + (seed >> 1 & 1) as i64,
+                    lo[2] + 1,
+                ];
+                let (c0, c1) = (
+                    view.voxel_of(lo[0], lo[1], lo[2]),
+                    view.voxel_of(hi[0], hi[1], hi[2]),
+                );
+                let corner = [0, 1, 2].map(|k| c0[k].min(c1[k]));
+                assert_eq!(
+                    cl.clear_box(&pc, lo, hi),
+                    cl.clear(corner),
+                    "{rotate:?} {lo:?} {hi:?}"
+                );
+            }
+        }
         // MIP reads every value: no table.
         let mip = Shading {
             projection: Projection::Mip,
