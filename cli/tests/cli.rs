@@ -312,19 +312,20 @@ fn cli_render_bad_input_is_a_clear_error_and_writes_nothing() {
     );
 }
 
+/// `cube3 bench` of one frame of `scene`, with `extra` arguments; must succeed.
+fn bench1(scene: &std::path::Path, extra: &[&str]) -> Output {
+    let mut args = vec!["bench", "--scene", scene.to_str().unwrap(), "--frames", "1"];
+    args.extend(extra);
+    let o = cube3(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    o
+}
+
 #[test]
 fn cli_bench_json_has_a_row_per_model() {
     let d = tempfile::tempdir().unwrap();
     let scene = tiny_scene(d.path(), "");
-    let o = cube3(&[
-        "bench",
-        "--scene",
-        scene.to_str().unwrap(),
-        "--frames",
-        "1",
-        "--json",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = bench1(&scene, &["--json"]);
     let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     let models: Vec<&str> = v["models"]
         .as_array()
@@ -350,18 +351,7 @@ fn cli_bench_json_has_a_row_per_model() {
 fn cli_bench_stages_account_for_the_rtl_frame() {
     let d = tempfile::tempdir().unwrap();
     let scene = tiny_scene(d.path(), "");
-    let o = cube3(&[
-        "bench",
-        "--scene",
-        scene.to_str().unwrap(),
-        "--frames",
-        "1",
-        "--models",
-        "rtl,volren",
-        "--stages",
-        "--json",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = bench1(&scene, &["--models", "rtl,volren", "--stages", "--json"]);
     let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
     let rows = v["models"].as_array().unwrap();
     let st = rows[0]["stages_ms"].as_object().expect("rtl stages");
@@ -379,17 +369,7 @@ fn cli_bench_stages_account_for_the_rtl_frame() {
     );
     assert!(rows[1].get("stages_ms").is_none());
     // The table form names the stages.
-    let o = cube3(&[
-        "bench",
-        "--scene",
-        scene.to_str().unwrap(),
-        "--frames",
-        "1",
-        "--models",
-        "rtl",
-        "--stages",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = bench1(&scene, &["--models", "rtl", "--stages"]);
     assert!(stdout(&o).contains("project"), "{}", stdout(&o));
 }
 

@@ -675,18 +675,7 @@ mod tests {
                     let gmax = 1i64 << gexp;
                     // The bound: largest |D| through |t| just below 2.
                     let t = [[1.999, -1.999, 1.999], [-1.999, 1.999, 1.999], [1.999; 3]];
-                    let big = sh.view(
-                        t,
-                        [0.6, 0.0, 0.8],
-                        [0.0, 0.6, 0.8],
-                        Phong {
-                            ambient: 0.1,
-                            diffuse: 0.6,
-                            specular: 0.3,
-                            shininess: 8,
-                        },
-                    );
-                    let big = big.unwrap();
+                    let big = view_of(&sh, t);
                     let dmax = 1i64 << (p.in_bits - 1);
                     for d in [[dmax - 1, -dmax, dmax - 1], [-dmax, -dmax, -dmax]] {
                         let g = sh.gradient(&big, d);
@@ -723,7 +712,11 @@ mod tests {
     }
 
     fn view(s: &Shade) -> ShadeView {
-        let t = [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [-0.25, -0.125, 0.5]];
+        view_of(s, [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [-0.25, -0.125, 0.5]])
+    }
+
+    /// The test view with transform `t`.
+    fn view_of(s: &Shade, t: [[f64; 3]; 3]) -> ShadeView {
         s.view(
             t,
             [0.3, 0.4, 0.866],
