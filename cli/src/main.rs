@@ -498,7 +498,7 @@ struct HdlSimArgs {
     /// Build directory (default: VECTORS/hdl-build).
     #[arg(long)]
     work: Option<PathBuf>,
-    /// Dump waveforms to WORK/<sim>_<set>.vcd.
+    /// Dump waveforms to WORK/SIM_SET.vcd (SIM: iverilog or verilator, SET: the vector set).
     #[arg(long)]
     vcd: bool,
 }

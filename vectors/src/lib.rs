@@ -7,7 +7,7 @@
 //! | [`word`] | packing port fields into one wide word; hex text |
 //! | [`manifest`] | manifest JSON, hex files, atomic writes, validated reads |
 //! | [`trilin`] | TRILIN vector classes |
-//! | [`unit`] | vector sets of the other units through one interface |
+//! | [`mod@unit`] | vector sets of the other units through one interface |
 //! | [`capture`] | vectors of every unit captured from a scene's frame |
 //! | [`prp`] | the whole-pipeline set of one projection ray plane (beams in, pixels out) |
 //! | [`bounds`] | exhaustive worst-case search for TRILIN's error bound |

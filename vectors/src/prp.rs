@@ -22,7 +22,7 @@
 //! rows outside `0..h_b`, rays outside `0..w_b` and slices outside `0..n_w`
 //! read 0; the tree has `n_pad = next_pow2(n_w)` leaves, transparent past
 //! `n_w`, nodes pair `2k, 2k + 1` level by level.
-//! [`reference`] recomputes the pixels from the files alone with the scalar
+//! [`reference()`] recomputes the pixels from the files alone with the scalar
 //! unit models (not the frame's blocked code) — the test that the set is
 //! self-contained.
 
