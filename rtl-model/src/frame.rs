@@ -472,28 +472,24 @@ fn dilated_maxima(buf: &[u16], geo: &Geo, j: usize, row_max: &mut [u16], out: &m
 /// anything. With `skip`, identity nodes within a row are not evaluated
 /// either (bit-identical). Every one of the `npad − 1` node positions
 /// counts as evaluated or skipped per ray.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn reduce_block(
     store: &mut [[u32; 4]],
     leaves: &mut Vec<(usize, usize)>,
     npad: usize,
-    bw: usize,
-    one: u32,
-    a: u32,
-    quant: Quant,
+    n: NodeArgs,
     skip: bool,
     tree: &mut TreeOps,
 ) -> Option<usize> {
-    let mut n = npad;
+    let mut width = npad;
     let (mut positions, mut pairs) = (0u64, 0u64);
-    while n > 1 {
+    while width > 1 {
         let (mut w, mut i) = (0, 0);
         while i < leaves.len() {
             let (p, l) = leaves[i];
             match leaves.get(i + 1) {
                 Some(&(q, r)) if p % 2 == 0 && q == p + 1 => {
-                    merge_rows(store, l, r, bw, one, a, quant, skip, tree);
+                    merge_rows(store, l, r, n, skip, tree);
                     pairs += 1;
                     i += 2;
                 }
@@ -503,10 +499,10 @@ fn reduce_block(
             w += 1;
         }
         leaves.truncate(w);
-        positions += (n / 2) as u64;
-        n /= 2;
+        positions += (width / 2) as u64;
+        width /= 2;
     }
-    tree.skipped += (positions - pairs) * bw as u64;
+    tree.skipped += (positions - pairs) * n.bw as u64;
     leaves.first().map(|&(_, l)| l)
 }
 
@@ -514,19 +510,16 @@ fn reduce_block(
 /// `r`), `l < r`. With `skip`, a node whose left child is opaque or whose
 /// right child is transparent keeps the left child, and a transparent left
 /// child takes the right one, without evaluating Eq. 1 (bit-identical).
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn merge_rows(
     store: &mut [[u32; 4]],
     l: usize,
     r: usize,
-    bw: usize,
-    one: u32,
-    a: u32,
-    quant: Quant,
+    n: NodeArgs,
     skip: bool,
     tree: &mut TreeOps,
 ) {
+    let NodeArgs { bw, one, a, quant } = n;
     let (lo, hi) = store.split_at_mut(r * BLOCK);
     let (lrow, rrow) = (&mut lo[l * BLOCK..l * BLOCK + bw], &hi[..bw]);
     for (x, &y) in lrow.iter_mut().zip(rrow) {
@@ -590,18 +583,8 @@ impl StreamTree {
     }
 
     /// Close every subtree whose parent ends at or before leaf `p`.
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn collapse(
-        &mut self,
-        p: usize,
-        store: &mut [[u32; 4]],
-        bw: usize,
-        one: u32,
-        a: u32,
-        quant: Quant,
-        tree: &mut TreeOps,
-    ) {
+    fn collapse(&mut self, p: usize, store: &mut [[u32; 4]], n: NodeArgs, tree: &mut TreeOps) {
         while let Some(&(lo, l, h)) = self.stack.last() {
             if l == self.top {
                 break;
@@ -614,9 +597,9 @@ impl StreamTree {
             let merged = match self.stack.last() {
                 Some(&(llo, ll, lh)) if lo != plo && llo == plo && ll == l => {
                     self.stack.pop();
-                    merge_rows(store, lh, h, bw, one, a, quant, true, tree);
+                    merge_rows(store, lh, h, n, true, tree);
                     self.pairs += 1;
-                    self.done |= opaque_rays(store, lh, bw, one);
+                    self.done |= opaque_rays(store, lh, n.bw, n.one);
                     lh
                 }
                 _ => h,
@@ -626,42 +609,34 @@ impl StreamTree {
     }
 
     /// Row `h` (stored) is leaf `p`.
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn push(
         &mut self,
         p: usize,
         h: usize,
         store: &mut [[u32; 4]],
-        bw: usize,
-        one: u32,
-        a: u32,
-        quant: Quant,
+        n: NodeArgs,
         tree: &mut TreeOps,
     ) {
-        self.collapse(p, store, bw, one, a, quant, tree);
-        self.done |= opaque_rays(store, h, bw, one);
+        self.collapse(p, store, n, tree);
+        self.done |= opaque_rays(store, h, n.bw, n.one);
         self.stack.push((p, 0, h));
         // The subtrees leaf `p` completes, now (so opacity is seen early).
-        self.collapse(p + 1, store, bw, one, a, quant, tree);
+        self.collapse(p + 1, store, n, tree);
     }
 
     /// The root row (`None`: transparent in every ray); counts the node
     /// positions not evaluated.
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn finish(
         &mut self,
         npad: usize,
         store: &mut [[u32; 4]],
-        bw: usize,
-        one: u32,
-        a: u32,
-        quant: Quant,
+        n: NodeArgs,
         tree: &mut TreeOps,
     ) -> Option<usize> {
-        self.collapse(npad, store, bw, one, a, quant, tree);
-        tree.skipped += ((npad - 1) as u64 - self.pairs) * bw as u64;
+        self.collapse(npad, store, n, tree);
+        tree.skipped += ((npad - 1) as u64 - self.pairs) * n.bw as u64;
         self.stack.first().map(|&(_, _, h)| h)
     }
 }
@@ -693,7 +668,7 @@ fn add_row(
     if !skip {
         level.push((s, s));
     } else if any {
-        stream.push(s, s, store, n.bw, n.one, n.a, n.quant, tree);
+        stream.push(s, s, store, n, tree);
     }
 }
 
@@ -710,9 +685,9 @@ fn block_root(
     tree: &mut TreeOps,
 ) -> Option<usize> {
     if skip {
-        stream.finish(npad, store, n.bw, n.one, n.a, n.quant, tree)
+        stream.finish(npad, store, n, tree)
     } else {
-        reduce_block(store, level, npad, n.bw, n.one, n.a, n.quant, skip, tree)
+        reduce_block(store, level, npad, n, skip, tree)
     }
 }
 
@@ -2209,18 +2184,9 @@ mod tests {
                 }
                 leaves.push((s, s));
             }
+            let n = NodeArgs { bw, one, a, quant };
             let mut t = TreeOps::default();
-            let h = reduce_block(
-                &mut store,
-                &mut leaves,
-                npad,
-                bw,
-                one,
-                a,
-                quant,
-                false,
-                &mut t,
-            );
+            let h = reduce_block(&mut store, &mut leaves, npad, n, false, &mut t);
             let h = h.expect("every row stored");
             let want = store[h * BLOCK..h * BLOCK + bw].to_vec();
 
@@ -2236,10 +2202,10 @@ mod tests {
                     store[s * BLOCK + k] = v;
                 }
                 if any {
-                    st.push(s, s, &mut store, bw, one, a, quant, &mut t);
+                    st.push(s, s, &mut store, n, &mut t);
                 }
             }
-            let got = match st.finish(npad, &mut store, bw, one, a, quant, &mut t) {
+            let got = match st.finish(npad, &mut store, n, &mut t) {
                 Some(h) => store[h * BLOCK..h * BLOCK + bw].to_vec(),
                 None => vec![[0; 4]; bw],
             };
