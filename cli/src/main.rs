@@ -1451,7 +1451,7 @@ type BenchRow = (String, f64, f64, f64, BTreeMap<String, f64>);
 /// The rtl rows' stage table of `cube3 bench --stages`.
 fn print_stages(rows: &[BenchRow]) {
     // Wall-clock stages, then the row work summed over threads.
-    const WALL: [&str; 4] = ["transpose", "rows", "finish", "warp"];
+    const WALL: [&str; 5] = ["transpose", "beams", "rows", "finish", "warp"];
     const THREADS: [&str; 4] = ["fetch", "maxima", "trilin", "project"];
     println!();
     println!("where the rtl frame's time goes (median ms per frame)");

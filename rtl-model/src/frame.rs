@@ -254,36 +254,84 @@ pub struct Frame {
 }
 
 /// The volume with x and y exchanged: `t[y + ny·(x + nx·z)] = v[x + nx·(y + ny·z)]`,
-/// written into `t` (resized as needed).
-fn transpose_xy(vol: &Volume, t: &mut Vec<u16>) {
-    let [nx, ny, _] = vol.dims;
+/// written into `t` (resized as needed), and the largest voxel of each of
+/// its rows (the beams along y): `beams[x + nx·z] = max_y v[x + nx·(y + ny·z)]`.
+fn transpose_xy(vol: &Volume, t: &mut Vec<u16>, beams: &mut Vec<u16>) {
+    let [nx, ny, nz] = vol.dims;
     t.resize(vol.data.len(), 0);
+    beams.clear();
+    beams.resize(nx * nz, 0);
+    t.par_chunks_mut(nx * ny)
+        .zip(beams.par_chunks_mut(nx))
+        .enumerate()
+        .for_each(|(z, (dst, bz))| {
+            let src = &vol.data[z * nx * ny..(z + 1) * nx * ny];
+            if wide_lanes() {
+                // SAFETY: the CPU has the features (checked by `wide_lanes`).
+                unsafe { transpose_plane_avx2(src, dst, bz, nx, ny) }
+            } else {
+                transpose_plane(src, dst, bz, nx, ny)
+            }
+        });
+}
+
+/// One z-plane of [`transpose_xy`]: `src` (`nx × ny`, x fastest) into
+/// `dst` (y fastest), and `bz[x]` = the largest voxel of column `x`.
+#[inline(always)]
+fn transpose_plane(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx: usize, ny: usize) {
     // 8×8 tiles (in-register on x86-64); the ragged edges go element by
-    // element.
+    // element. A tile's rows are eight y of the same x: their lane-wise
+    // maximum is what the tile adds to its eight beams.
     const T: usize = 8;
-    t.par_chunks_mut(nx * ny).enumerate().for_each(|(z, dst)| {
-        let src = &vol.data[z * nx * ny..(z + 1) * nx * ny];
-        let (fx, fy) = (nx - nx % T, ny - ny % T);
-        for y0 in (0..fy).step_by(T) {
-            for x0 in (0..fx).step_by(T) {
-                let rows: [&[u16; T]; T] = std::array::from_fn(|dy| {
-                    let o = x0 + nx * (y0 + dy);
-                    src[o..o + T].try_into().expect("tile row")
-                });
-                let cols = transpose8(rows);
-                for (dx, c) in cols.iter().enumerate() {
-                    let o = y0 + ny * (x0 + dx);
-                    dst[o..o + T].copy_from_slice(c);
+    let (fx, fy) = (nx - nx % T, ny - ny % T);
+    for y0 in (0..fy).step_by(T) {
+        for x0 in (0..fx).step_by(T) {
+            let rows: [&[u16; T]; T] = std::array::from_fn(|dy| {
+                let o = x0 + nx * (y0 + dy);
+                src[o..o + T].try_into().expect("tile row")
+            });
+            let b: &mut [u16; T] = (&mut bz[x0..x0 + T]).try_into().expect("tile beams");
+            for r in rows {
+                for (m, &v) in b.iter_mut().zip(r) {
+                    *m = (*m).max(v);
                 }
             }
-        }
-        for y in 0..ny {
-            let xs = if y < fy { fx..nx } else { 0..nx };
-            for x in xs {
-                dst[y + ny * x] = src[x + nx * y];
+            let cols = transpose8(rows);
+            for (dx, c) in cols.iter().enumerate() {
+                let o = y0 + ny * (x0 + dx);
+                dst[o..o + T].copy_from_slice(c);
             }
         }
-    });
+    }
+    for y in 0..ny {
+        let xs = if y < fy { fx..nx } else { 0..nx };
+        for x in xs {
+            let v = src[x + nx * y];
+            dst[y + ny * x] = v;
+            bz[x] = bz[x].max(v);
+        }
+    }
+}
+
+/// [`transpose_plane`] compiled for AVX2 (unsigned 16-bit maxima).
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
+unsafe fn transpose_plane_avx2(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx: usize, ny: usize) {
+    transpose_plane(src, dst, bz, nx, ny)
+}
+
+/// The largest voxel of each contiguous row of `n0` voxels of `data` (the
+/// beams when they run along the data's first axis), into `out`.
+fn row_beams(data: &[u16], n0: usize, out: &mut Vec<u16>) {
+    const ROWS: usize = 256;
+    out.clear();
+    out.resize(data.len() / n0, 0);
+    out.par_chunks_mut(ROWS)
+        .zip(data.par_chunks(ROWS * n0))
+        .for_each(|(o, d)| {
+            for (m, row) in o.iter_mut().zip(d.chunks_exact(n0)) {
+                *m = row.iter().fold(0, |a, &v| a.max(v));
+            }
+        });
 }
 
 /// The transpose of an 8×8 tile given as its rows: `out[c][r] = rows[r][c]`.
@@ -380,6 +428,19 @@ pub fn set_wide_lanes(allowed: bool) {
     WIDE_LANES.store(allowed, std::sync::atomic::Ordering::Relaxed);
 }
 
+/// Whether compositing frames skip the beams no picked block reads (a
+/// test switches it off to compare).
+static BEAM_SKIP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Allow (default) or forbid skipping, in compositing frames with
+/// skipping, the fetch and block maxima of beams whose voxels are all below
+/// the first visible density and that no picked block reads. The image,
+/// and every unit count but `prp_fetch` (voxels fetched), are the same
+/// either way; for the test that shows it, and for timing.
+pub fn set_beam_skip(allowed: bool) {
+    BEAM_SKIP.store(allowed, std::sync::atomic::Ordering::Relaxed);
+}
+
 /// Rays per block in the projection trees.
 const BLOCK: usize = 16;
 
@@ -388,9 +449,19 @@ fn wb_blocks(wb: usize) -> usize {
 }
 
 /// Largest voxel of columns `16b − left ..= 16b + 15 + right` of every
-/// buffer row of PRP `j` (`out`: a row of `nb` per buffer row).
+/// buffer row of PRP `j` (`out`: a row of `nb` per buffer row). With
+/// `hot` ([`Geo::hot_beams`] for a threshold `t`), rows `s` without
+/// `hot[s]` get 0 instead: every voxel there is below `t`, so the maxima
+/// compare with `t` the same way.
 #[inline(always)]
-fn row_maxima(buf: &[u16], geo: &Geo, j: usize, left: usize, right: usize, out: &mut [u16]) {
+fn row_maxima(
+    buf: &[u16],
+    geo: &Geo,
+    j: usize,
+    (left, right): (usize, usize),
+    hot: Option<&[bool]>,
+    out: &mut [u16],
+) {
     let cols = geo.wb + 1;
     let nb = wb_blocks(cols - 1);
     for (s, (row, m)) in buf
@@ -398,6 +469,10 @@ fn row_maxima(buf: &[u16], geo: &Geo, j: usize, left: usize, right: usize, out: 
         .zip(out.chunks_exact_mut(nb))
         .enumerate()
     {
+        if hot.is_some_and(|h| !h[s]) {
+            m.fill(0);
+            continue;
+        }
         // Only blocks reaching the beam's in-volume columns can be non-zero.
         let (lo, hi) = geo.beam_span(j, s);
         let (b0, b1) = block_span(lo, hi, nb);
@@ -424,10 +499,10 @@ fn row_maxima(buf: &[u16], geo: &Geo, j: usize, left: usize, right: usize, out: 
 }
 
 /// Largest voxel of columns `16b ..= 16b + 16` (the voxels the samples of
-/// block `b` read) of every buffer row.
+/// block `b` read) of every buffer row (`hot`: see [`row_maxima`]).
 #[inline(always)]
-fn beam_maxima(buf: &[u16], geo: &Geo, j: usize, out: &mut [u16]) {
-    row_maxima(buf, geo, j, 0, 1, out);
+fn beam_maxima(buf: &[u16], geo: &Geo, j: usize, hot: Option<&[bool]>, out: &mut [u16]) {
+    row_maxima(buf, geo, j, (0, 1), hot, out);
 }
 
 /// The blocks `b0..b1` (of `nb`) whose windows, columns `16b − 1 ..=
@@ -447,11 +522,18 @@ fn block_span(lo: usize, hi: usize, nb: usize) -> (usize, usize) {
 /// `s − 1 ..= s + 2` (clipped to the buffer). It bounds every voxel that the
 /// samples of block `b`, one ray to either side, in slices `s − 1 ..= s + 1`
 /// of either plane this PRP borders read. `row_max` is scratch
-/// (`(nw + 1) × nb`); `out` is `nw × nb`.
+/// (`(nw + 1) × nb`); `out` is `nw × nb`; `hot`: see [`row_maxima`].
 #[inline(always)]
-fn dilated_maxima(buf: &[u16], geo: &Geo, j: usize, row_max: &mut [u16], out: &mut [u16]) {
+fn dilated_maxima(
+    buf: &[u16],
+    geo: &Geo,
+    j: usize,
+    hot: Option<&[bool]>,
+    row_max: &mut [u16],
+    out: &mut [u16],
+) {
     let (nw, nb) = (geo.nw, wb_blocks(geo.wb));
-    row_maxima(buf, geo, j, 1, 2, row_max);
+    row_maxima(buf, geo, j, (1, 2), hot, row_max);
     for (s, o) in out.chunks_exact_mut(nb).enumerate().take(nw) {
         let (r0, r1) = (s.saturating_sub(1), (s + 2).min(nw));
         o.copy_from_slice(&row_max[r0 * nb..(r0 + 1) * nb]);
@@ -747,6 +829,11 @@ struct Scratch {
     ring_wv: [Vec<u16>; 4],
     zero_wv: Vec<u16>,
     row_max: Vec<u16>,
+    /// Per beam of a PRP (`nw + 1`): [`Geo::needed_beams`],
+    /// [`Geo::hot_beams`], and scratch.
+    beam_need: Vec<bool>,
+    beam_hot: Vec<bool>,
+    beam_tmp: Vec<bool>,
 }
 
 impl Scratch {
@@ -776,6 +863,23 @@ impl Scratch {
             ring_wv: Default::default(),
             zero_wv: Vec::new(),
             row_max: Vec::new(),
+            beam_need: vec![false; nw + 1],
+            beam_hot: vec![false; nw + 1],
+            beam_tmp: vec![false; nw + 1],
+        }
+    }
+
+    /// Before fetching PRP `j`: with the frame's beam maxima and a
+    /// threshold `t`, set `beam_need` ([`Geo::needed_beams`] with `d`) and
+    /// `beam_hot` and return true; otherwise false (fetch every beam).
+    fn plan_beams(&mut self, geo: &Geo, j: usize, t: Option<u32>, d: usize) -> bool {
+        match t {
+            Some(t) if geo.beams.is_some() => {
+                geo.needed_beams(j, t, d, &mut self.beam_tmp, &mut self.beam_need);
+                geo.hot_beams(j as i64, t, &mut self.beam_hot);
+                true
+            }
+            _ => false,
         }
     }
 
@@ -834,6 +938,13 @@ struct Geo<'a> {
     /// Compositing: the smallest sample that is not transparent (the
     /// visible-slice masks mark blocks reaching it); `u32::MAX` otherwise.
     first_visible: u32,
+    /// The largest voxel of each contiguous row of `n_u` voxels of `data`
+    /// (every beam is such a row, or part of one), when the frame skips the
+    /// beams no picked block reads; `None`: every beam is fetched.
+    beams: Option<&'a [u16]>,
+    /// Debug builds fill skipped beams with this (the largest voxel value),
+    /// so that a block reading one would change the image.
+    poison: u16,
 }
 
 impl<'a> Geo<'a> {
@@ -851,14 +962,68 @@ impl<'a> Geo<'a> {
             wb,
             nw: view.n[2],
             first_visible: u32::MAX,
+            beams: None,
+            poison: 0,
+        }
+    }
+
+    /// `out[s]` (`nw + 1` entries): whether beam `s` of PRP `j` (which may
+    /// lie beyond the base plane's rows) may hold a voxel of at least `t`.
+    /// False outside the volume and for the all-zero row behind the last
+    /// slice; from the row maxima `beams` (an upper bound of the beam's
+    /// voxels), true for every beam without them.
+    fn hot_beams(&self, j: i64, t: u32, out: &mut [bool]) {
+        let n = self.view.n;
+        for (s, h) in out.iter_mut().enumerate() {
+            *h = s < self.nw && {
+                let v = self.v0 + j + self.tp.steps[s].y as i64;
+                v >= 0
+                    && v < n[1] as i64
+                    && self.beams.is_none_or(|bm| {
+                        let p = self.view.voxel_of(0, v, s as i64);
+                        let i = p[0] * self.strides[0]
+                            + p[1] * self.strides[1]
+                            + p[2] * self.strides[2];
+                        bm[i as usize / n[0]] as u32 >= t
+                    })
+            };
+        }
+    }
+
+    /// `out[s]`: whether a block picked from voxels of at least `t` in
+    /// beams `s − d ..= s + d` of PRPs `j − d ..= j + d` may read beam `s`
+    /// of PRP `j` — false only where all those beams are below `t`
+    /// ([`Geo::hot_beams`]). `d` = 1 for [`Select::Visible`] (a block of
+    /// slice `s'` in plane `p` reads beams `s', s' + 1` of PRPs `p, p + 1`
+    /// and is picked from those), 2 for [`Select::Needed`] (picked from
+    /// beams `s' − 1 ..= s' + 2` of PRPs `p − 1 ..= p + 2`). `hot` is
+    /// scratch; both have `nw + 1` entries.
+    fn needed_beams(&self, j: usize, t: u32, d: usize, hot: &mut [bool], out: &mut [bool]) {
+        out.fill(false);
+        let j = j as i64;
+        for q in j - d as i64..=j + d as i64 {
+            self.hot_beams(q, t, hot);
+            for (o, &h) in out.iter_mut().zip(hot.iter()) {
+                *o |= h;
+            }
+        }
+        // Dilate along the slices (in place, through `hot`).
+        hot.copy_from_slice(out);
+        let n = out.len();
+        for (s, o) in out.iter_mut().enumerate() {
+            *o = hot[s.saturating_sub(d)..(s + d + 1).min(n)]
+                .iter()
+                .any(|&h| h);
         }
     }
 
     /// Fetch the PRP of base row `j` into `buf` (`(nw + 1) × (wb + 1)`):
     /// beam `s` is row `v = bv + Y[s]` of slice `s`, read from
-    /// `u = u0 + r + X[s]` on; 0 outside the volume.
+    /// `u = u0 + r + X[s]` on; 0 outside the volume. With `need`, only the
+    /// beams `s` with `need[s]` are fetched (the other rows keep whatever
+    /// they held; debug builds fill them with `poison`).
     #[inline(always)]
-    fn fetch(&self, j: usize, buf: &mut [u16], ops: &mut Ops) {
+    fn fetch(&self, j: usize, buf: &mut [u16], need: Option<&[bool]>, ops: &mut Ops) {
         let cols = self.wb + 1;
         let bv = self.v0 + j as i64;
         let idx =
@@ -868,6 +1033,12 @@ impl<'a> Geo<'a> {
             let st = self.tp.steps[s];
             let v = bv + st.y as i64;
             let row = &mut buf[s * cols..(s + 1) * cols];
+            if need.is_some_and(|n| !n[s]) {
+                if cfg!(debug_assertions) {
+                    row.fill(self.poison);
+                }
+                continue;
+            }
             let (lo, hi) = self.beam_span(j, s);
             if lo >= hi {
                 row.fill(0);
@@ -883,6 +1054,11 @@ impl<'a> Geo<'a> {
                 row[lo..hi].copy_from_slice(
                     &self.data[(p0 + lo as i64) as usize..(p0 + hi as i64) as usize],
                 );
+            } else if stride == -1 {
+                // u runs against the data's first axis: a copy, reversed.
+                let (a, b) = ((p0 - (hi as i64 - 1)) as usize, (p0 - lo as i64) as usize);
+                row[lo..hi].copy_from_slice(&self.data[a..=b]);
+                row[lo..hi].reverse();
             } else {
                 for (r, out) in row.iter_mut().enumerate().take(hi).skip(lo) {
                     *out = self.data[(p0 + stride * r as i64) as usize];
@@ -1160,20 +1336,36 @@ impl Pipeline {
         let mut timing = Ops::default();
         let t = Instant::now();
         let mut guard = None;
+        // Compositing with skipping picks blocks by their voxels: a beam
+        // whose largest voxel (one maximum per beam, found while the voxels
+        // are transposed, or in a pass of its own) is below the first
+        // visible density is never worth fetching unless a picked block
+        // reads it (`Geo::needed_beams`).
+        let vis = self.visible_from();
+        let skip_beams = vis.is_some() && BEAM_SKIP.load(std::sync::atomic::Ordering::Relaxed);
+        let mut beams = Vec::new();
         let (data, strides): (&[u16], [i64; 3]) = if view.axes[0] == 1 && nx > 1 {
             let mut buf = TRANSPOSE_BUF
                 .lock()
                 .map(|mut g| std::mem::take(&mut *g))
                 .unwrap_or_default();
-            transpose_xy(vol, &mut buf);
+            transpose_xy(vol, &mut buf, &mut beams);
             timing.lap("transpose", t);
             (&*guard.insert(buf), [ny as i64, 1, (nx * ny) as i64])
         } else {
+            if skip_beams {
+                row_beams(&vol.data, nx, &mut beams);
+                timing.lap("beams", t);
+            }
             (&vol.data, [1, nx as i64, (nx * ny) as i64])
         };
         let mut geo = Geo::new(data, strides, view, &tp);
         if let RtlProjection::Composite { classify, .. } = &self.projection {
             geo.first_visible = classify.first_visible_sample();
+        }
+        if skip_beams {
+            geo.beams = Some(&beams);
+            geo.poison = crate::fx::mask(vol.bits) as u16;
         }
         let geo = geo;
         let npad = nw.next_power_of_two();
@@ -1186,7 +1378,6 @@ impl Pipeline {
         // reads is below the first visible density, the block's samples
         // classify as transparent whatever their value: TRILIN is not run
         // there and the samples are 0 (also transparent). Exact.
-        let vis = self.visible_from();
         if let Some(gs) = &self.gradient {
             // A gradient reads the neighbouring samples: TRILIN skips only
             // blocks none of whose samples is a visible sample or the
@@ -1246,21 +1437,31 @@ impl Pipeline {
         let mut ops = Ops::default();
         let mip = self.skip && matches!(self.projection, RtlProjection::Mip);
         let t = Instant::now();
-        geo.fetch(rows.start, &mut sc.cur, &mut ops);
-        ops.lap("fetch", t);
+        // A block of plane `p` is picked from beams `s, s + 1` of PRPs `p,
+        // p + 1` (`Select::Visible`): `d` = 1.
+        let planned = sc.plan_beams(geo, rows.start, vis, 1);
+        let (need, hot) = (&sc.beam_need[..], &sc.beam_hot[..]);
+        geo.fetch(rows.start, &mut sc.cur, planned.then_some(need), &mut ops);
+        let t = ops.lap_to("fetch", t);
         if vis.is_some() || mip {
-            let t = Instant::now();
-            beam_maxima(&sc.cur, geo, rows.start, &mut sc.cur_max);
+            beam_maxima(
+                &sc.cur,
+                geo,
+                rows.start,
+                planned.then_some(hot),
+                &mut sc.cur_max,
+            );
             ops.lap("maxima", t);
         }
         let mut out = Vec::with_capacity(rows.len() * geo.wb);
         for j in rows {
             let t = Instant::now();
-            geo.fetch(j + 1, &mut sc.up, &mut ops);
-            ops.lap("fetch", t);
+            let planned = sc.plan_beams(geo, j + 1, vis, 1);
+            let (need, hot) = (&sc.beam_need[..], &sc.beam_hot[..]);
+            geo.fetch(j + 1, &mut sc.up, planned.then_some(need), &mut ops);
+            let t = ops.lap_to("fetch", t);
             if vis.is_some() || mip {
-                let t = Instant::now();
-                beam_maxima(&sc.up, geo, j + 1, &mut sc.up_max);
+                beam_maxima(&sc.up, geo, j + 1, planned.then_some(hot), &mut sc.up_max);
                 ops.lap("maxima", t);
             }
             let sel = match vis {
@@ -1409,7 +1610,7 @@ impl Pipeline {
         let [nx, ny, _] = vol.dims;
         let geo = Geo::new(&vol.data, [1, nx as i64, (nx * ny) as i64], view, &tp);
         let mut buf = vec![0u16; (view.n[2] + 1) * (wb + 1)];
-        geo.fetch(j, &mut buf, &mut Ops::default());
+        geo.fetch(j, &mut buf, None, &mut Ops::default());
         buf
     }
 
@@ -1470,8 +1671,8 @@ impl Pipeline {
         for k in order {
             let (j, s, r) = picks[k];
             if loaded != Some(j) {
-                geo.fetch(j, &mut sc.cur, &mut ops);
-                geo.fetch(j + 1, &mut sc.up, &mut ops);
+                geo.fetch(j, &mut sc.cur, None, &mut ops);
+                geo.fetch(j + 1, &mut sc.up, None, &mut ops);
                 let out_plane = PlaneOut {
                     samples: &mut sc.samples,
                     bmax: &mut sc.bmax,
@@ -1917,10 +2118,15 @@ impl Pipeline {
             let k = q % 4;
             if sc.ring_tag[k] != Some(q) {
                 let t = Instant::now();
-                geo.fetch(q, &mut sc.ring_buf[k], ops);
+                // Blocks are picked from beams `s − 1 ..= s + 2` of PRPs
+                // `p − 1 ..= p + 2` (`Select::Needed`): `d` = 2.
+                let planned = sc.plan_beams(geo, q, vis, 2);
+                let (need, hot) = (&sc.beam_need[..], &sc.beam_hot[..]);
+                geo.fetch(q, &mut sc.ring_buf[k], planned.then_some(need), ops);
                 let t = ops.lap_to("fetch", t);
                 if vis.is_some() {
-                    dilated_maxima(&sc.ring_buf[k], geo, q, &mut sc.row_max, &mut sc.ring_wv[k]);
+                    let (buf, wv) = (&sc.ring_buf[k], &mut sc.ring_wv[k]);
+                    dilated_maxima(buf, geo, q, planned.then_some(hot), &mut sc.row_max, wv);
                     ops.lap("maxima", t);
                 }
                 sc.ring_tag[k] = Some(q);
@@ -2035,38 +2241,52 @@ impl Pipeline {
                     level.push((s, s));
                     continue;
                 }
+                // The rays to shade: with `skip`, those not yet opaque whose
+                // sample is not transparent in every bin (a bit mask, so the
+                // loop below has no data-dependent branch per ray); the
+                // others are `[0; 4]`.
+                let xs = &planes[1][s * wb + r0..s * wb + r0 + bw];
+                let mut live = all;
+                if skip {
+                    live &= !done;
+                    for (k, &x) in xs.iter().enumerate() {
+                        live &= !((classify.transparent_in_all_bins(x) as u32) << k);
+                    }
+                    if live == 0 {
+                        // Transparent in every ray: the row is not streamed
+                        // into the tree, so it need not be stored.
+                        continue;
+                    }
+                }
+                dst.fill([0; 4]);
                 let mut any = false;
-                for (k, d) in dst.iter_mut().enumerate() {
-                    let r = r0 + k;
-                    let x = planes[1][s * wb + r];
-                    // Computed into a local and tested before the store (reading
-                    // the just-stored entry back stalls on store forwarding).
-                    let v = if skip && (done >> k & 1 == 1 || classify.transparent_in_all_bins(x)) {
-                        [0; 4]
+                let mut m = live;
+                while m != 0 {
+                    let k = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let (r, x) = (r0 + k, xs[k]);
+                    grads += 1;
+                    let dd = if s >= 1 && s + 1 < nw && r >= 1 && r + 1 < wb {
+                        gs.differences(gv, at_inner, s as i64, r as i64)
                     } else {
-                        grads += 1;
-                        let dd = if s >= 1 && s + 1 < nw && r >= 1 && r + 1 < wb {
-                            gs.differences(gv, at_inner, s as i64, r as i64)
-                        } else {
-                            gs.differences(gv, at, s as i64, r as i64)
-                        };
-                        let g = gs.shade.gradient(&gv.sv, dd);
-                        lookups += 1;
-                        let leaf = if modulated {
-                            let q: u128 = g.iter().map(|&c| (c as i128 * c as i128) as u128).sum();
-                            classify.eval_bin(x, Shade::magnitude_bin(q, &gv.edges_sq))
-                        } else {
-                            classify.eval(x)
-                        };
-                        if gs.lighting.is_some() {
-                            shaded += 1;
-                            gs.shade.eval_gradient(&gv.sv, g, leaf).out
-                        } else {
-                            leaf
-                        }
+                        gs.differences(gv, at, s as i64, r as i64)
+                    };
+                    let g = gs.shade.gradient(&gv.sv, dd);
+                    lookups += 1;
+                    let leaf = if modulated {
+                        let q: u128 = g.iter().map(|&c| (c as i128 * c as i128) as u128).sum();
+                        classify.eval_bin(x, Shade::magnitude_bin(q, &gv.edges_sq))
+                    } else {
+                        classify.eval(x)
+                    };
+                    let v = if gs.lighting.is_some() {
+                        shaded += 1;
+                        gs.shade.eval_gradient(&gv.sv, g, leaf).out
+                    } else {
+                        leaf
                     };
                     any |= (v[0] | v[1] | v[2] | v[3]) != 0;
-                    *d = v;
+                    dst[k] = v;
                 }
                 add_row(skip, any, s, level, &mut stream, store, na, &mut tree);
             }
@@ -2229,8 +2449,8 @@ mod tests {
             for (i, v) in vol.data.iter_mut().enumerate() {
                 *v = (i * 7919 % 65521) as u16;
             }
-            let mut t = Vec::new();
-            transpose_xy(&vol, &mut t);
+            let (mut t, mut beams, mut rows) = (Vec::new(), vec![7; 3], Vec::new());
+            transpose_xy(&vol, &mut t, &mut beams);
             let [nx, ny, nz] = dims;
             for z in 0..nz {
                 for y in 0..ny {
@@ -2241,6 +2461,17 @@ mod tests {
                             "{dims:?}"
                         );
                     }
+                }
+            }
+            // The beam maxima are the maxima of the transposed rows, and
+            // those of the untransposed volume's rows are the other axis's.
+            row_beams(&t, ny, &mut rows);
+            assert_eq!(beams, rows, "{dims:?}");
+            row_beams(&vol.data, nx, &mut rows);
+            for z in 0..nz {
+                for y in 0..ny {
+                    let m = (0..nx).map(|x| vol.data[x + nx * (y + ny * z)]).max();
+                    assert_eq!(Some(rows[y + ny * z]), m, "{dims:?}");
                 }
             }
         }

@@ -271,3 +271,52 @@ fn shaded_same_result_with_one_and_two_threads() {
         assert_eq!(a.raw, b.raw);
     }
 }
+
+/// Beams whose voxels are all below the first visible density and that no
+/// picked block reads are neither fetched nor folded into block maxima
+/// (`set_beam_skip`). Same image and the same count of every unit but
+/// `prp_fetch` (which counts the voxels fetched), lit and unlit, in views
+/// whose major axis is x (transposed), y and z, with u along and against the
+/// data's first axis. Debug builds fill the skipped beams with the largest
+/// voxel value, so a block reading one would change the image.
+#[test]
+fn beam_skip_changes_nothing_but_the_fetch() {
+    let mut skipped = 0;
+    for rotate in [
+        [70.0, 45.0, 0.0],
+        [0.0, 0.0, 0.0],
+        [20.0, 90.0, 0.0],
+        [-35.0, 10.0, 5.0],
+        [30.0, 200.0, 0.0],
+        [100.0, 0.0, 15.0],
+    ] {
+        for (lighting, method) in [
+            (true, Method::N10),
+            (true, Method::N6),
+            (true, Method::N26),
+            (false, Method::N10),
+        ] {
+            let mut s = lit([60, 56, 52], rotate, method);
+            s.size = [80, 80];
+            if !lighting {
+                // Unlit and no gradient read: the frame without a gradient.
+                s.lighting = None;
+            }
+            let vol = s.volume.load().unwrap();
+            let view = View::new(s.rotate, vol.dims).unwrap();
+            let p = pipeline(&s, &vol, true).unwrap();
+            cube3_rtl::frame::set_beam_skip(false);
+            let all = p.render(&vol, &view);
+            cube3_rtl::frame::set_beam_skip(true);
+            let some = p.render(&vol, &view);
+            assert_eq!(some.base.raw, all.base.raw, "{rotate:?} lit {lighting}");
+            let mut a = all.ops.units.clone();
+            let mut b = some.ops.units.clone();
+            let (fa, fb) = (a.remove("prp_fetch"), b.remove("prp_fetch"));
+            assert_eq!(a, b, "{rotate:?} lit {lighting}");
+            assert!(fb <= fa, "{rotate:?}: {fb:?} of {fa:?} voxels fetched");
+            skipped += (fb < fa) as usize;
+        }
+    }
+    assert!(skipped >= 20, "beams skipped in only {skipped} frames");
+}
