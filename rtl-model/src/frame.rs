@@ -829,12 +829,19 @@ struct Scratch {
     ring_wv: [Vec<u16>; 4],
     zero_wv: Vec<u16>,
     row_max: Vec<u16>,
-    /// Per beam of a PRP (`nw + 1`): [`Geo::needed_beams`],
-    /// [`Geo::hot_beams`], and scratch.
+    /// Per beam of a PRP (`nw + 1`): see [`Scratch::plan_beams`].
     beam_need: Vec<bool>,
     beam_hot: Vec<bool>,
     beam_tmp: Vec<bool>,
+    /// [`Geo::hot_beams`] of recent PRPs (`hot_tag`: which PRP a slot
+    /// holds, slot `q mod HOT_SLOTS`).
+    hot_tag: [Option<i64>; HOT_SLOTS],
+    hot_ring: [Vec<bool>; HOT_SLOTS],
 }
+
+/// PRPs whose hot beams a worker keeps (at least the `2d + 1 = 5` one
+/// fetch reads).
+const HOT_SLOTS: usize = 8;
 
 impl Scratch {
     fn new(nw: usize, wb: usize, npad: usize, nb: usize) -> Scratch {
@@ -866,21 +873,50 @@ impl Scratch {
             beam_need: vec![false; nw + 1],
             beam_hot: vec![false; nw + 1],
             beam_tmp: vec![false; nw + 1],
+            hot_tag: [None; HOT_SLOTS],
+            hot_ring: std::array::from_fn(|_| vec![false; nw + 1]),
         }
     }
 
     /// Before fetching PRP `j`: with the frame's beam maxima and a
-    /// threshold `t`, set `beam_need` ([`Geo::needed_beams`] with `d`) and
-    /// `beam_hot` and return true; otherwise false (fetch every beam).
+    /// threshold `t`, set `beam_hot` ([`Geo::hot_beams`] of PRP `j`) and
+    /// `beam_need`, and return true; otherwise false (fetch every beam).
+    ///
+    /// `beam_need[s]`: whether a block picked from voxels of at least `t`
+    /// in beams `s − d ..= s + d` of PRPs `j − d ..= j + d` may read beam
+    /// `s` of PRP `j` — false only where all those beams are below `t`.
+    /// `d` = 1 for [`Select::Visible`] (a block of slice `s'` in plane `p`
+    /// reads beams `s', s' + 1` of PRPs `p, p + 1` and is picked from
+    /// those), 2 for [`Select::Needed`] (picked from beams `s' − 1 ..=
+    /// s' + 2` of PRPs `p − 1 ..= p + 2`). The hot beams of the last PRPs
+    /// are kept (`hot_tag`, cleared at the start of every chunk).
     fn plan_beams(&mut self, geo: &Geo, j: usize, t: Option<u32>, d: usize) -> bool {
-        match t {
-            Some(t) if geo.beams.is_some() => {
-                geo.needed_beams(j, t, d, &mut self.beam_tmp, &mut self.beam_need);
-                geo.hot_beams(j as i64, t, &mut self.beam_hot);
-                true
+        let Some(t) = t.filter(|_| geo.beams.is_some()) else {
+            return false;
+        };
+        let slot = |q: i64| q.rem_euclid(HOT_SLOTS as i64) as usize;
+        self.beam_need.fill(false);
+        for q in j as i64 - d as i64..=j as i64 + d as i64 {
+            let k = slot(q);
+            if self.hot_tag[k] != Some(q) {
+                geo.hot_beams(q, t, &mut self.hot_ring[k]);
+                self.hot_tag[k] = Some(q);
             }
-            _ => false,
+            for (o, &h) in self.beam_need.iter_mut().zip(&self.hot_ring[k]) {
+                *o |= h;
+            }
         }
+        // Dilate along the slices.
+        self.beam_tmp.copy_from_slice(&self.beam_need);
+        let n = self.beam_tmp.len();
+        for (s, o) in self.beam_need.iter_mut().enumerate() {
+            *o = self.beam_tmp[s.saturating_sub(d)..(s + d + 1).min(n)]
+                .iter()
+                .any(|&h| h);
+        }
+        self.beam_hot
+            .copy_from_slice(&self.hot_ring[slot(j as i64)]);
+        true
     }
 
     fn with_window(mut self) -> Scratch {
@@ -945,6 +981,9 @@ struct Geo<'a> {
     /// Debug builds fill skipped beams with this (the largest voxel value),
     /// so that a block reading one would change the image.
     poison: u16,
+    /// Rows of `data` per step of v and of w (u, the beams' axis, is its
+    /// contiguous axis: stride ±1, rows of `n_u` voxels).
+    row_strides: [i64; 2],
 }
 
 impl<'a> Geo<'a> {
@@ -964,6 +1003,7 @@ impl<'a> Geo<'a> {
             first_visible: u32::MAX,
             beams: None,
             poison: 0,
+            row_strides: [1, 2].map(|k| strides[view.axes[k]] / view.n[0].max(1) as i64),
         }
     }
 
@@ -979,42 +1019,31 @@ impl<'a> Geo<'a> {
                 let v = self.v0 + j + self.tp.steps[s].y as i64;
                 v >= 0
                     && v < n[1] as i64
-                    && self.beams.is_none_or(|bm| {
-                        let p = self.view.voxel_of(0, v, s as i64);
-                        let i = p[0] * self.strides[0]
-                            + p[1] * self.strides[1]
-                            + p[2] * self.strides[2];
-                        bm[i as usize / n[0]] as u32 >= t
-                    })
+                    && self
+                        .beams
+                        .is_none_or(|bm| bm[self.beam_row(v, s)] as u32 >= t)
             };
         }
     }
 
-    /// `out[s]`: whether a block picked from voxels of at least `t` in
-    /// beams `s − d ..= s + d` of PRPs `j − d ..= j + d` may read beam `s`
-    /// of PRP `j` — false only where all those beams are below `t`
-    /// ([`Geo::hot_beams`]). `d` = 1 for [`Select::Visible`] (a block of
-    /// slice `s'` in plane `p` reads beams `s', s' + 1` of PRPs `p, p + 1`
-    /// and is picked from those), 2 for [`Select::Needed`] (picked from
-    /// beams `s' − 1 ..= s' + 2` of PRPs `p − 1 ..= p + 2`). `hot` is
-    /// scratch; both have `nw + 1` entries.
-    fn needed_beams(&self, j: usize, t: u32, d: usize, hot: &mut [bool], out: &mut [bool]) {
-        out.fill(false);
-        let j = j as i64;
-        for q in j - d as i64..=j + d as i64 {
-            self.hot_beams(q, t, hot);
-            for (o, &h) in out.iter_mut().zip(hot.iter()) {
-                *o |= h;
-            }
-        }
-        // Dilate along the slices (in place, through `hot`).
-        hot.copy_from_slice(out);
-        let n = out.len();
-        for (s, o) in out.iter_mut().enumerate() {
-            *o = hot[s.saturating_sub(d)..(s + d + 1).min(n)]
-                .iter()
-                .any(|&h| h);
-        }
+    /// The row of `beams` (the contiguous row of `data`) that holds beam
+    /// `s` at `v` (inside the volume).
+    #[inline(always)]
+    fn beam_row(&self, v: i64, s: usize) -> usize {
+        let (n, flip) = (self.view.n, self.view.flip);
+        let vf = if flip[1] { n[1] as i64 - 1 - v } else { v };
+        let wf = if flip[2] {
+            n[2] as i64 - 1 - s as i64
+        } else {
+            s as i64
+        };
+        let row = vf * self.row_strides[0] + wf * self.row_strides[1];
+        debug_assert_eq!(row, {
+            let p = self.view.voxel_of(0, v, s as i64);
+            let i: i64 = (0..3).map(|k| p[k] * self.strides[k]).sum();
+            i / n[0] as i64
+        });
+        row as usize
     }
 
     /// Fetch the PRP of base row `j` into `buf` (`(nw + 1) × (wb + 1)`):
@@ -1340,7 +1369,7 @@ impl Pipeline {
         // whose largest voxel (one maximum per beam, found while the voxels
         // are transposed, or in a pass of its own) is below the first
         // visible density is never worth fetching unless a picked block
-        // reads it (`Geo::needed_beams`).
+        // reads it (`Scratch::plan_beams`).
         let vis = self.visible_from();
         let skip_beams = vis.is_some() && BEAM_SKIP.load(std::sync::atomic::Ordering::Relaxed);
         let mut beams = Vec::new();
@@ -1436,6 +1465,7 @@ impl Pipeline {
     ) -> (Vec<[u64; 4]>, Ops) {
         let mut ops = Ops::default();
         let mip = self.skip && matches!(self.projection, RtlProjection::Mip);
+        sc.hot_tag = [None; HOT_SLOTS];
         let t = Instant::now();
         // A block of plane `p` is picked from beams `s, s + 1` of PRPs `p,
         // p + 1` (`Select::Visible`): `d` = 1.
@@ -2074,6 +2104,7 @@ impl Pipeline {
         // and `p + 1`; choosing its blocks reads the maxima of PRPs
         // `p − 1 ..= p + 2`).
         sc.ring_tag = [None; 4];
+        sc.hot_tag = [None; HOT_SLOTS];
         let vis = self.visible_from();
         if start > 0 {
             self.ring_plane(geo, vis, sc, start - 1, &mut ops);
