@@ -57,6 +57,8 @@ pub struct Classify {
     /// Bit `i`: density entry `i` is `[0; 4]` in every magnitude bin (a
     /// function of `lut`, kept for the per-sample test).
     clear: Vec<u64>,
+    /// [`Classify::first_visible_sample`] (a function of `clear`).
+    first_visible: u32,
 }
 
 impl Classify {
@@ -115,6 +117,7 @@ impl Classify {
             lut,
             mag_bits,
             clear: Vec::new(),
+            first_visible: 0,
         }
         .with_clear())
     }
@@ -130,6 +133,12 @@ impl Classify {
                 clear[i / 64] |= 1 << (i % 64);
             }
         }
+        let first = (0..entries).find(|&i| clear[i / 64] >> (i % 64) & 1 == 0);
+        self.first_visible = match first {
+            None => u32::MAX,
+            Some(k) if self.shift >= 0 => (k as u32) << self.shift,
+            Some(k) => (k as u32).div_ceil(1 << -self.shift),
+        };
         self.clear = clear;
         self
     }
@@ -157,6 +166,7 @@ impl Classify {
             lut,
             mag_bits,
             clear: Vec::new(),
+            first_visible: 0,
         }
         .with_clear())
     }
@@ -215,14 +225,7 @@ impl Classify {
     /// The smallest sample whose table entry is not all zero (every sample
     /// below it classifies as fully transparent); `u32::MAX` when none is.
     pub fn first_visible_sample(&self) -> u32 {
-        let entries = 1usize << self.params.lut_bits;
-        let first = (0..entries)
-            .find(|&k| (0..1usize << self.mag_bits).any(|b| self.lut[b * entries + k] != [0; 4]));
-        match first {
-            None => u32::MAX,
-            Some(k) if self.shift >= 0 => (k as u32) << self.shift,
-            Some(k) => (k as u32).div_ceil(1 << -self.shift),
-        }
+        self.first_visible
     }
 
     /// The table.

@@ -1412,44 +1412,72 @@ impl Pipeline {
             // blocks none of whose samples is a visible sample or the
             // gradient neighbour of one (`Select::Needed`).
             let gv = gs.setup(view);
-            let chunk = 32usize;
             let t = Instant::now();
-            let mut results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
-                .into_par_iter()
-                .map(|c| {
-                    with_scratch([nw, wb, npad, nb], true, |sc| {
-                        let rows = (c * chunk)..((c + 1) * chunk).min(hb);
-                        if wide_lanes() {
-                            // SAFETY: the CPU has the features (checked by `wide_lanes`).
-                            unsafe { self.shaded_rows_avx2(&geo, gs, &gv, rows, hb, sc, npad) }
-                        } else {
-                            self.shaded_rows(&geo, gs, &gv, rows, hb, sc, npad)
-                        }
-                    })
-                })
-                .collect();
-            timing.lap("rows", t);
-            results.push((Vec::new(), timing));
-            return self.finish(results, vol, nw, [wb, hb], tp, guard);
-        }
-        let t = Instant::now();
-        let mut results: Vec<(Vec<[u64; 4]>, Ops)> = (0..hb.div_ceil(chunk))
-            .into_par_iter()
-            .map(|c| {
-                with_scratch([nw, wb, npad, nb], false, |sc| {
-                    let rows = (c * chunk)..((c + 1) * chunk).min(hb);
+            let (raw, pixels, results) =
+                self.run_chunks(vol, [wb, hb], 32, ([nw, wb, npad, nb], true), |rows, sc| {
                     if wide_lanes() {
                         // SAFETY: the CPU has the features (checked by `wide_lanes`).
-                        unsafe { self.plain_rows_avx2(&geo, rows, sc, vis, npad) }
+                        unsafe { self.shaded_rows_avx2(&geo, gs, &gv, rows, hb, sc, npad) }
                     } else {
-                        self.plain_rows(&geo, rows, sc, vis, npad)
+                        self.shaded_rows(&geo, gs, &gv, rows, hb, sc, npad)
                     }
+                });
+            timing.lap("rows", t);
+            return self.finish(raw, pixels, results, timing, [wb, hb], tp, guard);
+        }
+        let t = Instant::now();
+        let (raw, pixels, results) = self.run_chunks(
+            vol,
+            [wb, hb],
+            chunk,
+            ([nw, wb, npad, nb], false),
+            |rows, sc| {
+                if wide_lanes() {
+                    // SAFETY: the CPU has the features (checked by `wide_lanes`).
+                    unsafe { self.plain_rows_avx2(&geo, rows, sc, vis, npad) }
+                } else {
+                    self.plain_rows(&geo, rows, sc, vis, npad)
+                }
+            },
+        );
+        timing.lap("rows", t);
+        self.finish(raw, pixels, results, timing, [wb, hb], tp, guard)
+    }
+
+    /// Run `rows` for every chunk of `chunk` base rows in parallel (each
+    /// with its worker's [`Scratch`] for `key`), and write each chunk's
+    /// roots, and their pixels, into its part of the frame's roots and base
+    /// image: the workers do it while the roots are in their cache.
+    fn run_chunks(
+        &self,
+        vol: &Volume,
+        [wb, hb]: [usize; 2],
+        chunk: usize,
+        (key, window): ([usize; 4], bool),
+        rows: impl Fn(std::ops::Range<usize>, &mut Scratch) -> (Vec<[u64; 4]>, Ops) + Sync,
+    ) -> (Vec<[u64; 4]>, Vec<[f64; 3]>, Vec<Ops>) {
+        let n = wb * hb;
+        let (mut raw, mut pixels) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        raw.par_extend(rayon::iter::repeat_n([0u64; 4], n));
+        pixels.par_extend(rayon::iter::repeat_n([0.0f64; 3], n));
+        let to_rgb = self.to_rgb(vol, key[0]);
+        let step = (chunk * wb).max(1);
+        let ops = raw
+            .par_chunks_mut(step)
+            .zip(pixels.par_chunks_mut(step))
+            .enumerate()
+            .map(|(c, (r, p))| {
+                with_scratch(key, window, |sc| {
+                    let (roots, ops) = rows(c * chunk..((c + 1) * chunk).min(hb), sc);
+                    r.copy_from_slice(&roots);
+                    for (x, v) in p.iter_mut().zip(&roots) {
+                        *x = to_rgb(v);
+                    }
+                    ops
                 })
             })
             .collect();
-        timing.lap("rows", t);
-        results.push((Vec::new(), timing));
-        self.finish(results, vol, nw, [wb, hb], tp, guard)
+        (raw, pixels, ops)
     }
 
     /// Rows `rows` of a frame without a gradient: a pair of PRP buffers
@@ -1594,25 +1622,23 @@ impl Pipeline {
         self.shaded_rows(geo, gs, gv, rows, hb, sc, npad)
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn finish(
         &self,
-        results: Vec<(Vec<[u64; 4]>, Ops)>,
-        vol: &Volume,
-        nw: usize,
+        raw: Vec<[u64; 4]>,
+        pixels: Vec<[f64; 3]>,
+        results: Vec<Ops>,
+        timing: Ops,
         [wb, hb]: [usize; 2],
         tp: Template,
         guard: Option<Vec<u16>>,
     ) -> Frame {
         let t = Instant::now();
-        let mut raw = Vec::with_capacity(wb * hb);
-        let mut ops = Ops::default();
+        let mut ops = timing;
         ops.count("template", tp.steps.len() as u64);
-        for (r, o) in results {
-            raw.extend(r);
-            ops.add(&o);
+        for o in &results {
+            ops.add(o);
         }
-        let to_rgb = self.to_rgb(vol, nw);
-        let pixels = raw.par_iter().map(to_rgb).collect();
         if let Some(buf) = guard {
             if let Ok(mut pool) = TRANSPOSE_BUF.lock() {
                 *pool = buf;
