@@ -518,31 +518,66 @@ fn block_span(lo: usize, hi: usize, nb: usize) -> (usize, usize) {
 }
 
 /// For every slice `s < nw` and block `b` of a PRP buffer (`nw + 1` rows
-/// of `cols`): the largest voxel of columns `16b − 1 ..= 16b + 17` of rows
-/// `s − 1 ..= s + 2` (clipped to the buffer). It bounds every voxel that the
-/// samples of block `b`, one ray to either side, in slices `s − 1 ..= s + 1`
-/// of either plane this PRP borders read. `row_max` is scratch
-/// (`(nw + 1) × nb`); `out` is `nw × nb`; `hot`: see [`row_maxima`].
+/// of `cols`): whether a voxel of columns `16b − 1 ..= 16b + 17` of rows
+/// `s − 1 ..= s + 2` (clipped to the buffer) reaches `t` — bit `b` of word
+/// `s · words + b / 64` of `out` (`words = ⌈nb / 64⌉`). Those voxels bound
+/// every voxel that the samples of block `b`, one ray to either side, in
+/// slices `s − 1 ..= s + 1` of either plane this PRP borders read. Each
+/// buffer row's block maxima are compared with `t` once, then the rows'
+/// bits are ORed. `row_max` is scratch (`(nw + 1) × nb`), `row_bits` too
+/// (`(nw + 1) × words`); `hot`: see [`row_maxima`].
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn dilated_maxima(
+fn dilated_bits(
     buf: &[u16],
     geo: &Geo,
     j: usize,
+    t: u32,
     hot: Option<&[bool]>,
     row_max: &mut [u16],
-    out: &mut [u16],
+    row_bits: &mut [u64],
+    out: &mut [u64],
 ) {
     let (nw, nb) = (geo.nw, wb_blocks(geo.wb));
+    let words = nb.div_ceil(64);
     row_maxima(buf, geo, j, (1, 2), hot, row_max);
-    for (s, o) in out.chunks_exact_mut(nb).enumerate().take(nw) {
+    for (m, w) in row_max
+        .chunks_exact(nb)
+        .zip(row_bits.chunks_exact_mut(words))
+    {
+        for (k, o) in w.iter_mut().enumerate() {
+            *o = bits_at_least(&m[64 * k..(64 * k + 64).min(nb)], t);
+        }
+    }
+    for (s, o) in out.chunks_exact_mut(words).enumerate().take(nw) {
         let (r0, r1) = (s.saturating_sub(1), (s + 2).min(nw));
-        o.copy_from_slice(&row_max[r0 * nb..(r0 + 1) * nb]);
-        for r in r0 + 1..=r1 {
-            for (x, &y) in o.iter_mut().zip(&row_max[r * nb..(r + 1) * nb]) {
-                *x = (*x).max(y);
+        o.fill(0);
+        for r in r0..=r1 {
+            for (x, &y) in o.iter_mut().zip(&row_bits[r * words..(r + 1) * words]) {
+                *x |= y;
             }
         }
     }
+}
+
+/// Bit `k`: whether `m[k] ≥ t` (`m.len() ≤ 64`). The comparisons go to
+/// bytes (vector compares), and each 8 bytes of 0 or 1 to a byte of bits by
+/// one multiply: byte `i` is bit `8i`, the multiplier has bits `7j + 7`
+/// (`j < 8`), so the pair `j = 7 − i` puts byte `i` on bit `56 + i`; every
+/// other pair lands below bit 56 or above 63 on a bit no other pair uses,
+/// so nothing carries (`bits_at_least_is_the_comparison`).
+#[inline(always)]
+fn bits_at_least(m: &[u16], t: u32) -> u64 {
+    let mut b = [0u8; 64];
+    for (x, &v) in b.iter_mut().zip(m) {
+        *x = (v as u32 >= t) as u8;
+    }
+    let mut bits = 0u64;
+    for (k, c) in b.chunks_exact(8).enumerate() {
+        let x = u64::from_le_bytes(c.try_into().expect("8 bytes"));
+        bits |= (x.wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * k);
+    }
+    bits
 }
 
 /// Reduce one block's tree level by level (node `k` of a level combines
@@ -826,9 +861,10 @@ struct Scratch {
     /// holds), their [`dilated_maxima`], all-zero maxima, and scratch.
     ring_tag: [Option<usize>; 4],
     ring_buf: [Vec<u16>; 4],
-    ring_wv: [Vec<u16>; 4],
-    zero_wv: Vec<u16>,
+    ring_wv: [Vec<u64>; 4],
+    zero_wv: Vec<u64>,
     row_max: Vec<u16>,
+    row_bits: Vec<u64>,
     /// Per beam of a PRP (`nw + 1`): see [`Scratch::plan_beams`].
     beam_need: Vec<bool>,
     beam_hot: Vec<bool>,
@@ -870,6 +906,7 @@ impl Scratch {
             ring_wv: Default::default(),
             zero_wv: Vec::new(),
             row_max: Vec::new(),
+            row_bits: Vec::new(),
             beam_need: vec![false; nw + 1],
             beam_hot: vec![false; nw + 1],
             beam_tmp: vec![false; nw + 1],
@@ -929,9 +966,13 @@ impl Scratch {
         self.mid_vmask = vec![0; self.vmask.len()];
         self.next_vmask = vec![0; self.vmask.len()];
         self.ring_buf = std::array::from_fn(|_| vec![0; self.cur.len()]);
-        self.ring_wv = std::array::from_fn(|_| vec![0; self.bmax.len()]);
-        self.zero_wv = vec![0; self.bmax.len()];
+        // Block bits per slice (`nw` slices of `nb` blocks).
+        let nw = self.live.len();
+        let words = (self.bmax.len() / nw.max(1)).div_ceil(64);
+        self.ring_wv = std::array::from_fn(|_| vec![0; nw * words]);
+        self.zero_wv = vec![0; nw * words];
         self.row_max = vec![0; self.cur_max.len()];
+        self.row_bits = vec![0; (nw + 1) * words];
         self
     }
 }
@@ -1173,11 +1214,11 @@ enum Select<'a> {
         umax: &'a [u16],
     },
     /// Blocks where a sample, or a gradient neighbour of one, may be
-    /// visible: `wv` are the [`dilated_maxima`] of PRPs `j − 1 ..= j + 2`
-    /// (0 for PRPs outside the base plane's neighbours); blocks outside the
-    /// live rays are picked too (their samples are written as 0, which a
-    /// neighbour reads).
-    Needed { t: u32, wv: [&'a [u16]; 4] },
+    /// visible: `wv` are the [`dilated_bits`] (for `t`) of PRPs `j − 1 ..=
+    /// j + 2` (none set for PRPs outside the base plane's neighbours);
+    /// blocks outside the live rays are picked too (their samples are
+    /// written as 0, which a neighbour reads).
+    Needed { wv: [&'a [u64]; 4] },
     /// MIP: blocks where some sample may exceed its ray's running maximum
     /// (`PlaneOut::mip`, folded slice by slice here): a sample never exceeds
     /// the largest of its eight voxels times `2^g`, so a block whose voxels
@@ -1209,11 +1250,7 @@ impl Select<'_> {
                         *x = (*x).max(y);
                     }
                 }
-                let mut bits = 0u64;
-                for (k, &x) in m.iter().enumerate() {
-                    bits |= ((x as u32 >= t) as u64) << k;
-                }
-                *o = bits;
+                *o = bits_at_least(&m[..hi - lo], t);
             }
         }
         match *self {
@@ -1223,9 +1260,14 @@ impl Select<'_> {
                 let rows = [&cmax[a.clone()], &cmax[b.clone()], &umax[a], &umax[b]];
                 fill(out, rows, t);
             }
-            Select::Needed { t, wv } => {
-                let k = s * nb..(s + 1) * nb;
-                fill(out, wv.map(|w| &w[k.clone()]), t);
+            Select::Needed { wv } => {
+                let words = out.len();
+                out.fill(0);
+                for w in wv {
+                    for (o, &x) in out.iter_mut().zip(&w[s * words..(s + 1) * words]) {
+                        *o |= x;
+                    }
+                }
             }
         }
     }
@@ -2181,17 +2223,18 @@ impl Pipeline {
                 let (need, hot) = (&sc.beam_need[..], &sc.beam_hot[..]);
                 geo.fetch(q, &mut sc.ring_buf[k], planned.then_some(need), ops);
                 let t = ops.lap_to("fetch", t);
-                if vis.is_some() {
+                if let Some(th) = vis {
                     let (buf, wv) = (&sc.ring_buf[k], &mut sc.ring_wv[k]);
-                    dilated_maxima(buf, geo, q, planned.then_some(hot), &mut sc.row_max, wv);
+                    let (rm, rb) = (&mut sc.row_max, &mut sc.row_bits);
+                    dilated_bits(buf, geo, q, th, planned.then_some(hot), rm, rb, wv);
                     ops.lap("maxima", t);
                 }
                 sc.ring_tag[k] = Some(q);
             }
         }
         let sel = match vis {
-            Some(t) => {
-                // PRP −1 borders no plane that is shaded: its maxima are 0.
+            Some(_) => {
+                // PRP −1 borders no plane that is shaded: no bit is set.
                 let wv = [p.wrapping_sub(1), p, p + 1, p + 2].map(|q| {
                     if q == usize::MAX {
                         &sc.zero_wv[..]
@@ -2199,7 +2242,7 @@ impl Pipeline {
                         &sc.ring_wv[q % 4][..]
                     }
                 });
-                Select::Needed { t, wv }
+                Select::Needed { wv }
             }
             None => Select::All,
         };
@@ -2488,6 +2531,31 @@ mod tests {
             };
             assert_eq!(got, want, "case {case}: nw {nw}, bw {bw}");
             assert_eq!(t.nodes + t.skipped, ((npad - 1) * bw) as u64, "case {case}");
+        }
+    }
+
+    #[test]
+    fn bits_at_least_is_the_comparison() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        for case in 0..2000usize {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let n = case % 65;
+            let m: Vec<u16> = (0..n)
+                .map(|k| (x.rotate_left(k as u32 * 7) as u16) >> (case % 16))
+                .collect();
+            let t = match case % 4 {
+                0 => 0,
+                1 => u32::from(m.first().copied().unwrap_or(1)),
+                2 => 1 << (case % 17),
+                _ => u32::MAX,
+            };
+            let want = m
+                .iter()
+                .enumerate()
+                .fold(0u64, |b, (k, &v)| b | ((v as u32 >= t) as u64) << k);
+            assert_eq!(bits_at_least(&m, t), want, "{m:?} {t}");
         }
     }
 
