@@ -313,8 +313,50 @@ fn transpose_plane(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx: usize, ny: 
     }
 }
 
-/// [`transpose_plane`] compiled for AVX2 (unsigned 16-bit maxima).
-#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
+/// [`transpose_plane`] for AVX2 CPUs: each 8×8 tile is loaded, maximized
+/// into its beams and transposed in registers, with the bounds checked
+/// once per plane instead of once per tile row.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn transpose_plane_avx2(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx: usize, ny: usize) {
+    use std::arch::x86_64::*;
+    const T: usize = 8;
+    assert!(src.len() == nx * ny && dst.len() == nx * ny && bz.len() == nx);
+    let (fx, fy) = (nx - nx % T, ny - ny % T);
+    let (sp, dp, bp) = (src.as_ptr(), dst.as_mut_ptr(), bz.as_mut_ptr());
+    for y0 in (0..fy).step_by(T) {
+        for x0 in (0..fx).step_by(T) {
+            // SAFETY: `x0 + 8 ≤ nx` and `y0 + 8 ≤ ny`, so rows `y0 + k` of
+            // columns `x0..x0 + 8` lie in `src` (`nx · ny`), rows `x0 + k`
+            // of columns `y0..y0 + 8` in `dst`, and `x0..x0 + 8` in `bz`
+            // (lengths asserted above); the loads and stores are unaligned.
+            unsafe {
+                let mut a = [_mm_setzero_si128(); T];
+                let mut m = _mm_loadu_si128(bp.add(x0).cast());
+                for (k, r) in a.iter_mut().enumerate() {
+                    *r = _mm_loadu_si128(sp.add(x0 + nx * (y0 + k)).cast());
+                    m = _mm_max_epu16(m, *r);
+                }
+                _mm_storeu_si128(bp.add(x0).cast(), m);
+                for (k, v) in transpose_regs(a).iter().enumerate() {
+                    _mm_storeu_si128(dp.add(y0 + ny * (x0 + k)).cast(), *v);
+                }
+            }
+        }
+    }
+    // The ragged edges, element by element.
+    for y in 0..ny {
+        let xs = if y < fy { fx..nx } else { 0..nx };
+        for x in xs {
+            let v = src[x + nx * y];
+            dst[y + ny * x] = v;
+            bz[x] = bz[x].max(v);
+        }
+    }
+}
+
+/// [`transpose_plane`] (no AVX2 build off x86-64).
+#[cfg(not(target_arch = "x86_64"))]
 unsafe fn transpose_plane_avx2(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx: usize, ny: usize) {
     transpose_plane(src, dst, bz, nx, ny)
 }
@@ -340,49 +382,12 @@ fn transpose8(rows: [&[u16; 8]; 8]) -> [[u16; 8]; 8] {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::*;
-        // SSE2 is part of x86-64: three rounds of interleaves (16-, 32-,
-        // 64-bit) transpose eight 8-lane rows held in registers.
         let mut out = [[0u16; 8]; 8];
-        // One round: output `2k` / `2k + 1` interleaves the low / high
-        // halves of inputs `pairs[k]`.
-        fn round(
-            x: [__m128i; 8],
-            pairs: [(usize, usize); 4],
-            lo: impl Fn(__m128i, __m128i) -> __m128i,
-            hi: impl Fn(__m128i, __m128i) -> __m128i,
-        ) -> [__m128i; 8] {
-            std::array::from_fn(|k| {
-                let (i, j) = pairs[k / 2];
-                if k % 2 == 0 {
-                    lo(x[i], x[j])
-                } else {
-                    hi(x[i], x[j])
-                }
-            })
-        }
         // SAFETY: every pointer is to a whole `[u16; 8]` (16 bytes); the
         // loads and stores are unaligned; SSE2 is always present on x86-64.
         unsafe {
             let a: [__m128i; 8] = std::array::from_fn(|k| _mm_loadu_si128(rows[k].as_ptr().cast()));
-            let b = round(
-                a,
-                [(0, 1), (2, 3), (4, 5), (6, 7)],
-                |x, y| _mm_unpacklo_epi16(x, y),
-                |x, y| _mm_unpackhi_epi16(x, y),
-            );
-            let c = round(
-                b,
-                [(0, 2), (1, 3), (4, 6), (5, 7)],
-                |x, y| _mm_unpacklo_epi32(x, y),
-                |x, y| _mm_unpackhi_epi32(x, y),
-            );
-            let r = round(
-                c,
-                [(0, 4), (1, 5), (2, 6), (3, 7)],
-                |x, y| _mm_unpacklo_epi64(x, y),
-                |x, y| _mm_unpackhi_epi64(x, y),
-            );
-            for (o, v) in out.iter_mut().zip(r) {
+            for (o, v) in out.iter_mut().zip(transpose_regs(a)) {
                 _mm_storeu_si128(o.as_mut_ptr().cast(), v);
             }
         }
@@ -390,6 +395,52 @@ fn transpose8(rows: [&[u16; 8]; 8]) -> [[u16; 8]; 8] {
     }
     #[cfg(not(target_arch = "x86_64"))]
     std::array::from_fn(|c| std::array::from_fn(|r| rows[r][c]))
+}
+
+/// The transpose of eight rows of eight 16-bit lanes held in registers:
+/// three rounds of interleaves (16-, 32-, 64-bit; SSE2, part of x86-64).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn transpose_regs(a: [std::arch::x86_64::__m128i; 8]) -> [std::arch::x86_64::__m128i; 8] {
+    use std::arch::x86_64::*;
+    // One round: output `2k` / `2k + 1` interleaves the low / high halves
+    // of inputs `pairs[k]`.
+    fn round(
+        x: [__m128i; 8],
+        pairs: [(usize, usize); 4],
+        lo: impl Fn(__m128i, __m128i) -> __m128i,
+        hi: impl Fn(__m128i, __m128i) -> __m128i,
+    ) -> [__m128i; 8] {
+        std::array::from_fn(|k| {
+            let (i, j) = pairs[k / 2];
+            if k % 2 == 0 {
+                lo(x[i], x[j])
+            } else {
+                hi(x[i], x[j])
+            }
+        })
+    }
+    // SAFETY: SSE2 is always present on x86-64; register operations only.
+    unsafe {
+        let b = round(
+            a,
+            [(0, 1), (2, 3), (4, 5), (6, 7)],
+            |x, y| _mm_unpacklo_epi16(x, y),
+            |x, y| _mm_unpackhi_epi16(x, y),
+        );
+        let c = round(
+            b,
+            [(0, 2), (1, 3), (4, 6), (5, 7)],
+            |x, y| _mm_unpacklo_epi32(x, y),
+            |x, y| _mm_unpackhi_epi32(x, y),
+        );
+        round(
+            c,
+            [(0, 4), (1, 5), (2, 6), (3, 7)],
+            |x, y| _mm_unpacklo_epi64(x, y),
+            |x, y| _mm_unpackhi_epi64(x, y),
+        )
+    }
 }
 
 /// The transpose buffer, kept between frames so its pages are not faulted
@@ -2588,6 +2639,12 @@ mod tests {
                     }
                 }
             }
+            // The x86-64 baseline build gives the same.
+            set_wide_lanes(false);
+            let (mut t0, mut beams0) = (Vec::new(), Vec::new());
+            transpose_xy(&vol, &mut t0, &mut beams0);
+            set_wide_lanes(true);
+            assert!(t0 == t && beams0 == beams, "{dims:?}");
             // The beam maxima are the maxima of the transposed rows, and
             // those of the untransposed volume's rows are the other axis's.
             row_beams(&t, ny, &mut rows);
