@@ -574,30 +574,33 @@ fn block_span(lo: usize, hi: usize, nb: usize) -> (usize, usize) {
 /// `s · words + b / 64` of `out` (`words = ⌈nb / 64⌉`). Those voxels bound
 /// every voxel that the samples of block `b`, one ray to either side, in
 /// slices `s − 1 ..= s + 1` of either plane this PRP borders read. Each
-/// buffer row's block maxima are compared with `t` once, then the rows'
-/// bits are ORed. `row_max` is scratch (`(nw + 1) × nb`), `row_bits` too
-/// (`(nw + 1) × words`); `hot`: see [`row_maxima`].
+/// buffer row's voxels are compared with `t` once ([`row_block_bits`]),
+/// then the rows' bits are ORed. Rows without `hot[s]` ([`Geo::hot_beams`]
+/// for `t`) hold no voxel reaching `t` and are not read. `col_bits` is
+/// scratch (`⌈cols / 64⌉`), `row_bits` too (`(nw + 1) × words`).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn dilated_bits(
+fn dilated_bits<const WIDE: bool>(
     buf: &[u16],
     geo: &Geo,
-    j: usize,
     t: u32,
     hot: Option<&[bool]>,
-    row_max: &mut [u16],
+    col_bits: &mut [u64],
     row_bits: &mut [u64],
     out: &mut [u64],
 ) {
-    let (nw, nb) = (geo.nw, wb_blocks(geo.wb));
+    let (nw, cols) = (geo.nw, geo.wb + 1);
+    let nb = wb_blocks(geo.wb);
     let words = nb.div_ceil(64);
-    row_maxima(buf, geo, j, (1, 2), hot, row_max);
-    for (m, w) in row_max
-        .chunks_exact(nb)
+    for (s, (row, w)) in buf
+        .chunks_exact(cols)
         .zip(row_bits.chunks_exact_mut(words))
+        .enumerate()
     {
-        for (k, o) in w.iter_mut().enumerate() {
-            *o = bits_at_least(&m[64 * k..(64 * k + 64).min(nb)], t);
+        if hot.is_some_and(|h| !h[s]) {
+            w.fill(0);
+        } else {
+            row_block_bits::<1, 2, WIDE>(row, t, nb, col_bits, w);
         }
     }
     for (s, o) in out.chunks_exact_mut(words).enumerate().take(nw) {
@@ -609,6 +612,96 @@ fn dilated_bits(
             }
         }
     }
+}
+
+/// Bit `b` of `out` (`nb` bits): whether a voxel of columns `16b − L ..=
+/// 16b + 15 + R` of `row` reaches `t` (columns outside `row` count as 0).
+/// The columns' comparisons are a bit set (`col`, `⌈len / 64⌉` words:
+/// [`bits_at_least`]); ORed with itself shifted by `−L ..= R` it holds, at
+/// bit `c`, whether columns `c − L ..= c + R` reach `t`, so a block's bit is
+/// whether its 16-bit field of that set is not zero.
+#[inline(always)]
+fn row_block_bits<const L: usize, const R: usize, const WIDE: bool>(
+    row: &[u16],
+    t: u32,
+    nb: usize,
+    col: &mut [u64],
+    out: &mut [u64],
+) {
+    let n = row.len();
+    let cw = n.div_ceil(64);
+    for (w, c) in col[..cw].iter_mut().enumerate() {
+        let m = &row[64 * w..(64 * w + 64).min(n)];
+        *c = match <&[u16; 64]>::try_from(m) {
+            // SAFETY: `WIDE` is true only in code compiled for AVX2 and run
+            // on a CPU that has it (`wide_lanes`).
+            #[cfg(target_arch = "x86_64")]
+            Ok(m) if WIDE => unsafe { bits_at_least_avx2(m, t) },
+            _ => bits_at_least(m, t),
+        };
+    }
+    out.fill(0);
+    let at = |w: usize| col.get(w).copied().filter(|_| w < cw).unwrap_or(0);
+    for w in 0..(nb * BLOCK).div_ceil(64) {
+        let (c, next) = (at(w), at(w + 1));
+        let prev = if w == 0 { 0 } else { at(w - 1) };
+        let mut e = c;
+        for d in 1..=R {
+            e |= (c >> d) | (next << (64 - d));
+        }
+        for d in 1..=L {
+            e |= (c << d) | (prev >> (64 - d));
+        }
+        // Collapse each 16-bit field onto its lowest bit (the shifts only
+        // pull bits within a field into the bits that end up there), then
+        // gather the four bits 0, 16, 32, 48 into one nibble: the multiply's
+        // partial products land on distinct bits, bits 48..=51 holding
+        // exactly fields 0..=3.
+        let mut x = e;
+        x |= x >> 8;
+        x |= x >> 4;
+        x |= x >> 2;
+        x |= x >> 1;
+        let f = ((x & 0x0001_0001_0001_0001)
+            .wrapping_mul((1 << 48) | (1 << 33) | (1 << 18) | (1 << 3))
+            >> 48)
+            & 0xF;
+        let b = 4 * w;
+        out[b / 64] |= f << (b % 64);
+    }
+    // Blocks beyond the last (a whole last word's fields) are not blocks.
+    if nb % 64 != 0 {
+        out[nb / 64] &= (1u64 << (nb % 64)) - 1;
+    }
+}
+
+/// [`bits_at_least`] of 64 voxels with AVX2: compare 16 lanes at a time
+/// (`t` clamped to the 16-bit range: no voxel reaches a larger one), pack
+/// the lane masks to bytes, one bit per byte.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn bits_at_least_avx2(m: &[u16; 64], t: u32) -> u64 {
+    use std::arch::x86_64::*;
+    if t > u16::MAX as u32 {
+        return 0;
+    }
+    let tv = _mm256_set1_epi16(t as u16 as i16);
+    // `x ≥ t` ⇔ `max(x, t) = x` (unsigned).
+    let ge = |k: usize| {
+        // SAFETY: lanes `16k .. 16k + 16` of the 64 (k < 4); unaligned load.
+        let x = unsafe { _mm256_loadu_si256(m.as_ptr().add(16 * k).cast()) };
+        _mm256_cmpeq_epi16(_mm256_max_epu16(x, tv), x)
+    };
+    let (a, b, c, d) = (ge(0), ge(1), ge(2), ge(3));
+    // Packing works within 128-bit halves: the bytes come out as lanes
+    // 0–7 of a, 0–7 of b, 8–15 of a, 8–15 of b; a 64-bit permute restores
+    // the order.
+    let ab = _mm256_permute4x64_epi64(_mm256_packs_epi16(a, b), 0b11_01_10_00);
+    let cd = _mm256_permute4x64_epi64(_mm256_packs_epi16(c, d), 0b11_01_10_00);
+    let lo = _mm256_movemask_epi8(ab) as u32 as u64;
+    let hi = _mm256_movemask_epi8(cd) as u32 as u64;
+    lo | hi << 32
 }
 
 /// Bit `k`: whether `m[k] ≥ t` (`m.len() ≤ 64`). The comparisons go to
@@ -914,7 +1007,7 @@ struct Scratch {
     ring_buf: [Vec<u16>; 4],
     ring_wv: [Vec<u64>; 4],
     zero_wv: Vec<u64>,
-    row_max: Vec<u16>,
+    col_bits: Vec<u64>,
     row_bits: Vec<u64>,
     /// Per beam of a PRP (`nw + 1`): see [`Scratch::plan_beams`].
     beam_need: Vec<bool>,
@@ -956,7 +1049,7 @@ impl Scratch {
             ring_buf: Default::default(),
             ring_wv: Default::default(),
             zero_wv: Vec::new(),
-            row_max: Vec::new(),
+            col_bits: Vec::new(),
             row_bits: Vec::new(),
             beam_need: vec![false; nw + 1],
             beam_hot: vec![false; nw + 1],
@@ -1022,7 +1115,7 @@ impl Scratch {
         let words = (self.bmax.len() / nw.max(1)).div_ceil(64);
         self.ring_wv = std::array::from_fn(|_| vec![0; nw * words]);
         self.zero_wv = vec![0; nw * words];
-        self.row_max = vec![0; self.cur_max.len()];
+        self.col_bits = vec![0; (self.cur.len() / (nw + 1)).div_ceil(64)];
         self.row_bits = vec![0; (nw + 1) * words];
         self
     }
@@ -1512,7 +1605,7 @@ impl Pipeline {
                         // SAFETY: the CPU has the features (checked by `wide_lanes`).
                         unsafe { self.shaded_rows_avx2(&geo, gs, &gv, rows, hb, sc, npad) }
                     } else {
-                        self.shaded_rows(&geo, gs, &gv, rows, hb, sc, npad)
+                        self.shaded_rows::<false>(&geo, gs, &gv, rows, hb, sc, npad)
                     }
                 });
             timing.lap("rows", t);
@@ -1712,7 +1805,7 @@ impl Pipeline {
         sc: &mut Scratch,
         npad: usize,
     ) -> (Vec<[u64; 4]>, Ops) {
-        self.shaded_rows(geo, gs, gv, rows, hb, sc, npad)
+        self.shaded_rows::<true>(geo, gs, gv, rows, hb, sc, npad)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -2206,7 +2299,7 @@ impl Pipeline {
     /// outside the base plane (`−1`, `hb`) and samples outside it read 0.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn shaded_rows(
+    fn shaded_rows<const WIDE: bool>(
         &self,
         geo: &Geo,
         gs: &GradientStage,
@@ -2226,18 +2319,18 @@ impl Pipeline {
         sc.hot_tag = [None; HOT_SLOTS];
         let vis = self.visible_from();
         if start > 0 {
-            self.ring_plane(geo, vis, sc, start - 1, &mut ops);
+            self.ring_plane::<WIDE>(geo, vis, sc, start - 1, &mut ops);
             std::mem::swap(&mut sc.samples, &mut sc.prev);
         } else {
             sc.prev.fill(0);
         }
-        self.ring_plane(geo, vis, sc, start, &mut ops);
+        self.ring_plane::<WIDE>(geo, vis, sc, start, &mut ops);
         std::mem::swap(&mut sc.samples, &mut sc.mid);
         std::mem::swap(&mut sc.bmax, &mut sc.mid_bmax);
         std::mem::swap(&mut sc.vmask, &mut sc.mid_vmask);
         for j in rows {
             if j + 1 < hb {
-                self.ring_plane(geo, vis, sc, j + 1, &mut ops);
+                self.ring_plane::<WIDE>(geo, vis, sc, j + 1, &mut ops);
                 std::mem::swap(&mut sc.samples, &mut sc.next);
                 std::mem::swap(&mut sc.bmax, &mut sc.next_bmax);
                 std::mem::swap(&mut sc.vmask, &mut sc.next_vmask);
@@ -2263,7 +2356,14 @@ impl Pipeline {
     /// [`Select::Needed`] picks are interpolated, from the
     /// [`dilated_maxima`] of PRPs `p − 1 ..= p + 2`.
     #[inline(always)]
-    fn ring_plane(&self, geo: &Geo, vis: Option<u32>, sc: &mut Scratch, p: usize, ops: &mut Ops) {
+    fn ring_plane<const WIDE: bool>(
+        &self,
+        geo: &Geo,
+        vis: Option<u32>,
+        sc: &mut Scratch,
+        p: usize,
+        ops: &mut Ops,
+    ) {
         for q in p.saturating_sub(1)..=p + 2 {
             let k = q % 4;
             if sc.ring_tag[k] != Some(q) {
@@ -2276,8 +2376,8 @@ impl Pipeline {
                 let t = ops.lap_to("fetch", t);
                 if let Some(th) = vis {
                     let (buf, wv) = (&sc.ring_buf[k], &mut sc.ring_wv[k]);
-                    let (rm, rb) = (&mut sc.row_max, &mut sc.row_bits);
-                    dilated_bits(buf, geo, q, th, planned.then_some(hot), rm, rb, wv);
+                    let (cb, rb) = (&mut sc.col_bits, &mut sc.row_bits);
+                    dilated_bits::<WIDE>(buf, geo, th, planned.then_some(hot), cb, rb, wv);
                     ops.lap("maxima", t);
                 }
                 sc.ring_tag[k] = Some(q);
@@ -2592,14 +2692,15 @@ mod tests {
             x ^= x << 13;
             x ^= x >> 7;
             x ^= x << 17;
-            let n = case % 65;
+            let n = if case % 3 == 0 { 64 } else { case % 65 };
             let m: Vec<u16> = (0..n)
                 .map(|k| (x.rotate_left(k as u32 * 7) as u16) >> (case % 16))
                 .collect();
-            let t = match case % 4 {
+            let t = match case % 5 {
                 0 => 0,
                 1 => u32::from(m.first().copied().unwrap_or(1)),
                 2 => 1 << (case % 17),
+                3 => 65535,
                 _ => u32::MAX,
             };
             let want = m
@@ -2607,6 +2708,58 @@ mod tests {
                 .enumerate()
                 .fold(0u64, |b, (k, &v)| b | ((v as u32 >= t) as u64) << k);
             assert_eq!(bits_at_least(&m, t), want, "{m:?} {t}");
+            #[cfg(target_arch = "x86_64")]
+            if let (Ok(m), true) = (<&[u16; 64]>::try_from(&m[..]), wide_lanes()) {
+                // SAFETY: the CPU has AVX2 (`wide_lanes`).
+                assert_eq!(unsafe { bits_at_least_avx2(m, t) }, want, "{m:?} {t}");
+            }
+        }
+    }
+
+    /// A block's bit is whether any voxel of its window reaches `t`, for
+    /// rows of every length around word and block edges.
+    #[test]
+    fn row_block_bits_match_the_windows() {
+        fn check<const L: usize, const R: usize>(row: &[u16], t: u32) {
+            let nb = wb_blocks(row.len() - 1);
+            let mut col = vec![0; row.len().div_ceil(64)];
+            let mut got = vec![0u64; nb.div_ceil(64)];
+            row_block_bits::<L, R, false>(row, t, nb, &mut col, &mut got);
+            if wide_lanes() {
+                let mut wide = vec![0u64; nb.div_ceil(64)];
+                row_block_bits::<L, R, true>(row, t, nb, &mut col, &mut wide);
+                assert_eq!(wide, got, "AVX2 build");
+            }
+            let mut want = vec![0u64; nb.div_ceil(64)];
+            for b in 0..nb {
+                let lo = (b * BLOCK).saturating_sub(L);
+                let hi = (b * BLOCK + BLOCK + R).min(row.len());
+                if row[lo..hi].iter().any(|&v| v as u32 >= t) {
+                    want[b / 64] |= 1 << (b % 64);
+                }
+            }
+            assert_eq!(got, want, "L {L} R {R} len {} t {t}", row.len());
+        }
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for case in 0..600usize {
+            let len = 2 + case % 1100;
+            let row: Vec<u16> = (0..len)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    // Mostly below the threshold, so single voxels decide.
+                    if x % 23 == 0 {
+                        200
+                    } else {
+                        (x % 100) as u16
+                    }
+                })
+                .collect();
+            check::<1, 2>(&row, 150);
+            check::<0, 1>(&row, 150);
+            check::<1, 2>(&row, 0);
+            check::<1, 2>(&row, 99);
         }
     }
 
