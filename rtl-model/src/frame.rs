@@ -670,7 +670,7 @@ fn row_block_bits<const L: usize, const R: usize, const WIDE: bool>(
         out[b / 64] |= f << (b % 64);
     }
     // Blocks beyond the last (a whole last word's fields) are not blocks.
-    if nb % 64 != 0 {
+    if !nb.is_multiple_of(64) {
         out[nb / 64] &= (1u64 << (nb % 64)) - 1;
     }
 }
@@ -2749,7 +2749,7 @@ mod tests {
                     x ^= x >> 7;
                     x ^= x << 17;
                     // Mostly below the threshold, so single voxels decide.
-                    if x % 23 == 0 {
+                    if x.is_multiple_of(23) {
                         200
                     } else {
                         (x % 100) as u16
