@@ -253,12 +253,65 @@ pub struct Frame {
     pub template: Template,
 }
 
+/// An element of the transposed copy: the voxels in 16 bits, or in 8 bits
+/// when the volume's are 8-bit (half the copy's memory traffic).
+trait Cell: Copy + Default + Send + Sync {
+    /// The voxel `v` (which fits).
+    fn from_voxel(v: u16) -> Self;
+    /// Store the eight 16-bit lanes of `v` at `p` (unaligned).
+    ///
+    /// # Safety
+    /// `p` is valid for eight elements.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn store8(p: *mut Self, v: std::arch::x86_64::__m128i);
+}
+
+impl Cell for u16 {
+    fn from_voxel(v: u16) -> Self {
+        v
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn store8(p: *mut Self, v: std::arch::x86_64::__m128i) {
+        // SAFETY: the caller's; SSE2 is part of x86-64.
+        unsafe { std::arch::x86_64::_mm_storeu_si128(p.cast(), v) }
+    }
+}
+
+impl Cell for u8 {
+    fn from_voxel(v: u16) -> Self {
+        v as u8
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn store8(p: *mut Self, v: std::arch::x86_64::__m128i) {
+        use std::arch::x86_64::*;
+        // SAFETY: the caller's; SSE2 is part of x86-64. Lanes of at most
+        // 255 pack to their bytes exactly.
+        unsafe { _mm_storel_epi64(p.cast(), _mm_packus_epi16(v, v)) }
+    }
+}
+
+/// The voxels a frame fetches beams from: 16-bit, or an 8-bit copy.
+#[derive(Clone, Copy)]
+enum Voxels<'a> {
+    Wide(&'a [u16]),
+    Narrow(&'a [u8]),
+}
+
+/// A frame's transposed copy, handed back to its pool when the frame ends.
+enum Transposed {
+    Wide(Vec<u16>),
+    Narrow(Vec<u8>),
+}
+
 /// The volume with x and y exchanged: `t[y + ny·(x + nx·z)] = v[x + nx·(y + ny·z)]`,
-/// written into `t` (resized as needed), and the largest voxel of each of
-/// its rows (the beams along y): `beams[x + nx·z] = max_y v[x + nx·(y + ny·z)]`.
-fn transpose_xy(vol: &Volume, t: &mut Vec<u16>, beams: &mut Vec<u16>) {
+/// written into `t` (resized as needed; 8-bit cells take the low byte), and
+/// the largest voxel of each of its rows (the beams along y):
+/// `beams[x + nx·z] = max_y v[x + nx·(y + ny·z)]`.
+fn transpose_xy<C: Cell>(vol: &Volume, t: &mut Vec<C>, beams: &mut Vec<u16>) {
     let [nx, ny, nz] = vol.dims;
-    t.resize(vol.data.len(), 0);
+    t.resize(vol.data.len(), C::default());
     beams.clear();
     beams.resize(nx * nz, 0);
     t.par_chunks_mut(nx * ny)
@@ -278,7 +331,7 @@ fn transpose_xy(vol: &Volume, t: &mut Vec<u16>, beams: &mut Vec<u16>) {
 /// One z-plane of [`transpose_xy`]: `src` (`nx × ny`, x fastest) into
 /// `dst` (y fastest), and `bz[x]` = the largest voxel of column `x`.
 #[inline(always)]
-fn transpose_plane(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx: usize, ny: usize) {
+fn transpose_plane<C: Cell>(src: &[u16], dst: &mut [C], bz: &mut [u16], nx: usize, ny: usize) {
     // 8×8 tiles (in-register on x86-64); the ragged edges go element by
     // element. A tile's rows are eight y of the same x: their lane-wise
     // maximum is what the tile adds to its eight beams.
@@ -299,7 +352,9 @@ fn transpose_plane(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx: usize, ny: 
             let cols = transpose8(rows);
             for (dx, c) in cols.iter().enumerate() {
                 let o = y0 + ny * (x0 + dx);
-                dst[o..o + T].copy_from_slice(c);
+                for (d, &v) in dst[o..o + T].iter_mut().zip(c) {
+                    *d = C::from_voxel(v);
+                }
             }
         }
     }
@@ -307,7 +362,7 @@ fn transpose_plane(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx: usize, ny: 
         let xs = if y < fy { fx..nx } else { 0..nx };
         for x in xs {
             let v = src[x + nx * y];
-            dst[y + ny * x] = v;
+            dst[y + ny * x] = C::from_voxel(v);
             bz[x] = bz[x].max(v);
         }
     }
@@ -318,7 +373,13 @@ fn transpose_plane(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx: usize, ny: 
 /// once per plane instead of once per tile row.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn transpose_plane_avx2(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx: usize, ny: usize) {
+unsafe fn transpose_plane_avx2<C: Cell>(
+    src: &[u16],
+    dst: &mut [C],
+    bz: &mut [u16],
+    nx: usize,
+    ny: usize,
+) {
     use std::arch::x86_64::*;
     const T: usize = 8;
     assert!(src.len() == nx * ny && dst.len() == nx * ny && bz.len() == nx);
@@ -339,7 +400,7 @@ unsafe fn transpose_plane_avx2(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx:
                 }
                 _mm_storeu_si128(bp.add(x0).cast(), m);
                 for (k, v) in transpose_regs(a).iter().enumerate() {
-                    _mm_storeu_si128(dp.add(y0 + ny * (x0 + k)).cast(), *v);
+                    C::store8(dp.add(y0 + ny * (x0 + k)), *v);
                 }
             }
         }
@@ -349,7 +410,7 @@ unsafe fn transpose_plane_avx2(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx:
         let xs = if y < fy { fx..nx } else { 0..nx };
         for x in xs {
             let v = src[x + nx * y];
-            dst[y + ny * x] = v;
+            dst[y + ny * x] = C::from_voxel(v);
             bz[x] = bz[x].max(v);
         }
     }
@@ -357,7 +418,13 @@ unsafe fn transpose_plane_avx2(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx:
 
 /// [`transpose_plane`] (no AVX2 build off x86-64).
 #[cfg(not(target_arch = "x86_64"))]
-unsafe fn transpose_plane_avx2(src: &[u16], dst: &mut [u16], bz: &mut [u16], nx: usize, ny: usize) {
+unsafe fn transpose_plane_avx2<C: Cell>(
+    src: &[u16],
+    dst: &mut [C],
+    bz: &mut [u16],
+    nx: usize,
+    ny: usize,
+) {
     transpose_plane(src, dst, bz, nx, ny)
 }
 
@@ -447,6 +514,9 @@ fn transpose_regs(a: [std::arch::x86_64::__m128i; 8]) -> [std::arch::x86_64::__m
 /// in again every frame (its contents are rewritten every frame: nothing
 /// computed from a volume carries over).
 static TRANSPOSE_BUF: std::sync::Mutex<Vec<u16>> = std::sync::Mutex::new(Vec::new());
+
+/// The same for 8-bit volumes' 8-bit copies.
+static TRANSPOSE_BUF8: std::sync::Mutex<Vec<u8>> = std::sync::Mutex::new(Vec::new());
 
 /// Whether this CPU runs the frame loops compiled for AVX2 (the frame's
 /// integer loops — maxima, folds, compositing nodes, ABC, SHADE — then use
@@ -1148,7 +1218,7 @@ fn with_scratch<R>(key: [usize; 4], window: bool, f: impl FnOnce(&mut Scratch) -
 /// Geometry shared by the PRPs of one frame.
 struct Geo<'a> {
     /// Voxels, laid out with `strides` (object x, y, z).
-    data: &'a [u16],
+    data: Voxels<'a>,
     strides: [i64; 3],
     view: &'a View,
     tp: &'a Template,
@@ -1173,7 +1243,7 @@ struct Geo<'a> {
 
 impl<'a> Geo<'a> {
     /// The frame geometry of `view` over voxels `data` laid out with `strides`.
-    fn new(data: &'a [u16], strides: [i64; 3], view: &'a View, tp: &'a Template) -> Geo<'a> {
+    fn new(data: Voxels<'a>, strides: [i64; 3], view: &'a View, tp: &'a Template) -> Geo<'a> {
         let [wb, _] = view.base_size();
         let [u0, v0] = view.base_origin();
         Geo {
@@ -1264,18 +1334,33 @@ impl<'a> Geo<'a> {
             row[hi..].fill(0);
             let p0 = idx(self.view.voxel_of(off, v, s as i64));
             let stride = idx(self.view.voxel_of(off + 1, v, s as i64)) - p0;
-            if stride == 1 {
-                row[lo..hi].copy_from_slice(
-                    &self.data[(p0 + lo as i64) as usize..(p0 + hi as i64) as usize],
-                );
-            } else if stride == -1 {
-                // u runs against the data's first axis: a copy, reversed.
-                let (a, b) = ((p0 - (hi as i64 - 1)) as usize, (p0 - lo as i64) as usize);
-                row[lo..hi].copy_from_slice(&self.data[a..=b]);
-                row[lo..hi].reverse();
+            let dst = &mut row[lo..hi];
+            if stride == 1 || stride == -1 {
+                // A contiguous run; when u runs against the data's first
+                // axis, a copy, reversed.
+                let a = if stride == 1 {
+                    (p0 + lo as i64) as usize
+                } else {
+                    (p0 - (hi as i64 - 1)) as usize
+                };
+                match self.data {
+                    Voxels::Wide(d) => dst.copy_from_slice(&d[a..a + dst.len()]),
+                    Voxels::Narrow(d) => {
+                        for (o, &v) in dst.iter_mut().zip(&d[a..a + hi - lo]) {
+                            *o = v as u16;
+                        }
+                    }
+                }
+                if stride == -1 {
+                    dst.reverse();
+                }
             } else {
-                for (r, out) in row.iter_mut().enumerate().take(hi).skip(lo) {
-                    *out = self.data[(p0 + stride * r as i64) as usize];
+                for (r, out) in dst.iter_mut().enumerate() {
+                    let i = (p0 + stride * (lo + r) as i64) as usize;
+                    *out = match self.data {
+                        Voxels::Wide(d) => d[i],
+                        Voxels::Narrow(d) => d[i] as u16,
+                    };
                 }
             }
             fetched += (hi - lo) as u64;
@@ -1550,7 +1635,7 @@ impl Pipeline {
         let [nx, ny, _] = vol.dims;
         let mut timing = Ops::default();
         let t = Instant::now();
-        let mut guard = None;
+        let mut guard: Option<Transposed> = None;
         // Compositing with skipping picks blocks by their voxels: a beam
         // whose largest voxel (one maximum per beam, found while the voxels
         // are transposed, or in a pass of its own) is below the first
@@ -1559,20 +1644,44 @@ impl Pipeline {
         let vis = self.visible_from();
         let skip_beams = vis.is_some() && BEAM_SKIP.load(std::sync::atomic::Ordering::Relaxed);
         let mut beams = Vec::new();
-        let (data, strides): (&[u16], [i64; 3]) = if view.axes[0] == 1 && nx > 1 {
-            let mut buf = TRANSPOSE_BUF
-                .lock()
-                .map(|mut g| std::mem::take(&mut *g))
-                .unwrap_or_default();
-            transpose_xy(vol, &mut buf, &mut beams);
+        let (data, strides): (Voxels, [i64; 3]) = if view.axes[0] == 1 && nx > 1 {
+            let take = |pool: &'static std::sync::Mutex<Vec<u8>>| {
+                pool.lock()
+                    .map(|mut g| std::mem::take(&mut *g))
+                    .unwrap_or_default()
+            };
+            // 8-bit voxels are copied in 8 bits; should a voxel not fit
+            // (its beam maximum tells), the copy is made again in 16.
+            let mut copy = None;
+            if vol.bits <= 8 {
+                let mut buf = take(&TRANSPOSE_BUF8);
+                transpose_xy(vol, &mut buf, &mut beams);
+                if beams.iter().all(|&m| m <= u8::MAX as u16) {
+                    copy = Some(Transposed::Narrow(buf));
+                } else if let Ok(mut pool) = TRANSPOSE_BUF8.lock() {
+                    *pool = buf;
+                }
+            }
+            let copy = copy.unwrap_or_else(|| {
+                let mut buf = TRANSPOSE_BUF
+                    .lock()
+                    .map(|mut g| std::mem::take(&mut *g))
+                    .unwrap_or_default();
+                transpose_xy(vol, &mut buf, &mut beams);
+                Transposed::Wide(buf)
+            });
             timing.lap("transpose", t);
-            (&*guard.insert(buf), [ny as i64, 1, (nx * ny) as i64])
+            let data = match guard.insert(copy) {
+                Transposed::Wide(b) => Voxels::Wide(b),
+                Transposed::Narrow(b) => Voxels::Narrow(b),
+            };
+            (data, [ny as i64, 1, (nx * ny) as i64])
         } else {
             if skip_beams {
                 row_beams(&vol.data, nx, &mut beams);
                 timing.lap("beams", t);
             }
-            (&vol.data, [1, nx as i64, (nx * ny) as i64])
+            (Voxels::Wide(&vol.data), [1, nx as i64, (nx * ny) as i64])
         };
         let mut geo = Geo::new(data, strides, view, &tp);
         if let RtlProjection::Composite { classify, .. } = &self.projection {
@@ -1817,7 +1926,7 @@ impl Pipeline {
         timing: Ops,
         [wb, hb]: [usize; 2],
         tp: Template,
-        guard: Option<Vec<u16>>,
+        guard: Option<Transposed>,
     ) -> Frame {
         let t = Instant::now();
         let mut ops = timing;
@@ -1825,10 +1934,18 @@ impl Pipeline {
         for o in &results {
             ops.add(o);
         }
-        if let Some(buf) = guard {
-            if let Ok(mut pool) = TRANSPOSE_BUF.lock() {
-                *pool = buf;
+        match guard {
+            Some(Transposed::Wide(buf)) => {
+                if let Ok(mut pool) = TRANSPOSE_BUF.lock() {
+                    *pool = buf;
+                }
             }
+            Some(Transposed::Narrow(buf)) => {
+                if let Ok(mut pool) = TRANSPOSE_BUF8.lock() {
+                    *pool = buf;
+                }
+            }
+            None => {}
         }
         ops.lap("finish", t);
         Frame {
@@ -1850,7 +1967,12 @@ impl Pipeline {
         let tp = self.template_for(view);
         let [wb, _] = view.base_size();
         let [nx, ny, _] = vol.dims;
-        let geo = Geo::new(&vol.data, [1, nx as i64, (nx * ny) as i64], view, &tp);
+        let geo = Geo::new(
+            Voxels::Wide(&vol.data),
+            [1, nx as i64, (nx * ny) as i64],
+            view,
+            &tp,
+        );
         let mut buf = vec![0u16; (view.n[2] + 1) * (wb + 1)];
         geo.fetch(j, &mut buf, None, &mut Ops::default());
         buf
@@ -1873,7 +1995,7 @@ impl Pipeline {
     pub fn trilin_live(&self, view: &View, tp: &Template, j: usize, s: usize, r: usize) -> bool {
         let [wb, hb] = view.base_size();
         // The live tests read no voxels.
-        let geo = Geo::new(&[], [0; 3], view, tp);
+        let geo = Geo::new(Voxels::Wide(&[]), [0; 3], view, tp);
         if j >= hb || s >= view.n[2] || r >= wb || !geo.rows_live(j, s) {
             return false;
         }
@@ -1884,7 +2006,7 @@ impl Pipeline {
     /// Whether the whole eight-voxel neighbourhood of sample `(r, s)` of
     /// base row `j` is inside the volume (MinIP's "inside" flag).
     pub fn sample_inside(&self, view: &View, tp: &Template, j: usize, s: usize, r: usize) -> bool {
-        Geo::new(&[], [0; 3], view, tp).inside(j, s, r)
+        Geo::new(Voxels::Wide(&[]), [0; 3], view, tp).inside(j, s, r)
     }
 
     /// Capture the TRILIN stimulus of the samples `picks` (PRP row `j`,
@@ -1901,7 +2023,12 @@ impl Pipeline {
         let [wb, _] = view.base_size();
         let nw = view.n[2];
         let [nx, ny, _] = vol.dims;
-        let geo = Geo::new(&vol.data, [1, nx as i64, (nx * ny) as i64], view, &tp);
+        let geo = Geo::new(
+            Voxels::Wide(&vol.data),
+            [1, nx as i64, (nx * ny) as i64],
+            view,
+            &tp,
+        );
         let npad = nw.next_power_of_two();
         let mut sc = Scratch::new(nw, wb, npad, wb_blocks(wb));
         let mut ops = Ops::default();
@@ -2778,8 +2905,24 @@ mod tests {
             for (i, v) in vol.data.iter_mut().enumerate() {
                 *v = (i * 7919 % 65521) as u16;
             }
-            let (mut t, mut beams, mut rows) = (Vec::new(), vec![7; 3], Vec::new());
+            let (mut t, mut beams, mut rows) = (Vec::<u16>::new(), vec![7; 3], Vec::new());
             transpose_xy(&vol, &mut t, &mut beams);
+            // 8-bit voxels in 8-bit cells, in both builds.
+            let mut vol8 = vol.clone();
+            vol8.data.iter_mut().for_each(|v| *v &= 0xff);
+            let (mut t16, mut b16) = (Vec::<u16>::new(), Vec::new());
+            transpose_xy(&vol8, &mut t16, &mut b16);
+            for wide in [true, false] {
+                set_wide_lanes(wide);
+                let (mut t8, mut b8) = (Vec::<u8>::new(), Vec::new());
+                transpose_xy(&vol8, &mut t8, &mut b8);
+                assert!(
+                    t8.iter().map(|&v| v as u16).eq(t16.iter().copied()),
+                    "{dims:?}"
+                );
+                assert_eq!(b8, b16, "{dims:?}");
+            }
+            set_wide_lanes(true);
             let [nx, ny, nz] = dims;
             for z in 0..nz {
                 for y in 0..ny {
@@ -2794,7 +2937,7 @@ mod tests {
             }
             // The x86-64 baseline build gives the same.
             set_wide_lanes(false);
-            let (mut t0, mut beams0) = (Vec::new(), Vec::new());
+            let (mut t0, mut beams0) = (Vec::<u16>::new(), Vec::new());
             transpose_xy(&vol, &mut t0, &mut beams0);
             set_wide_lanes(true);
             assert!(t0 == t && beams0 == beams, "{dims:?}");

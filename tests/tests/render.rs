@@ -503,3 +503,38 @@ fn golden_shortcuts_change_nothing() {
         }
     }
 }
+
+/// An 8-bit volume's transposed copy is made in 8 bits; a voxel that does
+/// not fit (an "8-bit" volume holding 300) sends the frame back to the
+/// 16-bit copy, so the image is that of the same voxels read as they are.
+#[test]
+fn eight_bit_copy_falls_back_when_a_voxel_does_not_fit() {
+    let s = scene(
+        VolumeSource::Phantom {
+            dims: [40, 36, 30],
+            bits: 8,
+        },
+        [70.0, 45.0, 0.0],
+        Projection::Mip,
+    );
+    let vol = s.volume.load().unwrap();
+    let view = View::new(s.rotate, vol.dims).unwrap();
+    assert_eq!(view.axes[2], 0, "major axis x: the frame transposes");
+    let mut wide = vol.clone();
+    wide.bits = 16;
+    let mut odd = vol.clone();
+    odd.data[5 + 40 * (7 + 36 * 11)] = 300;
+    let mut odd_wide = odd.clone();
+    odd_wide.bits = 16;
+    let p8 = pipeline(&s, &vol, true).unwrap();
+    // The same pipeline (its widths come from the scene's 8 bits) on the
+    // voxels labelled 16-bit: the 16-bit copy, the same voxels.
+    assert_eq!(
+        p8.render(&vol, &view).base.raw,
+        p8.render(&wide, &view).base.raw
+    );
+    assert_eq!(
+        p8.render(&odd, &view).base.raw,
+        p8.render(&odd_wide, &view).base.raw
+    );
+}
