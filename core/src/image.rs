@@ -171,12 +171,20 @@ pub fn difference_image(a: &Rgb, b: &Rgb) -> Result<(Rgb, f64), CoreError> {
     ))
 }
 
+/// `⌊x⌋` for `|x| < 2^53` (where it is `x.floor()` exactly), without the
+/// library call `f64::floor` is on the x86-64 baseline (no SSE4.1
+/// `roundsd`): truncate, then step down where that rounded up.
+#[inline]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t - ((t as f64) > x) as i64
+}
+
 /// Bilinear sample of a base-plane image (`w × h`, row-major) at continuous
 /// index `(i, j)`; outside is black.
 fn bilinear(base: &[[f64; 3]], w: usize, h: usize, i: f64, j: f64) -> [f64; 3] {
-    let (i0, j0) = (i.floor(), j.floor());
-    let (fi, fj) = (i - i0, j - j0);
-    let (i0, j0) = (i0 as i64, j0 as i64);
+    let (i0, j0) = (floor_i64(i), floor_i64(j));
+    let (fi, fj) = (i - i0 as f64, j - j0 as f64);
     let px = |a: i64, b: i64| {
         if a < 0 || b < 0 || a >= w as i64 || b >= h as i64 {
             [0.0; 3]
@@ -213,17 +221,29 @@ pub fn warp(
         [-m[1][0] / det, m[0][0] / det],
     ];
     let mut out = Rgb::new(size[0], size[1]);
-    // Rows in parallel (each pixel depends on the base image only).
+    // Bands of rows in parallel (each pixel depends on the base image
+    // only), each band in tiles: a tile's pixels read a compact patch of
+    // the base image, which stays in cache (row by row, a rotated view
+    // walks the base image across the grain).
     use rayon::prelude::*;
+    const TILE: usize = 16;
+    let w = size[0].max(1);
     out.data
-        .par_chunks_mut(size[0].max(1))
+        .par_chunks_mut(w * TILE)
         .enumerate()
-        .for_each(|(y, row)| {
-            for (x, px) in row.iter_mut().enumerate() {
-                let (cx, cy) = (x as f64 - m[0][2], y as f64 - m[1][2]);
-                let i = inv[0][0] * cx + inv[0][1] * cy;
-                let j = inv[1][0] * cx + inv[1][1] * cy;
-                *px = bilinear(base, base_size[0], base_size[1], i, j);
+        .for_each(|(band, rows)| {
+            let h = rows.len() / w;
+            for x0 in (0..w).step_by(TILE) {
+                for dy in 0..h {
+                    let y = band * TILE + dy;
+                    let row = &mut rows[dy * w..(dy + 1) * w];
+                    for (x, px) in row.iter_mut().enumerate().skip(x0).take(TILE) {
+                        let (cx, cy) = (x as f64 - m[0][2], y as f64 - m[1][2]);
+                        let i = inv[0][0] * cx + inv[0][1] * cy;
+                        let j = inv[1][0] * cx + inv[1][1] * cy;
+                        *px = bilinear(base, base_size[0], base_size[1], i, j);
+                    }
+                }
             }
         });
     out
@@ -275,6 +295,33 @@ mod tests {
         assert!((m.pct_of_max - 100.0).abs() < 1e-12);
         assert_eq!(error_measure(&b, &b).unwrap().pct_of_max, 0.0);
         assert!(error_measure(&a, &Rgb::new(3, 1)).is_err());
+    }
+
+    #[test]
+    fn floor_i64_is_floor() {
+        for x in [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.999,
+            -2.999,
+            1e15 + 0.5,
+            -1e15 - 0.5,
+            4503599627370495.5,
+            -4503599627370495.5,
+            1e-300,
+            -1e-300,
+        ] {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
+        }
+        let mut v = 0.1234f64;
+        for _ in 0..10000 {
+            v = (v * 7919.123).fract() * 2000.0 - 1000.0;
+            assert_eq!(floor_i64(v), v.floor() as i64, "{v}");
+        }
     }
 
     #[test]
