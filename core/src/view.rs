@@ -223,6 +223,7 @@ impl View {
     }
 
     /// Permuted `(u, v, w)` → object point.
+    #[inline]
     pub fn to_object(&self, q: DVec3) -> DVec3 {
         let q = q.to_array();
         let mut p = [0.0; 3];
@@ -267,6 +268,7 @@ impl View {
 
     /// The sample of slice `s` on the ray of base pixel `(bu, bv)` with
     /// offset `o`, in object space.
+    #[inline]
     pub fn sample_point(&self, bu: f64, bv: f64, s: f64, o: f64) -> DVec3 {
         let w = s + o;
         self.to_object(DVec3::new(bu + self.dx * w, bv + self.dy * w, w))

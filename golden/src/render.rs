@@ -298,12 +298,20 @@ impl RayAcc {
     }
 }
 
+/// `⌊x⌋` for `|x| < 2^53` (exactly `x.floor()` there; object points are
+/// far smaller), without the library call `f64::floor` is on the x86-64
+/// baseline (no SSE4.1): truncate, then step down where that rounded up.
+#[inline(always)]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t - ((t as f64) > x) as i64
+}
+
 /// Exact trilinear (Eq. 2) at an object-space point; 0 outside. Also
 /// whether the whole neighbourhood is inside the grid.
 pub fn trilinear(vol: &Volume, p: DVec3) -> (f64, bool) {
-    let f = p.floor();
-    let (x, y, z) = (f.x as i64, f.y as i64, f.z as i64);
-    let (a, b, c) = (p.x - f.x, p.y - f.y, p.z - f.z);
+    let (x, y, z) = (floor_i64(p.x), floor_i64(p.y), floor_i64(p.z));
+    let (a, b, c) = (p.x - x as f64, p.y - y as f64, p.z - z as f64);
     let [nx, ny, nz] = vol.dims.map(|d| d as i64);
     let inside = x >= 0 && y >= 0 && z >= 0 && x + 1 < nx && y + 1 < ny && z + 1 < nz;
     let g = |i: i64, j: i64, k: i64| {
@@ -353,8 +361,7 @@ pub fn volren(vol: &Volume, view: &View, sh: &Shading, size: [usize; 2], zoom: f
                     }
                     n += 1;
                     if let Some(cl) = &clear {
-                        let f = p.floor();
-                        if cl.clear([f.x as i64, f.y as i64, f.z as i64]) {
+                        if cl.clear([floor_i64(p.x), floor_i64(p.y), floor_i64(p.z)]) {
                             continue;
                         }
                     }
