@@ -5,6 +5,7 @@
 //! volume reads 0 (air), which is what the hardware's buffers are padded with.
 
 use crate::CoreError;
+use rayon::prelude::*;
 use std::io::Read;
 use std::path::Path;
 
@@ -76,15 +77,16 @@ impl Volume {
     pub fn from_fn(
         dims: [usize; 3],
         bits: u32,
-        f: impl Fn(f64, f64, f64) -> f64,
+        f: impl Fn(f64, f64, f64) -> f64 + Sync,
     ) -> Result<Volume, CoreError> {
         let mut v = Volume::zeros(dims, bits)?;
         let max = v.max_value() as f64;
         let [nx, ny, _] = dims;
-        for (i, out) in v.data.iter_mut().enumerate() {
+        // In parallel: each voxel is a function of its position only.
+        v.data.par_iter_mut().enumerate().for_each(|(i, out)| {
             let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
             *out = (f(x as f64, y as f64, z as f64).clamp(0.0, 1.0) * max).round() as u16;
-        }
+        });
         Ok(v)
     }
 }
@@ -169,7 +171,8 @@ pub mod builtin {
                 + ((p[2] - cen[2]) / ax[2]).powi(2)
                 <= 1.0
         };
-        for (i, out) in v.data.iter_mut().enumerate() {
+        // In parallel: each voxel is a function of its position only.
+        v.data.par_iter_mut().enumerate().for_each(|(i, out)| {
             let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
             let p = [
                 (x as f64 - c[0]) / h[0],
@@ -200,7 +203,7 @@ pub mod builtin {
                 val = 220.0; // a dense insert
             }
             *out = (val * scale).min(max) as u16;
-        }
+        });
         Ok(v)
     }
 }
