@@ -195,9 +195,10 @@ pub struct Ops {
     /// RPC nodes skipped exactly.
     pub nodes_skipped: u64,
     /// Where the frame's time went, nanoseconds by stage (see
-    /// [`Frame::ops`]): `transpose`, `rows`, `finish` are wall-clock;
-    /// `fetch`, `maxima`, `trilin`, `project` are summed over the worker
-    /// threads running the rows.
+    /// [`Frame::ops`]): `transpose` (or `beams`, the beam maxima of data
+    /// that needs no transpose), `rows` (with the roots' conversion to
+    /// pixels), `finish` are wall-clock; `fetch`, `maxima`, `trilin`,
+    /// `project` are summed over the worker threads running the rows.
     pub stage_ns: BTreeMap<&'static str, u64>,
 }
 
@@ -1072,7 +1073,7 @@ struct Scratch {
     mid_vmask: Vec<u64>,
     next_vmask: Vec<u64>,
     /// The gradient frame's ring of PRP buffers (`ring_tag`: which PRP each
-    /// holds), their [`dilated_maxima`], all-zero maxima, and scratch.
+    /// holds), their [`dilated_bits`], all-clear bits, and scratch.
     ring_tag: [Option<usize>; 4],
     ring_buf: [Vec<u16>; 4],
     ring_wv: [Vec<u64>; 4],
@@ -2481,7 +2482,7 @@ impl Pipeline {
     /// `sc.bmax` from the ring of PRPs (fetching those missing). With
     /// `vis` (see [`Pipeline::visible_from`]) only the blocks
     /// [`Select::Needed`] picks are interpolated, from the
-    /// [`dilated_maxima`] of PRPs `p − 1 ..= p + 2`.
+    /// [`dilated_bits`] of PRPs `p − 1 ..= p + 2`.
     #[inline(always)]
     fn ring_plane<const WIDE: bool>(
         &self,

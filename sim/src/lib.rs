@@ -288,9 +288,11 @@ pub struct Report {
     /// The view: major axis, shears, offset.
     pub view: serde_json::Value,
     /// rtl: where the frame's time went, milliseconds by stage —
-    /// `transpose` (the x/y copy when the major axis is x), `rows` (all the
-    /// PRP work), `finish` (roots to pixels), `warp`: wall-clock;
-    /// `fetch`, `maxima` (block maxima of the PRP buffers), `trilin`
+    /// `transpose` (the x/y copy when the major axis is x, with the beam
+    /// maxima), `beams` (the beam maxima otherwise, when compositing skips
+    /// beams), `rows` (all the PRP work, and the roots to pixels),
+    /// `finish` (counts merged), `warp`: wall-clock;
+    /// `fetch`, `maxima` (block bits or maxima of the PRP buffers), `trilin`
     /// (selection and TRILIN), `project` (classification, ABC, SHADE and
     /// the compositing tree): summed over worker threads, within `rows`.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
