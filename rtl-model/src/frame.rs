@@ -359,6 +359,19 @@ fn transpose_plane<C: Cell>(src: &[u16], dst: &mut [C], bz: &mut [u16], nx: usiz
             }
         }
     }
+    transpose_edges(src, dst, bz, [nx, ny], [fx, fy]);
+}
+
+/// The ragged edges of a plane's transpose (outside the whole 8×8 tiles,
+/// which end at `fx`, `fy`), element by element.
+#[inline(always)]
+fn transpose_edges<C: Cell>(
+    src: &[u16],
+    dst: &mut [C],
+    bz: &mut [u16],
+    [nx, ny]: [usize; 2],
+    [fx, fy]: [usize; 2],
+) {
     for y in 0..ny {
         let xs = if y < fy { fx..nx } else { 0..nx };
         for x in xs {
@@ -406,15 +419,7 @@ unsafe fn transpose_plane_avx2<C: Cell>(
             }
         }
     }
-    // The ragged edges, element by element.
-    for y in 0..ny {
-        let xs = if y < fy { fx..nx } else { 0..nx };
-        for x in xs {
-            let v = src[x + nx * y];
-            dst[y + ny * x] = C::from_voxel(v);
-            bz[x] = bz[x].max(v);
-        }
-    }
+    transpose_edges(src, dst, bz, [nx, ny], [fx, fy]);
 }
 
 /// [`transpose_plane`] (no AVX2 build off x86-64).
@@ -570,6 +575,20 @@ fn wb_blocks(wb: usize) -> usize {
     wb.div_ceil(BLOCK)
 }
 
+/// For each buffer row `$s` (`$cols` voxels of `$buf`, as `$row`) and its
+/// `$per` outputs `$o` of `$out`: `$body`; rows without `$hot[$s]` get
+/// zeros instead. (A macro, so the body is inlined where it is written: a
+/// closure handed to a helper was not.)
+macro_rules! hot_rows {
+    ($buf:expr, $cols:expr, $out:expr, $per:expr, $hot:expr, |$s:ident, $row:ident, $o:ident| $body:block) => {
+        for ($s, ($row, $o)) in $buf.chunks_exact($cols).zip($out.chunks_exact_mut($per)).enumerate() {
+            if $hot.is_some_and(|h: &[bool]| !h[$s]) {
+                $o.fill(Default::default());
+            } else $body
+        }
+    };
+}
+
 /// Largest voxel of columns `16b − left ..= 16b + 15 + right` of every
 /// buffer row of PRP `j` (`out`: a row of `nb` per buffer row). With
 /// `hot` ([`Geo::hot_beams`] for a threshold `t`), rows `s` without
@@ -586,15 +605,7 @@ fn row_maxima(
 ) {
     let cols = geo.wb + 1;
     let nb = wb_blocks(cols - 1);
-    for (s, (row, m)) in buf
-        .chunks_exact(cols)
-        .zip(out.chunks_exact_mut(nb))
-        .enumerate()
-    {
-        if hot.is_some_and(|h| !h[s]) {
-            m.fill(0);
-            continue;
-        }
+    hot_rows!(buf, cols, out, nb, hot, |s, row, m| {
         // Only blocks reaching the beam's in-volume columns can be non-zero.
         let (lo, hi) = geo.beam_span(j, s);
         let (b0, b1) = block_span(lo, hi, nb);
@@ -617,7 +628,7 @@ fn row_maxima(
             }
             *x = v;
         }
-    }
+    });
 }
 
 /// Largest voxel of columns `16b ..= 16b + 16` (the voxels the samples of
@@ -663,17 +674,9 @@ fn dilated_bits<const WIDE: bool>(
     let (nw, cols) = (geo.nw, geo.wb + 1);
     let nb = wb_blocks(geo.wb);
     let words = nb.div_ceil(64);
-    for (s, (row, w)) in buf
-        .chunks_exact(cols)
-        .zip(row_bits.chunks_exact_mut(words))
-        .enumerate()
-    {
-        if hot.is_some_and(|h| !h[s]) {
-            w.fill(0);
-        } else {
-            row_block_bits::<1, 2, WIDE>(row, t, nb, col_bits, w);
-        }
-    }
+    hot_rows!(buf, cols, row_bits, words, hot, |_s, row, w| {
+        row_block_bits::<1, 2, WIDE>(row, t, nb, col_bits, w)
+    });
     for (s, o) in out.chunks_exact_mut(words).enumerate().take(nw) {
         let (r0, r1) = (s.saturating_sub(1), (s + 2).min(nw));
         o.fill(0);
