@@ -320,12 +320,13 @@ fn transpose_xy<C: Cell>(vol: &Volume, t: &mut Vec<C>, beams: &mut Vec<u16>) {
         .enumerate()
         .for_each(|(z, (dst, bz))| {
             let src = &vol.data[z * nx * ny..(z + 1) * nx * ny];
+            #[cfg(target_arch = "x86_64")]
             if wide_lanes() {
                 // SAFETY: the CPU has the features (checked by `wide_lanes`).
-                unsafe { transpose_plane_avx2(src, dst, bz, nx, ny) }
-            } else {
-                transpose_plane(src, dst, bz, nx, ny)
+                unsafe { transpose_plane_avx2(src, dst, bz, nx, ny) };
+                return;
             }
+            transpose_plane(src, dst, bz, nx, ny)
         });
 }
 
@@ -420,18 +421,6 @@ unsafe fn transpose_plane_avx2<C: Cell>(
         }
     }
     transpose_edges(src, dst, bz, [nx, ny], [fx, fy]);
-}
-
-/// [`transpose_plane`] (no AVX2 build off x86-64).
-#[cfg(not(target_arch = "x86_64"))]
-unsafe fn transpose_plane_avx2<C: Cell>(
-    src: &[u16],
-    dst: &mut [C],
-    bz: &mut [u16],
-    nx: usize,
-    ny: usize,
-) {
-    transpose_plane(src, dst, bz, nx, ny)
 }
 
 /// The largest voxel of each contiguous row of `n0` voxels of `data` (the
