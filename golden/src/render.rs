@@ -62,11 +62,78 @@ pub struct GoldenGradient {
 /// neighbourhood whose lower corner lies in cell `c` and that spans at most
 /// 3 voxels per axis (the discrete models' neighbourhoods do; trilinear's
 /// spans 2).
+///
+/// Each clear cell also has a **level** `L ≥ 1`: every cell within
+/// Chebyshev distance `k = 2^(L−1) − 1` of it (in cells) is clear too. A
+/// ray of a discrete model moves at most one voxel per slice along every
+/// permuted axis, so its neighbourhood's lowest corner moves at most `j`
+/// voxels in `j` slices and its cell at most `⌈j/2⌉` cells: from a cell of
+/// level `L`, the next `2k + 1 = 2^L − 1` samples are all exactly
+/// transparent ([`Clear::skip_box`]). Levels come from nested erosions of
+/// the clear cells by cubes (half-width `2k + 1` from three taps at
+/// `−(k + 1), 0, k + 1` of half-width `k`, per axis), cells outside the
+/// grid counting as not clear.
 pub(crate) struct Clear {
     /// Bit `c` set: cell `c`'s maximum is below the first non-transparent
     /// density.
     bits: Vec<u64>,
+    /// Level of each cell (0: not clear), `0..=LEVELS`.
+    level: Vec<u8>,
     nc: [usize; 3],
+}
+
+/// Largest [`Clear`] level: a skip of at most `2^LEVELS − 1` samples.
+const LEVELS: u8 = 6;
+
+/// `dst[c] = min` over the taps `t` of `src[c + t]` along `axis` (cells
+/// `nc`), a tap outside the grid reading `outside`; in parallel by slabs,
+/// each tap a contiguous run the compiler vectorizes.
+fn min_taps(src: &[u8], dst: &mut [u8], nc: [usize; 3], axis: usize, taps: &[i64], outside: u8) {
+    let slab = nc[0] * nc[1];
+    dst.par_chunks_mut(slab).enumerate().for_each(|(z, d)| {
+        d.fill(u8::MAX);
+        if axis == 2 {
+            for &t in taps {
+                match usize::try_from(z as i64 + t) {
+                    Ok(zt) if zt < nc[2] => min_into(d, &src[zt * slab..(zt + 1) * slab]),
+                    _ => d.iter_mut().for_each(|x| *x = (*x).min(outside)),
+                }
+            }
+            return;
+        }
+        // Along x, a block is a row; along y, the slab.
+        let (stride, n) = if axis == 0 {
+            (1, nc[0])
+        } else {
+            (nc[0], nc[1])
+        };
+        let src = &src[z * slab..(z + 1) * slab];
+        for (d, s) in d.chunks_mut(stride * n).zip(src.chunks(stride * n)) {
+            for &t in taps {
+                // Lines `p` with `p + t` inside `0..n`.
+                let lo = (-t).clamp(0, n as i64) as usize;
+                let hi = (n as i64 - t).clamp(lo as i64, n as i64) as usize;
+                d[..lo * stride]
+                    .iter_mut()
+                    .for_each(|x| *x = (*x).min(outside));
+                d[hi * stride..]
+                    .iter_mut()
+                    .for_each(|x| *x = (*x).min(outside));
+                let from = (lo as i64 + t) as usize * stride;
+                min_into(
+                    &mut d[lo * stride..hi * stride],
+                    &s[from..from + (hi - lo) * stride],
+                );
+            }
+        }
+    });
+}
+
+/// `d[i] = min(d[i], s[i])`.
+fn min_into(d: &mut [u8], s: &[u8]) {
+    for (x, &y) in d.iter_mut().zip(s) {
+        *x = (*x).min(y);
+    }
 }
 
 impl Clear {
@@ -83,55 +150,71 @@ impl Clear {
         }
         let [nx, ny, nz] = vol.dims;
         let nc = [nx.div_ceil(2), ny.div_ceil(2), nz.div_ceil(2)];
-        // 2-cube maxima, by cell slab.
-        let mut m2 = vec![0u16; nc[0] * nc[1] * nc[2]];
-        m2.par_chunks_mut(nc[0] * nc[1])
-            .enumerate()
-            .for_each(|(cz, m)| {
+        let slab = nc[0] * nc[1];
+        // An integer density is below `d0` when it is at most `lim`.
+        let lim = (d0 - 1.0).floor().min(u16::MAX as f64) as u16;
+        // Whether each 2-cube's maximum is at most `lim`, by cell slab: the
+        // slab's rows maxed voxel by voxel, then in pairs.
+        let mut f = vec![0u8; slab * nc[2]];
+        f.par_chunks_mut(slab).enumerate().for_each(|(cz, f)| {
+            let mut m = vec![0u16; nx];
+            for (cy, f) in f.chunks_mut(nc[0]).enumerate() {
+                m.fill(0);
                 for z in 2 * cz..(2 * cz + 2).min(nz) {
-                    for y in 0..ny {
+                    for y in 2 * cy..(2 * cy + 2).min(ny) {
                         let row = &vol.data[nx * (y + ny * z)..nx * (y + ny * z + 1)];
-                        let mrow = &mut m[nc[0] * (y / 2)..nc[0] * (y / 2 + 1)];
-                        for (x, c) in mrow.iter_mut().zip(row.chunks(2)) {
-                            *x = c.iter().fold(*x, |a, &v| a.max(v));
+                        for (a, &v) in m.iter_mut().zip(row) {
+                            *a = (*a).max(v);
                         }
                     }
                 }
-            });
-        // Each cell with its upper neighbours.
-        let at = |c: [usize; 3]| {
-            if c[0] < nc[0] && c[1] < nc[1] && c[2] < nc[2] {
-                m2[c[0] + nc[0] * (c[1] + nc[1] * c[2])]
-            } else {
-                0
+                for (x, c) in f.iter_mut().zip(m.chunks(2)) {
+                    *x = (c.iter().max().copied().unwrap_or(0) <= lim) as u8;
+                }
             }
-        };
-        let mut cells = vec![0u16; m2.len()];
-        cells
-            .par_chunks_mut(nc[0] * nc[1])
-            .enumerate()
-            .for_each(|(cz, out)| {
-                for cy in 0..nc[1] {
-                    for cx in 0..nc[0] {
-                        let mut v = 0;
-                        for d in 0..8 {
-                            v = v.max(at([cx + (d & 1), cy + (d >> 1 & 1), cz + (d >> 2)]));
-                        }
-                        out[cx + nc[0] * cy] = v;
-                    }
+        });
+        // A cell is clear when its 2-cube and its upper neighbours' are (a
+        // 2-cube outside the grid holds only the 0 the models read there).
+        let mut level = vec![0u8; f.len()];
+        min_taps(&f, &mut level, nc, 0, &[0, 1], 1);
+        min_taps(&level, &mut f, nc, 1, &[0, 1], 1);
+        min_taps(&f, &mut level, nc, 2, &[0, 1], 1);
+        // One bit per cell (a 256³ volume's table is 256 KiB, and VolRen's
+        // rays walk it in every direction).
+        let mut bits = vec![0u64; level.len().div_ceil(64)];
+        bits.par_iter_mut()
+            .zip(level.par_chunks(64))
+            .for_each(|(b, c)| {
+                for (k, &m) in c.iter().enumerate() {
+                    *b |= (m as u64) << k;
                 }
             });
-        // One bit per cell (a 256³ volume's table is 256 KiB, and the rays
-        // walk it in every direction).
-        let mut bits = vec![0u64; cells.len().div_ceil(64)];
-        for (b, c) in bits.iter_mut().zip(cells.chunks(64)) {
-            for (k, &m) in c.iter().enumerate() {
-                if m as f64 + 1.0 <= d0 {
-                    *b |= 1 << k;
-                }
+        // Levels by nested erosion: a cell whose neighbours at
+        // `{−2^m, 0, 2^m}³` all reach level `m + 1` goes up to `m + 2`.
+        let mut g = vec![0u8; level.len()];
+        for m in 0..LEVELS - 1 {
+            let t = 1i64 << m;
+            min_taps(&level, &mut f, nc, 0, &[-t, 0, t], 0);
+            min_taps(&f, &mut g, nc, 1, &[-t, 0, t], 0);
+            min_taps(&g, &mut f, nc, 2, &[-t, 0, t], 0);
+            let grew = level
+                .par_chunks_mut(slab)
+                .zip(f.par_chunks(slab))
+                .map(|(l, e)| {
+                    let mut grew = false;
+                    for (l, &e) in l.iter_mut().zip(e) {
+                        let up = e > m;
+                        *l = if up { m + 2 } else { *l };
+                        grew |= up;
+                    }
+                    grew
+                })
+                .reduce(|| false, |a, b| a || b);
+            if !grew {
+                break;
             }
         }
-        Some(Clear { bits, nc })
+        Some(Clear { bits, level, nc })
     }
 
     /// The view's axis mapping for [`Clear::clear_box`].
@@ -145,11 +228,11 @@ impl Clear {
         }
     }
 
-    /// [`Clear::clear`] of the permuted box `lo ..= hi` (`(u, v, w)`): its
-    /// lowest object corner is `lo` along axes that run with the object
-    /// axis and `n − 1 − hi` along flipped ones.
+    /// The cell of the permuted box `lo ..= hi` (`(u, v, w)`): its lowest
+    /// object corner is `lo` along axes that run with the object axis and
+    /// `n − 1 − hi` along flipped ones. `None` outside the grid.
     #[inline(always)]
-    pub(crate) fn clear_box(&self, pc: &PermCells, lo: [i64; 3], hi: [i64; 3]) -> bool {
+    fn cell_of_box(pc: &PermCells, lo: [i64; 3], hi: [i64; 3]) -> Option<usize> {
         let mut i = 0i64;
         for k in 0..3 {
             let o = if pc.flip[k] {
@@ -159,12 +242,26 @@ impl Clear {
             };
             let c = o >> 1;
             if c < 0 || c >= pc.nc[k] {
-                return false;
+                return None;
             }
             i += c * pc.stride[k];
         }
-        let i = i as usize;
-        self.bits[i / 64] >> (i % 64) & 1 == 1
+        Some(i as usize)
+    }
+
+    /// [`Clear::clear`] of the permuted box `lo ..= hi` (see
+    /// [`Clear::cell_of_box`]).
+    #[cfg(test)]
+    pub(crate) fn clear_box(&self, pc: &PermCells, lo: [i64; 3], hi: [i64; 3]) -> bool {
+        Self::cell_of_box(pc, lo, hi).is_some_and(|i| self.bits[i / 64] >> (i % 64) & 1 == 1)
+    }
+
+    /// How many samples of a discrete ray, from the one whose neighbourhood
+    /// is the permuted box `lo ..= hi` on, are exactly transparent by the
+    /// box's cell level: `2^L − 1` (0 when the cell is not clear).
+    #[inline(always)]
+    pub(crate) fn skip_box(&self, pc: &PermCells, lo: [i64; 3], hi: [i64; 3]) -> usize {
+        Self::cell_of_box(pc, lo, hi).map_or(0, |i| (1usize << self.level[i]) - 1)
     }
 
     /// Whether every voxel of the neighbourhood with lower corner `p`
@@ -314,25 +411,33 @@ pub fn trilinear(vol: &Volume, p: DVec3) -> (f64, bool) {
     let (a, b, c) = (p.x - x as f64, p.y - y as f64, p.z - z as f64);
     let [nx, ny, nz] = vol.dims.map(|d| d as i64);
     let inside = x >= 0 && y >= 0 && z >= 0 && x + 1 < nx && y + 1 < ny && z + 1 < nz;
-    let g = |i: i64, j: i64, k: i64| {
-        if inside {
-            vol.data[((x + i) + nx * ((y + j) + ny * (z + k))) as usize] as f64
-        } else {
-            vol.get(x + i, y + j, z + k) as f64
-        }
+    // The 8 voxels, x fastest: straight-line reads from the corner's index
+    // inside, reads that give 0 outside the grid otherwise.
+    let g: [f64; 8] = if inside {
+        let i = (x + nx * (y + ny * z)) as usize;
+        let (sy, sz) = (nx as usize, (nx * ny) as usize);
+        let r = |j: usize| vol.data[j] as f64;
+        let (y1, z1, yz) = (i + sy, i + sz, i + sz + sy);
+        [
+            r(i),
+            r(i + 1),
+            r(y1),
+            r(y1 + 1),
+            r(z1),
+            r(z1 + 1),
+            r(yz),
+            r(yz + 1),
+        ]
+    } else {
+        std::array::from_fn(|d| {
+            let d = d as i64;
+            vol.get(x + (d & 1), y + (d >> 1 & 1), z + (d >> 2)) as f64
+        })
     };
     let l = |p0: f64, p1: f64, t: f64| p0 + t * (p1 - p0);
     let v = l(
-        l(
-            l(g(0, 0, 0), g(1, 0, 0), a),
-            l(g(0, 1, 0), g(1, 1, 0), a),
-            b,
-        ),
-        l(
-            l(g(0, 0, 1), g(1, 0, 1), a),
-            l(g(0, 1, 1), g(1, 1, 1), a),
-            b,
-        ),
+        l(l(g[0], g[1], a), l(g[2], g[3], a), b),
+        l(l(g[4], g[5], a), l(g[6], g[7], a), b),
         c,
     );
     (v, inside)
@@ -426,10 +531,10 @@ impl<'a> Perm<'a> {
         }
     }
 
-    /// [`Perm::at`] of a voxel known to be inside.
-    #[inline]
-    fn at_inside(&self, u: i64, v: i64, w: i64) -> f64 {
-        self.data[(self.c0 + self.s[0] * u + self.s[1] * v + self.s[2] * w) as usize] as f64
+    /// The data index of `(u, v, w)` (meaningful inside).
+    #[inline(always)]
+    fn index(&self, u: i64, v: i64, w: i64) -> i64 {
+        self.c0 + self.s[0] * u + self.s[1] * v + self.s[2] * w
     }
 
     #[inline]
@@ -437,7 +542,7 @@ impl<'a> Perm<'a> {
         if u < 0 || v < 0 || w < 0 || u >= self.n[0] || v >= self.n[1] || w >= self.n[2] {
             0.0
         } else {
-            self.data[(self.c0 + self.s[0] * u + self.s[1] * v + self.s[2] * w) as usize] as f64
+            self.data[self.index(u, v, w) as usize] as f64
         }
     }
 }
@@ -481,19 +586,25 @@ fn sheared_at(
         && bv + a.y.min(b.y) >= 0
         && bv + 1 + a.y.max(b.y) < pv.n[1]
         && s + 1 < pv.n[2];
-    let at = |u: i64, v: i64, w: i64| {
-        if inside {
-            pv.at_inside(u, v, w)
-        } else {
-            pv.at(u, v, w)
-        }
+    // The voxels of the two slices, `(u, v)`, `(u + 1, v)`, `(u, v + 1)`,
+    // `(u + 1, v + 1)` from each discrete ray's corner.
+    let (f, k) = if inside {
+        // Straight-line reads from the two corners' indices.
+        let i = pv.index(bu + a.x, bv + a.y, s) as usize;
+        let j = pv.index(bu + b.x, bv + b.y, s + 1) as usize;
+        let (su, sv) = (pv.s[0] as isize, pv.s[1] as isize);
+        let q = |c: usize| {
+            let r = |d: isize| pv.data[c.wrapping_add_signed(d)] as f64;
+            [r(0), r(su), r(sv), r(su + sv)]
+        };
+        (q(i), q(j))
+    } else {
+        let q = |u: i64, v: i64, w: i64| {
+            [(0, 0), (1, 0), (0, 1), (1, 1)].map(|(du, dv)| pv.at(u + du, v + dv, w))
+        };
+        (q(bu + a.x, bv + a.y, s), q(bu + b.x, bv + b.y, s + 1))
     };
-    let z = |di: i64, dj: i64| {
-        let f = at(bu + di + a.x, bv + dj + a.y, s);
-        let k = at(bu + di + b.x, bv + dj + b.y, s + 1);
-        f + o * (k - f)
-    };
-    let (z00, z10, z01, z11) = (z(0, 0), z(1, 0), z(0, 1), z(1, 1));
+    let [z00, z10, z01, z11] = std::array::from_fn(|n| f[n] + o * (k[n] - f[n]));
     let x0 = z00 + a.wx * (z10 - z00);
     let x1 = z01 + a.wx * (z11 - z01);
     x0 + a.wy * (x1 - x0)
@@ -573,6 +684,11 @@ pub fn discrete(
     // Exactly transparent samples are not interpolated (see [`Clear`]).
     let clear = Clear::new(vol, sh).filter(|_| shortcuts());
     let pc = clear.as_ref().map(|c| c.perm(view));
+    // Per object axis: its permuted axis, whether flipped, and `n − 1`.
+    let obj: [(usize, bool, f64); 3] = std::array::from_fn(|j| {
+        let k = view.axes.iter().position(|&a| a == j).unwrap_or(j);
+        (k, view.flip[k], n[k] as f64 - 1.0)
+    });
     // The model's value at base pixel `(u, v)`, slice `w` (0 outside the
     // base plane and the slices), interpolated from the voxels.
     let value = |u: i64, v: i64, w: i64| -> f64 {
@@ -583,7 +699,24 @@ pub fn discrete(
         match model {
             DiscreteModel::Sheared3D => sheared_at(&pv, view, &tp, o, u, v, w),
             DiscreteModel::True3D => {
-                trilinear(vol, view.sample_point(u as f64, v as f64, w as f64, o)).0
+                // `View::sample_point`, the same operations with the axis
+                // permutation resolved per frame.
+                let w = w as f64 + o;
+                let q = [u as f64 + view.dx * w, v as f64 + view.dy * w, w];
+                let c = |j: usize| {
+                    let (k, flip, top) = obj[j];
+                    let x = match k {
+                        0 => q[0],
+                        1 => q[1],
+                        _ => q[2],
+                    };
+                    if flip {
+                        top - x
+                    } else {
+                        x
+                    }
+                };
+                trilinear(vol, DVec3::new(c(0), c(1), c(2))).0
             }
         }
     };
@@ -607,7 +740,12 @@ pub fn discrete(
                 let vlo = v0 + j0 as i64 - 1;
                 // The thread's buffers: values (contents from earlier chunks are
                 // never read) and one "holds a value" bit each, cleared per chunk.
-                let len = if remember { (j1 - j0 + 2) * wb * nw } else { 0 };
+                // They span the chunk's rays with one more on each side, its
+                // rows with one more above and below, and the slices with one
+                // more at each end: every sample of the chunk and every
+                // neighbour of its gradients.
+                let (pu, pw) = (wb + 2, nw + 2);
+                let len = if remember { (j1 - j0 + 2) * pu * pw } else { 0 };
                 let (store, held) = &mut *m.borrow_mut();
                 if store.len() < len {
                     store.resize(len, 0.0);
@@ -616,20 +754,21 @@ pub fn discrete(
                 held.resize(len.div_ceil(64), 0);
                 let memo = std::cell::Cell::from_mut(&mut store[..]).as_slice_of_cells();
                 let held = std::cell::Cell::from_mut(&mut held[..]).as_slice_of_cells();
-                // Remembered `value`.
-                let smp = |u: i64, v: i64, w: i64| -> f64 {
-                    let (i, r) = (u - u0, v - vlo);
-                    if !remember
-                        || i < 0
-                        || i >= wb as i64
-                        || r < 0
-                        || r >= (j1 - j0 + 2) as i64
-                        || w < 0
-                        || w >= nw as i64
-                    {
-                        return value(u, v, w);
-                    }
-                    let k = (r as usize * wb + i as usize) * nw + w as usize;
+                // The memo slot of `(u, v, w)`, for the chunk's samples and
+                // their neighbours (a neighbour `(du, dv, dw)` away is
+                // `(dv·pu + du)·pw + dw` slots away).
+                let slot = |u: i64, v: i64, w: i64| -> i64 {
+                    let (i, r) = (u - u0 + 1, v - vlo);
+                    debug_assert!(
+                        (0..pu as i64).contains(&i)
+                            && (0..(j1 - j0 + 2) as i64).contains(&r)
+                            && (-1..=nw as i64).contains(&w)
+                    );
+                    (r * pu as i64 + i) * pw as i64 + w + 1
+                };
+                // `value(u, v, w)` through its slot `k`.
+                let fetch = |k: i64, u: i64, v: i64, w: i64| -> f64 {
+                    let k = k as usize;
                     let (word, bit) = (&held[k / 64], 1u64 << (k % 64));
                     if word.get() & bit != 0 {
                         return memo[k].get();
@@ -661,7 +800,8 @@ pub fn discrete(
                         } else {
                             0..nw
                         };
-                        for s in slices {
+                        let mut s = slices.start;
+                        while s < slices.end {
                             let (a, b) = (tp[s], tp[s + 1]);
                             // Skip samples whose neighbourhood is entirely outside (value 0).
                             let (ulo, uhi) = (bu + a.x, bu + 1 + b.x);
@@ -677,13 +817,19 @@ pub fn discrete(
                                 if let (Some(cl), Some(pc)) = (&clear, &pc) {
                                     // The neighbourhood's lowest object corner: the
                                     // permuted box `[ulo, uhi] × [vlo, vhi] × [s, s + 1]`
-                                    // (True3D's point lies inside it too).
-                                    if cl.clear_box(
+                                    // (True3D's point lies inside it too). This
+                                    // and the next samples by its level are
+                                    // transparent, and all inside the slices that
+                                    // meet the volume.
+                                    let k = cl.skip_box(
                                         pc,
                                         [ulo, vlo, s as i64],
                                         [uhi, vhi, s as i64 + 1],
-                                    ) {
-                                        count += 1;
+                                    );
+                                    if k > 0 {
+                                        let k = k.min(slices.end - s);
+                                        count += k as u64;
+                                        s += k;
                                         continue;
                                     }
                                 }
@@ -692,7 +838,12 @@ pub fn discrete(
                                 0.0
                             } else {
                                 count += 1;
-                                smp(bu, bv, s as i64)
+                                let s = s as i64;
+                                if remember {
+                                    fetch(slot(bu, bv, s), bu, bv, s)
+                                } else {
+                                    value(bu, bv, s)
+                                }
                             };
                             // The gradient from the neighbouring samples of the
                             // same model (0 outside the base plane), with the ABC
@@ -700,14 +851,24 @@ pub fn discrete(
                             let grad = || {
                                 let (method, st) =
                                     stencil.as_ref().expect("asked only with a gradient");
-                                let d = stencil_differences(*method, st, |di, dj, ds| {
-                                    smp(bu + di, bv + dj, s as i64 + ds)
-                                });
+                                let s = s as i64;
+                                let d = if remember {
+                                    let k = slot(bu, bv, s);
+                                    let (pw, ppw) = (pw as i64, (pu * pw) as i64);
+                                    stencil_differences(*method, st, |di, dj, ds| {
+                                        fetch(k + dj * ppw + di * pw + ds, bu + di, bv + dj, s + ds)
+                                    })
+                                } else {
+                                    stencil_differences(*method, st, |di, dj, ds| {
+                                        value(bu + di, bv + dj, s + ds)
+                                    })
+                                };
                                 st.gradient_object(view, d)
                             };
                             if !acc.add(sh, val, inside, grad) {
                                 break;
                             }
+                            s += 1;
                         }
                         rows.push(acc.rgb(sh, nw));
                     }
@@ -804,5 +965,53 @@ mod tests {
             ..sh
         };
         assert!(Clear::new(&vol, &mip).is_none());
+    }
+
+    /// The skip levels are exact nested erosions: a cell of level `L` has
+    /// every cell within Chebyshev distance `2^(L−1) − 1` clear (and inside
+    /// the grid), level 1 is exactly "clear", and each level is the largest
+    /// that holds (up to `LEVELS`). On air with a few dense voxels (one at
+    /// a face, one at a corner), so deep levels and the grid's edges occur.
+    #[test]
+    fn clear_levels_are_exact_erosions() {
+        let mut vol = Volume::zeros([40, 36, 30], 8).unwrap();
+        for (x, y, z) in [(20, 18, 15), (0, 10, 3), (39, 35, 29), (7, 30, 22)] {
+            vol.data[x + 40 * (y + 36 * z)] = 200;
+        }
+        let transfer = Transfer::paper(255.0);
+        let sh = Shading {
+            transfer: &transfer,
+            projection: Projection::Composite,
+            max: 255.0,
+            gradient: None,
+        };
+        let cl = Clear::new(&vol, &sh).unwrap();
+        let nc = cl.nc.map(|n| n as i64);
+        let cell_clear = |c: [i64; 3]| {
+            (0..3).all(|k| (0..nc[k]).contains(&c[k])) && cl.clear([2 * c[0], 2 * c[1], 2 * c[2]])
+        };
+        let ball = |c: [i64; 3], k: i64| {
+            (-k..=k).all(|a| {
+                (-k..=k).all(|b| (-k..=k).all(|d| cell_clear([c[0] + a, c[1] + b, c[2] + d])))
+            })
+        };
+        let mut deepest = 0;
+        for z in 0..nc[2] {
+            for y in 0..nc[1] {
+                for x in 0..nc[0] {
+                    let c = [x, y, z];
+                    let l = cl.level[(x + nc[0] * (y + nc[1] * z)) as usize];
+                    assert_eq!(l > 0, cell_clear(c), "{c:?}");
+                    if l > 0 {
+                        assert!(ball(c, (1 << (l - 1)) - 1), "{c:?} level {l}");
+                        if l < LEVELS {
+                            assert!(!ball(c, (1 << l) - 1), "{c:?} level {l} could be higher");
+                        }
+                    }
+                    deepest = deepest.max(l);
+                }
+            }
+        }
+        assert!(deepest >= 3, "deepest level {deepest}");
     }
 }

@@ -460,10 +460,11 @@ fn render_captured_vectors_reproduce_frame_samples() {
 
 /// The golden models' exact shortcuts — skipping samples whose
 /// neighbourhood is below the first non-transparent density (or wholly
-/// outside the volume) without interpolating them, and interpolating a value
-/// shared by a sample and its neighbours' gradients once — leave the images
-/// the same to the last bit, lit (every gradient method) and unlit, every
-/// model.
+/// outside the volume) without interpolating them, one by one or in runs
+/// by the clear cells' levels, and interpolating a value shared by a sample
+/// and its neighbours' gradients once — leave the images the same to the
+/// last bit and the sample counts the same, lit (every gradient method) and
+/// unlit, every model.
 #[test]
 fn golden_shortcuts_change_nothing() {
     use cube3_core::gradient::Method;
@@ -494,8 +495,19 @@ fn golden_shortcuts_change_nothing() {
                     cube3_golden::render::set_shortcuts(false);
                     let b = render(&s, vol, m, true).unwrap();
                     cube3_golden::render::set_shortcuts(true);
+                    let first = a
+                        .image
+                        .data
+                        .iter()
+                        .zip(&b.image.data)
+                        .position(|(x, y)| x != y);
+                    assert!(
+                        first.is_none() && a.image.data.len() == b.image.data.len(),
+                        "{name} {m:?} lit {lit:?} {rotate:?}: first differing pixel {first:?}"
+                    );
+                    // Skipped samples are counted as the samples they are.
                     assert_eq!(
-                        a.image.data, b.image.data,
+                        a.report.samples, b.report.samples,
                         "{name} {m:?} lit {lit:?} {rotate:?}"
                     );
                 }
