@@ -307,48 +307,184 @@ enum Transposed {
 }
 
 /// The volume with x and y exchanged: `t[y + ny·(x + nx·z)] = v[x + nx·(y + ny·z)]`,
-/// written into `t` (resized as needed; 8-bit cells take the low byte), and
-/// the largest voxel of each of its rows (the beams along y):
+/// written into `t` (resized as needed; 8-bit cells take the low byte),
+/// and the largest voxel of each of `t`'s rows (the beams along y):
 /// `beams[x + nx·z] = max_y v[x + nx·(y + ny·z)]`.
-fn transpose_xy<C: Cell>(vol: &Volume, t: &mut Vec<C>, beams: &mut Vec<u16>) {
+///
+/// With `skip = (t, d)` (a frame skipping beams, [`Scratch::plan_beams`]
+/// with threshold `t` and reach `d`), only the columns a PRP may fetch are
+/// copied: the 8-column groups ([`near_groups`]) within ±`d` columns and
+/// ±`2d` planes of a beam reaching `t` (a beam within ±`d` PRPs and ±`d`
+/// slices of a fetched one: major axis x, slices are planes of x and PRPs
+/// run along z, and the template's Y steps by at most one per slice). The
+/// other rows of `t` keep what they held; debug builds fill them with
+/// `poison`, so that a frame reading one would change its image. The
+/// maxima of each plane are taken just before the plane `2d` ahead of it
+/// is copied, so the copy reads its voxels from cache.
+fn transpose_xy<C: Cell>(
+    vol: &Volume,
+    t: &mut Vec<C>,
+    beams: &mut Vec<u16>,
+    skip: Option<(u32, usize)>,
+    poison: C,
+) {
     let [nx, ny, nz] = vol.dims;
+    let plane = nx * ny;
     t.resize(vol.data.len(), C::default());
     beams.clear();
     beams.resize(nx * nz, 0);
-    t.par_chunks_mut(nx * ny)
-        .zip(beams.par_chunks_mut(nx))
-        .enumerate()
-        .for_each(|(z, (dst, bz))| {
-            let src = &vol.data[z * nx * ny..(z + 1) * nx * ny];
-            #[cfg(target_arch = "x86_64")]
-            if wide_lanes() {
-                // SAFETY: the CPU has the features (checked by `wide_lanes`).
-                unsafe { transpose_plane_avx2(src, dst, bz, nx, ny) };
-                return;
-            }
-            transpose_plane(src, dst, bz, nx, ny)
+    let Some((th, d)) = skip else {
+        let planes = t.par_chunks_mut(plane).zip(beams.par_chunks_mut(nx));
+        planes.enumerate().for_each(|(z, (dst, bz))| {
+            let src = &vol.data[z * plane..(z + 1) * plane];
+            transpose_plane_any(src, dst, Some(bz), None, nx, ny);
         });
+        return;
+    };
+    // Runs of planes, each swept in order with its own maxima of the `2d`
+    // planes either side.
+    const RUN: usize = 32;
+    let ng = nx.div_ceil(TILE);
+    let runs = t
+        .par_chunks_mut(RUN * plane)
+        .zip(beams.par_chunks_mut(RUN * nx));
+    runs.enumerate().for_each(|(c, (dst, bz))| {
+        let (z0, z1) = (c * RUN, (c * RUN + RUN).min(nz));
+        let (h0, h1) = (z0.saturating_sub(2 * d), (z1 + 2 * d).min(nz));
+        // Maxima and near groups of planes `h0..h1`.
+        let mut maxima = vec![0u16; (h1 - h0) * nx];
+        let mut near = vec![false; (h1 - h0) * ng];
+        let mut need = vec![false; ng];
+        let mut next = z0;
+        let mut copy = |z: usize, near: &[bool], need: &mut [bool]| {
+            need.fill(false);
+            for q in z.saturating_sub(2 * d).max(h0)..(z + 2 * d + 1).min(h1) {
+                for (o, &h) in need.iter_mut().zip(&near[(q - h0) * ng..(q - h0 + 1) * ng]) {
+                    *o |= h;
+                }
+            }
+            let src = &vol.data[z * plane..(z + 1) * plane];
+            let dst = &mut dst[(z - z0) * plane..(z - z0 + 1) * plane];
+            transpose_plane_any(src, dst, None, Some(need), nx, ny);
+            if cfg!(debug_assertions) {
+                for (x, row) in dst.chunks_mut(ny).enumerate() {
+                    if !need[x / TILE] {
+                        row.fill(poison);
+                    }
+                }
+            }
+        };
+        for z in h0..h1 {
+            let m = &mut maxima[(z - h0) * nx..(z - h0 + 1) * nx];
+            column_maxima(&vol.data[z * plane..(z + 1) * plane], m);
+            near_groups(m, th, d, &mut near[(z - h0) * ng..(z - h0 + 1) * ng]);
+            while next < z1 && next + 2 * d <= z {
+                copy(next, &near, &mut need);
+                next += 1;
+            }
+        }
+        while next < z1 {
+            copy(next, &near, &mut need);
+            next += 1;
+        }
+        bz.copy_from_slice(&maxima[(z0 - h0) * nx..(z1 - h0) * nx]);
+    });
 }
 
-/// One z-plane of [`transpose_xy`]: `src` (`nx × ny`, x fastest) into
-/// `dst` (y fastest), and `bz[x]` = the largest voxel of column `x`.
+/// [`transpose_plane`], in AVX2 where the CPU has it.
 #[inline(always)]
-fn transpose_plane<C: Cell>(src: &[u16], dst: &mut [C], bz: &mut [u16], nx: usize, ny: usize) {
+fn transpose_plane_any<C: Cell>(
+    src: &[u16],
+    dst: &mut [C],
+    bz: Option<&mut [u16]>,
+    need: Option<&[bool]>,
+    nx: usize,
+    ny: usize,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if wide_lanes() {
+        // SAFETY: the CPU has the features (checked by `wide_lanes`).
+        unsafe { transpose_plane_avx2(src, dst, bz, need, nx, ny) };
+        return;
+    }
+    transpose_plane(src, dst, bz, need, nx, ny)
+}
+
+/// `bz[x] = max_y src[x + nx·y]` for a plane `src` of rows of `nx = bz.len()`
+/// (rows maxed lane by lane; AVX2 where the CPU has it).
+fn column_maxima(src: &[u16], bz: &mut [u16]) {
+    #[inline(always)]
+    fn plain(src: &[u16], bz: &mut [u16]) {
+        bz.fill(0);
+        for row in src.chunks_exact(bz.len()) {
+            for (m, &v) in bz.iter_mut().zip(row) {
+                *m = (*m).max(v);
+            }
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn wide(src: &[u16], bz: &mut [u16]) {
+        plain(src, bz)
+    }
+    #[cfg(target_arch = "x86_64")]
+    if wide_lanes() {
+        // SAFETY: the CPU has the features (checked by `wide_lanes`).
+        unsafe { wide(src, bz) };
+        return;
+    }
+    plain(src, bz)
+}
+
+/// `out[g]`: whether a column of group `g` (columns `8g .. 8g + 8`) lies
+/// within ±`d` columns of a beam whose maximum (`bz`) reaches `t`.
+fn near_groups(bz: &[u16], t: u32, d: usize, out: &mut [bool]) {
+    out.fill(false);
+    let n = bz.len();
+    for (x, &m) in bz.iter().enumerate() {
+        if m as u32 >= t {
+            let (g0, g1) = (x.saturating_sub(d) / TILE, (x + d).min(n - 1) / TILE);
+            out[g0..=g1].fill(true);
+        }
+    }
+}
+
+/// Tile side of the transpose, and the width of a column group of
+/// [`needed_groups`].
+const TILE: usize = 8;
+
+/// One z-plane of [`transpose_xy`]: `src` (`nx × ny`, x fastest) into
+/// `dst` (y fastest) — with `need`, the columns of the groups it sets —
+/// and, with `bz`, `bz[x]` = the largest voxel of column `x`.
+#[inline(always)]
+fn transpose_plane<C: Cell>(
+    src: &[u16],
+    dst: &mut [C],
+    mut bz: Option<&mut [u16]>,
+    need: Option<&[bool]>,
+    nx: usize,
+    ny: usize,
+) {
     // 8×8 tiles (in-register on x86-64); the ragged edges go element by
     // element. A tile's rows are eight y of the same x: their lane-wise
     // maximum is what the tile adds to its eight beams.
-    const T: usize = 8;
+    const T: usize = TILE;
     let (fx, fy) = (nx - nx % T, ny - ny % T);
     for y0 in (0..fy).step_by(T) {
         for x0 in (0..fx).step_by(T) {
+            if need.is_some_and(|n| !n[x0 / T]) {
+                continue;
+            }
             let rows: [&[u16; T]; T] = std::array::from_fn(|dy| {
                 let o = x0 + nx * (y0 + dy);
                 src[o..o + T].try_into().expect("tile row")
             });
-            let b: &mut [u16; T] = (&mut bz[x0..x0 + T]).try_into().expect("tile beams");
-            for r in rows {
-                for (m, &v) in b.iter_mut().zip(r) {
-                    *m = (*m).max(v);
+            if let Some(bz) = bz.as_deref_mut() {
+                let b: &mut [u16; T] = (&mut bz[x0..x0 + T]).try_into().expect("tile beams");
+                for r in rows {
+                    for (m, &v) in b.iter_mut().zip(r) {
+                        *m = (*m).max(v);
+                    }
                 }
             }
             let cols = transpose8(rows);
@@ -360,7 +496,7 @@ fn transpose_plane<C: Cell>(src: &[u16], dst: &mut [C], bz: &mut [u16], nx: usiz
             }
         }
     }
-    transpose_edges(src, dst, bz, [nx, ny], [fx, fy]);
+    transpose_edges(src, dst, bz, need, [nx, ny], [fx, fy]);
 }
 
 /// The ragged edges of a plane's transpose (outside the whole 8×8 tiles,
@@ -369,16 +505,22 @@ fn transpose_plane<C: Cell>(src: &[u16], dst: &mut [C], bz: &mut [u16], nx: usiz
 fn transpose_edges<C: Cell>(
     src: &[u16],
     dst: &mut [C],
-    bz: &mut [u16],
+    mut bz: Option<&mut [u16]>,
+    need: Option<&[bool]>,
     [nx, ny]: [usize; 2],
     [fx, fy]: [usize; 2],
 ) {
     for y in 0..ny {
         let xs = if y < fy { fx..nx } else { 0..nx };
         for x in xs {
+            if need.is_some_and(|n| !n[x / TILE]) {
+                continue;
+            }
             let v = src[x + nx * y];
             dst[y + ny * x] = C::from_voxel(v);
-            bz[x] = bz[x].max(v);
+            if let Some(bz) = bz.as_deref_mut() {
+                bz[x] = bz[x].max(v);
+            }
         }
     }
 }
@@ -391,36 +533,48 @@ fn transpose_edges<C: Cell>(
 unsafe fn transpose_plane_avx2<C: Cell>(
     src: &[u16],
     dst: &mut [C],
-    bz: &mut [u16],
+    bz: Option<&mut [u16]>,
+    need: Option<&[bool]>,
     nx: usize,
     ny: usize,
 ) {
     use std::arch::x86_64::*;
-    const T: usize = 8;
-    assert!(src.len() == nx * ny && dst.len() == nx * ny && bz.len() == nx);
+    const T: usize = TILE;
+    assert!(src.len() == nx * ny && dst.len() == nx * ny);
+    assert!(bz.as_ref().is_none_or(|b| b.len() == nx));
+    assert!(need.is_none_or(|n| n.len() == nx.div_ceil(T)));
     let (fx, fy) = (nx - nx % T, ny - ny % T);
-    let (sp, dp, bp) = (src.as_ptr(), dst.as_mut_ptr(), bz.as_mut_ptr());
+    let mut bz = bz;
+    let (sp, dp) = (src.as_ptr(), dst.as_mut_ptr());
+    let bp = bz.as_deref_mut().map(|b| b.as_mut_ptr());
     for y0 in (0..fy).step_by(T) {
         for x0 in (0..fx).step_by(T) {
+            if need.is_some_and(|n| !n[x0 / T]) {
+                continue;
+            }
             // SAFETY: `x0 + 8 ≤ nx` and `y0 + 8 ≤ ny`, so rows `y0 + k` of
             // columns `x0..x0 + 8` lie in `src` (`nx · ny`), rows `x0 + k`
             // of columns `y0..y0 + 8` in `dst`, and `x0..x0 + 8` in `bz`
-            // (lengths asserted above); the loads and stores are unaligned.
+            // (lengths asserted above; `bp` is `bz`'s, not used once `bz`
+            // is passed on); the loads and stores are unaligned.
             unsafe {
                 let mut a = [_mm_setzero_si128(); T];
-                let mut m = _mm_loadu_si128(bp.add(x0).cast());
                 for (k, r) in a.iter_mut().enumerate() {
                     *r = _mm_loadu_si128(sp.add(x0 + nx * (y0 + k)).cast());
-                    m = _mm_max_epu16(m, *r);
                 }
-                _mm_storeu_si128(bp.add(x0).cast(), m);
+                if let Some(bp) = bp {
+                    let m = a.iter().fold(_mm_loadu_si128(bp.add(x0).cast()), |m, &r| {
+                        _mm_max_epu16(m, r)
+                    });
+                    _mm_storeu_si128(bp.add(x0).cast(), m);
+                }
                 for (k, v) in transpose_regs(a).iter().enumerate() {
                     C::store8(dp.add(y0 + ny * (x0 + k)), *v);
                 }
             }
         }
     }
-    transpose_edges(src, dst, bz, [nx, ny], [fx, fy]);
+    transpose_edges(src, dst, bz, need, [nx, ny], [fx, fy]);
 }
 
 /// The largest voxel of each contiguous row of `n0` voxels of `data` (the
@@ -1086,6 +1240,13 @@ struct Scratch {
 /// fetch reads).
 const HOT_SLOTS: usize = 8;
 
+/// The `d` of [`Scratch::plan_beams`] for frames without a gradient: a
+/// block of plane `p` is picked from beams `s, s + 1` of PRPs `p, p + 1`.
+const REACH_PLAIN: usize = 1;
+
+/// The same with a gradient: beams `s − 1 ..= s + 2` of PRPs `p − 1 ..= p + 2`.
+const REACH_SHADED: usize = 2;
+
 impl Scratch {
     fn new(nw: usize, wb: usize, npad: usize, nb: usize) -> Scratch {
         let cols = wb + 1;
@@ -1643,12 +1804,22 @@ impl Pipeline {
                     .map(|mut g| std::mem::take(&mut *g))
                     .unwrap_or_default()
             };
-            // 8-bit voxels are copied in 8 bits; should a voxel not fit
-            // (its beam maximum tells), the copy is made again in 16.
+            // Skipping beams, only the columns a PRP may fetch are copied.
+            let skip = vis.filter(|_| skip_beams).map(|th| {
+                let d = if self.gradient.is_some() {
+                    REACH_SHADED
+                } else {
+                    REACH_PLAIN
+                };
+                (th, d)
+            });
+            let poison = crate::fx::mask(vol.bits) as u16;
+            // 8-bit voxels are copied in 8 bits; should a voxel not fit (its
+            // beam maximum tells), the copy is made again in 16.
             let mut copy = None;
             if vol.bits <= 8 {
                 let mut buf = take(&TRANSPOSE_BUF8);
-                transpose_xy(vol, &mut buf, &mut beams);
+                transpose_xy(vol, &mut buf, &mut beams, skip, poison as u8);
                 if beams.iter().all(|&m| m <= u8::MAX as u16) {
                     copy = Some(Transposed::Narrow(buf));
                 } else if let Ok(mut pool) = TRANSPOSE_BUF8.lock() {
@@ -1660,7 +1831,7 @@ impl Pipeline {
                     .lock()
                     .map(|mut g| std::mem::take(&mut *g))
                     .unwrap_or_default();
-                transpose_xy(vol, &mut buf, &mut beams);
+                transpose_xy(vol, &mut buf, &mut beams, skip, poison);
                 Transposed::Wide(buf)
             });
             timing.lap("transpose", t);
@@ -1785,7 +1956,7 @@ impl Pipeline {
         let t = Instant::now();
         // A block of plane `p` is picked from beams `s, s + 1` of PRPs `p,
         // p + 1` (`Select::Visible`): `d` = 1.
-        let planned = sc.plan_beams(geo, rows.start, vis, 1);
+        let planned = sc.plan_beams(geo, rows.start, vis, REACH_PLAIN);
         let (need, hot) = (&sc.beam_need[..], &sc.beam_hot[..]);
         geo.fetch(rows.start, &mut sc.cur, planned.then_some(need), &mut ops);
         let t = ops.lap_to("fetch", t);
@@ -1802,7 +1973,7 @@ impl Pipeline {
         let mut out = Vec::with_capacity(rows.len() * geo.wb);
         for j in rows {
             let t = Instant::now();
-            let planned = sc.plan_beams(geo, j + 1, vis, 1);
+            let planned = sc.plan_beams(geo, j + 1, vis, REACH_PLAIN);
             let (need, hot) = (&sc.beam_need[..], &sc.beam_hot[..]);
             geo.fetch(j + 1, &mut sc.up, planned.then_some(need), &mut ops);
             let t = ops.lap_to("fetch", t);
@@ -2490,7 +2661,7 @@ impl Pipeline {
                 let t = Instant::now();
                 // Blocks are picked from beams `s − 1 ..= s + 2` of PRPs
                 // `p − 1 ..= p + 2` (`Select::Needed`): `d` = 2.
-                let planned = sc.plan_beams(geo, q, vis, 2);
+                let planned = sc.plan_beams(geo, q, vis, REACH_SHADED);
                 let (need, hot) = (&sc.beam_need[..], &sc.beam_hot[..]);
                 geo.fetch(q, &mut sc.ring_buf[k], planned.then_some(need), ops);
                 let t = ops.lap_to("fetch", t);
@@ -2893,22 +3064,29 @@ mod tests {
             [40, 7, 2],
             [5, 48, 1],
             [24, 9, 2],
+            // Several runs of planes (and their edges), sparse hot beams.
+            [20, 9, 70],
+            [41, 12, 80],
         ] {
             let mut vol = Volume::zeros(dims, 16).unwrap();
+            let sparse = dims[2] > 32;
             for (i, v) in vol.data.iter_mut().enumerate() {
                 *v = (i * 7919 % 65521) as u16;
+                if sparse && i % 997 != 0 {
+                    *v %= 1000;
+                }
             }
             let (mut t, mut beams, mut rows) = (Vec::<u16>::new(), vec![7; 3], Vec::new());
-            transpose_xy(&vol, &mut t, &mut beams);
+            transpose_xy(&vol, &mut t, &mut beams, None, 0);
             // 8-bit voxels in 8-bit cells, in both builds.
             let mut vol8 = vol.clone();
             vol8.data.iter_mut().for_each(|v| *v &= 0xff);
             let (mut t16, mut b16) = (Vec::<u16>::new(), Vec::new());
-            transpose_xy(&vol8, &mut t16, &mut b16);
+            transpose_xy(&vol8, &mut t16, &mut b16, None, 0);
             for wide in [true, false] {
                 set_wide_lanes(wide);
                 let (mut t8, mut b8) = (Vec::<u8>::new(), Vec::new());
-                transpose_xy(&vol8, &mut t8, &mut b8);
+                transpose_xy(&vol8, &mut t8, &mut b8, None, 0);
                 assert!(
                     t8.iter().map(|&v| v as u16).eq(t16.iter().copied()),
                     "{dims:?}"
@@ -2931,9 +3109,53 @@ mod tests {
             // The x86-64 baseline build gives the same.
             set_wide_lanes(false);
             let (mut t0, mut beams0) = (Vec::<u16>::new(), Vec::new());
-            transpose_xy(&vol, &mut t0, &mut beams0);
+            transpose_xy(&vol, &mut t0, &mut beams0, None, 0);
             set_wide_lanes(true);
             assert!(t0 == t && beams0 == beams, "{dims:?}");
+            // Skipping beams: the same maxima, and the same rows wherever a
+            // beam within ±d columns and ±2d planes reaches the threshold
+            // (the rest poisoned in debug builds, left alone otherwise).
+            for (th, d) in [
+                (60_000u32, 1usize),
+                (64_000, 2),
+                (2_000, 1),
+                (2_000, 2),
+                (0, 1),
+            ] {
+                for wide in [true, false] {
+                    set_wide_lanes(wide);
+                    let (mut ts, mut bs) = (vec![1u16; vol.data.len()], Vec::new());
+                    transpose_xy(&vol, &mut ts, &mut bs, Some((th, d)), 9);
+                    assert_eq!(bs, beams, "{dims:?} {th} {d}");
+                    let hot = |x: i64, z: i64| {
+                        (0..nx as i64).contains(&x)
+                            && (0..nz as i64).contains(&z)
+                            && beams[x as usize + nx * z as usize] as u32 >= th
+                    };
+                    let mut needed = 0;
+                    for z in 0..nz {
+                        for x in 0..nx {
+                            let g = (x / TILE * TILE) as i64;
+                            let (d, z) = (d as i64, z as i64);
+                            let need = (g - d..g + TILE as i64 + d)
+                                .any(|x| (z - 2 * d..=z + 2 * d).any(|z| hot(x, z)));
+                            needed += need as usize;
+                            let (x, z) = (x, z as usize);
+                            let row = &ts[ny * (x + nx * z)..ny * (x + 1 + nx * z)];
+                            let want = if need {
+                                t[ny * (x + nx * z)..ny * (x + 1 + nx * z)].to_vec()
+                            } else {
+                                vec![if cfg!(debug_assertions) { 9 } else { 1 }; ny]
+                            };
+                            assert_eq!(row, &want[..], "{dims:?} {th} {d}: x {x} z {z}");
+                        }
+                    }
+                    if sparse && th == 2_000 {
+                        assert!(needed > 0 && needed < nx * nz, "{dims:?} {d}: {needed}");
+                    }
+                }
+                set_wide_lanes(true);
+            }
             // The beam maxima are the maxima of the transposed rows, and
             // those of the untransposed volume's rows are the other axis's.
             row_beams(&t, ny, &mut rows);
