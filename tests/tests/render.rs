@@ -464,7 +464,7 @@ fn render_captured_vectors_reproduce_frame_samples() {
 /// by the clear cells' levels, and interpolating a value shared by a sample
 /// and its neighbours' gradients once — leave the images the same to the
 /// last bit and the sample counts the same, lit (every gradient method) and
-/// unlit, every model.
+/// unlit, every model; odd extents, so cells at the far faces are partial.
 #[test]
 fn golden_shortcuts_change_nothing() {
     use cube3_core::gradient::Method;
@@ -473,7 +473,7 @@ fn golden_shortcuts_change_nothing() {
         for rotate in [[70.0, 45.0, 0.0], [0.0, 0.0, 0.0], [-30.0, 120.0, 10.0]] {
             let mut s = scene(
                 VolumeSource::Phantom {
-                    dims: [48, 44, 40],
+                    dims: [47, 44, 39],
                     bits: 8,
                 },
                 rotate,
