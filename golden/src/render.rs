@@ -891,6 +891,16 @@ mod tests {
     use super::*;
     use cube3_core::volume::builtin;
 
+    /// Compositing 8-bit data with `transfer`, unlit.
+    fn unlit(transfer: &Transfer) -> Shading<'_> {
+        Shading {
+            transfer,
+            projection: Projection::Composite,
+            max: 255.0,
+            gradient: None,
+        }
+    }
+
     /// The transparent-skip table is sound — wherever it says "clear", every
     /// voxel of the 3-voxel box at that corner is below the first density
     /// of non-zero opacity — and it does fire on the phantom (air and soft
@@ -899,12 +909,7 @@ mod tests {
     fn clear_table_is_sound_and_fires() {
         let vol = builtin::phantom([37, 30, 26], 8).unwrap();
         let transfer = Transfer::paper(255.0);
-        let sh = Shading {
-            transfer: &transfer,
-            projection: Projection::Composite,
-            max: 255.0,
-            gradient: None,
-        };
+        let sh = unlit(&transfer);
         let cl = Clear::new(&vol, &sh).expect("the paper's function is transparent below 80");
         let [nx, ny, nz] = vol.dims.map(|d| d as i64);
         let (mut clear, mut not) = (0, 0);
@@ -979,12 +984,7 @@ mod tests {
             vol.data[x + 40 * (y + 36 * z)] = 200;
         }
         let transfer = Transfer::paper(255.0);
-        let sh = Shading {
-            transfer: &transfer,
-            projection: Projection::Composite,
-            max: 255.0,
-            gradient: None,
-        };
+        let sh = unlit(&transfer);
         let cl = Clear::new(&vol, &sh).unwrap();
         let nc = cl.nc.map(|n| n as i64);
         let cell_clear = |c: [i64; 3]| {
