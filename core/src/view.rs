@@ -225,16 +225,22 @@ impl View {
     /// Permuted `(u, v, w)` → object point.
     #[inline]
     pub fn to_object(&self, q: DVec3) -> DVec3 {
-        let q = q.to_array();
-        let mut p = [0.0; 3];
-        for k in 0..3 {
-            p[self.axes[k]] = if self.flip[k] {
-                self.n[k] as f64 - 1.0 - q[k]
-            } else {
-                q[k]
-            };
+        self.object_map().to_object(q)
+    }
+
+    /// [`View::to_object`] and [`View::sample_point`] with the axis
+    /// permutation resolved once, for loops that map a point per sample.
+    #[inline]
+    pub fn object_map(&self) -> ObjectMap {
+        let from: [usize; 3] =
+            std::array::from_fn(|j| (0..3).find(|&k| self.axes[k] == j).unwrap_or(j));
+        ObjectMap {
+            from,
+            flip: from.map(|k| self.flip[k]),
+            top: from.map(|k| self.n[k] as f64 - 1.0),
+            dx: self.dx,
+            dy: self.dy,
         }
-        DVec3::from_array(p)
     }
 
     /// Integer permuted coordinates → object voxel coordinates.
@@ -270,8 +276,7 @@ impl View {
     /// offset `o`, in object space.
     #[inline]
     pub fn sample_point(&self, bu: f64, bv: f64, s: f64, o: f64) -> DVec3 {
-        let w = s + o;
-        self.to_object(DVec3::new(bu + self.dx * w, bv + self.dy * w, w))
+        self.object_map().sample_point(bu, bv, s, o)
     }
 
     /// Pixels per voxel of an image of `size` with `zoom`: the diagonal fits
@@ -323,9 +328,90 @@ impl View {
     }
 }
 
+/// A view's permuted → object mapping with the axis permutation resolved
+/// ([`View::object_map`]): per object axis, the permuted axis along it,
+/// whether that runs against it, and `n − 1` along it. The same operations
+/// as [`View::to_object`], so the same bits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObjectMap {
+    from: [usize; 3],
+    flip: [bool; 3],
+    top: [f64; 3],
+    dx: f64,
+    dy: f64,
+}
+
+impl ObjectMap {
+    /// Permuted `(u, v, w)` → object point.
+    #[inline]
+    pub fn to_object(&self, q: DVec3) -> DVec3 {
+        // Selects, not stores to a computed index (which a loop calling
+        // this per sample would wait on).
+        let c = |j: usize| {
+            let x = match self.from[j] {
+                0 => q.x,
+                1 => q.y,
+                _ => q.z,
+            };
+            if self.flip[j] {
+                self.top[j] - x
+            } else {
+                x
+            }
+        };
+        DVec3::new(c(0), c(1), c(2))
+    }
+
+    /// [`View::sample_point`].
+    #[inline]
+    pub fn sample_point(&self, bu: f64, bv: f64, s: f64, o: f64) -> DVec3 {
+        let w = s + o;
+        self.to_object(DVec3::new(bu + self.dx * w, bv + self.dy * w, w))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The resolved mapping is the permutation and flips, to the bit, for
+    /// views along every axis, flipped or not.
+    #[test]
+    fn object_map_is_the_permutation() {
+        let mut seen = std::collections::BTreeSet::new();
+        for rotate in [
+            [0.0, 0.0, 0.0],
+            [70.0, 45.0, 0.0],
+            [-30.0, 120.0, 10.0],
+            [90.0, 0.0, 200.0],
+            [0.0, 90.0, 0.0],
+            [180.0, 0.0, 0.0],
+            [45.0, 135.0, 270.0],
+            [0.0, -90.0, 0.0],
+        ] {
+            let v = View::new(rotate, [30, 20, 10]).unwrap();
+            seen.insert((v.axes[2], v.flip));
+            let q = [1.25, -3.5, 7.75];
+            let mut p = [0.0; 3];
+            for k in 0..3 {
+                p[v.axes[k]] = if v.flip[k] {
+                    v.n[k] as f64 - 1.0 - q[k]
+                } else {
+                    q[k]
+                };
+            }
+            assert_eq!(
+                v.to_object(DVec3::from_array(q)),
+                DVec3::from_array(p),
+                "{rotate:?}"
+            );
+            let w = 4.0 + 0.25;
+            let direct = v.to_object(DVec3::new(2.0 + v.dx * w, 3.0 + v.dy * w, w));
+            assert_eq!(v.sample_point(2.0, 3.0, 4.0, 0.25), direct, "{rotate:?}");
+        }
+        let axes: std::collections::BTreeSet<usize> = seen.iter().map(|s| s.0).collect();
+        assert!(axes.len() == 3 && seen.len() >= 5, "{seen:?}");
+    }
 
     #[test]
     fn euler_round_trip_and_paper_views() {

@@ -217,7 +217,7 @@ impl Clear {
         Some(Clear { bits, level, nc })
     }
 
-    /// The view's axis mapping for [`Clear::clear_box`].
+    /// The view's axis mapping for [`Clear::skip_box`].
     pub(crate) fn perm(&self, view: &View) -> PermCells {
         let stride = [1, self.nc[0] as i64, (self.nc[0] * self.nc[1]) as i64];
         PermCells {
@@ -684,11 +684,7 @@ pub fn discrete(
     // Exactly transparent samples are not interpolated (see [`Clear`]).
     let clear = Clear::new(vol, sh).filter(|_| shortcuts());
     let pc = clear.as_ref().map(|c| c.perm(view));
-    // Per object axis: its permuted axis, whether flipped, and `n − 1`.
-    let obj: [(usize, bool, f64); 3] = std::array::from_fn(|j| {
-        let k = view.axes.iter().position(|&a| a == j).unwrap_or(j);
-        (k, view.flip[k], n[k] as f64 - 1.0)
-    });
+    let om = view.object_map();
     // The model's value at base pixel `(u, v)`, slice `w` (0 outside the
     // base plane and the slices), interpolated from the voxels.
     let value = |u: i64, v: i64, w: i64| -> f64 {
@@ -699,24 +695,7 @@ pub fn discrete(
         match model {
             DiscreteModel::Sheared3D => sheared_at(&pv, view, &tp, o, u, v, w),
             DiscreteModel::True3D => {
-                // `View::sample_point`, the same operations with the axis
-                // permutation resolved per frame.
-                let w = w as f64 + o;
-                let q = [u as f64 + view.dx * w, v as f64 + view.dy * w, w];
-                let c = |j: usize| {
-                    let (k, flip, top) = obj[j];
-                    let x = match k {
-                        0 => q[0],
-                        1 => q[1],
-                        _ => q[2],
-                    };
-                    if flip {
-                        top - x
-                    } else {
-                        x
-                    }
-                };
-                trilinear(vol, DVec3::new(c(0), c(1), c(2))).0
+                trilinear(vol, om.sample_point(u as f64, v as f64, w as f64, o)).0
             }
         }
     };
