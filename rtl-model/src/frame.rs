@@ -318,9 +318,10 @@ enum Transposed {
 /// slices of a fetched one: major axis x, slices are planes of x and PRPs
 /// run along z, and the template's Y steps by at most one per slice). The
 /// other rows of `t` keep what they held; debug builds fill them with
-/// `poison`, so that a frame reading one would change its image. The
-/// maxima of each plane are taken just before the plane `2d` ahead of it
-/// is copied, so the copy reads its voxels from cache.
+/// `poison`, so that a frame reading one would change its image. A run
+/// takes each plane's maxima `2d` planes before it copies the plane (the
+/// copy of plane `z` needs the maxima up to `z + 2d`), so the copy reads
+/// voxels the maxima have just brought into cache.
 fn transpose_xy<C: Cell>(
     vol: &Volume,
     t: &mut Vec<C>,
