@@ -69,15 +69,13 @@ pub struct GoldenGradient {
 /// permuted axis, so its neighbourhood's lowest corner moves at most `j`
 /// voxels in `j` slices and its cell at most `⌈j/2⌉` cells: from a cell of
 /// level `L`, the next `2k + 1 = 2^L − 1` samples are all exactly
-/// transparent ([`Clear::skip_box`]). Levels come from nested erosions of
+/// transparent ([`Clear::skip_box`]; VolRen's points, whose positions are
+/// rounded, keep a margin: [`Clear::skip_at`]). Levels come from nested erosions of
 /// the clear cells by cubes (half-width `2k + 1` from three taps at
 /// `−(k + 1), 0, k + 1` of half-width `k`, per axis), cells outside the
 /// grid counting as not clear.
 pub(crate) struct Clear {
-    /// Bit `c` set: cell `c`'s maximum is below the first non-transparent
-    /// density.
-    bits: Vec<u64>,
-    /// Level of each cell (0: not clear), `0..=LEVELS`.
+    /// Level of each cell (0: not clear, `1..=LEVELS`: clear).
     level: Vec<u8>,
     nc: [usize; 3],
 }
@@ -179,16 +177,6 @@ impl Clear {
         min_taps(&f, &mut level, nc, 0, &[0, 1], 1);
         min_taps(&level, &mut f, nc, 1, &[0, 1], 1);
         min_taps(&f, &mut level, nc, 2, &[0, 1], 1);
-        // One bit per cell (a 256³ volume's table is 256 KiB, and VolRen's
-        // rays walk it in every direction).
-        let mut bits = vec![0u64; level.len().div_ceil(64)];
-        bits.par_iter_mut()
-            .zip(level.par_chunks(64))
-            .for_each(|(b, c)| {
-                for (k, &m) in c.iter().enumerate() {
-                    *b |= (m as u64) << k;
-                }
-            });
         // Levels by nested erosion: a cell whose neighbours at
         // `{−2^m, 0, 2^m}³` all reach level `m + 1` goes up to `m + 2`.
         let mut g = vec![0u8; level.len()];
@@ -214,7 +202,7 @@ impl Clear {
                 break;
             }
         }
-        Some(Clear { bits, level, nc })
+        Some(Clear { level, nc })
     }
 
     /// The view's axis mapping for [`Clear::skip_box`].
@@ -253,7 +241,7 @@ impl Clear {
     /// [`Clear::cell_of_box`]).
     #[cfg(test)]
     pub(crate) fn clear_box(&self, pc: &PermCells, lo: [i64; 3], hi: [i64; 3]) -> bool {
-        Self::cell_of_box(pc, lo, hi).is_some_and(|i| self.bits[i / 64] >> (i % 64) & 1 == 1)
+        Self::cell_of_box(pc, lo, hi).is_some_and(|i| self.level[i] > 0)
     }
 
     /// How many samples of a discrete ray, from the one whose neighbourhood
@@ -264,17 +252,42 @@ impl Clear {
         Self::cell_of_box(pc, lo, hi).map_or(0, |i| (1usize << self.level[i]) - 1)
     }
 
+    /// The cell of the neighbourhood with lower corner `p` (object voxel
+    /// coordinates); `None` outside the grid.
+    #[inline(always)]
+    fn cell_at(&self, p: [i64; 3]) -> Option<usize> {
+        let c = [0, 1, 2].map(|k| p[k].div_euclid(2));
+        if (0..3).any(|k| c[k] < 0 || c[k] as usize >= self.nc[k]) {
+            return None;
+        }
+        Some(c[0] as usize + self.nc[0] * (c[1] as usize + self.nc[1] * c[2] as usize))
+    }
+
     /// Whether every voxel of the neighbourhood with lower corner `p`
     /// (object voxel coordinates, at most 3 voxels per axis) is below the
     /// first non-transparent density. Corners outside the volume: `false`.
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn clear(&self, p: [i64; 3]) -> bool {
-        let c = [0, 1, 2].map(|k| p[k].div_euclid(2));
-        if (0..3).any(|k| c[k] < 0 || c[k] as usize >= self.nc[k]) {
-            return false;
-        }
-        let i = c[0] as usize + self.nc[0] * (c[1] as usize + self.nc[1] * c[2] as usize);
-        self.bits[i / 64] >> (i % 64) & 1 == 1
+        self.cell_at(p).is_some_and(|i| self.level[i] > 0)
+    }
+
+    /// How many points of a VolRen ray, from the one whose trilinear
+    /// neighbourhood has lower corner `p` on, are exactly transparent: 0
+    /// when its cell is not clear; otherwise at least this one, and at a
+    /// cell of level `L`, `2^L − 3`. A step moves a point at most one
+    /// voxel per axis (the direction is a unit vector), so `j` steps move
+    /// its corner at most `j` voxels — `j + 1` allowing for the rounding of
+    /// `q + t·d` — and its cell at most `⌈(j + 1)/2⌉ ≤ r = 2^(L−1) − 1`
+    /// cells for `j ≤ 2^L − 4`: into cells of the clear ball, all in the
+    /// grid. The run's points also stay inside VolRen's sampled box: from a
+    /// cell at least `r` cells from the far face, `2r − 2` steps end below
+    /// `2·nc − 2 + ε < n` (and no point of a clear cell is below 0).
+    #[inline(always)]
+    pub(crate) fn skip_at(&self, p: [i64; 3]) -> usize {
+        self.cell_at(p).map_or(0, |i| match self.level[i] {
+            0 => 0,
+            l => ((1usize << l).saturating_sub(3)).max(1),
+        })
     }
 }
 
@@ -459,14 +472,24 @@ pub fn volren(vol: &Volume, view: &View, sh: &Shading, size: [usize; 2], zoom: f
             for px in 0..size[0] {
                 let q = view.unproject(px as f64, py as f64, size, zoom);
                 let mut acc = RayAcc::new(&sh.projection);
-                for t in 0..steps {
+                let outside = |p: DVec3| p.cmplt(lo).any() || p.cmpgt(hi).any();
+                let mut t = 0;
+                while t < steps {
                     let p = q + t as f64 * d;
-                    if p.cmplt(lo).any() || p.cmpgt(hi).any() {
+                    t += 1;
+                    if outside(p) {
                         continue;
                     }
                     n += 1;
                     if let Some(cl) = &clear {
-                        if cl.clear([floor_i64(p.x), floor_i64(p.y), floor_i64(p.z)]) {
+                        let k = cl.skip_at([floor_i64(p.x), floor_i64(p.y), floor_i64(p.z)]);
+                        if k > 0 {
+                            // The next `k − 1` points are transparent too, and
+                            // inside the box, so counted (`Clear::skip_at`).
+                            let k = k.min(steps - t + 1);
+                            debug_assert!(!outside(q + (t + k - 2) as f64 * d));
+                            n += k as u64 - 1;
+                            t += k - 1;
                             continue;
                         }
                     }
