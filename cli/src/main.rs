@@ -4,7 +4,9 @@ use clap::{Args, Parser, Subcommand};
 use cube3_core::scene::{Scene, VolumeSource};
 use cube3_rtl::fx::Quant;
 use cube3_rtl::trilin::{self, Params, Trilin};
+use cube3_sim::FrameOptions;
 use cube3_sim::Model;
+use cube3_sim::RenderOptions;
 use cube3_vectors::bounds::{self, trilin_search_cost};
 use cube3_vectors::hdlsim::{self, Sim};
 use cube3_vectors::manifest::Manifest;
@@ -549,6 +551,12 @@ fn main() -> ExitCode {
         libc::mallopt(libc::M_TRIM_THRESHOLD, 256 << 20);
     }
     let cli = Cli::parse();
+    // The instruction set is chosen once (`cube3_rtl::isa`); a CUBE3_ISA
+    // this CPU cannot honour is an error here, not a silent fallback.
+    if let Err(e) = cube3_rtl::isa::Isa::from_env() {
+        eprintln!("cube3: error: {e}");
+        return ExitCode::from(2);
+    }
     let r = match cli.cmd {
         Cmd::Vectors(a) => cmd_vectors(a),
         Cmd::Bounds(a) => cmd_bounds(a),
@@ -658,7 +666,7 @@ fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
                     let scene = Scene::load(sp)?;
                     let vol = scene.volume.load()?;
                     let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
-                    let p = cube3_sim::pipeline(&scene, &vol, true)?;
+                    let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
                     let set = cube3_vectors::trilin::from_scene(&p, &vol, &view, a.count, a.seed)?;
                     (p.trilin, set)
                 }
@@ -707,7 +715,7 @@ fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
             let scene = Scene::load(sp)?;
             let vol = scene.volume.load()?;
             let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
-            let p = cube3_sim::pipeline(&scene, &vol, true)?;
+            let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
             let set = cube3_vectors::prp::prp_set(&p, &vol, &view, a.row)?;
             let path = set.write(&out)?;
             let mf = &set.manifest;
@@ -728,7 +736,7 @@ fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
                     let scene = Scene::load(sp)?;
                     let vol = scene.volume.load()?;
                     let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
-                    let p = cube3_sim::pipeline(&scene, &vol, true)?;
+                    let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
                     cube3_vectors::capture::from_scene(
                         u, &p, &vol, &view, a.count, a.seed, a.leaves,
                     )?
@@ -1093,7 +1101,9 @@ fn cmd_render(a: RenderArgs) -> Result<(), Fail> {
         return render_series(&scene, n, model, &pool, &a);
     }
     let vol = scene.volume.load()?;
-    let r = pool.install(|| cube3_sim::render(&scene, &vol, model, !a.no_skip))?;
+    let r = pool.install(|| {
+        cube3_sim::render(&scene, &vol, model, &RenderOptions::with_skip(!a.no_skip))
+    })?;
     let json = serde_json::to_string_pretty(&r.report).map_err(|e| Fail(2, e.to_string()))? + "\n";
     r.image.save_png(&a.out)?;
     if let Some(p) = &a.report {
@@ -1133,7 +1143,9 @@ fn render_series(
         let t0 = std::time::Instant::now();
         let vol = scene.volume_at(t)?;
         let arrival = t0.elapsed().as_secs_f64();
-        let r = pool.install(|| cube3_sim::render(scene, &vol, model, !a.no_skip))?;
+        let r = pool.install(|| {
+            cube3_sim::render(scene, &vol, model, &RenderOptions::with_skip(!a.no_skip))
+        })?;
         let path = PathBuf::from(format!("{}_{t:04}.png", stem.display()));
         r.image.save_png(&path)?;
         steps.push(serde_json::json!({"t": t, "seconds": r.report.seconds, "arrival_seconds": arrival, "samples": r.report.samples, "image": path.display().to_string()}));
@@ -1260,7 +1272,9 @@ fn cmd_bench_table(a: &BenchArgs, sizes: &[usize]) -> Result<(), Fail> {
                         } else {
                             &static_vol
                         };
-                        let r = pool.install(|| cube3_sim::render(&sc, vol, model, true))?;
+                        let r = pool.install(|| {
+                            cube3_sim::render(&sc, vol, model, &RenderOptions::default())
+                        })?;
                         times.push(r.report.seconds);
                         samples = r.report.samples;
                         pb.inc(1);
@@ -1370,7 +1384,7 @@ fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
                     &owned
                 }
             };
-            let r = pool.install(|| cube3_sim::render(sc, vol, *m, true))?;
+            let r = pool.install(|| cube3_sim::render(sc, vol, *m, &RenderOptions::default()))?;
             times.push(r.report.seconds);
             for (k, ms) in &r.report.stages_ms {
                 stages.entry(k.clone()).or_default().push(*ms);
@@ -1495,7 +1509,7 @@ fn cmd_demo(a: DemoArgs) -> Result<(), Fail> {
     let pb = progress_bar(Model::ALL.len() as u64, "rendering");
     let mut frames = Vec::new();
     for m in Model::ALL {
-        let r = cube3_sim::render(&scene, &vol, m, true)?;
+        let r = cube3_sim::render(&scene, &vol, m, &RenderOptions::default())?;
         r.image.save_png(&a.out.join(format!("{}.png", m.name())))?;
         frames.push((m, r));
         pb.inc(1);

@@ -300,21 +300,29 @@ pub(crate) struct PermCells {
     n: [i64; 3],
 }
 
-/// Whether the golden models take their exact shortcuts: skipping exactly
-/// transparent samples ([`Clear`]), and remembering each interpolated value
-/// of a chunk of rows for the gradients of its neighbours.
-static SHORTCUTS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
-
-/// Allow (default) or forbid the golden models' exact shortcuts — skipping
-/// samples that are exactly transparent, and interpolating a value shared by
-/// a sample and the gradients of its neighbours once — for the test that
-/// the images are the same either way.
-pub fn set_shortcuts(allowed: bool) {
-    SHORTCUTS.store(allowed, std::sync::atomic::Ordering::Relaxed);
+/// How the golden models run. Neither choice changes a bit of an image or
+/// a sample count (tested: `golden_shortcuts_change_nothing`); the plain
+/// path is the reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GoldenOptions {
+    /// The exact shortcuts: skipping samples that are exactly transparent
+    /// ([`Clear`]), and interpolating a value shared by a sample and the
+    /// gradients of its neighbours once per chunk of rows.
+    pub shortcuts: bool,
 }
 
-fn shortcuts() -> bool {
-    SHORTCUTS.load(std::sync::atomic::Ordering::Relaxed)
+impl Default for GoldenOptions {
+    /// Shortcuts on.
+    fn default() -> GoldenOptions {
+        GoldenOptions { shortcuts: true }
+    }
+}
+
+impl GoldenOptions {
+    /// The reference: no shortcuts.
+    pub fn reference() -> GoldenOptions {
+        GoldenOptions { shortcuts: false }
+    }
 }
 
 /// Accumulates one ray's samples (front to back).
@@ -457,13 +465,20 @@ pub fn trilinear(vol: &Volume, p: DVec3) -> (f64, bool) {
 }
 
 /// Image-order ray casting (VolRen). Returns the image and the sample count.
-pub fn volren(vol: &Volume, view: &View, sh: &Shading, size: [usize; 2], zoom: f64) -> (Rgb, u64) {
+pub fn volren(
+    vol: &Volume,
+    view: &View,
+    sh: &Shading,
+    size: [usize; 2],
+    zoom: f64,
+    opts: GoldenOptions,
+) -> (Rgb, u64) {
     let d = view.dir;
     let steps = (2.0 * view.image_plane_distance()).ceil() as usize + 1;
     let lo = DVec3::splat(-1.0);
     let hi = DVec3::new(vol.dims[0] as f64, vol.dims[1] as f64, vol.dims[2] as f64);
     // Exactly transparent samples are not interpolated (see [`Clear`]).
-    let clear = Clear::new(vol, sh).filter(|_| shortcuts());
+    let clear = Clear::new(vol, sh).filter(|_| opts.shortcuts);
     let rows: Vec<(Vec<[f64; 3]>, u64)> = (0..size[1])
         .into_par_iter()
         .map(|py| {
@@ -696,6 +711,7 @@ pub fn discrete(
     view: &View,
     sh: &Shading,
     model: DiscreteModel,
+    opts: GoldenOptions,
 ) -> (Vec<[f64; 3]>, u64) {
     let o = view.offset;
     let nw = view.n[2];
@@ -705,7 +721,7 @@ pub fn discrete(
     let n = view.n;
     let pv = Perm::new(vol, view);
     // Exactly transparent samples are not interpolated (see [`Clear`]).
-    let clear = Clear::new(vol, sh).filter(|_| shortcuts());
+    let clear = Clear::new(vol, sh).filter(|_| opts.shortcuts);
     let pc = clear.as_ref().map(|c| c.perm(view));
     let om = view.object_map();
     // The model's value at base pixel `(u, v)`, slice `w` (0 outside the
@@ -733,7 +749,7 @@ pub fn discrete(
     // `(u, v, w)`: remembering them changes no bit of the image.
     const ROWS: usize = 8;
     // Only gradients read a value twice.
-    let remember = shortcuts() && sh.gradient.is_some();
+    let remember = opts.shortcuts && sh.gradient.is_some();
     let chunks: Vec<(Vec<[f64; 3]>, u64)> = (0..hb.div_ceil(ROWS))
         .into_par_iter()
         .map(|c| {

@@ -25,6 +25,7 @@ pub mod cfb;
 pub mod classify;
 pub mod frame;
 pub mod fx;
+pub mod isa;
 pub mod port;
 pub mod rpc;
 pub mod shade;

@@ -57,6 +57,9 @@
 //! explained in `docs/trilin.md`.
 
 use crate::fx::{lerp_raw, requantize, Format, Overflow, ParamError, Quant, QuantEvent};
+#[cfg(target_arch = "x86_64")]
+use crate::isa::Avx2;
+use crate::isa::Isa;
 pub use crate::port::PortField;
 use serde::{Deserialize, Serialize};
 
@@ -540,12 +543,13 @@ impl Trilin {
     row_kernel!(row_i64, i64);
 
     /// [`Trilin::row_fast`] compiled for AVX2 (same integer operations, so
-    /// the same bits; chosen at run time when the CPU has AVX2).
+    /// the same bits).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[allow(clippy::too_many_arguments)]
     fn row_fast_avx2<const Q: u32>(
         &self,
+        _: Avx2,
         f0: &[u16],
         f1: &[u16],
         b0: &[u16],
@@ -561,6 +565,7 @@ impl Trilin {
     #[allow(clippy::too_many_arguments)]
     fn row_dispatch<const Q: u32>(
         &self,
+        isa: Isa,
         f0: &[u16],
         f1: &[u16],
         b0: &[u16],
@@ -571,13 +576,12 @@ impl Trilin {
         out: &mut [u32],
     ) {
         #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked just above).
-                unsafe { self.row_fast_avx2::<Q>(f0, f1, b0, b1, wz, wx, wy, out) };
-                return;
-            }
+        if let Some(tok) = isa.avx2() {
+            // SAFETY: the token proves the CPU has AVX2.
+            unsafe { self.row_fast_avx2::<Q>(tok, f0, f1, b0, b1, wz, wx, wy, out) };
+            return;
         }
+        let _ = isa;
         self.row_fast::<Q>(f0, f1, b0, b1, wz, wx, wy, out)
     }
 
@@ -633,10 +637,12 @@ impl Trilin {
     /// plane; `f1` is the neighbouring plane's row) and `p001 = b0[r], …` (back
     /// plane), with the same weights for the whole row. Bit-identical to
     /// [`Trilin::eval`] (tested); needs `voxel_bits ≤ 16` and rows of
-    /// `out.len() + 1` voxels.
+    /// `out.len() + 1` voxels. `isa` chooses the build of the kernel
+    /// ([`crate::isa`]; same bits at every level).
     #[allow(clippy::too_many_arguments)]
     pub fn eval_row(
         &self,
+        isa: Isa,
         f0: &[u16],
         f1: &[u16],
         b0: &[u16],
@@ -657,10 +663,10 @@ impl Trilin {
             if p.z_quant == p.x_quant && p.x_quant == p.y_quant {
                 match p.z_quant {
                     Quant::Trunc | Quant::TowardZero => {
-                        self.row_dispatch::<0>(f0, f1, b0, b1, wz, wx, wy, out)
+                        self.row_dispatch::<0>(isa, f0, f1, b0, b1, wz, wx, wy, out)
                     }
-                    Quant::HalfUp => self.row_dispatch::<2>(f0, f1, b0, b1, wz, wx, wy, out),
-                    Quant::HalfEven => self.row_dispatch::<3>(f0, f1, b0, b1, wz, wx, wy, out),
+                    Quant::HalfUp => self.row_dispatch::<2>(isa, f0, f1, b0, b1, wz, wx, wy, out),
+                    Quant::HalfEven => self.row_dispatch::<3>(isa, f0, f1, b0, b1, wz, wx, wy, out),
                 }
             } else {
                 self.row_i32(f0, f1, b0, b1, wz, wx, wy, out)
@@ -795,7 +801,24 @@ mod tests {
                     .collect();
                 let (wz, wx, wy) = (next(wm), next(wm), next(wm));
                 let mut out = vec![0u32; 32];
-                t.eval_row(&rows[0], &rows[1], &rows[2], &rows[3], wz, wx, wy, &mut out);
+                t.eval_row(
+                    Isa::Scalar,
+                    &rows[0],
+                    &rows[1],
+                    &rows[2],
+                    &rows[3],
+                    wz,
+                    wx,
+                    wy,
+                    &mut out,
+                );
+                for isa in Isa::available() {
+                    let mut o = vec![0u32; 32];
+                    t.eval_row(
+                        isa, &rows[0], &rows[1], &rows[2], &rows[3], wz, wx, wy, &mut o,
+                    );
+                    assert_eq!(o, out, "eval_row at {isa} v{v} w{w} g{g} {q:?}");
+                }
                 // The portable (non-AVX2) builds of the kernels give the same bits.
                 let mut out2 = out.clone();
                 let fits = t.params().sample_bits() + w < 31;

@@ -3,7 +3,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use cube3_core::scene::{Projection, Scene, VolumeSource};
+use cube3_rtl::isa::Isa;
 use cube3_rtl::trilin::{Params, Trilin};
+use cube3_sim::RenderOptions;
 use cube3_sim::{render, Model};
 use std::hint::black_box;
 
@@ -28,12 +30,16 @@ fn trilin_row(c: &mut Criterion) {
     let mut out = vec![0u32; n];
     let mut g = c.benchmark_group("trilin");
     g.throughput(Throughput::Elements(n as u64));
-    g.bench_function("eval_row_v8_w8_g4_512", |b| {
-        b.iter(|| {
-            t.eval_row(&rows[0], &rows[1], &rows[2], &rows[3], 77, 130, 9, &mut out);
-            black_box(&out);
-        })
-    });
+    for isa in Isa::available() {
+        g.bench_function(format!("eval_row_v8_w8_g4_512/{isa}"), |b| {
+            b.iter(|| {
+                t.eval_row(
+                    isa, &rows[0], &rows[1], &rows[2], &rows[3], 77, 130, 9, &mut out,
+                );
+                black_box(&out);
+            })
+        });
+    }
     rows[0][0] ^= 1;
     g.finish();
 }
@@ -50,12 +56,12 @@ fn frames(c: &mut Criterion) {
     g.sample_size(10);
     for m in Model::ALL {
         g.bench_function(m.name(), |b| {
-            b.iter(|| black_box(render(&s, &vol, m, true).unwrap()))
+            b.iter(|| black_box(render(&s, &vol, m, &RenderOptions::default()).unwrap()))
         });
     }
     s.projection = Projection::Mip;
     g.bench_function("rtl-mip", |b| {
-        b.iter(|| black_box(render(&s, &vol, Model::Rtl, true).unwrap()))
+        b.iter(|| black_box(render(&s, &vol, Model::Rtl, &RenderOptions::default()).unwrap()))
     });
     g.finish();
 }

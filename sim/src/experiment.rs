@@ -17,6 +17,8 @@
 //! (density grows inwards) and `p − c`. Errors are averaged over all surface
 //! points.
 
+use crate::FrameOptions;
+use crate::RenderOptions;
 use crate::{render, Model, SimError};
 use cube3_core::gradient::{Method, Stencil};
 use cube3_core::image::{error_measure, Rgb};
@@ -254,7 +256,7 @@ pub fn interpolation_at(
     let mut imgs = Vec::new();
     let mut ms = [0.0; 4];
     for (k, m) in Model::ALL.into_iter().enumerate() {
-        let r = render(&s, vol, m, true)?;
+        let r = render(&s, vol, m, &RenderOptions::default())?;
         ms[k] = r.report.seconds * 1e3;
         imgs.push(r.image);
     }
@@ -314,7 +316,8 @@ fn rtl_gradient_errors(vol: &Volume, view: &View, centre: DVec3, threshold: f64)
         };
         scene.lighting = Some(Lighting::default());
         scene.gradient_method = m;
-        let p = crate::pipeline(&scene, vol, true).expect("default widths are valid");
+        let p = crate::pipeline(&scene, vol, FrameOptions::default())
+            .expect("default widths are valid");
         let gs = p
             .gradient
             .as_ref()

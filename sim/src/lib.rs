@@ -24,9 +24,11 @@ use cube3_core::scene::gradient_modulation;
 use cube3_core::scene::{Projection, Scene};
 use cube3_core::view::View;
 use cube3_core::volume::Volume;
+pub use cube3_golden::render::GoldenOptions;
 use cube3_golden::render::{self as golden, DiscreteModel, GoldenGradient, Shading};
 use cube3_rtl::abc::{self, Abc};
 use cube3_rtl::classify::{self, Classify};
+pub use cube3_rtl::frame::FrameOptions;
 use cube3_rtl::frame::{GradientStage, Ops, Pipeline, RtlProjection};
 use cube3_rtl::fx::{ParamError, Quant};
 use cube3_rtl::shade::{self, Phong, Shade};
@@ -91,7 +93,7 @@ impl Model {
 }
 
 /// The rtl pipeline a scene calls for.
-pub fn pipeline(scene: &Scene, vol: &Volume, skip: bool) -> Result<Pipeline, SimError> {
+pub fn pipeline(scene: &Scene, vol: &Volume, options: FrameOptions) -> Result<Pipeline, SimError> {
     let w = &scene.widths;
     let voxel_bits = w.voxel_bits.unwrap_or(vol.bits);
     if voxel_bits < vol.bits || voxel_bits > 16 {
@@ -213,7 +215,7 @@ pub fn pipeline(scene: &Scene, vol: &Volume, skip: bool) -> Result<Pipeline, Sim
         template,
         trilin,
         projection,
-        skip,
+        options,
         gradient,
     })
 }
@@ -299,6 +301,26 @@ pub struct Report {
     pub stages_ms: BTreeMap<String, f64>,
 }
 
+/// How a render runs (none of it changes an image): the rtl frame's
+/// options and the golden models'.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RenderOptions {
+    /// The rtl frame: skipping, beam skipping, instruction set.
+    pub frame: FrameOptions,
+    /// The golden models: exact shortcuts.
+    pub golden: GoldenOptions,
+}
+
+impl RenderOptions {
+    /// The defaults with the rtl frame's exact skipping on or off.
+    pub fn with_skip(skip: bool) -> RenderOptions {
+        RenderOptions {
+            frame: FrameOptions::with_skip(skip),
+            golden: GoldenOptions::default(),
+        }
+    }
+}
+
 /// A rendered frame.
 #[derive(Debug, Clone)]
 pub struct Rendered {
@@ -311,7 +333,12 @@ pub struct Rendered {
 }
 
 /// Render `scene` (with its volume already loaded) with `model`.
-pub fn render(scene: &Scene, vol: &Volume, model: Model, skip: bool) -> Result<Rendered, SimError> {
+pub fn render(
+    scene: &Scene,
+    vol: &Volume,
+    model: Model,
+    opts: &RenderOptions,
+) -> Result<Rendered, SimError> {
     let view = View::new(scene.rotate, vol.dims)?;
     let t0 = Instant::now();
     let sh = Shading {
@@ -325,7 +352,7 @@ pub fn render(scene: &Scene, vol: &Volume, model: Model, skip: bool) -> Result<R
     let mut stages_ms = BTreeMap::new();
     let (image, samples, raw) = match model {
         Model::Rtl => {
-            let p = pipeline(scene, vol, skip)?;
+            let p = pipeline(scene, vol, opts.frame)?;
             let f = p.render(vol, &view);
             let tw = Instant::now();
             let img = warp(&view, &f.base.pixels, f.base.size, scene.size, scene.zoom);
@@ -348,7 +375,7 @@ pub fn render(scene: &Scene, vol: &Volume, model: Model, skip: bool) -> Result<R
             } else {
                 DiscreteModel::Sheared3D
             };
-            let (base, n) = golden::discrete(vol, &view, &sh, m);
+            let (base, n) = golden::discrete(vol, &view, &sh, m, opts.golden);
             (
                 warp(&view, &base, base_size, scene.size, scene.zoom),
                 n,
@@ -356,7 +383,7 @@ pub fn render(scene: &Scene, vol: &Volume, model: Model, skip: bool) -> Result<R
             )
         }
         Model::VolRen => {
-            let (img, n) = golden::volren(vol, &view, &sh, scene.size, scene.zoom);
+            let (img, n) = golden::volren(vol, &view, &sh, scene.size, scene.zoom, opts.golden);
             (img, n, None)
         }
     };

@@ -4,6 +4,7 @@
 //! time per frame, and (through a callback, yosys) the size of the TRILIN
 //! and ABC modules at those widths.
 
+use crate::RenderOptions;
 use crate::{render, Model, SimError};
 use cube3_core::gradient::Method;
 use cube3_core::image::{error_measure, Rgb};
@@ -160,7 +161,7 @@ pub fn run(
         let mut times = Vec::new();
         let mut last = None;
         for _ in 0..spec.frames {
-            let r = render(s, vol, m, true)?;
+            let r = render(s, vol, m, &RenderOptions::default())?;
             times.push(r.report.seconds);
             last = Some(r);
         }
@@ -176,12 +177,20 @@ pub fn run(
         s
     };
     // References: Sheared3D-f64 per gradient method, VolRen once.
-    let volren = render(scene, vol, Model::VolRen, true)?.image;
+    let volren = render(scene, vol, Model::VolRen, &RenderOptions::default())?.image;
     let mut sheared: BTreeMap<Option<&'static str>, Rgb> = BTreeMap::new();
     for m in configs.iter().map(|c| c.3).chain([None]) {
         let key = m.map(|m| m.name());
         if let std::collections::btree_map::Entry::Vacant(e) = sheared.entry(key) {
-            e.insert(render(&with_method(m), vol, Model::ShearedF64, true)?.image);
+            e.insert(
+                render(
+                    &with_method(m),
+                    vol,
+                    Model::ShearedF64,
+                    &RenderOptions::default(),
+                )?
+                .image,
+            );
         }
     }
     let compare = |img: &Rgb, m: Option<Method>| -> Result<[f64; 6], SimError> {

@@ -86,9 +86,21 @@ pub fn sheared_true3d_worst(
     view: &cube3_core::view::View,
     sh: &cube3_golden::render::Shading,
 ) -> f64 {
-    use cube3_golden::render::{discrete, DiscreteModel};
-    let (a, _) = discrete(vol, view, sh, DiscreteModel::Sheared3D);
-    let (b, _) = discrete(vol, view, sh, DiscreteModel::True3D);
+    use cube3_golden::render::{discrete, DiscreteModel, GoldenOptions};
+    let (a, _) = discrete(
+        vol,
+        view,
+        sh,
+        DiscreteModel::Sheared3D,
+        GoldenOptions::default(),
+    );
+    let (b, _) = discrete(
+        vol,
+        view,
+        sh,
+        DiscreteModel::True3D,
+        GoldenOptions::default(),
+    );
     a.iter()
         .zip(&b)
         .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs()))

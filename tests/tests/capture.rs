@@ -6,6 +6,7 @@ use cube3_core::gradient::Method;
 use cube3_core::scene::{Lighting, Projection, Scene, VolumeSource};
 use cube3_core::view::View;
 use cube3_sim::pipeline;
+use cube3_sim::FrameOptions;
 use cube3_vectors::capture::from_scene;
 use std::collections::HashSet;
 
@@ -27,7 +28,7 @@ fn capture_every_unit_deterministic_and_in_the_scene_class() {
     let s = lit(Method::N10);
     let vol = s.volume.load().unwrap();
     let view = View::new(s.rotate, vol.dims).unwrap();
-    let p = pipeline(&s, &vol, true).unwrap();
+    let p = pipeline(&s, &vol, FrameOptions::default()).unwrap();
     for u in [
         "trilin", "classify", "abc10", "shade", "rpc_node", "rpc_tree", "template", "cfb_addr",
     ] {
@@ -59,7 +60,7 @@ fn capture_shade_inputs_are_the_abc_outputs() {
         let s = lit(m);
         let vol = s.volume.load().unwrap();
         let view = View::new(s.rotate, vol.dims).unwrap();
-        let p = pipeline(&s, &vol, true).unwrap();
+        let p = pipeline(&s, &vol, FrameOptions::default()).unwrap();
         let abc = from_scene(&format!("abc{}", m.name()), &p, &vol, &view, 200, 9, 8).unwrap();
         let sh = from_scene("shade", &p, &vol, &view, 200, 9, 8).unwrap();
         let w = sh.manifest.stim.fields[0].width;
@@ -90,7 +91,7 @@ fn capture_rpc_tree_roots_are_frame_pixels() {
     };
     let vol = s.volume.load().unwrap();
     let view = View::new(s.rotate, vol.dims).unwrap();
-    let p = pipeline(&s, &vol, true).unwrap();
+    let p = pipeline(&s, &vol, FrameOptions::default()).unwrap();
     let npad = view.n[2].next_power_of_two() as u32;
     assert!(npad <= 32);
     let frame = p.render(&vol, &view);
@@ -109,21 +110,21 @@ fn capture_errors_name_the_missing_unit() {
     let s = lit(Method::N10);
     let vol = s.volume.load().unwrap();
     let view = View::new(s.rotate, vol.dims).unwrap();
-    let p = pipeline(&s, &vol, true).unwrap();
+    let p = pipeline(&s, &vol, FrameOptions::default()).unwrap();
     let e = from_scene("abc6", &p, &vol, &view, 10, 1, 8)
         .unwrap_err()
         .to_string();
     assert!(e.contains("method is 10"), "{e}");
     let mut unlit = s.clone();
     unlit.lighting = None;
-    let pu = pipeline(&unlit, &vol, true).unwrap();
+    let pu = pipeline(&unlit, &vol, FrameOptions::default()).unwrap();
     let e = from_scene("shade", &pu, &vol, &view, 10, 1, 8)
         .unwrap_err()
         .to_string();
     assert!(e.contains("no gradient"), "{e}");
     let mut mip = unlit.clone();
     mip.projection = Projection::Mip;
-    let pm = pipeline(&mip, &vol, true).unwrap();
+    let pm = pipeline(&mip, &vol, FrameOptions::default()).unwrap();
     for u in ["classify", "rpc_node", "abc10"] {
         assert!(
             from_scene(u, &pm, &vol, &view, 10, 1, 8).is_err(),
@@ -155,7 +156,7 @@ fn prp_set_reference_from_files_reproduces_the_frame() {
     for (k, s) in cases.iter().enumerate() {
         let vol = s.volume.load().unwrap();
         let view = View::new(s.rotate, vol.dims).unwrap();
-        let p = pipeline(s, &vol, true).unwrap();
+        let p = pipeline(s, &vol, FrameOptions::default()).unwrap();
         for row in [None, Some(0)] {
             let set = cube3_vectors::prp::prp_set(&p, &vol, &view, row).unwrap();
             let d = tempfile::tempdir().unwrap();
@@ -200,7 +201,7 @@ fn prp_set_reference_from_files_reproduces_the_frame() {
                 m
             },
             &lit(Method::N10).volume.load().unwrap(),
-            true
+            FrameOptions::default()
         )
         .unwrap(),
         &lit(Method::N10).volume.load().unwrap(),
@@ -227,7 +228,7 @@ fn rpc_op_trees_over_the_frame_samples_are_the_frame_pixels() {
         s.projection = proj;
         let vol = s.volume.load().unwrap();
         let view = View::new(s.rotate, vol.dims).unwrap();
-        let p = pipeline(&s, &vol, true).unwrap();
+        let p = pipeline(&s, &vol, FrameOptions::default()).unwrap();
         let frame = p.render(&vol, &view);
         let tp = p.template_for(&view);
         let [wb, hb] = frame.base.size;

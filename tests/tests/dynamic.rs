@@ -3,6 +3,7 @@
 
 use cube3_core::scene::Scene;
 use cube3_core::volume::write_nifti;
+use cube3_sim::RenderOptions;
 use cube3_sim::{render, Model};
 use std::path::Path;
 
@@ -40,9 +41,21 @@ fn dynamic_no_state_carries_between_frames() {
         d.path(),
     );
     s.size = [48, 48];
-    let alone = render(&s, &s.volume_at(2).unwrap(), Model::Rtl, true).unwrap();
+    let alone = render(
+        &s,
+        &s.volume_at(2).unwrap(),
+        Model::Rtl,
+        &RenderOptions::default(),
+    )
+    .unwrap();
     for t in 0..3 {
-        let r = render(&s, &s.volume_at(t).unwrap(), Model::Rtl, true).unwrap();
+        let r = render(
+            &s,
+            &s.volume_at(t).unwrap(),
+            Model::Rtl,
+            &RenderOptions::default(),
+        )
+        .unwrap();
         if t == 2 {
             assert_eq!(r.raw, alone.raw);
             assert_eq!(r.image, alone.image);

@@ -5,6 +5,8 @@ use cube3_core::scene::{Projection, Scene, Transfer, VolumeSource};
 use cube3_core::view::View;
 use cube3_core::volume::{builtin, Volume};
 use cube3_golden::render::Shading;
+use cube3_sim::FrameOptions;
+use cube3_sim::RenderOptions;
 use cube3_sim::{pipeline, render, Model};
 
 fn scene(rotate: [f64; 3], projection: Projection) -> Scene {
@@ -70,7 +72,9 @@ fn hard_saturating_opacity_is_exact() {
     };
     let view = View::new(s.rotate, vol.dims).unwrap();
     for skip in [true, false] {
-        let f = pipeline(&s, &vol, skip).unwrap().render(&vol, &view);
+        let f = pipeline(&s, &vol, FrameOptions::with_skip(skip))
+            .unwrap()
+            .render(&vol, &view);
         for r in &f.base.raw {
             assert_eq!(*r, [4096, 1024, 2048, 4096], "skip {skip}");
         }
@@ -89,14 +93,14 @@ fn hard_extreme_values() {
             let mut s = scene(rot, Projection::Mip);
             s.volume = VolumeSource::Phantom { dims: v.dims, bits };
             let view = View::new(rot, v.dims).unwrap();
-            let p = pipeline(&s, &v, true).unwrap();
+            let p = pipeline(&s, &v, FrameOptions::default()).unwrap();
             let g = p.trilin.params().guard_bits;
             let f = p.render(&v, &view);
             let top = f.base.raw.iter().map(|r| r[0]).max().unwrap();
             assert_eq!(top, (max as u64) << g, "{bits}-bit {rot:?}");
             s.projection = Projection::Composite;
             s.transfer = Transfer::paper(max as f64);
-            let r = render(&s, &v, Model::Rtl, true).unwrap();
+            let r = render(&s, &v, Model::Rtl, &RenderOptions::default()).unwrap();
             assert!(r
                 .image
                 .data
@@ -119,7 +123,7 @@ fn hard_degenerate_volumes() {
             dims: empty.dims,
             bits: 8,
         };
-        let r = render(&s, &empty, m, true).unwrap();
+        let r = render(&s, &empty, m, &RenderOptions::default()).unwrap();
         assert!(
             r.image.data.iter().all(|p| *p == [0.0; 3]),
             "{}: empty volume not black",
@@ -144,7 +148,7 @@ fn hard_degenerate_volumes() {
                 let mut s = scene(rot, p);
                 s.volume = VolumeSource::Phantom { dims, bits: 8 };
                 for m in Model::ALL {
-                    let r = render(&s, &v, m, true).unwrap();
+                    let r = render(&s, &v, m, &RenderOptions::default()).unwrap();
                     assert!(
                         r.image
                             .data

@@ -4,7 +4,10 @@
 use cube3_core::scene::{Projection, Scene, Transfer, VolumeSource};
 use cube3_core::view::View;
 use cube3_core::volume::{builtin, Volume};
-use cube3_golden::render::{discrete, DiscreteModel, Shading};
+use cube3_golden::render::{discrete, DiscreteModel, GoldenOptions, Shading};
+use cube3_rtl::isa::Isa;
+use cube3_sim::FrameOptions;
+use cube3_sim::RenderOptions;
 use cube3_sim::{pipeline, render, Model};
 
 fn scene(volume: VolumeSource, rotate: [f64; 3], projection: Projection) -> Scene {
@@ -29,7 +32,11 @@ const EVERY_PROJECTION: [Projection; 5] = [
 
 fn rtl_raw(s: &Scene, v: &Volume, skip: bool) -> Vec<[u64; 4]> {
     let view = View::new(s.rotate, v.dims).unwrap();
-    pipeline(s, v, skip).unwrap().render(v, &view).base.raw
+    pipeline(s, v, FrameOptions::with_skip(skip))
+        .unwrap()
+        .render(v, &view)
+        .base
+        .raw
 }
 
 /// MIP: |max(a) − max(b)| ≤ max|a − b|, so the per-pixel difference from
@@ -66,7 +73,7 @@ fn render_rtl_vs_sheared_f64_within_unit_bounds() {
             Projection::Mip,
         );
         let view = View::new(s.rotate, vol.dims).unwrap();
-        let p = pipeline(&s, &vol, true).unwrap();
+        let p = pipeline(&s, &vol, FrameOptions::default()).unwrap();
         let f = p.render(&vol, &view);
         let g = p.trilin.params().guard_bits;
         // Template weight error against the f64 template, in weight units.
@@ -92,7 +99,13 @@ fn render_rtl_vs_sheared_f64_within_unit_bounds() {
             max: 255.0,
             gradient: None,
         };
-        let (base, _) = discrete(&vol, &view, &sh, DiscreteModel::Sheared3D);
+        let (base, _) = discrete(
+            &vol,
+            &view,
+            &sh,
+            DiscreteModel::Sheared3D,
+            GoldenOptions::default(),
+        );
         let mut worst: f64 = 0.0;
         for (r, gpx) in f.base.raw.iter().zip(&base) {
             let rtl = r[0] as f64 / (g as f64).exp2();
@@ -121,8 +134,8 @@ fn render_composite_rtl_close_to_sheared_f64() {
         Projection::Composite,
     );
     let vol = s.volume.load().unwrap();
-    let a = render(&s, &vol, Model::Rtl, true).unwrap();
-    let b = render(&s, &vol, Model::ShearedF64, true).unwrap();
+    let a = render(&s, &vol, Model::Rtl, &RenderOptions::default()).unwrap();
+    let b = render(&s, &vol, Model::ShearedF64, &RenderOptions::default()).unwrap();
     let m = cube3_core::image::error_measure(&a.image, &b.image).unwrap();
     // Quantization alone: the 12-bit opacity and tree rounding keep the mean
     // error far below one 8-bit grey level (0.23 % of the largest distance).
@@ -318,8 +331,8 @@ fn render_same_result_with_one_and_two_threads() {
         .build()
         .unwrap();
     for m in Model::ALL {
-        let a = one.install(|| render(&s, &vol, m, true).unwrap());
-        let b = two.install(|| render(&s, &vol, m, true).unwrap());
+        let a = one.install(|| render(&s, &vol, m, &RenderOptions::default()).unwrap());
+        let b = two.install(|| render(&s, &vol, m, &RenderOptions::default()).unwrap());
         assert_eq!(a.image, b.image, "{}", m.name());
         assert_eq!(a.raw, b.raw);
     }
@@ -361,10 +374,12 @@ fn render_skipping_changes_nothing() {
     assert_eq!(rtl_raw(&s, &vol, true), rtl_raw(&s, &vol, false));
 }
 
-/// The frame loops built for AVX2 (chosen at run time) and the x86-64
-/// baseline build give the same bits, for every projection, unlit and lit.
+/// The frame loops and kernels give the same bits at every instruction-set
+/// level this CPU runs (`cube3_rtl::isa`: the AVX2 build and the plain-Rust
+/// reference, TRILIN's row kernel included), for every projection, unlit
+/// and lit, with and without skipping.
 #[test]
-fn frames_are_the_same_without_wide_lanes() {
+fn frames_are_the_same_at_every_isa() {
     for p in EVERY_PROJECTION {
         let mut s = scene(
             VolumeSource::Phantom {
@@ -382,12 +397,24 @@ fn frames_are_the_same_without_wide_lanes() {
         }
         for l in lit {
             s.lighting = l.then(cube3_core::scene::Lighting::default);
-            cube3_rtl::frame::set_wide_lanes(true);
-            let wide = rtl_raw(&s, &vol, true);
-            cube3_rtl::frame::set_wide_lanes(false);
-            let base = rtl_raw(&s, &vol, true);
-            cube3_rtl::frame::set_wide_lanes(true);
-            assert_eq!(wide, base, "{p:?} lit {l}");
+            for skip in [true, false] {
+                let at = |isa| {
+                    let view = View::new(s.rotate, vol.dims).unwrap();
+                    let opts = FrameOptions {
+                        isa,
+                        ..FrameOptions::with_skip(skip)
+                    };
+                    pipeline(&s, &vol, opts)
+                        .unwrap()
+                        .render(&vol, &view)
+                        .base
+                        .raw
+                };
+                let reference = at(Isa::Scalar);
+                for isa in Isa::available() {
+                    assert_eq!(at(isa), reference, "{p:?} lit {l} skip {skip} at {isa}");
+                }
+            }
         }
     }
 }
@@ -403,14 +430,14 @@ fn render_report_lists_only_units_that_ran() {
         Projection::Mip,
     );
     let vol = s.volume.load().unwrap();
-    let r = render(&s, &vol, Model::Rtl, true).unwrap();
+    let r = render(&s, &vol, Model::Rtl, &RenderOptions::default()).unwrap();
     assert!(
         !r.report.units.contains_key("classify"),
         "MIP has no classification"
     );
     assert!(r.report.units.contains_key("trilin") && r.report.units.contains_key("rpc"));
     s.projection = Projection::Composite;
-    let r = render(&s, &vol, Model::Rtl, true).unwrap();
+    let r = render(&s, &vol, Model::Rtl, &RenderOptions::default()).unwrap();
     assert!(r.report.units.contains_key("classify"));
     assert!(r.report.samples > 0);
 }
@@ -431,7 +458,7 @@ fn render_captured_vectors_reproduce_frame_samples() {
         );
         let vol = s.volume.load().unwrap();
         let view = View::new(s.rotate, vol.dims).unwrap();
-        let p = pipeline(&s, &vol, true).unwrap();
+        let p = pipeline(&s, &vol, FrameOptions::default()).unwrap();
         let tp = p.template_for(&view);
         let [wb, hb] = view.base_size();
         let picks: Vec<(usize, usize, usize)> = (0..hb)
@@ -490,11 +517,12 @@ fn golden_shortcuts_change_nothing() {
             inv.data.iter_mut().for_each(|v| *v = 255 - *v);
             for (vol, name) in [(&vol, "phantom"), (&inv, "inverted")] {
                 for m in [Model::VolRen, Model::True3D, Model::ShearedF64] {
-                    cube3_golden::render::set_shortcuts(true);
-                    let a = render(&s, vol, m, true).unwrap();
-                    cube3_golden::render::set_shortcuts(false);
-                    let b = render(&s, vol, m, true).unwrap();
-                    cube3_golden::render::set_shortcuts(true);
+                    let a = render(&s, vol, m, &RenderOptions::default()).unwrap();
+                    let plain = RenderOptions {
+                        golden: GoldenOptions::reference(),
+                        ..RenderOptions::default()
+                    };
+                    let b = render(&s, vol, m, &plain).unwrap();
                     let first = a
                         .image
                         .data
@@ -538,7 +566,7 @@ fn eight_bit_copy_falls_back_when_a_voxel_does_not_fit() {
     odd.data[5 + 40 * (7 + 36 * 11)] = 300;
     let mut odd_wide = odd.clone();
     odd_wide.bits = 16;
-    let p8 = pipeline(&s, &vol, true).unwrap();
+    let p8 = pipeline(&s, &vol, FrameOptions::default()).unwrap();
     // The same pipeline (its widths come from the scene's 8 bits) on the
     // voxels labelled 16-bit: the 16-bit copy, the same voxels.
     assert_eq!(

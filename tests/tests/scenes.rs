@@ -21,8 +21,15 @@ fn example_scenes_parse_and_assemble() {
             _ => 8,
         };
         let small = cube3_core::volume::builtin::phantom([12, 12, 10], bits).unwrap();
-        cube3_sim::pipeline(&s, &small, true).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-        let r = cube3_sim::render(&s, &small, cube3_sim::Model::Rtl, true).unwrap();
+        cube3_sim::pipeline(&s, &small, cube3_sim::FrameOptions::default())
+            .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        let r = cube3_sim::render(
+            &s,
+            &small,
+            cube3_sim::Model::Rtl,
+            &cube3_sim::RenderOptions::default(),
+        )
+        .unwrap();
         assert_eq!(r.report.image, s.size, "{}", p.display());
         n += 1;
     }

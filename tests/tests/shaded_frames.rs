@@ -8,6 +8,8 @@ use cube3_core::scene::{Lighting, Projection, Scene, Transfer, VolumeSource};
 use cube3_core::view::View;
 use cube3_core::volume::{builtin, Volume};
 use cube3_golden::render::Shading;
+use cube3_sim::FrameOptions;
+use cube3_sim::RenderOptions;
 use cube3_sim::{golden_gradient, pipeline, render, Model};
 
 fn lit(dims: [usize; 3], rotate: [f64; 3], method: Method) -> Scene {
@@ -22,7 +24,11 @@ fn lit(dims: [usize; 3], rotate: [f64; 3], method: Method) -> Scene {
 
 fn raw(s: &Scene, v: &Volume, skip: bool) -> Vec<[u64; 4]> {
     let view = View::new(s.rotate, v.dims).unwrap();
-    pipeline(s, v, skip).unwrap().render(v, &view).base.raw
+    pipeline(s, v, FrameOptions::with_skip(skip))
+        .unwrap()
+        .render(v, &view)
+        .base
+        .raw
 }
 
 #[test]
@@ -31,8 +37,8 @@ fn shaded_rtl_close_to_sheared_f64_every_method() {
         for angle in [0.0, 30.0, 45.0, 70.0] {
             let s = lit([40, 40, 36], [70.0, angle, 0.0], m);
             let vol = s.volume.load().unwrap();
-            let a = render(&s, &vol, Model::Rtl, true).unwrap();
-            let b = render(&s, &vol, Model::ShearedF64, true).unwrap();
+            let a = render(&s, &vol, Model::Rtl, &RenderOptions::default()).unwrap();
+            let b = render(&s, &vol, Model::ShearedF64, &RenderOptions::default()).unwrap();
             let e = error_measure(&a.image, &b.image).unwrap();
             // Shading adds SHADE's LUT and gradient rounding to the unlit
             // quantization error; still a small fraction of one grey level
@@ -98,8 +104,12 @@ fn shaded_dilated_trilin_skip_is_exact_and_skips() {
             s.size = [96, 96];
             let vol = s.volume.load().unwrap();
             let view = View::new(s.rotate, vol.dims).unwrap();
-            let on = pipeline(&s, &vol, true).unwrap().render(&vol, &view);
-            let off = pipeline(&s, &vol, false).unwrap().render(&vol, &view);
+            let on = pipeline(&s, &vol, FrameOptions::default())
+                .unwrap()
+                .render(&vol, &view);
+            let off = pipeline(&s, &vol, FrameOptions::with_skip(false))
+                .unwrap()
+                .render(&vol, &view);
             assert_eq!(on.base.raw, off.base.raw, "{m:?} {rotate:?}");
             let (a, b) = (on.ops.units["trilin"], off.ops.units["trilin"]);
             assert!(
@@ -114,7 +124,12 @@ fn shaded_dilated_trilin_skip_is_exact_and_skips() {
 fn shaded_report_has_abc_only_when_a_gradient_is_read() {
     let mut s = lit([16, 16, 16], [70.0, 30.0, 0.0], Method::N10);
     let vol = s.volume.load().unwrap();
-    let units = |s: &Scene| render(s, &vol, Model::Rtl, true).unwrap().report.units;
+    let units = |s: &Scene| {
+        render(s, &vol, Model::Rtl, &RenderOptions::default())
+            .unwrap()
+            .report
+            .units
+    };
     let u = units(&s);
     assert!(u["abc"].ops > 0 && u["shade"].ops == u["abc"].ops, "{u:?}");
     s.lighting = None;
@@ -209,17 +224,21 @@ fn shaded_hard_constant_volume() {
         color: vec![[0.0, 1.0, 1.0, 1.0]],
     };
     let view = View::new(s.rotate, dims).unwrap();
-    let full = pipeline(&s, &vol, true).unwrap().render(&vol, &view);
+    let full = pipeline(&s, &vol, FrameOptions::default())
+        .unwrap()
+        .render(&vol, &view);
     let check = |s: &Scene| {
-        let a = render(s, &vol, Model::Rtl, true).unwrap();
-        let b = render(s, &vol, Model::ShearedF64, true).unwrap();
+        let a = render(s, &vol, Model::Rtl, &RenderOptions::default()).unwrap();
+        let b = render(s, &vol, Model::ShearedF64, &RenderOptions::default()).unwrap();
         let e = error_measure(&a.image, &b.image).unwrap();
         assert!(e.pct_of_max < 0.1, "{} %", e.pct_of_max);
     };
     check(&s);
     s.gradient_opacity = Some([1.0, 50.0]);
     check(&s);
-    let faces = pipeline(&s, &vol, true).unwrap().render(&vol, &view);
+    let faces = pipeline(&s, &vol, FrameOptions::default())
+        .unwrap()
+        .render(&vol, &view);
     let [wb, hb] = full.base.size;
     let c = (hb / 2) * wb + wb / 2;
     assert!(
@@ -243,8 +262,8 @@ fn shaded_hard_full_scale_16_bit_edges() {
         let mut s = lit(dims, [70.0, 30.0, 0.0], m);
         s.volume = VolumeSource::Phantom { dims, bits: 16 };
         s.transfer = Transfer::paper(65535.0);
-        let a = render(&s, &vol, Model::Rtl, true).unwrap();
-        let b = render(&s, &vol, Model::ShearedF64, true).unwrap();
+        let a = render(&s, &vol, Model::Rtl, &RenderOptions::default()).unwrap();
+        let b = render(&s, &vol, Model::ShearedF64, &RenderOptions::default()).unwrap();
         let e = error_measure(&a.image, &b.image).unwrap();
         assert!(e.pct_of_max < 0.2, "{m:?}: {} %", e.pct_of_max);
         for r in a.raw.unwrap() {
@@ -265,8 +284,8 @@ fn shaded_same_result_with_one_and_two_threads() {
             .unwrap()
     };
     for m in Model::ALL {
-        let a = pool(1).install(|| render(&s, &vol, m, true).unwrap());
-        let b = pool(2).install(|| render(&s, &vol, m, true).unwrap());
+        let a = pool(1).install(|| render(&s, &vol, m, &RenderOptions::default()).unwrap());
+        let b = pool(2).install(|| render(&s, &vol, m, &RenderOptions::default()).unwrap());
         assert_eq!(a.image, b.image, "{}", m.name());
         assert_eq!(a.raw, b.raw);
     }
@@ -274,7 +293,7 @@ fn shaded_same_result_with_one_and_two_threads() {
 
 /// Beams whose voxels are all below the first visible density and that no
 /// picked block reads are neither fetched nor folded into block maxima
-/// (`set_beam_skip`). Same image and the same count of every unit but
+/// (`FrameOptions::beam_skip`). Same image and the same count of every unit but
 /// `prp_fetch` (which counts the voxels fetched), lit and unlit, in views
 /// whose major axis is x (transposed), y and z, with u along and against the
 /// data's first axis. Debug builds fill the skipped beams with the largest
@@ -304,11 +323,16 @@ fn beam_skip_changes_nothing_but_the_fetch() {
             }
             let vol = s.volume.load().unwrap();
             let view = View::new(s.rotate, vol.dims).unwrap();
-            let p = pipeline(&s, &vol, true).unwrap();
-            cube3_rtl::frame::set_beam_skip(false);
-            let all = p.render(&vol, &view);
-            cube3_rtl::frame::set_beam_skip(true);
-            let some = p.render(&vol, &view);
+            let no_beam_skip = FrameOptions {
+                beam_skip: false,
+                ..FrameOptions::default()
+            };
+            let all = pipeline(&s, &vol, no_beam_skip)
+                .unwrap()
+                .render(&vol, &view);
+            let some = pipeline(&s, &vol, FrameOptions::default())
+                .unwrap()
+                .render(&vol, &view);
             assert_eq!(some.base.raw, all.base.raw, "{rotate:?} lit {lighting}");
             let mut a = all.ops.units.clone();
             let mut b = some.ops.units.clone();

@@ -1,0 +1,224 @@
+//! Geometry shared by the PRPs of one frame: where a PRP's beams are
+//! (template steps, base-plane origin, strides), the fetch into a 2D buffer,
+//! live ranges and inside tests.
+
+use super::*;
+
+/// Geometry shared by the PRPs of one frame.
+pub(super) struct Geo<'a> {
+    /// Voxels, laid out with `strides` (object x, y, z).
+    pub(super) data: Voxels<'a>,
+    pub(super) strides: [i64; 3],
+    pub(super) view: &'a View,
+    pub(super) tp: &'a Template,
+    pub(super) u0: i64,
+    pub(super) v0: i64,
+    pub(super) wb: usize,
+    pub(super) nw: usize,
+    /// Compositing: the smallest sample that is not transparent (the
+    /// visible-slice masks mark blocks reaching it); `u32::MAX` otherwise.
+    pub(super) first_visible: u32,
+    /// The largest voxel of each contiguous row of `n_u` voxels of `data`
+    /// (every beam is such a row, or part of one), when the frame skips the
+    /// beams no picked block reads; `None`: every beam is fetched.
+    pub(super) beams: Option<&'a [u16]>,
+    /// Debug builds fill skipped beams with this (the largest voxel value),
+    /// so that a block reading one would change the image.
+    pub(super) poison: u16,
+    /// Rows of `data` per step of v and of w (u, the beams' axis, is its
+    /// contiguous axis: stride ±1, rows of `n_u` voxels).
+    pub(super) row_strides: [i64; 2],
+}
+
+impl<'a> Geo<'a> {
+    /// The frame geometry of `view` over voxels `data` laid out with `strides`.
+    pub(super) fn new(
+        data: Voxels<'a>,
+        strides: [i64; 3],
+        view: &'a View,
+        tp: &'a Template,
+    ) -> Geo<'a> {
+        let [wb, _] = view.base_size();
+        let [u0, v0] = view.base_origin();
+        Geo {
+            data,
+            strides,
+            view,
+            tp,
+            u0,
+            v0,
+            wb,
+            nw: view.n[2],
+            first_visible: u32::MAX,
+            beams: None,
+            poison: 0,
+            row_strides: [1, 2].map(|k| strides[view.axes[k]] / view.n[0].max(1) as i64),
+        }
+    }
+
+    /// `out[s]` (`nw + 1` entries): whether beam `s` of PRP `j` (which may
+    /// lie beyond the base plane's rows) may hold a voxel of at least `t`.
+    /// False outside the volume and for the all-zero row behind the last
+    /// slice; from the row maxima `beams` (an upper bound of the beam's
+    /// voxels), true for every beam without them.
+    pub(super) fn hot_beams(&self, j: i64, t: u32, out: &mut [bool]) {
+        let n = self.view.n;
+        for (s, h) in out.iter_mut().enumerate() {
+            *h = s < self.nw && {
+                let v = self.v0 + j + self.tp.steps[s].y as i64;
+                v >= 0
+                    && v < n[1] as i64
+                    && self
+                        .beams
+                        .is_none_or(|bm| bm[self.beam_row(v, s)] as u32 >= t)
+            };
+        }
+    }
+
+    /// The row of `beams` (the contiguous row of `data`) that holds beam
+    /// `s` at `v` (inside the volume).
+    #[inline(always)]
+    pub(super) fn beam_row(&self, v: i64, s: usize) -> usize {
+        let (n, flip) = (self.view.n, self.view.flip);
+        let vf = if flip[1] { n[1] as i64 - 1 - v } else { v };
+        let wf = if flip[2] {
+            n[2] as i64 - 1 - s as i64
+        } else {
+            s as i64
+        };
+        let row = vf * self.row_strides[0] + wf * self.row_strides[1];
+        debug_assert_eq!(row, {
+            let p = self.view.voxel_of(0, v, s as i64);
+            let i: i64 = (0..3).map(|k| p[k] * self.strides[k]).sum();
+            i / n[0] as i64
+        });
+        row as usize
+    }
+
+    /// Fetch the PRP of base row `j` into `buf` (`(nw + 1) × (wb + 1)`):
+    /// beam `s` is row `v = bv + Y[s]` of slice `s`, read from
+    /// `u = u0 + r + X[s]` on; 0 outside the volume. With `need`, only the
+    /// beams `s` with `need[s]` are fetched (the other rows keep whatever
+    /// they held; debug builds fill them with `poison`).
+    #[inline(always)]
+    pub(super) fn fetch(&self, j: usize, buf: &mut [u16], need: Option<&[bool]>, ops: &mut Ops) {
+        let cols = self.wb + 1;
+        let bv = self.v0 + j as i64;
+        let idx =
+            |p: [i64; 3]| p[0] * self.strides[0] + p[1] * self.strides[1] + p[2] * self.strides[2];
+        let mut fetched = 0u64;
+        for s in 0..self.nw {
+            let st = self.tp.steps[s];
+            let v = bv + st.y as i64;
+            let row = &mut buf[s * cols..(s + 1) * cols];
+            if need.is_some_and(|n| !n[s]) {
+                if cfg!(debug_assertions) {
+                    row.fill(self.poison);
+                }
+                continue;
+            }
+            let (lo, hi) = self.beam_span(j, s);
+            if lo >= hi {
+                row.fill(0);
+                continue;
+            }
+            let off = self.u0 + st.x as i64;
+            // Only the columns outside the volume are cleared.
+            row[..lo].fill(0);
+            row[hi..].fill(0);
+            let p0 = idx(self.view.voxel_of(off, v, s as i64));
+            let stride = idx(self.view.voxel_of(off + 1, v, s as i64)) - p0;
+            let dst = &mut row[lo..hi];
+            if stride == 1 || stride == -1 {
+                // A contiguous run; when u runs against the data's first
+                // axis, a copy, reversed.
+                let a = if stride == 1 {
+                    (p0 + lo as i64) as usize
+                } else {
+                    (p0 - (hi as i64 - 1)) as usize
+                };
+                match self.data {
+                    Voxels::Wide(d) => dst.copy_from_slice(&d[a..a + dst.len()]),
+                    Voxels::Narrow(d) => {
+                        for (o, &v) in dst.iter_mut().zip(&d[a..a + hi - lo]) {
+                            *o = v as u16;
+                        }
+                    }
+                }
+                if stride == -1 {
+                    dst.reverse();
+                }
+            } else {
+                for (r, out) in dst.iter_mut().enumerate() {
+                    let i = (p0 + stride * (lo + r) as i64) as usize;
+                    *out = match self.data {
+                        Voxels::Wide(d) => d[i],
+                        Voxels::Narrow(d) => d[i] as u16,
+                    };
+                }
+            }
+            fetched += (hi - lo) as u64;
+        }
+        // The row behind the last slice (the back plane of the last sample).
+        buf[self.nw * cols..(self.nw + 1) * cols].fill(0);
+        ops.count("prp_fetch", fetched);
+    }
+
+    /// The columns `lo..hi` of beam `s` of PRP `j`'s buffer that lie in
+    /// the volume (empty when the beam's row is outside it; the rest of the
+    /// buffer row is 0).
+    #[inline(always)]
+    pub(super) fn beam_span(&self, j: usize, s: usize) -> (usize, usize) {
+        let n = self.view.n;
+        if s >= self.nw {
+            return (0, 0);
+        }
+        let st = self.tp.steps[s];
+        let v = self.v0 + j as i64 + st.y as i64;
+        if v < 0 || v >= n[1] as i64 {
+            return (0, 0);
+        }
+        let off = self.u0 + st.x as i64;
+        let lo = (-off).max(0) as usize;
+        let hi = ((n[0] as i64 - off).min((self.wb + 1) as i64)).max(0) as usize;
+        (lo.min(hi), hi)
+    }
+
+    /// Rays `r` of slice `s` whose neighbourhood may touch the volume.
+    #[inline(always)]
+    pub(super) fn live_range(&self, s: usize) -> (usize, usize) {
+        let n = self.view.n;
+        let (a, b) = (self.tp.steps[s].x as i64, self.tp.steps[s + 1].x as i64);
+        let lo = (-(self.u0 + b) - 1).max(0) as usize;
+        let hi = (n[0] as i64 - (self.u0 + a)).clamp(0, self.wb as i64) as usize;
+        (lo.min(hi), hi)
+    }
+
+    /// Whether any voxel of slices `s, s+1` of PRPs `j, j+1` is in the volume along v.
+    #[inline(always)]
+    pub(super) fn rows_live(&self, j: usize, s: usize) -> bool {
+        let n = self.view.n[1] as i64;
+        let bv = self.v0 + j as i64;
+        let (a, b) = (self.tp.steps[s].y as i64, self.tp.steps[s + 1].y as i64);
+        [bv + a, bv + 1 + a, bv + b, bv + 1 + b]
+            .iter()
+            .any(|&v| v >= 0 && v < n)
+            && s < self.nw
+    }
+
+    /// Whether the full neighbourhood of sample `(r, s)` in PRP `j` is inside.
+    #[inline(always)]
+    pub(super) fn inside(&self, j: usize, s: usize, r: usize) -> bool {
+        let n = self.view.n;
+        if s + 1 >= self.nw {
+            return false;
+        }
+        let bv = self.v0 + j as i64;
+        let (a, b) = (self.tp.steps[s], self.tp.steps[s + 1]);
+        let u_lo = self.u0 + r as i64 + a.x as i64;
+        let u_hi = self.u0 + r as i64 + 1 + b.x as i64;
+        let v_lo = bv + a.y as i64;
+        let v_hi = bv + 1 + b.y as i64;
+        u_lo >= 0 && u_hi < n[0] as i64 && v_lo >= 0 && v_hi < n[1] as i64
+    }
+}

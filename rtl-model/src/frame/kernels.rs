@@ -1,0 +1,90 @@
+//! The frame's optimized kernels, callable one by one at a chosen
+//! instruction-set level: for the parity test that runs each at every level
+//! against its plain-Rust reference (`tests/tests/isa.rs`, dav1d's checkasm)
+//! and for the per-kernel benchmarks (`sim/benches/kernels.rs`). The frame
+//! calls the same functions.
+
+use super::*;
+
+/// One z-plane of the x/y transpose: `dst[y + ny·x] = src[x + nx·y]`, and
+/// with `bz` the beam maxima `bz[x] = max(bz[x], max_y src[x + nx·y])`.
+///
+/// # Panics
+/// When `src` or `dst` is not `nx · ny` long, or `bz` not `nx`.
+pub fn transpose_plane(
+    isa: Isa,
+    src: &[u16],
+    dst: &mut [u16],
+    bz: Option<&mut [u16]>,
+    nx: usize,
+    ny: usize,
+) {
+    assert!(
+        src.len() == nx * ny && dst.len() == nx * ny,
+        "transpose_plane: sizes"
+    );
+    assert!(
+        bz.as_ref().is_none_or(|b| b.len() == nx),
+        "transpose_plane: bz"
+    );
+    transpose_plane_any(isa, src, dst, bz, None, nx, ny)
+}
+
+/// [`transpose_plane`] into 8-bit cells (every voxel ≤ 255: the low byte).
+///
+/// # Panics
+/// As [`transpose_plane`].
+pub fn transpose_plane8(
+    isa: Isa,
+    src: &[u16],
+    dst: &mut [u8],
+    bz: Option<&mut [u16]>,
+    nx: usize,
+    ny: usize,
+) {
+    assert!(
+        src.len() == nx * ny && dst.len() == nx * ny,
+        "transpose_plane8: sizes"
+    );
+    assert!(
+        bz.as_ref().is_none_or(|b| b.len() == nx),
+        "transpose_plane8: bz"
+    );
+    transpose_plane_any(isa, src, dst, bz, None, nx, ny)
+}
+
+/// `bz[x] = max_y src[x + nx·y]` over the rows of `nx = bz.len()` voxels.
+///
+/// # Panics
+/// When `src.len()` is not a multiple of `bz.len()`.
+pub fn column_maxima(isa: Isa, src: &[u16], bz: &mut [u16]) {
+    assert!(
+        !bz.is_empty() && src.len().is_multiple_of(bz.len()),
+        "column_maxima: sizes"
+    );
+    super::transpose::column_maxima(isa, src, bz)
+}
+
+/// Bit `k` of the result: whether `m[k] ≥ t` (`m.len() ≤ 64`).
+///
+/// # Panics
+/// When `m` is longer than 64.
+pub fn bits_at_least(isa: Isa, m: &[u16], t: u32) -> u64 {
+    assert!(m.len() <= 64, "bits_at_least: at most 64 voxels");
+    match (isa.avx2(), <&[u16; 64]>::try_from(m)) {
+        #[cfg(target_arch = "x86_64")]
+        (Some(tok), Ok(m)) => crate::isa::x86::bits_at_least(tok, m, t),
+        _ => super::maxima::bits_at_least(m, t),
+    }
+}
+
+/// The gradient selection's block bits of one buffer row of `wb + 1`
+/// voxels: bit `b` of the result (blocks of 16 rays) is whether a voxel
+/// of columns `16b − 1 ..= 16b + 17` reaches `t`.
+pub fn row_block_bits(isa: Isa, row: &[u16], t: u32) -> Vec<u64> {
+    let nb = wb_blocks(row.len().saturating_sub(1));
+    let mut col = vec![0; row.len().div_ceil(64)];
+    let mut out = vec![0u64; nb.div_ceil(64)];
+    super::maxima::row_block_bits::<1, 2>(isa.avx2(), row, t, nb, &mut col, &mut out);
+    out
+}

@@ -1,0 +1,266 @@
+//! Rows of a frame with a gradient: a three-plane window of samples, ABC,
+//! SHADE and CLASSIFY on the visible samples, and the compositing trees.
+
+use super::*;
+
+impl Pipeline {
+    /// Rows `rows` of a frame with a gradient: a window of three sample
+    /// planes (below, current, above) slides down the rows; plane `j + 1`
+    /// is interpolated before row `j` is shaded and projected. Planes
+    /// outside the base plane (`−1`, `hb`) and samples outside it read 0.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(super) fn shaded_rows(
+        &self,
+        tok: Option<Avx2>,
+        geo: &Geo,
+        gs: &GradientStage,
+        gv: &GradView,
+        rows: std::ops::Range<usize>,
+        hb: usize,
+        sc: &mut Scratch,
+        npad: usize,
+    ) -> (Vec<[u64; 4]>, Ops) {
+        let mut ops = Ops::default();
+        let mut out = Vec::with_capacity(rows.len() * geo.wb);
+        let start = rows.start;
+        // PRPs in a ring of four (plane `p` is interpolated from PRPs `p`
+        // and `p + 1`; choosing its blocks reads the maxima of PRPs
+        // `p − 1 ..= p + 2`).
+        sc.ring_tag = [None; 4];
+        sc.hot_tag = [None; HOT_SLOTS];
+        let vis = self.visible_from();
+        if start > 0 {
+            self.ring_plane(tok, geo, vis, sc, start - 1, &mut ops);
+            std::mem::swap(&mut sc.samples, &mut sc.prev);
+        } else {
+            sc.prev.fill(0);
+        }
+        self.ring_plane(tok, geo, vis, sc, start, &mut ops);
+        std::mem::swap(&mut sc.samples, &mut sc.mid);
+        std::mem::swap(&mut sc.bmax, &mut sc.mid_bmax);
+        std::mem::swap(&mut sc.vmask, &mut sc.mid_vmask);
+        for j in rows {
+            if j + 1 < hb {
+                self.ring_plane(tok, geo, vis, sc, j + 1, &mut ops);
+                std::mem::swap(&mut sc.samples, &mut sc.next);
+                std::mem::swap(&mut sc.bmax, &mut sc.next_bmax);
+                std::mem::swap(&mut sc.vmask, &mut sc.next_vmask);
+            } else {
+                sc.next.fill(0);
+                sc.next_bmax.fill(0);
+                sc.next_vmask.fill(0);
+            }
+            let t = Instant::now();
+            self.project_shaded(geo, gs, gv, sc, npad, &mut out, &mut ops);
+            ops.lap("project", t);
+            std::mem::swap(&mut sc.prev, &mut sc.mid);
+            std::mem::swap(&mut sc.mid, &mut sc.next);
+            std::mem::swap(&mut sc.mid_bmax, &mut sc.next_bmax);
+            std::mem::swap(&mut sc.mid_vmask, &mut sc.next_vmask);
+        }
+        (out, ops)
+    }
+
+    /// Interpolate plane `p` of a gradient frame into `sc.samples` /
+    /// `sc.bmax` from the ring of PRPs (fetching those missing). With
+    /// `vis` (see [`Pipeline::visible_from`]) only the blocks
+    /// [`Select::Needed`] picks are interpolated, from the
+    /// [`dilated_bits`] of PRPs `p − 1 ..= p + 2`.
+    #[inline(always)]
+    pub(super) fn ring_plane(
+        &self,
+        tok: Option<Avx2>,
+        geo: &Geo,
+        vis: Option<u32>,
+        sc: &mut Scratch,
+        p: usize,
+        ops: &mut Ops,
+    ) {
+        for q in p.saturating_sub(1)..=p + 2 {
+            let k = q % 4;
+            if sc.ring_tag[k] != Some(q) {
+                let t = Instant::now();
+                // Blocks are picked from beams `s − 1 ..= s + 2` of PRPs
+                // `p − 1 ..= p + 2` (`Select::Needed`): `d` = 2.
+                let planned = sc.plan_beams(geo, q, vis, REACH_SHADED);
+                let (need, hot) = (&sc.beam_need[..], &sc.beam_hot[..]);
+                geo.fetch(q, &mut sc.ring_buf[k], planned.then_some(need), ops);
+                let t = ops.lap_to("fetch", t);
+                if let Some(th) = vis {
+                    let (buf, wv) = (&sc.ring_buf[k], &mut sc.ring_wv[k]);
+                    let (cb, rb) = (&mut sc.col_bits, &mut sc.row_bits);
+                    dilated_bits(tok, buf, geo, th, planned.then_some(hot), cb, rb, wv);
+                    ops.lap("maxima", t);
+                }
+                sc.ring_tag[k] = Some(q);
+            }
+        }
+        let sel = match vis {
+            Some(_) => {
+                // PRP −1 borders no plane that is shaded: no bit is set.
+                let wv = [p.wrapping_sub(1), p, p + 1, p + 2].map(|q| {
+                    if q == usize::MAX {
+                        &sc.zero_wv[..]
+                    } else {
+                        &sc.ring_wv[q % 4][..]
+                    }
+                });
+                Select::Needed { wv }
+            }
+            None => Select::All,
+        };
+        let out_plane = PlaneOut {
+            samples: &mut sc.samples,
+            bmax: &mut sc.bmax,
+            vmask: &mut sc.vmask,
+            live: &mut sc.live,
+            mip: &mut sc.mip,
+        };
+        let (cur, up) = (&sc.ring_buf[p % 4], &sc.ring_buf[(p + 1) % 4]);
+        let t = Instant::now();
+        self.interpolate_plane(geo, p, cur, up, sel, vis.is_some(), out_plane, ops);
+        ops.lap("trilin", t);
+    }
+
+    /// The compositing tree of every ray of the middle plane of the window,
+    /// with each visible sample's opacity (2D table) and colour (SHADE) from
+    /// its ABC gradient. Transparent samples (in every magnitude bin) are
+    /// `[0; 4]` whatever their gradient, so with `skip` no ABC or SHADE runs
+    /// for them.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(super) fn project_shaded(
+        &self,
+        geo: &Geo,
+        gs: &GradientStage,
+        gv: &GradView,
+        sc: &mut Scratch,
+        npad: usize,
+        out: &mut Vec<[u64; 4]>,
+        ops: &mut Ops,
+    ) {
+        let RtlProjection::Composite { classify, quant } = &self.projection else {
+            unreachable!("a gradient stage is only built for compositing")
+        };
+        let (wb, nw) = (geo.wb, geo.nw);
+        let nb = wb_blocks(wb);
+        let planes = [&sc.prev, &sc.mid, &sc.next];
+        let at = |p: usize, s: i64, r: i64| -> u32 {
+            if s < 0 || r < 0 || s >= nw as i64 || r >= wb as i64 {
+                0
+            } else {
+                planes[p][s as usize * wb + r as usize]
+            }
+        };
+        // Samples away from the plane's edges read every neighbour inside it.
+        let at_inner =
+            |p: usize, s: i64, r: i64| -> u32 { planes[p][s as usize * wb + r as usize] };
+        let (store, level, bmax) = (&mut sc.store, &mut sc.leaves, &sc.mid_bmax);
+        let (vmask, words) = (&sc.mid_vmask, nw.div_ceil(64));
+        let a = classify.params().alpha_bits;
+        let one = 1u32 << a;
+        let skip = self.options.skip;
+        let first_visible = classify.first_visible_sample();
+        let modulated = gs.mag_edges.is_some();
+        let (mut lookups, mut grads, mut shaded) = (0u64, 0u64, 0u64);
+        let mut tree = TreeOps::default();
+        let mut stream = StreamTree::new(npad);
+        for r0 in (0..wb).step_by(BLOCK) {
+            let bw = BLOCK.min(wb - r0);
+            let na = NodeArgs {
+                bw,
+                one,
+                a,
+                quant: *quant,
+            };
+            level.clear();
+            // With `skip`, the tree is built as the samples stream in, front
+            // to back (a binary counter of completed subtrees: the same
+            // association as level by level). Once a completed subtree of a
+            // ray is opaque — opacity exactly the fixed-point 1.0 — nothing
+            // behind it changes the root: every node containing it is
+            // opaque (a node with an opaque right child has opacity
+            // αL + (1 − αL)·1, exact) and a node with an opaque left child is
+            // that child. Such a ray's later samples are taken as
+            // transparent without ABC or SHADE; when all the block's rays
+            // are opaque the rest of the block is not visited.
+            let all = (1u32 << bw) - 1;
+            stream.reset();
+            let b = r0 / BLOCK;
+            // Masks mark the slices reaching the first visible sample; when
+            // 0 is visible every slice is visited.
+            let bits = (skip && first_visible > 0).then(|| &vmask[b * words..(b + 1) * words]);
+            for s in Slices::new(bits, 0..npad) {
+                if skip && (s >= nw || stream.done == all) {
+                    break;
+                }
+                if skip && bmax[s * nb + r0 / BLOCK] < first_visible {
+                    continue;
+                }
+                let done = stream.done;
+                let dst = &mut store[s * BLOCK..s * BLOCK + bw];
+                if s >= nw {
+                    dst.fill([0; 4]);
+                    level.push((s, s));
+                    continue;
+                }
+                // The rays to shade: with `skip`, those not yet opaque whose
+                // sample is not transparent in every bin (a bit mask, so the
+                // loop below has no data-dependent branch per ray); the
+                // others are `[0; 4]`.
+                let xs = &planes[1][s * wb + r0..s * wb + r0 + bw];
+                let mut live = all;
+                if skip {
+                    live &= !done;
+                    for (k, &x) in xs.iter().enumerate() {
+                        live &= !((classify.transparent_in_all_bins(x) as u32) << k);
+                    }
+                    if live == 0 {
+                        // Transparent in every ray: the row is not streamed
+                        // into the tree, so it need not be stored.
+                        continue;
+                    }
+                }
+                dst.fill([0; 4]);
+                let mut any = false;
+                let mut m = live;
+                while m != 0 {
+                    let k = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let (r, x) = (r0 + k, xs[k]);
+                    grads += 1;
+                    let dd = if s >= 1 && s + 1 < nw && r >= 1 && r + 1 < wb {
+                        gs.differences(gv, at_inner, s as i64, r as i64)
+                    } else {
+                        gs.differences(gv, at, s as i64, r as i64)
+                    };
+                    let g = gs.shade.gradient(&gv.sv, dd);
+                    lookups += 1;
+                    let leaf = if modulated {
+                        let q: u128 = g.iter().map(|&c| (c as i128 * c as i128) as u128).sum();
+                        classify.eval_bin(x, Shade::magnitude_bin(q, &gv.edges_sq))
+                    } else {
+                        classify.eval(x)
+                    };
+                    let v = if gs.lighting.is_some() {
+                        shaded += 1;
+                        gs.shade.eval_gradient(&gv.sv, g, leaf).out
+                    } else {
+                        leaf
+                    };
+                    any |= (v[0] | v[1] | v[2] | v[3]) != 0;
+                    dst[k] = v;
+                }
+                add_row(skip, any, s, level, &mut stream, store, na, &mut tree);
+            }
+            let root = block_root(skip, level, &mut stream, npad, store, na, &mut tree);
+            emit_roots(out, store, root, bw);
+        }
+        ops.count("classify", lookups);
+        ops.count("abc", grads);
+        ops.count("shade", if gs.lighting.is_some() { shaded } else { grads });
+        ops.count("rpc", tree.nodes);
+        ops.nodes_skipped += tree.skipped;
+    }
+}

@@ -1,0 +1,196 @@
+//! Every x86-64 intrinsic of the model, in one place. SSE2 kernels (part of
+//! the x86-64 baseline) are plain safe functions; AVX2 kernels take an
+//! [`Avx2`] token. Each has its plain-Rust reference where it is used, and
+//! `tests/tests/isa.rs` compares the two on biased inputs.
+
+use super::Avx2;
+use std::arch::x86_64::*;
+
+/// Eight 16-bit lanes stored to memory as the element type of a transposed
+/// copy: `u16` as they are, `u8` as their low bytes (lanes ≤ 255).
+pub trait Lanes8: Copy {
+    /// Store the eight lanes of `v` at `p` (unaligned).
+    ///
+    /// # Safety
+    /// `p` is valid for writing eight elements.
+    unsafe fn store8(p: *mut Self, v: __m128i);
+}
+
+impl Lanes8 for u16 {
+    #[inline(always)]
+    unsafe fn store8(p: *mut u16, v: __m128i) {
+        // SAFETY: the caller's; SSE2 is part of x86-64.
+        unsafe { _mm_storeu_si128(p.cast(), v) }
+    }
+}
+
+impl Lanes8 for u8 {
+    #[inline(always)]
+    unsafe fn store8(p: *mut u8, v: __m128i) {
+        // SAFETY: the caller's; SSE2 is part of x86-64. Lanes of at most
+        // 255 pack to their bytes exactly.
+        unsafe { _mm_storel_epi64(p.cast(), _mm_packus_epi16(v, v)) }
+    }
+}
+
+/// The transpose of eight rows of eight 16-bit lanes held in registers:
+/// three rounds of interleaves (16-, 32-, 64-bit; SSE2).
+#[inline(always)]
+pub fn transpose_regs(a: [__m128i; 8]) -> [__m128i; 8] {
+    // One round: output `2k` / `2k + 1` interleaves the low / high halves
+    // of inputs `pairs[k]`.
+    fn round(
+        x: [__m128i; 8],
+        pairs: [(usize, usize); 4],
+        lo: impl Fn(__m128i, __m128i) -> __m128i,
+        hi: impl Fn(__m128i, __m128i) -> __m128i,
+    ) -> [__m128i; 8] {
+        std::array::from_fn(|k| {
+            let (i, j) = pairs[k / 2];
+            if k % 2 == 0 {
+                lo(x[i], x[j])
+            } else {
+                hi(x[i], x[j])
+            }
+        })
+    }
+    // SAFETY: SSE2 is part of x86-64; register operations only.
+    unsafe {
+        let b = round(
+            a,
+            [(0, 1), (2, 3), (4, 5), (6, 7)],
+            |x, y| _mm_unpacklo_epi16(x, y),
+            |x, y| _mm_unpackhi_epi16(x, y),
+        );
+        let c = round(
+            b,
+            [(0, 2), (1, 3), (4, 6), (5, 7)],
+            |x, y| _mm_unpacklo_epi32(x, y),
+            |x, y| _mm_unpackhi_epi32(x, y),
+        );
+        round(
+            c,
+            [(0, 4), (1, 5), (2, 6), (3, 7)],
+            |x, y| _mm_unpacklo_epi64(x, y),
+            |x, y| _mm_unpackhi_epi64(x, y),
+        )
+    }
+}
+
+/// The transpose of an 8×8 tile given as its rows: `out[c][r] = rows[r][c]`
+/// (SSE2).
+#[inline(always)]
+pub fn transpose8(rows: [&[u16; 8]; 8]) -> [[u16; 8]; 8] {
+    let mut out = [[0u16; 8]; 8];
+    // SAFETY: every pointer is to a whole `[u16; 8]` (16 bytes); the loads
+    // and stores are unaligned.
+    let a: [__m128i; 8] =
+        std::array::from_fn(|k| unsafe { _mm_loadu_si128(rows[k].as_ptr().cast()) });
+    for (o, v) in out.iter_mut().zip(transpose_regs(a)) {
+        // SAFETY: as above.
+        unsafe { _mm_storeu_si128(o.as_mut_ptr().cast(), v) };
+    }
+    out
+}
+
+/// The whole 8×8 tiles of a plane transpose (`dst[y + ny·x] = src[x +
+/// nx·y]` for `x < nx − nx mod 8`, `y < ny − ny mod 8`), each tile loaded,
+/// maximized into `bz` (`bz[x] = max(bz[x], src[x + nx·y])`) and transposed
+/// in registers, tiles of column groups without `need[x / 8]` left alone.
+/// The ragged edges are the caller's.
+///
+/// # Panics
+/// When `src` or `dst` is not `nx · ny` long, `bz` not `nx`, or `need` not
+/// `⌈nx / 8⌉`.
+#[inline]
+pub fn transpose_tiles<C: Lanes8>(
+    tok: Avx2,
+    src: &[u16],
+    dst: &mut [C],
+    bz: Option<&mut [u16]>,
+    need: Option<&[bool]>,
+    nx: usize,
+    ny: usize,
+) {
+    assert!(src.len() == nx * ny && dst.len() == nx * ny);
+    assert!(bz.as_ref().is_none_or(|b| b.len() == nx));
+    assert!(need.is_none_or(|n| n.len() == nx.div_ceil(8)));
+    // SAFETY: the token proves the CPU has AVX2; the lengths are asserted.
+    unsafe { transpose_tiles_avx2(tok, src, dst, bz, need, nx, ny) }
+}
+
+#[target_feature(enable = "avx2")]
+unsafe fn transpose_tiles_avx2<C: Lanes8>(
+    _: Avx2,
+    src: &[u16],
+    dst: &mut [C],
+    bz: Option<&mut [u16]>,
+    need: Option<&[bool]>,
+    nx: usize,
+    ny: usize,
+) {
+    const T: usize = 8;
+    let (fx, fy) = (nx - nx % T, ny - ny % T);
+    let (sp, dp) = (src.as_ptr(), dst.as_mut_ptr());
+    let bp = bz.map(|b| b.as_mut_ptr());
+    for y0 in (0..fy).step_by(T) {
+        for x0 in (0..fx).step_by(T) {
+            if need.is_some_and(|n| !n[x0 / T]) {
+                continue;
+            }
+            // SAFETY: `x0 + 8 ≤ nx` and `y0 + 8 ≤ ny`, so rows `y0 + k` of
+            // columns `x0..x0 + 8` lie in `src` (`nx · ny`), rows `x0 + k`
+            // of columns `y0..y0 + 8` in `dst`, and `x0..x0 + 8` in `bz`
+            // (lengths asserted by the caller); the loads and stores are
+            // unaligned.
+            unsafe {
+                let mut a = [_mm_setzero_si128(); T];
+                for (k, r) in a.iter_mut().enumerate() {
+                    *r = _mm_loadu_si128(sp.add(x0 + nx * (y0 + k)).cast());
+                }
+                if let Some(bp) = bp {
+                    let m = a.iter().fold(_mm_loadu_si128(bp.add(x0).cast()), |m, &r| {
+                        _mm_max_epu16(m, r)
+                    });
+                    _mm_storeu_si128(bp.add(x0).cast(), m);
+                }
+                for (k, v) in transpose_regs(a).iter().enumerate() {
+                    C::store8(dp.add(y0 + ny * (x0 + k)), *v);
+                }
+            }
+        }
+    }
+}
+
+/// Bit `k`: whether `m[k] ≥ t`, 16 lanes at a time (`t` clamped to the
+/// 16-bit range: no voxel reaches a larger one), the lane masks packed to
+/// bytes, one bit per byte.
+#[inline(always)]
+pub fn bits_at_least(tok: Avx2, m: &[u16; 64], t: u32) -> u64 {
+    // SAFETY: the token proves the CPU has AVX2.
+    unsafe { bits_at_least_avx2(tok, m, t) }
+}
+
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn bits_at_least_avx2(_: Avx2, m: &[u16; 64], t: u32) -> u64 {
+    if t > u16::MAX as u32 {
+        return 0;
+    }
+    let tv = _mm256_set1_epi16(t as u16 as i16);
+    // `x ≥ t` ⇔ `max(x, t) = x` (unsigned).
+    let ge = |k: usize| {
+        // SAFETY: lanes `16k .. 16k + 16` of the 64 (k < 4); unaligned load.
+        let x = unsafe { _mm256_loadu_si256(m.as_ptr().add(16 * k).cast()) };
+        _mm256_cmpeq_epi16(_mm256_max_epu16(x, tv), x)
+    };
+    let (a, b, c, d) = (ge(0), ge(1), ge(2), ge(3));
+    // Packing works within 128-bit halves: the bytes come out as lanes
+    // 0–7 of a, 0–7 of b, 8–15 of a, 8–15 of b; a 64-bit permute restores
+    // the order.
+    let ab = _mm256_permute4x64_epi64(_mm256_packs_epi16(a, b), 0b11_01_10_00);
+    let cd = _mm256_permute4x64_epi64(_mm256_packs_epi16(c, d), 0b11_01_10_00);
+    let lo = _mm256_movemask_epi8(ab) as u32 as u64;
+    let hi = _mm256_movemask_epi8(cd) as u32 as u64;
+    lo | hi << 32
+}

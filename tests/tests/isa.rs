@@ -1,0 +1,207 @@
+//! Every optimized kernel against its plain-Rust reference at every
+//! instruction-set level this CPU runs (dav1d's checkasm): biased inputs
+//! (all zero, all ones, ±1 around the threshold, single hot voxels, random
+//! full-range and 8-bit data) at ragged sizes. A mismatch names the kernel,
+//! the level, the sizes and the first differing element in hex.
+
+use cube3_rtl::frame::kernels;
+use cube3_rtl::isa::Isa;
+use cube3_rtl::trilin::{Params, Trilin};
+use cube3_vectors::rng::SplitMix64;
+
+/// Fill modes, checkasm's `init_tmp` spirit: each biased toward an extreme.
+fn fill(r: &mut SplitMix64, mode: usize, n: usize, t: u16) -> Vec<u16> {
+    (0..n)
+        .map(|k| match mode % 7 {
+            0 => 0,
+            1 => u16::MAX,
+            2 => r.bits(16) as u16,
+            3 => r.bits(8) as u16,
+            4 => t.wrapping_add(r.pick(&[0, 1, u16::MAX as u64]) as u16),
+            5 => {
+                if k % 37 == 5 {
+                    u16::MAX
+                } else {
+                    0
+                }
+            }
+            _ => r.pick(&[0, 1, 254, 255, 256, 32767, 32768, 65534, 65535]) as u16,
+        })
+        .collect()
+}
+
+fn first_diff<T: PartialEq + std::fmt::LowerHex>(a: &[T], b: &[T]) -> String {
+    match a.iter().zip(b).position(|(x, y)| x != y) {
+        Some(k) => format!("element {k}: reference {:#x}, got {:#x}", a[k], b[k]),
+        None => format!("lengths {} and {}", a.len(), b.len()),
+    }
+}
+
+#[test]
+fn isa_levels_include_the_reference() {
+    let a = Isa::available();
+    assert_eq!(a.first(), Some(&Isa::Scalar));
+    assert!(a.contains(&Isa::detect()), "{a:?}");
+    assert!(Isa::parse("SCALAR").is_ok() && Isa::parse("mmx").is_err());
+}
+
+#[test]
+fn isa_transpose_plane_matches_reference() {
+    let mut r = SplitMix64::new(11);
+    for case in 0..300 {
+        let (nx, ny) = (1 + r.bits(6) as usize, 1 + r.bits(5) as usize);
+        let src = fill(&mut r, case, nx * ny, 0);
+        let mut want = vec![0u16; nx * ny];
+        let mut want_bz = fill(&mut r, case + 3, nx, 0);
+        let bz0 = want_bz.clone();
+        kernels::transpose_plane(Isa::Scalar, &src, &mut want, Some(&mut want_bz), nx, ny);
+        for y in 0..ny {
+            for x in 0..nx {
+                assert_eq!(want[y + ny * x], src[x + nx * y], "reference {nx}x{ny}");
+            }
+        }
+        for isa in Isa::available() {
+            let (mut got, mut bz) = (vec![0u16; nx * ny], bz0.clone());
+            kernels::transpose_plane(isa, &src, &mut got, Some(&mut bz), nx, ny);
+            assert!(
+                got == want,
+                "transpose_plane {isa} {nx}x{ny}: {}",
+                first_diff(&want, &got)
+            );
+            assert!(
+                bz == want_bz,
+                "transpose_plane maxima {isa} {nx}x{ny}: {}",
+                first_diff(&want_bz, &bz)
+            );
+            let src8: Vec<u16> = src.iter().map(|v| v & 0xff).collect();
+            let mut w8 = vec![0u16; nx * ny];
+            kernels::transpose_plane(Isa::Scalar, &src8, &mut w8, None, nx, ny);
+            let mut g8 = vec![0u8; nx * ny];
+            kernels::transpose_plane8(isa, &src8, &mut g8, None, nx, ny);
+            let g8: Vec<u16> = g8.into_iter().map(u16::from).collect();
+            assert!(
+                g8 == w8,
+                "transpose_plane8 {isa} {nx}x{ny}: {}",
+                first_diff(&w8, &g8)
+            );
+        }
+    }
+}
+
+#[test]
+fn isa_column_maxima_matches_reference() {
+    let mut r = SplitMix64::new(12);
+    for case in 0..300 {
+        let (nx, ny) = (1 + r.bits(7) as usize, 1 + r.bits(4) as usize);
+        let src = fill(&mut r, case, nx * ny, 0);
+        let want: Vec<u16> = (0..nx)
+            .map(|x| (0..ny).map(|y| src[x + nx * y]).max().unwrap())
+            .collect();
+        for isa in Isa::available() {
+            let mut got = vec![7u16; nx];
+            kernels::column_maxima(isa, &src, &mut got);
+            assert!(
+                got == want,
+                "column_maxima {isa} {nx}x{ny}: {}",
+                first_diff(&want, &got)
+            );
+        }
+    }
+}
+
+#[test]
+fn isa_bits_and_block_bits_match_reference() {
+    let mut r = SplitMix64::new(13);
+    for case in 0..2000 {
+        let n = if case % 2 == 0 {
+            64
+        } else {
+            r.bits(6) as usize + 1
+        };
+        let t = match case % 5 {
+            0 => 0,
+            1 => r.bits(16) as u32,
+            2 => 65535,
+            3 => 65536,
+            _ => r.bits(8) as u32,
+        };
+        let m = fill(&mut r, case, n, t as u16);
+        let want = m
+            .iter()
+            .enumerate()
+            .fold(0u64, |b, (k, &v)| b | ((v as u32 >= t) as u64) << k);
+        for isa in Isa::available() {
+            let got = kernels::bits_at_least(isa, &m, t);
+            assert_eq!(got, want, "bits_at_least {isa} n {n} t {t:#x}: {m:04x?}");
+        }
+    }
+    for case in 0..400 {
+        let n = 2 + r.bits(10) as usize;
+        let t = r.pick(&[0, 1, 255, 256, 4000, 65535]) as u32;
+        let row = fill(&mut r, case, n, t as u16);
+        let want = kernels::row_block_bits(Isa::Scalar, &row, t);
+        for isa in Isa::available() {
+            let got = kernels::row_block_bits(isa, &row, t);
+            assert!(
+                got == want,
+                "row_block_bits {isa} n {n} t {t}: {}",
+                first_diff(&want, &got)
+            );
+        }
+    }
+}
+
+#[test]
+fn isa_trilin_row_matches_reference() {
+    let mut r = SplitMix64::new(14);
+    for case in 0..400 {
+        let v = 1 + r.bits(4) as u32;
+        let w = 1 + r.bits(3) as u32;
+        let q = cube3_rtl::fx::Quant::ALL[case % 4];
+        let t = Trilin::new(Params {
+            voxel_bits: v,
+            weight_bits: w,
+            guard_bits: (r.bits(3) as u32).min(32 - v),
+            z_quant: q,
+            x_quant: q,
+            y_quant: q,
+        })
+        .unwrap();
+        let n = 1 + r.bits(6) as usize;
+        let vm = (1u32 << v) - 1;
+        let rows: Vec<Vec<u16>> = (0..4)
+            .map(|k| {
+                fill(&mut r, case + k, n + 1, 0)
+                    .iter()
+                    .map(|&x| (x as u32 & vm) as u16)
+                    .collect()
+            })
+            .collect();
+        let wm = (1u64 << w) - 1;
+        let ws = [r.bits(w) & wm, r.pick(&[0, wm]), r.bits(w) & wm].map(|x| x as u32);
+        let mut want = vec![0u32; n];
+        t.eval_row(
+            Isa::Scalar,
+            &rows[0],
+            &rows[1],
+            &rows[2],
+            &rows[3],
+            ws[0],
+            ws[1],
+            ws[2],
+            &mut want,
+        );
+        for isa in Isa::available() {
+            let mut got = vec![0u32; n];
+            t.eval_row(
+                isa, &rows[0], &rows[1], &rows[2], &rows[3], ws[0], ws[1], ws[2], &mut got,
+            );
+            assert!(
+                got == want,
+                "trilin eval_row {isa} {:?}: {}",
+                t.params(),
+                first_diff(&want, &got)
+            );
+        }
+    }
+}
