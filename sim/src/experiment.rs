@@ -318,10 +318,7 @@ fn rtl_gradient_errors(vol: &Volume, view: &View, centre: DVec3, threshold: f64)
         scene.gradient_method = m;
         let p = crate::pipeline(&scene, vol, FrameOptions::default())
             .expect("default widths are valid");
-        let gs = p
-            .gradient
-            .as_ref()
-            .expect("a lit scene has a gradient stage");
+        let gs = p.gradient().expect("a lit scene has a gradient stage");
         let gv = gs.setup(view);
         let g = p.trilin.params().guard_bits;
         let thr = (threshold * (g as f64).exp2()).ceil() as u32;

@@ -123,7 +123,7 @@ pub fn pipeline(scene: &Scene, vol: &Volume, options: FrameOptions) -> Result<Pi
     let sample_bits = tp.voxel_bits + g;
     let alpha_bits = w.alpha_bits.unwrap_or(classify::DEFAULT_ALPHA_BITS);
     // The gradient units, when something reads a gradient.
-    let gradient = if scene.needs_gradient() {
+    let mut gradient = if scene.needs_gradient() {
         let abc = Abc::new(abc::Params {
             sample_bits,
             sample_frac: g,
@@ -202,7 +202,11 @@ pub fn pipeline(scene: &Scene, vol: &Volume, options: FrameOptions) -> Result<Pi
                 }
                 _ => Classify::new(params, move |d| t.alpha(d), move |d| t2.rgb(d))?,
             };
-            RtlProjection::Composite { classify, quant }
+            RtlProjection::Composite {
+                classify,
+                quant,
+                gradient: gradient.take().map(Box::new),
+            }
         }
         Projection::Mip => RtlProjection::Mip,
         Projection::MinIp => RtlProjection::MinIp,
@@ -211,12 +215,19 @@ pub fn pipeline(scene: &Scene, vol: &Volume, options: FrameOptions) -> Result<Pi
             threshold: (threshold * (g as f64).exp2()).ceil().min(u32::MAX as f64) as u32,
         },
     };
+    if gradient.is_some() {
+        // The scene's validation already refuses this; the pipeline cannot
+        // hold it.
+        return Err(SimError::Other(format!(
+            "a gradient is read (lighting or gradient opacity) but render.projection = {:?} does not composite",
+            scene.projection.name()
+        )));
+    }
     Ok(Pipeline {
         template,
         trilin,
         projection,
         options,
-        gradient,
     })
 }
 

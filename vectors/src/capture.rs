@@ -206,7 +206,7 @@ fn leaf(
     s: usize,
     r: usize,
 ) -> Rgba {
-    match (&p.gradient, gv) {
+    match (p.gradient(), gv) {
         (Some(gs), Some(gv)) => {
             let (_, g, l) = shade_inputs(p, gs, gv, win, wb, nw, s, r);
             if gs.lighting.is_some() {
@@ -252,10 +252,12 @@ pub fn from_scene(
     let tparams = p.trilin.params();
     let sample_bits = tparams.voxel_bits + tparams.guard_bits;
     let composite = match &p.projection {
-        RtlProjection::Composite { classify, quant } => Some((classify, *quant)),
+        RtlProjection::Composite {
+            classify, quant, ..
+        } => Some((classify, *quant)),
         _ => None,
     };
-    let gv = p.gradient.as_ref().map(|g| g.setup(view));
+    let gv = p.gradient().map(|g| g.setup(view));
     let mut planes = Planes::new(p, vol, view);
     let (model, stim): (Box<dyn UnitModel>, Vec<Vec<u64>>) = match unit {
         "classify" => {
@@ -277,7 +279,7 @@ pub fn from_scene(
             (Box::new(u), stim)
         }
         "abc6" | "abc26" | "abc10" => {
-            let gs = need(p.gradient.as_ref(), "the scene reads no gradient (no lighting, no gradient opacity): the ABC unit is not in its pipeline")?;
+            let gs = need(p.gradient(), "the scene reads no gradient (no lighting, no gradient opacity): the ABC unit is not in its pipeline")?;
             let n: u32 = unit[3..].parse().expect("known names");
             let m = match n {
                 6 => Method::N6,
@@ -337,7 +339,7 @@ pub fn from_scene(
         }
         "shade" => {
             let gs = need(
-                p.gradient.as_ref(),
+                p.gradient(),
                 "the scene reads no gradient: the SHADE unit is not in its pipeline",
             )?;
             let (phong, _) = need(gs.lighting, "the scene is unlit ([lighting] enabled = false): SHADE's Phong datapath does not run")?;

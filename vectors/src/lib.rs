@@ -30,6 +30,10 @@ pub mod word;
 
 use std::path::{Path, PathBuf};
 
+/// Largest input space (in bits) enumerated as the `exhaustive` class of
+/// every unit's vector set.
+pub const EXHAUSTIVE_MAX_BITS: u32 = 20;
+
 /// The tool name and version recorded in manifests.
 pub fn tool_version() -> String {
     format!("cube3 {}", env!("CARGO_PKG_VERSION"))

@@ -77,7 +77,10 @@ pub fn prp_set(
     view: &View,
     row: Option<usize>,
 ) -> Result<VectorSet, VectorError> {
-    let RtlProjection::Composite { classify, quant } = &p.projection else {
+    let RtlProjection::Composite {
+        classify, quant, ..
+    } = &p.projection
+    else {
         return Err(VectorError::Layout(
             "the whole-pipeline set is for compositing scenes (render.projection = \"composite\")"
                 .into(),
@@ -102,7 +105,7 @@ pub fn prp_set(
             })
             .unwrap_or(0),
     };
-    let prps: Vec<i64> = if p.gradient.is_some() {
+    let prps: Vec<i64> = if p.gradient().is_some() {
         (j as i64 - 1..=j as i64 + 2).collect()
     } else {
         vec![j as i64, j as i64 + 1]
@@ -183,7 +186,7 @@ pub fn prp_set(
         ),
     ];
     let mut gradient = serde_json::Value::Null;
-    if let Some(gs) = &p.gradient {
+    if let Some(gs) = p.gradient() {
         let gv = gs.setup(view);
         let sp = *gs.shade.params();
         let ap = *gs.abc.params();
@@ -236,7 +239,7 @@ pub fn prp_set(
     let visible = expect.iter().filter(|e| e[0] > 0).count();
     let manifest = Manifest {
         unit: "prp".into(),
-        name: format!("prp_row{j}_w{wb}_n{nw}{}", if p.gradient.is_some() { "_lit" } else { "" }),
+        name: format!("prp_row{j}_w{wb}_n{nw}{}", if p.gradient().is_some() { "_lit" } else { "" }),
         version: crate::tool_version(),
         params,
         seed: 0,

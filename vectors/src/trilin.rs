@@ -19,8 +19,7 @@ use cube3_rtl::fx::mask;
 use cube3_rtl::trilin::{Params, Trilin, TrilinIn};
 use std::collections::BTreeMap;
 
-/// Largest input space (in bits) enumerated as the `exhaustive` class.
-pub const EXHAUSTIVE_MAX_BITS: u32 = 20;
+pub use crate::EXHAUSTIVE_MAX_BITS;
 
 /// The bound formula as written in manifests.
 pub const BOUND_FORMULA: &str = "max(H_z+H_x+H_y, -(L_z+L_x+L_y)) with k_z=max(0,W-G), f_z=min(G,W), \

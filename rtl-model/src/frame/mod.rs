@@ -60,6 +60,7 @@ pub use ops::Ops;
 use plain::*;
 use scratch::*;
 use select::*;
+use shaded::Lit;
 use transpose::*;
 use tree::*;
 
@@ -72,6 +73,10 @@ pub enum RtlProjection {
         classify: Classify,
         /// Rounding of the Eq. 1 nodes.
         quant: Quant,
+        /// ABC (and SHADE) when something reads a gradient (lighting or
+        /// gradient-modulated opacity); only compositing has one, so a
+        /// gradient stage for another projection cannot be built.
+        gradient: Option<Box<GradientStage>>,
     },
     /// Maximum sample.
     Mip,
@@ -98,9 +103,17 @@ pub struct Pipeline {
     /// How the frame runs: skipping, beam skipping, instruction set (none
     /// of it changes a bit of the result).
     pub options: FrameOptions,
-    /// ABC (and SHADE) when something reads a gradient; `None` otherwise
-    /// (compositing only).
-    pub gradient: Option<GradientStage>,
+}
+
+impl Pipeline {
+    /// The gradient stage, when the projection composites and something
+    /// reads a gradient.
+    pub fn gradient(&self) -> Option<&GradientStage> {
+        match &self.projection {
+            RtlProjection::Composite { gradient, .. } => gradient.as_deref(),
+            _ => None,
+        }
+    }
 }
 
 /// How a frame runs. None of these changes the image, the raw roots or
@@ -153,7 +166,7 @@ impl FrameOptions {
 /// The gradient units of a compositing pipeline: ABC, then SHADE's
 /// transform and magnitude, then (when lit) SHADE's Phong datapath. Opacity
 /// comes from a 2D CLASSIFY table when `mag_edges` is set.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct GradientStage {
     /// The ABC unit.
     pub abc: Abc,

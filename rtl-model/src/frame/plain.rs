@@ -207,7 +207,9 @@ impl Pipeline {
         let (wb, nw) = (geo.wb, geo.nw);
         let mut tree = TreeOps::default();
         match &self.projection {
-            RtlProjection::Composite { classify, quant } => {
+            RtlProjection::Composite {
+                classify, quant, ..
+            } => {
                 let a = classify.params().alpha_bits;
                 let one = 1u32 << a;
                 let skip = self.options.skip;

@@ -42,7 +42,7 @@ impl Pipeline {
             };
             // Skipping beams, only the columns a PRP may fetch are copied.
             let skip = vis.filter(|_| skip_beams).map(|th| {
-                let d = if self.gradient.is_some() {
+                let d = if self.gradient().is_some() {
                     REACH_SHADED
                 } else {
                     REACH_PLAIN
@@ -102,7 +102,17 @@ impl Pipeline {
         // reads is below the first visible density, the block's samples
         // classify as transparent whatever their value: TRILIN is not run
         // there and the samples are 0 (also transparent). Exact.
-        if let Some(gs) = &self.gradient {
+        if let RtlProjection::Composite {
+            classify,
+            quant,
+            gradient: Some(gs),
+        } = &self.projection
+        {
+            let lit = Lit {
+                gs,
+                classify,
+                quant: *quant,
+            };
             // A gradient reads the neighbouring samples: TRILIN skips only
             // blocks none of whose samples is a visible sample or the
             // gradient neighbour of one (`Select::Needed`).
@@ -114,10 +124,10 @@ impl Pipeline {
                     if let Some(tok) = isa.avx2() {
                         // SAFETY: the token proves the CPU has the features.
                         return unsafe {
-                            self.shaded_rows_avx2(tok, &geo, gs, &gv, rows, hb, sc, npad)
+                            self.shaded_rows_avx2(tok, &geo, lit, &gv, rows, hb, sc, npad)
                         };
                     }
-                    self.shaded_rows(None, &geo, gs, &gv, rows, hb, sc, npad)
+                    self.shaded_rows(None, &geo, lit, &gv, rows, hb, sc, npad)
                 });
             timing.lap("rows", t);
             return self.finish(raw, pixels, results, timing, [wb, hb], tp, guard);
@@ -307,14 +317,14 @@ impl Pipeline {
         &self,
         tok: Avx2,
         geo: &Geo,
-        gs: &GradientStage,
+        lit: Lit,
         gv: &GradView,
         rows: std::ops::Range<usize>,
         hb: usize,
         sc: &mut Scratch,
         npad: usize,
     ) -> (Vec<[u64; 4]>, Ops) {
-        self.shaded_rows(Some(tok), geo, gs, gv, rows, hb, sc, npad)
+        self.shaded_rows(Some(tok), geo, lit, gv, rows, hb, sc, npad)
     }
 
     #[allow(clippy::too_many_arguments)]

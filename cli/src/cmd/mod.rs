@@ -1,0 +1,19 @@
+//! One file a subcommand; `main.rs` keeps the arguments and the dispatch.
+
+mod bench;
+mod bounds;
+mod demo;
+mod experiment;
+mod hdl;
+mod render;
+mod sweep;
+mod vectors;
+
+pub(crate) use bench::*;
+pub(crate) use bounds::*;
+pub(crate) use demo::*;
+pub(crate) use experiment::*;
+pub(crate) use hdl::*;
+pub(crate) use render::*;
+pub(crate) use sweep::*;
+pub(crate) use vectors::*;

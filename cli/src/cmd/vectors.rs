@@ -1,0 +1,164 @@
+//! `cube3 vectors`: export a unit's vector set (synthetic, or captured from a scene), list the units, check a response file.
+
+use crate::*;
+
+pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
+    if let Some(VectorsSub::Check {
+        manifest,
+        response,
+        max,
+    }) = a.sub
+    {
+        let r = cube3_vectors::check::check(&manifest, &response, max)?;
+        for m in &r.first {
+            println!("MISMATCH {} {m}", r.unit);
+        }
+        println!(
+            "{}: {} vectors checked, {} passed, {} failed",
+            r.name,
+            r.count,
+            r.count - r.failed,
+            r.failed
+        );
+        return if r.failed == 0 {
+            Ok(())
+        } else {
+            Err(Fail(
+                1,
+                format!("{} of {} vectors mismatch", r.failed, r.count),
+            ))
+        };
+    }
+    if a.list {
+        let t = Trilin::new(Params::default()).map_err(VectorError::from)?;
+        let ports = |fs: Vec<cube3_rtl::port::PortField>| {
+            fs.iter()
+                .map(|f| format!("{}:{}", f.name, f.width))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        println!(
+            "{:<8} in: {}  out: {}",
+            "trilin",
+            ports(t.input_fields()),
+            ports(t.output_fields())
+        );
+        for u in cube3_vectors::unit::UNITS {
+            let m = a.unit_model(u)?;
+            println!(
+                "{:<8} in: {}  out: {}",
+                u,
+                ports(m.inputs()),
+                ports(m.outputs())
+            );
+        }
+        return Ok(());
+    }
+    let unit = a.unit.clone().ok_or_else(|| {
+        Fail(
+            2,
+            format!("--unit is required (known units: {})", known_units()),
+        )
+    })?;
+    let out = a
+        .out
+        .clone()
+        .ok_or_else(|| Fail(2, "--out DIR is required".to_string()))?;
+    match unit.as_str() {
+        "trilin" => {
+            let (t, set) = match &a.from_scene {
+                Some(sp) => {
+                    let scene = Scene::load(sp)?;
+                    let vol = scene.volume.load()?;
+                    let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
+                    let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
+                    let set = cube3_vectors::trilin::from_scene(&p, &vol, &view, a.count, a.seed)?;
+                    (p.trilin, set)
+                }
+                None => {
+                    let t = a.trilin.unit()?;
+                    let set =
+                        cube3_vectors::trilin::generate_with(&t, a.count, a.seed, a.internal)?;
+                    (t, set)
+                }
+            };
+            let path = set.write(&out)?;
+            let m = &set.manifest;
+            println!("{}: {} vectors -> {}", m.name, m.count, path.display());
+            println!(
+                "  {:<12} {:>8} {:>8}   ties z/x/y",
+                "class", "first", "count"
+            );
+            for c in &m.classes {
+                let cov = &m.coverage[&c.name];
+                let t = |s: &str| cov.get(s).map_or(0, |c| c.ties);
+                println!(
+                    "  {:<12} {:>8} {:>8}   {}/{}/{}",
+                    c.name,
+                    c.first,
+                    c.count,
+                    t("z"),
+                    t("x"),
+                    t("y")
+                );
+            }
+            println!(
+                "  bound: {} LSB on sample ({} bits, {} fraction)",
+                t.bound_lsb(),
+                t.params().sample_bits(),
+                t.params().guard_bits
+            );
+            Ok(())
+        }
+        "prp" => {
+            let sp = a.from_scene.as_ref().ok_or_else(|| {
+                Fail(
+                    2,
+                    "--unit prp needs --from-scene SCENE.toml (the whole pipeline of one projection ray plane)".into(),
+                )
+            })?;
+            let scene = Scene::load(sp)?;
+            let vol = scene.volume.load()?;
+            let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
+            let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
+            let set = cube3_vectors::prp::prp_set(&p, &vol, &view, a.row)?;
+            let path = set.write(&out)?;
+            let mf = &set.manifest;
+            println!(
+                "{}: {} rays of row {} ({} beams) -> {}",
+                mf.name,
+                mf.count,
+                mf.params["row"],
+                mf.tables[0].count,
+                path.display()
+            );
+            println!("  bound: {}", mf.bound_formula);
+            Ok(())
+        }
+        u => {
+            let set = match &a.from_scene {
+                Some(sp) => {
+                    let scene = Scene::load(sp)?;
+                    let vol = scene.volume.load()?;
+                    let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
+                    let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
+                    cube3_vectors::capture::from_scene(
+                        u, &p, &vol, &view, a.count, a.seed, a.leaves,
+                    )?
+                }
+                None => {
+                    let m = a.unit_model(u)?;
+                    cube3_vectors::unit::generate(m.as_ref(), a.count, a.seed)?
+                }
+            };
+            let path = set.write(&out)?;
+            let mf = &set.manifest;
+            println!("{}: {} vectors -> {}", mf.name, mf.count, path.display());
+            for c in &mf.classes {
+                println!("  {:<12} {:>8} {:>8}", c.name, c.first, c.count);
+            }
+            println!("  bound (LSB): {:?}", mf.bound_lsb);
+            Ok(())
+        }
+    }
+}
