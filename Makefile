@@ -43,26 +43,16 @@ test-debug:
 test-release:
 	$(CARGO) $(TEST) --workspace --release
 
-# Without VECTORS: fresh vectors at the default and one non-default
-# parameter set, and every unit's traffic captured from scenes/phantom.toml,
-# each simulated under every simulator.
+# Without VECTORS: the regression of every registered unit (its sets at the
+# default and non-default parameters, and the traffic captured from
+# scenes/phantom.toml of every unit that scene's frame runs: `cube3 vectors
+# --all`), each simulated under every simulator.
 hdl-sim: build
 ifdef VECTORS
 	$(BIN) hdl-sim --vectors $(VECTORS) --sim $(SIMS) $(VCDFLAG)
 else
 	rm -rf $(OUT)/hdl-sim
-	$(BIN) vectors --unit trilin --count 2000 --seed 1 --out $(OUT)/hdl-sim/default
-	$(BIN) vectors --unit trilin --count 2000 --seed 2 --voxel-bits 12 --weight-bits 6 --guard-bits 2 \
-		--z-quant trunc --x-quant half-even --y-quant half-up --out $(OUT)/hdl-sim/v12_w6_g2_mixed
-	$(BIN) vectors --unit trilin --internal --count 1000 --seed 3 --out $(OUT)/hdl-sim/trilin_internal
-	$(BIN) vectors --unit rpc_tree --internal --leaves 16 --count 500 --seed 4 --out $(OUT)/hdl-sim/rpc_tree_internal
-	for u in abc6 abc26 abc10 rpc_node rpc_tree template cfb_addr; do $(BIN) vectors --unit $$u --count 1000 --seed 1 --out $(OUT)/hdl-sim/$$u || exit 1; done
-	for op in max min sum first; do $(BIN) vectors --unit rpc_op --op $$op --count 1000 --seed 1 --out $(OUT)/hdl-sim/rpc_op_$$op || exit 1; done
-	$(BIN) vectors --unit rpc_op --op sum --sample-bits 4 --out $(OUT)/hdl-sim/rpc_op_sum_s4
-	$(BIN) vectors --unit classify --sample-bits 12 --sample-frac 4 --out $(OUT)/hdl-sim/classify
-	$(BIN) vectors --unit shade --count 1000 --seed 1 --out $(OUT)/hdl-sim/shade
-	$(BIN) vectors --unit shade --count 1000 --seed 2 --gradient 26 --sample-bits 12 --shininess 64 --rsqrt-bits 8 --out $(OUT)/hdl-sim/shade_g26
-	for u in trilin abc10 shade classify rpc_node rpc_tree template cfb_addr; do $(BIN) vectors --unit $$u --from-scene scenes/phantom.toml --count 500 --seed 1 --out $(OUT)/hdl-sim/scene_$$u || exit 1; done
+	$(BIN) vectors --all --out $(OUT)/hdl-sim
 	$(BIN) hdl-sim --vectors $(OUT)/hdl-sim --sim $(SIMS) $(VCDFLAG)
 endif
 

@@ -19,33 +19,6 @@ use std::process::ExitCode;
 mod cmd;
 use cmd::*;
 
-/// Units this build knows, with a one-line description.
-const UNITS: &[(&str, &str)] = &[
-    (
-        "trilin",
-        "sheared tri-linear interpolation (paper §3, Fig. 4)",
-    ),
-    ("abc6", "ABC gradient, 6-neighbourhood (§4)"),
-    ("abc26", "ABC gradient, 26-neighbourhood (§4, Eq. 4)"),
-    ("abc10", "ABC gradient, 10-neighbourhood (§4, Fig. 10)"),
-    (
-        "shade",
-        "Phong shading from the ABC gradient, rsqrt-LUT normalization (§4)",
-    ),
-    ("classify", "opacity and colour LUT by density"),
-    ("rpc_node", "one RPC compositing node (Eq. 1)"),
-    (
-        "rpc_op",
-        "one RPC node of MIP / MinIP / x-ray / first opaque",
-    ),
-    ("rpc_tree", "an RPC compositing tree of n leaves"),
-    ("template", "one step of the discrete-ray template (DDA)"),
-    (
-        "cfb_addr",
-        "skewed CFB memory: module and address of a voxel",
-    ),
-];
-
 #[derive(Parser)]
 #[command(
     name = "cube3",
@@ -328,6 +301,11 @@ struct VectorsArgs {
     /// List the units, one a line, with their port widths at default params.
     #[arg(long)]
     list: bool,
+    /// Write the regression into --out: every unit's sets (`cube3_vectors::registry`),
+    /// and the traffic of the units the default scene runs, captured from --from-scene
+    /// (default scenes/phantom.toml). `make hdl-sim` simulates it.
+    #[arg(long)]
+    all: bool,
     /// Record the stimulus the unit sees while rendering this scene (every
     /// unit the scene's frame runs: trilin, abc6/abc26/abc10, shade,
     /// classify, rpc_node, rpc_op, rpc_tree, template, cfb_addr; prp for the
@@ -382,87 +360,30 @@ struct VectorsArgs {
 }
 
 impl VectorsArgs {
-    /// The generic unit model named `unit` with these arguments.
-    fn unit_model(&self, unit: &str) -> Result<Box<dyn cube3_vectors::unit::UnitModel>, Fail> {
-        let q = Quant::parse("quant", &self.trilin.quant).map_err(VectorError::from)?;
-        Ok(match unit {
-            "abc6" | "abc26" | "abc10" => {
-                let n = unit[3..].parse().expect("known names");
-                let p = cube3_rtl::abc::Params {
-                    sample_bits: self.sample_bits,
-                    sample_frac: self.sample_frac,
-                    weight_bits: self.trilin.weight_bits,
-                    quant: q,
-                };
-                Box::new(cube3_vectors::unit::AbcUnit::new(n, p).map_err(VectorError::from)?)
-            }
-            "rpc_node" => Box::new(
-                cube3_vectors::unit::RpcNodeUnit::new(self.alpha_bits, q)
-                    .map_err(VectorError::from)?,
-            ),
-            "rpc_tree" => Box::new(
-                cube3_vectors::unit::RpcTreeUnit::new(self.alpha_bits, q, self.leaves)
-                    .map_err(VectorError::from)?
-                    .with_internal(self.internal),
-            ),
-            "rpc_op" => {
-                let op = cube3_rtl::rpc::NodeOp::parse(&self.op).ok_or_else(|| {
-                    Fail(
-                        2,
-                        format!("--op {:?}: allowed max, min, sum, first", self.op),
-                    )
-                })?;
-                Box::new(
-                    cube3_vectors::unit::RpcOpUnit::new(op, self.sample_bits)
-                        .map_err(VectorError::from)?,
-                )
-            }
-            "template" => {
-                let p = cube3_rtl::template::Params {
-                    shear_bits: self.shear_bits,
-                    weight_bits: self.trilin.weight_bits,
-                };
-                let unit = cube3_rtl::template::TemplateUnit::new(p).map_err(VectorError::from)?;
-                let slice_bits = cube3_vectors::unit::checked_slice_bits(self.slice_bits)
-                    .map_err(VectorError::from)?;
-                Box::new(cube3_vectors::unit::TemplateUnitModel { unit, slice_bits })
-            }
-            "shade" => {
-                let n26 = match self.gradient.as_str() {
-                    "6" | "10" => false,
-                    "26" => true,
-                    g => return Err(Fail(2, format!("--gradient {g:?}: allowed 6, 26, 10"))),
-                };
-                let in_bits = self.sample_bits + if n26 { 5 } else { 1 };
-                let in_frac = self.sample_frac + if n26 { 2 } else { 0 };
-                let mut p = cube3_rtl::shade::Params::new(in_bits, in_frac, self.alpha_bits);
-                p.rsqrt_bits = self.rsqrt_bits;
-                Box::new(
-                    cube3_vectors::unit::ShadeUnit::new(p, self.shininess)
-                        .map_err(VectorError::from)?,
-                )
-            }
-            "classify" => {
-                let p = cube3_rtl::classify::Params {
-                    sample_bits: self.sample_bits,
-                    sample_frac: self.sample_frac,
-                    lut_bits: self.lut_bits,
-                    alpha_bits: self.alpha_bits,
-                };
-                Box::new(cube3_vectors::unit::ClassifyUnit::new(p).map_err(VectorError::from)?)
-            }
-            "cfb_addr" => {
-                let cfb = cube3_rtl::cfb::CfbAddr::new(cube3_rtl::cfb::Params { n: self.modules })
-                    .map_err(VectorError::from)?;
-                Box::new(cube3_vectors::unit::CfbUnit { cfb })
-            }
-            u => {
-                return Err(Fail(
-                    2,
-                    format!("unknown unit {u:?}: known units are {}", known_units()),
-                ))
-            }
-        })
+    /// The unit flags as the registry takes them.
+    fn flags(&self) -> cube3_vectors::registry::Flags {
+        cube3_vectors::registry::Flags {
+            voxel_bits: self.trilin.voxel_bits,
+            weight_bits: self.trilin.weight_bits,
+            guard_bits: self.trilin.guard_bits,
+            quant: self.trilin.quant.clone(),
+            z_quant: self.trilin.z_quant.clone(),
+            x_quant: self.trilin.x_quant.clone(),
+            y_quant: self.trilin.y_quant.clone(),
+            internal: self.internal,
+            sample_bits: self.sample_bits,
+            sample_frac: self.sample_frac,
+            alpha_bits: self.alpha_bits,
+            lut_bits: self.lut_bits,
+            leaves: self.leaves,
+            shear_bits: self.shear_bits,
+            slice_bits: self.slice_bits,
+            op: self.op.clone(),
+            gradient: self.gradient.clone(),
+            shininess: self.shininess,
+            rsqrt_bits: self.rsqrt_bits,
+            modules: self.modules,
+        }
     }
 }
 
@@ -599,7 +520,7 @@ fn main() -> ExitCode {
 }
 
 fn known_units() -> String {
-    UNITS.iter().map(|u| u.0).collect::<Vec<_>>().join(", ")
+    cube3_vectors::registry::names()
 }
 
 fn progress_bar(len: u64, msg: &str) -> ProgressBar {

@@ -24,6 +24,18 @@
 use crate::view::View;
 use glam::{DMat3, DVec3};
 
+/// The 26-neighbourhood's order: neighbour `n` (`0..27`, 13 the centre)
+/// is at offsets `[i, j, k]` = `[n mod 3 − 1, ⌊n/3⌋ mod 3 − 1, ⌊n/9⌋ − 1]`
+/// along u (rays of a plane), v (planes) and the ray (slices), the index of
+/// `Abc26In::p` and of the f64 twin's array.
+pub const fn n26_offset(n: usize) -> [i64; 3] {
+    [
+        (n % 3) as i64 - 1,
+        ((n / 3) % 3) as i64 - 1,
+        (n / 9) as i64 - 1,
+    ]
+}
+
 /// The three gradient methods of §4.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Method {

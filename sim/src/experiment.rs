@@ -103,12 +103,8 @@ pub fn gradients_at(
             let hit = (1..nw - 1).find(|&s| smp(0, 0, 0, s) >= threshold);
             let Some(s) = hit else { return [f64::NAN; 5] };
             let p: [f64; 27] = std::array::from_fn(|n| {
-                smp(
-                    (n % 3) as i64 - 1,
-                    ((n / 3) % 3) as i64 - 1,
-                    (n / 9) as i64 - 1,
-                    s,
-                )
+                let [i, j, k] = cube3_core::gradient::n26_offset(n);
+                smp(i, j, k, s)
             });
             let at = |i: i64, j: i64, kk: i64| p[((i + 1) + 3 * (j + 1) + 9 * (kk + 1)) as usize];
             let d6 = abc::eval6(

@@ -173,8 +173,7 @@ fn trilin_hdl_internal_stages() {
         let o = hdlsim::run(&m, sim, &d.path().join("build2"), None).unwrap();
         assert!(!o.ok() && o.failed == 1);
         assert!(
-            o.log
-                .contains("MISMATCH trilin vector 3 stages expected/got"),
+            o.log.contains("MISMATCH trilin vector 3:") && o.log.contains("x1="),
             "{}",
             o.log
         );

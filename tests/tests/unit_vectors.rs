@@ -1,124 +1,125 @@
-//! Vector sets of the ABC units and the RPC node: contract, determinism,
-//! twin bounds, and the reference Verilog under both simulators.
+//! Vector sets of every registered unit (`cube3_vectors::registry`):
+//! contract, determinism, manifest round trip, the docs' unit table, and the
+//! reference Verilog under both simulators (a corrupted line fails); plus
+//! the RPC node's and tree's twin bounds.
 
 use cube3_rtl::abc::Params as AbcParams;
-use cube3_rtl::cfb::{CfbAddr, Params as CfbParams};
 use cube3_rtl::classify::Params as ClassifyParams;
 use cube3_rtl::fx::Quant;
-use cube3_rtl::shade::Params as ShadeParams;
-use cube3_rtl::template::{Params as TemplateParams, TemplateUnit};
 use cube3_vectors::hdlsim::{self, Sim};
 use cube3_vectors::manifest::Manifest;
-use cube3_vectors::unit::{
-    generate, AbcUnit, CfbUnit, ClassifyUnit, RpcNodeUnit, RpcOpUnit, RpcTreeUnit, ShadeUnit,
-    TemplateUnitModel, UnitModel,
-};
+use cube3_vectors::unit::{generate, AbcUnit, ClassifyUnit, RpcNodeUnit, RpcTreeUnit, UnitModel};
 use std::fs;
 
+/// Every registered unit at each of its test parameter sets: the tests
+/// below cover a unit by its registry entry alone.
 fn units() -> Vec<Box<dyn UnitModel>> {
-    let abc = |n, s, g, w, q| {
-        Box::new(
-            AbcUnit::new(
-                n,
-                AbcParams {
-                    sample_bits: s,
-                    sample_frac: g,
-                    weight_bits: w,
-                    quant: q,
-                },
-            )
-            .unwrap(),
-        ) as Box<dyn UnitModel>
-    };
-    vec![
-        abc(6, 20, 4, 8, Quant::HalfUp),
-        abc(6, 3, 1, 8, Quant::HalfUp), // 18 input bits: exhaustive
-        abc(26, 20, 4, 8, Quant::HalfUp),
-        abc(26, 9, 3, 8, Quant::HalfUp),
-        abc(10, 20, 4, 8, Quant::HalfUp),
-        abc(10, 12, 4, 5, Quant::HalfEven),
-        abc(10, 7, 0, 3, Quant::Trunc),
-        Box::new(ShadeUnit::new(ShadeParams::new(21, 4, 12), 16).unwrap()),
-        Box::new(
-            ShadeUnit::new(
-                ShadeParams {
-                    rsqrt_bits: 8,
-                    ..ShadeParams::new(25, 6, 12)
-                },
-                64,
-            )
-            .unwrap(),
-        ),
-        Box::new(
-            ShadeUnit::new(
-                ShadeParams {
-                    rsqrt_bits: 4,
-                    coef_frac: 6,
-                    light_frac: 5,
-                    rsqrt_frac: 9,
-                    ..ShadeParams::new(9, 2, 6)
-                },
-                3,
-            )
-            .unwrap(),
-        ),
-        Box::new(RpcNodeUnit::new(12, Quant::HalfUp).unwrap()),
-        Box::new(RpcNodeUnit::new(1, Quant::HalfEven).unwrap()), // 16 input bits: exhaustive
-        Box::new(RpcNodeUnit::new(15, Quant::Trunc).unwrap()),
-        Box::new(RpcOpUnit::new(cube3_rtl::rpc::NodeOp::Max, 20).unwrap()),
-        Box::new(RpcOpUnit::new(cube3_rtl::rpc::NodeOp::Min, 4).unwrap()), // exhaustive
-        Box::new(RpcOpUnit::new(cube3_rtl::rpc::NodeOp::Sum, 32).unwrap()),
-        Box::new(RpcOpUnit::new(cube3_rtl::rpc::NodeOp::First, 12).unwrap()),
-        Box::new(RpcTreeUnit::new(12, Quant::HalfUp, 8).unwrap()),
-        Box::new(RpcTreeUnit::new(4, Quant::HalfEven, 2).unwrap()),
-        Box::new(RpcTreeUnit::new(10, Quant::Trunc, 32).unwrap()),
-        Box::new(
-            RpcTreeUnit::new(12, Quant::HalfUp, 8)
+    cube3_vectors::registry::UNITS
+        .iter()
+        .flat_map(|u| (u.test_models)())
+        .collect()
+}
+
+/// Every registered unit has test models, a regression set, Verilog whose
+/// module is named after it, and a manifest round trip: a unit rebuilt
+/// from its own manifest's params is the same unit (same tag, ports and
+/// expected values).
+#[test]
+fn registry_entries_are_complete_and_round_trip() {
+    use cube3_vectors::registry::{find, Flags, UNITS};
+    let mut names = std::collections::BTreeSet::new();
+    for info in UNITS {
+        assert!(names.insert(info.name), "{} registered twice", info.name);
+        assert!(std::ptr::eq(find(info.name).unwrap(), *info));
+        let models = (info.test_models)();
+        assert!(!models.is_empty(), "{}: no test models", info.name);
+        assert!(
+            !info.regression.is_empty(),
+            "{}: no regression set",
+            info.name
+        );
+        let (file, text) = info.verilog[0];
+        assert_eq!(file, format!("{}.v", info.name));
+        assert!(
+            text.contains(&format!("module {}", info.name)),
+            "{file} does not define module {}",
+            info.name
+        );
+        let dflt = (info.from_flags)(&Flags::default()).unwrap();
+        for u in models.iter().chain([&dflt]) {
+            assert_eq!(u.name(), info.name);
+            for d in u.verilog_deps() {
+                assert!(
+                    cube3_vectors::registry::source(d).is_some(),
+                    "{}: no {d}",
+                    info.name
+                );
+            }
+            let again = (info.from_params)(&u.params_json()).unwrap();
+            assert_eq!(again.tag(), u.tag());
+            assert_eq!(again.inputs(), u.inputs());
+            assert_eq!(again.outputs(), u.outputs());
+            let set = generate(u.as_ref(), 50, 3).unwrap();
+            for (x, y) in set.stim.iter().zip(&set.expect) {
+                assert_eq!(
+                    &again.eval(x),
+                    y,
+                    "{}: rebuilt unit differs on {x:x?}",
+                    u.tag()
+                );
+            }
+        }
+    }
+    assert!(find("nope").is_err());
+}
+
+/// The unit table of docs/vectors.md lists exactly the registered units,
+/// each with its Verilog module file.
+#[test]
+fn docs_unit_table_matches_the_registry() {
+    let doc =
+        fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/vectors.md")).unwrap();
+    let start = doc
+        .find("| unit | parameters (flags) | Verilog | bound |")
+        .expect("unit table");
+    let rows: Vec<&str> = doc[start..]
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .collect();
+    let documented: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            r.split('|')
+                .nth(1)
                 .unwrap()
-                .with_internal(true),
-        ),
-        Box::new(
-            RpcTreeUnit::new(6, Quant::HalfEven, 32)
-                .unwrap()
-                .with_internal(true),
-        ),
-        Box::new(TemplateUnitModel {
-            unit: TemplateUnit::new(TemplateParams::default()).unwrap(),
-            slice_bits: 9,
-        }),
-        Box::new(TemplateUnitModel {
-            unit: TemplateUnit::new(TemplateParams {
-                shear_bits: 6,
-                weight_bits: 3,
-            })
-            .unwrap(),
-            slice_bits: 4,
-        }),
-        Box::new(CfbUnit {
-            cfb: CfbAddr::new(CfbParams { n: 256 }).unwrap(),
-        }),
-        Box::new(CfbUnit {
-            cfb: CfbAddr::new(CfbParams { n: 7 }).unwrap(),
-        }), // 9 input bits: exhaustive
-        Box::new(
-            ClassifyUnit::new(ClassifyParams {
-                sample_bits: 12,
-                sample_frac: 4,
-                lut_bits: 12,
-                alpha_bits: 12,
-            })
-            .unwrap(),
-        ),
-        Box::new(
-            ClassifyUnit::new(ClassifyParams {
-                sample_bits: 14,
-                sample_frac: 4,
-                lut_bits: 9,
-                alpha_bits: 8,
-            })
-            .unwrap(),
-        ),
-    ]
+                .trim()
+                .trim_matches('`')
+                .to_string()
+        })
+        .collect();
+    let registered: Vec<String> = cube3_vectors::registry::UNITS
+        .iter()
+        .map(|u| u.name.to_string())
+        .collect();
+    assert_eq!(
+        documented, registered,
+        "docs/vectors.md unit table vs the registry"
+    );
+    for (r, info) in rows.iter().zip(cube3_vectors::registry::UNITS) {
+        assert!(
+            r.contains(&format!("`{}`", info.verilog[0].0)),
+            "docs/vectors.md row of {} does not name {}",
+            info.name,
+            info.verilog[0].0
+        );
+        let flags = format!("`{}`", info.flags.replace('|', "\\|"));
+        assert!(
+            r.contains(&flags),
+            "docs/vectors.md row of {} does not list {flags}",
+            info.name
+        );
+    }
 }
 
 fn sims() -> Vec<Sim> {

@@ -310,11 +310,7 @@ pub fn from_scene(
                     Method::N26 => (0..27)
                         .filter(|&k| k != 13)
                         .map(|k| {
-                            let (i, jj, kk) = (
-                                (k % 3) as i64 - 1,
-                                ((k / 3) % 3) as i64 - 1,
-                                (k / 9) as i64 - 1,
-                            );
+                            let [i, jj, kk] = cube3_core::gradient::n26_offset(k);
                             at(jj, s + kk, r + i)
                         })
                         .collect(),
@@ -557,7 +553,7 @@ pub fn from_scene(
         u => {
             return Err(VectorError::UnknownUnit(
                 u.to_string(),
-                format!("trilin, {}", crate::unit::UNITS.join(", ")),
+                crate::registry::names(),
             ))
         }
     };

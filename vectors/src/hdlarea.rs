@@ -2,7 +2,6 @@
 //! (`synth_ice40`, no DSP blocks, so multipliers become LUTs) at a few widths
 //! and read the cell counts of `stat`.
 
-use crate::hdlsim::SOURCES;
 use crate::VectorError;
 use std::path::Path;
 use std::process::Command;
@@ -27,79 +26,37 @@ pub struct AreaRow {
 /// One configuration: module, its source files, parameter overrides.
 pub type Config = (&'static str, Vec<&'static str>, Vec<(&'static str, i64)>);
 
-/// The configurations `make hdl-area` synthesizes.
+/// The configurations `make hdl-area` synthesizes: every registered unit's
+/// (`crate::registry::UnitInfo::area`), in the registry's order.
 pub fn default_configs() -> Vec<Config> {
-    let tri = vec!["trilin.v", "c3_lerp.v", "c3_round.v"];
     let mut v = Vec::new();
-    for (vb, w, g) in [(8, 8, 4), (12, 8, 4), (16, 8, 4), (16, 8, 0), (16, 12, 8)] {
-        v.push(("trilin", tri.clone(), vec![("V", vb), ("W", w), ("G", g)]));
+    for info in crate::registry::UNITS {
+        let configs = (info.area)();
+        if configs.is_empty() {
+            continue;
+        }
+        let mut files: Vec<&'static str> = info.verilog.iter().map(|(f, _)| *f).collect();
+        if let Ok(u) = (info.from_flags)(&crate::registry::Flags::default()) {
+            files.extend(u.verilog_deps());
+        }
+        for c in configs {
+            v.push((info.name, files.clone(), c));
+        }
     }
-    for s in [12, 20] {
-        v.push(("abc6", vec!["abc6.v"], vec![("S", s)]));
-        v.push(("abc26", vec!["abc26.v"], vec![("S", s)]));
-        v.push((
-            "abc10",
-            vec!["abc10.v", "c3_lerp.v", "c3_round.v"],
-            vec![("S", s), ("W", 8)],
-        ));
-    }
-    for a in [8, 12] {
-        v.push(("rpc_node", vec!["rpc_node.v", "c3_round.v"], vec![("A", a)]));
-    }
-    for op in 0..4 {
-        v.push(("rpc_op", vec!["rpc_op.v"], vec![("S", 12), ("OP", op)]));
-    }
-    v.push((
-        "template",
-        vec!["template.v"],
-        vec![("S", 16), ("W", 8), ("N", 9)],
-    ));
-    v.push((
-        "cfb_addr",
-        vec!["cfb_addr.v"],
-        vec![("NMOD", 256), ("B", 8)],
-    ));
-    // Units with tables: the tables are ROMs of combinational logic here (the
-    // references read them asynchronously; a registered read would map them
-    // to block RAM). SHADE takes about two minutes to synthesize.
-    v.push((
-        "classify",
-        vec!["classify.v"],
-        vec![("S", 12), ("L", 12), ("A", 12)],
-    ));
-    v.push((
-        "shade",
-        vec!["shade.v"],
-        vec![("IN", 13), ("IF", 4), ("GG", 6), ("A", 12)],
-    ));
     v
 }
 
 /// The table files a module loads at its default file names, written into
 /// `work` (yosys reads `$readmemh` files relative to its working directory):
-/// CLASSIFY with the paper's transfer function, SHADE's rsqrt and exponent-16
-/// specular tables, at the configuration's parameters.
+/// those of the unit the registry's `area_model` builds at the
+/// configuration's parameters (CLASSIFY with the paper's transfer function,
+/// SHADE's rsqrt and exponent-16 specular tables).
 fn write_tables(work: &Path, module: &str, params: &[(&str, i64)]) -> Result<(), VectorError> {
-    let get = |k: &str, d: i64| params.iter().find(|p| p.0 == k).map(|p| p.1).unwrap_or(d) as u32;
-    let set = match module {
-        "classify" => {
-            let u = crate::unit::ClassifyUnit::new(cube3_rtl::classify::Params {
-                sample_bits: get("S", 12),
-                sample_frac: 4.min(get("S", 12) - 1),
-                lut_bits: get("L", 12),
-                alpha_bits: get("A", 12),
-            })?;
-            crate::unit::generate(&u, 1, 1)?
-        }
-        "shade" => {
-            let mut p = cube3_rtl::shade::Params::new(get("IN", 13), get("IF", 4), get("A", 12));
-            p.grad_frac = get("GG", p.grad_frac as i64);
-            let u = crate::unit::ShadeUnit::new(p, 16)?;
-            crate::unit::generate(&u, 1, 1)?
-        }
-        _ => return Ok(()),
-    };
-    set.write(work)?;
+    let info = crate::registry::find(module)?;
+    if let Some(model) = info.area_model {
+        let u = model(params)?;
+        crate::unit::generate(u.as_ref(), 1, 1)?.write(work)?;
+    }
     Ok(())
 }
 
@@ -133,10 +90,7 @@ pub fn synthesize(
     let work = abs.as_path();
     let mut paths = Vec::new();
     for f in files {
-        let text = SOURCES
-            .iter()
-            .find(|(n, _)| n == f)
-            .map(|(_, t)| *t)
+        let text = crate::registry::source(f)
             .ok_or_else(|| VectorError::Sim(format!("missing HDL source {f}")))?;
         let p = work.join(f);
         std::fs::write(&p, text).map_err(|e| VectorError::io(&p, e))?;

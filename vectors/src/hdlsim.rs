@@ -13,29 +13,10 @@
 use crate::check;
 use crate::manifest::{read_hex, Manifest};
 use crate::VectorError;
-use cube3_rtl::fx::Quant;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// Reference Verilog sources: (file name, text).
-pub const SOURCES: &[(&str, &str)] = &[
-    ("c3_round.v", include_str!("../hdl/c3_round.v")),
-    ("c3_lerp.v", include_str!("../hdl/c3_lerp.v")),
-    ("trilin.v", include_str!("../hdl/trilin.v")),
-    ("tb_trilin.v", include_str!("../hdl/tb_trilin.v")),
-    ("abc6.v", include_str!("../hdl/abc6.v")),
-    ("abc26.v", include_str!("../hdl/abc26.v")),
-    ("abc10.v", include_str!("../hdl/abc10.v")),
-    ("rpc_node.v", include_str!("../hdl/rpc_node.v")),
-    ("rpc_op.v", include_str!("../hdl/rpc_op.v")),
-    ("rpc_tree.v", include_str!("../hdl/rpc_tree.v")),
-    ("template.v", include_str!("../hdl/template.v")),
-    ("cfb_addr.v", include_str!("../hdl/cfb_addr.v")),
-    ("classify.v", include_str!("../hdl/classify.v")),
-    ("shade.v", include_str!("../hdl/shade.v")),
-];
-
-/// The testbench for a generic unit, generated from its manifest: loads the
+/// The testbench of a unit, generated from its manifest: loads the
 /// two hex files, drives the module's ports from the fields of each stimulus
 /// word, compares the concatenated outputs with the expected word, prints the
 /// first mismatches decoded by field, writes the response file, and ends
@@ -47,6 +28,7 @@ pub fn generic_testbench(
     params: &[(String, String)],
     buses: &[(&str, Vec<String>)],
     out_buses: &[(&str, u32, Vec<String>)],
+    probes: &[&str],
 ) -> String {
     let sw = m.stim.word_bits;
     let ow = m.expect.word_bits;
@@ -74,6 +56,10 @@ pub fn generic_testbench(
         .map(|f| format!("o_{}", f.name))
         .collect();
     t += &format!("    wire [{}:0] got = {{{}}};\n", ow - 1, outs.join(", "));
+    for p in probes {
+        // An internal signal, by hierarchical reference into the module.
+        t += &format!("    assign o_{p} = dut.{p};\n");
+    }
     for (port, width, names) in out_buses {
         if names.is_empty() {
             t += &format!("    /* verilator lint_off UNUSEDSIGNAL */\n    wire [{}:0] ob_{port};  // not checked by this set\n    /* verilator lint_on UNUSEDSIGNAL */\n", width - 1);
@@ -115,7 +101,7 @@ pub fn generic_testbench(
         m.expect
             .fields
             .iter()
-            .filter(|f| !in_out_bus(&f.name))
+            .filter(|f| !in_out_bus(&f.name) && !probes.contains(&f.name.as_str()))
             .map(|f| format!("        .{}(o_{})", f.name, f.name)),
     );
     conns.extend(
@@ -172,29 +158,21 @@ pub fn generic_testbench(
     t
 }
 
-/// Sources, top module and Verilog parameters of a manifest's unit:
-/// TRILIN's hand-written testbench, or a generated one for the other units.
+/// Sources, top module and Verilog parameters of a manifest's unit: the
+/// testbench generated for it, the module's own Verilog (from the
+/// registry) and the shared files it instantiates.
 #[allow(clippy::type_complexity)]
 fn sources_for(
     m: &Manifest,
     dir: &Path,
 ) -> Result<(String, Vec<(String, String)>, Vec<(String, i64)>), VectorError> {
     let text = |f: &str| {
-        SOURCES
-            .iter()
-            .find(|(n, _)| *n == f)
-            .map(|(_, t)| t.to_string())
+        crate::registry::source(f)
+            .map(str::to_string)
             .ok_or_else(|| VectorError::Sim(format!("missing HDL source {f}")))
     };
-    if m.unit == "trilin" {
-        let (top, files) = unit_sources("trilin")?;
-        let srcs = files
-            .iter()
-            .map(|f| Ok((f.to_string(), text(f)?)))
-            .collect::<Result<_, VectorError>>()?;
-        return Ok((top.to_string(), srcs, param_overrides(m)?));
-    }
-    let u = crate::unit::from_manifest(&m.unit, &m.params)?;
+    let info = crate::registry::find(&m.unit)?;
+    let u = (info.from_params)(&m.params)?;
     let module = u.name();
     let mut vparams: Vec<(String, String)> = u
         .verilog_params()
@@ -212,9 +190,18 @@ fn sources_for(
     }
     let mut srcs = vec![(
         format!("tb_{module}.v"),
-        generic_testbench(m, module, &vparams, &u.bus_ports(), &u.out_bus_ports()),
+        generic_testbench(
+            m,
+            module,
+            &vparams,
+            &u.bus_ports(),
+            &u.out_bus_ports(),
+            &u.probes(),
+        ),
     )];
-    srcs.push((format!("{module}.v"), text(&format!("{module}.v"))?));
+    for (f, t) in info.verilog {
+        srcs.push((f.to_string(), t.to_string()));
+    }
     for d in u.verilog_deps() {
         srcs.push((d.to_string(), text(d)?));
     }
@@ -270,58 +257,6 @@ impl Sim {
                 .is_ok()
         })
     }
-}
-
-/// The testbench top module and the source files of a unit, testbench first.
-pub fn unit_sources(unit: &str) -> Result<(&'static str, Vec<&'static str>), VectorError> {
-    match unit {
-        "trilin" => Ok((
-            "tb_trilin",
-            vec!["tb_trilin.v", "trilin.v", "c3_lerp.v", "c3_round.v"],
-        )),
-        _ => Err(VectorError::UnknownUnit(
-            unit.to_string(),
-            "trilin".to_string(),
-        )),
-    }
-}
-
-/// Verilog parameter overrides for the manifest's unit and params.
-pub fn param_overrides(m: &Manifest) -> Result<Vec<(String, i64)>, VectorError> {
-    let p = &m.params;
-    let int = |k: &str| {
-        p.get(k).and_then(|v| v.as_i64()).ok_or_else(|| {
-            VectorError::Layout(format!("manifest params.{k} is missing or not an integer"))
-        })
-    };
-    let quant = |k: &'static str| -> Result<i64, VectorError> {
-        let s = p
-            .get(k)
-            .and_then(|v| v.as_str())
-            .ok_or_else(|| VectorError::Layout(format!("manifest params.{k} is missing")))?;
-        Ok(Quant::parse(k, s)?.code() as i64)
-    };
-    let mut out = match m.unit.as_str() {
-        "trilin" => vec![
-            ("V".to_string(), int("voxel_bits")?),
-            ("W".to_string(), int("weight_bits")?),
-            ("G".to_string(), int("guard_bits")?),
-            ("QZ".to_string(), quant("z_quant")?),
-            ("QX".to_string(), quant("x_quant")?),
-            ("QY".to_string(), quant("y_quant")?),
-        ],
-        u => {
-            return Err(VectorError::UnknownUnit(
-                u.to_string(),
-                "trilin".to_string(),
-            ))
-        }
-    };
-    if m.unit == "trilin" && m.params.get("internal").and_then(|v| v.as_bool()) == Some(true) {
-        out.push(("INTERNAL".to_string(), 1));
-    }
-    out.push(("DEPTH".to_string(), m.count as i64));
-    Ok(out)
 }
 
 /// Outcome of one simulation.

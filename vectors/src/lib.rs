@@ -23,6 +23,7 @@ pub mod hdlarea;
 pub mod hdlsim;
 pub mod manifest;
 pub mod prp;
+pub mod registry;
 pub mod rng;
 pub mod trilin;
 pub mod unit;

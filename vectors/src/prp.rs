@@ -494,7 +494,8 @@ pub fn reference(dir: &Path, m: &Manifest) -> Result<Vec<Rgba>, VectorError> {
                             }),
                             Method::N26 => abc.eval26(&Abc26In {
                                 p: std::array::from_fn(|n| {
-                                    at((n / 3) % 3, s + (n / 9) as i64 - 1, r + (n % 3) as i64 - 1)
+                                    let [i, j, k] = cube3_core::gradient::n26_offset(n);
+                                    at((j + 1) as usize, s + k, r + i)
                                 }),
                             }),
                             Method::N10 => abc.eval10(&Abc10In {

@@ -273,6 +273,39 @@ pub fn count_event(
     c.overflow += ev.overflow as u64;
 }
 
+/// The expect fields: `sample`, after the stage outputs `z00 z10 z01 z11
+/// x0 x1` when `internal`.
+pub fn output_fields(t: &Trilin, internal: bool) -> Vec<cube3_rtl::port::PortField> {
+    let mut out_fields = Vec::new();
+    if internal {
+        let f = t.output_fields()[0].clone();
+        for name in INTERNAL_STAGES {
+            out_fields.push(cube3_rtl::port::PortField { name, ..f.clone() });
+        }
+    }
+    out_fields.extend(t.output_fields());
+    out_fields
+}
+
+/// The internal stage outputs, in expect order.
+pub const INTERNAL_STAGES: [&str; 6] = ["z00", "z10", "z01", "z11", "x0", "x1"];
+
+/// The bound per expect field, in LSBs: the sample's, and with `internal`
+/// each stage output's own interval bound so far (z: stage z; x: z + x).
+pub fn bound_lsb(t: &Trilin, internal: bool) -> BTreeMap<String, f64> {
+    let mut b = BTreeMap::from([("sample".to_string(), t.bound_lsb())]);
+    if internal {
+        let [z, x, _] = t.stage_intervals_lsb();
+        for n in ["z00", "z10", "z01", "z11"] {
+            b.insert(n.to_string(), z.1.max(-z.0));
+        }
+        for n in ["x0", "x1"] {
+            b.insert(n.to_string(), (z.1 + x.1).max(-(z.0 + x.0)));
+        }
+    }
+    b
+}
+
 /// Build the vector set from named classes of stimuli.
 pub fn build_set(
     t: &Trilin,
@@ -293,14 +326,7 @@ pub fn build_set_with(
 ) -> Result<VectorSet, VectorError> {
     let unit = Trilin::NAME;
     let stim_spec = FileSpec::layout(format!("{unit}.stim.hex"), &t.input_fields());
-    let mut out_fields = Vec::new();
-    if internal {
-        let f = t.output_fields()[0].clone();
-        for name in ["z00", "z10", "z01", "z11", "x0", "x1"] {
-            out_fields.push(cube3_rtl::port::PortField { name, ..f.clone() });
-        }
-    }
-    out_fields.extend(t.output_fields());
+    let out_fields = output_fields(t, internal);
     let expect_spec = FileSpec::layout(format!("{unit}.expect.hex"), &out_fields);
     let mut stim = Vec::new();
     let mut expect = Vec::new();
@@ -341,20 +367,7 @@ pub fn build_set_with(
         },
         seed,
         count: stim.len(),
-        bound_lsb: {
-            let mut b = BTreeMap::from([("sample".to_string(), t.bound_lsb())]);
-            if internal {
-                // Stage outputs: their own interval bound so far (z: stage z; x: z + x).
-                let [z, x, _] = t.stage_intervals_lsb();
-                for n in ["z00", "z10", "z01", "z11"] {
-                    b.insert(n.to_string(), z.1.max(-z.0));
-                }
-                for n in ["x0", "x1"] {
-                    b.insert(n.to_string(), (z.1 + x.1).max(-(z.0 + x.0)));
-                }
-            }
-            b
-        },
+        bound_lsb: bound_lsb(t, internal),
         bound_formula: BOUND_FORMULA.to_string(),
         classes: class_specs,
         stim: stim_spec,

@@ -1,42 +1,42 @@
 //! Packing port fields into one wide vector word, and `$readmemh` hex text.
 //!
-//! A word is a little-endian array of 64-bit limbs. Fields are packed
-//! MSB-first in port order: the first field occupies the top bits. Values are
-//! range-checked before they are stored (a field value wider than its field
-//! is an error, never silently truncated).
+//! A word is a `bitvec` bit vector, bit 0 the least significant
+//! (`Lsb0` over `u64` elements). Fields are packed MSB-first in port order:
+//! the first field occupies the top bits. Values are range-checked before
+//! they are stored (a field value wider than its field is an error, never
+//! silently truncated: `bitvec`'s `store_le` does not check).
 
 use crate::VectorError;
+use bitvec::prelude::*;
 
 /// A `bits`-wide unsigned word.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Word {
-    bits: u32,
-    limbs: Vec<u64>,
+    bits: BitVec<u64, Lsb0>,
 }
 
 impl Word {
     /// An all-zero word of `bits` bits.
     pub fn zero(bits: u32) -> Word {
         Word {
-            bits,
-            limbs: vec![0; (bits as usize).div_ceil(64).max(1)],
+            bits: bitvec![u64, Lsb0; 0; bits as usize],
         }
     }
 
     /// Width in bits.
     pub fn bits(&self) -> u32 {
-        self.bits
+        self.bits.len() as u32
     }
 
     /// Store `value` into bits `lsb .. lsb + width`. Errors when `value`
     /// does not fit `width` bits or the field leaves the word.
     pub fn set(&mut self, lsb: u32, width: u32, value: u64) -> Result<(), VectorError> {
-        if width == 0 || width > 64 || lsb + width > self.bits {
+        if width == 0 || width > 64 || lsb + width > self.bits() {
             return Err(VectorError::Layout(format!(
                 "field [{}:{}] does not fit a {}-bit word",
-                lsb + width - 1,
+                (lsb + width).saturating_sub(1),
                 lsb,
-                self.bits
+                self.bits()
             )));
         }
         if width < 64 && value >> width != 0 {
@@ -44,24 +44,16 @@ impl Word {
                 "value {value:#x} does not fit {width} bits"
             )));
         }
-        for b in 0..width {
-            let pos = lsb + b;
-            let (l, o) = ((pos / 64) as usize, pos % 64);
-            self.limbs[l] &= !(1u64 << o);
-            self.limbs[l] |= ((value >> b) & 1) << o;
-        }
+        self.bits[lsb as usize..(lsb + width) as usize].store_le(value);
         Ok(())
     }
 
-    /// Read bits `lsb .. lsb + width` (`width <= 64`).
+    /// Read bits `lsb .. lsb + width` (`1 ≤ width ≤ 64`).
+    ///
+    /// # Panics
+    /// When the field leaves the word or `width` is 0 or above 64.
     pub fn get(&self, lsb: u32, width: u32) -> u64 {
-        let mut v = 0u64;
-        for b in 0..width {
-            let pos = lsb + b;
-            let (l, o) = ((pos / 64) as usize, pos % 64);
-            v |= ((self.limbs[l] >> o) & 1) << b;
-        }
-        v
+        self.bits[lsb as usize..(lsb + width) as usize].load_le()
     }
 
     /// Number of hex digits a word of `bits` bits takes.
@@ -71,11 +63,11 @@ impl Word {
 
     /// Fixed-width upper-case-free hex text, most significant digit first.
     pub fn to_hex(&self) -> String {
-        let n = Self::hex_digits(self.bits);
+        let n = Self::hex_digits(self.bits());
         let mut s = String::with_capacity(n);
         for d in (0..n).rev() {
             let pos = (d * 4) as u32;
-            let nib = self.get(pos, 4.min(self.bits - pos));
+            let nib = self.get(pos, 4.min(self.bits() - pos));
             s.push(char::from_digit(nib as u32, 16).expect("nibble < 16"));
         }
         s
@@ -128,6 +120,44 @@ mod tests {
             Word::from_hex("f00", 11).is_err(),
             "bit 11 of an 11-bit word"
         );
+    }
+
+    /// `bitvec`'s `store_le`/`load_le` against the bit-by-bit definition,
+    /// at every offset and width across element boundaries (its unaligned
+    /// accessors have had bugs, so the layout is pinned here).
+    #[test]
+    fn word_fields_match_the_bitwise_definition() {
+        let mut r = crate::rng::SplitMix64::new(5);
+        for total in [1u32, 63, 64, 65, 127, 128, 129, 200] {
+            for lsb in 0..total {
+                for width in 1..=64.min(total - lsb) {
+                    let v = r.bits(width);
+                    let mut w = Word::zero(total);
+                    let noise: Vec<bool> = (0..total).map(|_| r.chance(1, 2)).collect();
+                    for (k, &b) in noise.iter().enumerate() {
+                        w.set(k as u32, 1, b as u64).unwrap();
+                    }
+                    w.set(lsb, width, v).unwrap();
+                    for k in 0..total {
+                        let want = if (lsb..lsb + width).contains(&k) {
+                            (v >> (k - lsb)) & 1 == 1
+                        } else {
+                            noise[k as usize]
+                        };
+                        assert_eq!(
+                            w.get(k, 1) == 1,
+                            want,
+                            "total {total} lsb {lsb} width {width} bit {k}"
+                        );
+                    }
+                    assert_eq!(
+                        w.get(lsb, width),
+                        v,
+                        "total {total} lsb {lsb} width {width}"
+                    );
+                }
+            }
+        }
     }
 
     proptest! {

@@ -30,29 +30,26 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
         };
     }
     if a.list {
-        let t = Trilin::new(Params::default()).map_err(VectorError::from)?;
         let ports = |fs: Vec<cube3_rtl::port::PortField>| {
             fs.iter()
                 .map(|f| format!("{}:{}", f.name, f.width))
                 .collect::<Vec<_>>()
                 .join(" ")
         };
-        println!(
-            "{:<8} in: {}  out: {}",
-            "trilin",
-            ports(t.input_fields()),
-            ports(t.output_fields())
-        );
-        for u in cube3_vectors::unit::UNITS {
-            let m = a.unit_model(u)?;
+        let f = cube3_vectors::registry::Flags::default();
+        for u in cube3_vectors::registry::UNITS {
+            let m = (u.from_flags)(&f)?;
             println!(
                 "{:<8} in: {}  out: {}",
-                u,
+                u.name,
                 ports(m.inputs()),
                 ports(m.outputs())
             );
         }
         return Ok(());
+    }
+    if a.all {
+        return regression(&a);
     }
     let unit = a.unit.clone().ok_or_else(|| {
         Fail(
@@ -77,8 +74,11 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
                 }
                 None => {
                     let t = a.trilin.unit()?;
-                    let set =
-                        cube3_vectors::trilin::generate_with(&t, a.count, a.seed, a.internal)?;
+                    let set = cube3_vectors::registry::find("trilin")?.generate(
+                        &a.flags(),
+                        a.count,
+                        a.seed,
+                    )?;
                     (t, set)
                 }
             };
@@ -146,10 +146,7 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
                         u, &p, &vol, &view, a.count, a.seed, a.leaves,
                     )?
                 }
-                None => {
-                    let m = a.unit_model(u)?;
-                    cube3_vectors::unit::generate(m.as_ref(), a.count, a.seed)?
-                }
+                None => cube3_vectors::registry::find(u)?.generate(&a.flags(), a.count, a.seed)?,
             };
             let path = set.write(&out)?;
             let mf = &set.manifest;
@@ -161,4 +158,63 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
             Ok(())
         }
     }
+}
+
+/// `cube3 vectors --all --out DIR`: every unit's regression sets
+/// (`DIR/<set>`), then the traffic of the units the scene's frame runs
+/// (`DIR/scene_<unit>`), each with its own manifest; ends with a table.
+fn regression(a: &VectorsArgs) -> Result<(), Fail> {
+    let out = a
+        .out
+        .clone()
+        .ok_or_else(|| Fail(2, "--out DIR is required".to_string()))?;
+    let units = cube3_vectors::registry::UNITS;
+    let scene_path = a
+        .from_scene
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("scenes/phantom.toml"));
+    // Everything that can fail on input is checked before anything is written.
+    let scene = Scene::load(&scene_path)?;
+    let vol = scene.volume.load()?;
+    let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
+    let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
+    let sets: usize = units
+        .iter()
+        .map(|u| u.regression.len() + u.scene as usize)
+        .sum();
+    let bar = progress_bar(sets as u64, "vectors");
+    let mut rows = Vec::new();
+    for u in units {
+        for r in u.regression {
+            let mut f = cube3_vectors::registry::Flags::default();
+            (r.flags)(&mut f);
+            let set = u.generate(&f, r.count, r.seed)?;
+            set.write(&out.join(r.dir))?;
+            rows.push((
+                r.dir.to_string(),
+                set.manifest.name.clone(),
+                set.manifest.count,
+            ));
+            bar.inc(1);
+        }
+    }
+    for u in units.iter().filter(|u| u.scene) {
+        let (count, seed) = (500, 1);
+        let set = if u.name == "trilin" {
+            cube3_vectors::trilin::from_scene(&p, &vol, &view, count, seed)?
+        } else {
+            cube3_vectors::capture::from_scene(u.name, &p, &vol, &view, count, seed, 8)?
+        };
+        let dir = format!("scene_{}", u.name);
+        set.write(&out.join(&dir))?;
+        rows.push((dir, set.manifest.name.clone(), set.manifest.count));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    println!("{:<20} {:<32} {:>7}", "set", "name", "vectors");
+    for (d, n, c) in &rows {
+        println!("{d:<20} {n:<32} {c:>7}");
+    }
+    println!("{} sets -> {}", rows.len(), out.display());
+    Ok(())
 }

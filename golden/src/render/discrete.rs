@@ -132,11 +132,8 @@ pub fn stencil_differences(
         ),
         Method::N26 => {
             let p: [f64; 27] = std::array::from_fn(|n| {
-                smp(
-                    (n % 3) as i64 - 1,
-                    ((n / 3) % 3) as i64 - 1,
-                    (n / 9) as i64 - 1,
-                )
+                let [i, j, k] = cube3_core::gradient::n26_offset(n);
+                smp(i, j, k)
             });
             abc::eval26(&p)
         }

@@ -252,8 +252,8 @@ impl GradientStage {
             }),
             Method::N26 => self.abc.eval26(&Abc26In {
                 p: std::array::from_fn(|n| {
-                    let (i, j, k) = ((n % 3) as i64 - 1, (n / 3) % 3, (n / 9) as i64 - 1);
-                    at(j, s + k, r + i)
+                    let [i, j, k] = gradient::n26_offset(n);
+                    at((j + 1) as usize, s + k, r + i)
                 }),
             }),
             Method::N10 => self.abc.eval10(&Abc10In {

@@ -199,3 +199,108 @@ impl UnitModel for AbcUnit {
         }
     }
 }
+
+fn abc_params(f: &Flags) -> Result<AbcParams, VectorError> {
+    Ok(AbcParams {
+        sample_bits: f.sample_bits,
+        sample_frac: f.sample_frac,
+        weight_bits: f.weight_bits,
+        quant: f.quant()?,
+    })
+}
+
+fn abc_from_params(n: u32, p: &serde_json::Value) -> Result<Box<dyn UnitModel>, VectorError> {
+    let ap = AbcParams {
+        sample_bits: param_u32(p, "sample_bits")?,
+        sample_frac: param_u32(p, "sample_frac")?,
+        weight_bits: param_u32(p, "weight_bits")?,
+        quant: param_quant(p, "quant")?,
+    };
+    Ok(Box::new(AbcUnit::new(n, ap)?))
+}
+
+fn abc_test(n: u32, sets: &[(u32, u32, u32, Quant)]) -> Vec<Box<dyn UnitModel>> {
+    sets.iter()
+        .map(|&(s, g, w, quant)| {
+            let p = AbcParams {
+                sample_bits: s,
+                sample_frac: g,
+                weight_bits: w,
+                quant,
+            };
+            Box::new(AbcUnit::new(n, p).expect("valid test parameters")) as Box<dyn UnitModel>
+        })
+        .collect()
+}
+
+const ABC_FLAGS: &str = "--sample-bits --sample-frac";
+
+/// The registry's entry of `abc6`.
+pub static ABC6: UnitInfo = UnitInfo {
+    name: "abc6",
+    description: "ABC gradient, 6-neighbourhood (§4)",
+    flags: ABC_FLAGS,
+    verilog: &[("abc6.v", include_str!("../../hdl/abc6.v"))],
+    from_flags: |f| Ok(Box::new(AbcUnit::new(6, abc_params(f)?)?)),
+    from_params: |p| abc_from_params(6, p),
+    area: || vec![vec![("S", 12)], vec![("S", 20)]],
+    area_model: None,
+    // 18 input bits at S = 3: exhaustive.
+    test_models: || abc_test(6, &[(20, 4, 8, Quant::HalfUp), (3, 1, 8, Quant::HalfUp)]),
+    regression: &[Regression {
+        dir: "abc6",
+        count: 1000,
+        seed: 1,
+        flags: defaults,
+    }],
+    scene: false,
+};
+
+/// The registry's entry of `abc26`.
+pub static ABC26: UnitInfo = UnitInfo {
+    name: "abc26",
+    description: "ABC gradient, 26-neighbourhood (§4, Eq. 4)",
+    flags: ABC_FLAGS,
+    verilog: &[("abc26.v", include_str!("../../hdl/abc26.v"))],
+    from_flags: |f| Ok(Box::new(AbcUnit::new(26, abc_params(f)?)?)),
+    from_params: |p| abc_from_params(26, p),
+    area: || vec![vec![("S", 12)], vec![("S", 20)]],
+    area_model: None,
+    test_models: || abc_test(26, &[(20, 4, 8, Quant::HalfUp), (9, 3, 8, Quant::HalfUp)]),
+    regression: &[Regression {
+        dir: "abc26",
+        count: 1000,
+        seed: 1,
+        flags: defaults,
+    }],
+    scene: false,
+};
+
+/// The registry's entry of `abc10`.
+pub static ABC10: UnitInfo = UnitInfo {
+    name: "abc10",
+    description: "ABC gradient, 10-neighbourhood (§4, Fig. 10)",
+    flags: "--sample-bits --sample-frac --weight-bits --quant",
+    verilog: &[("abc10.v", include_str!("../../hdl/abc10.v"))],
+    from_flags: |f| Ok(Box::new(AbcUnit::new(10, abc_params(f)?)?)),
+    from_params: |p| abc_from_params(10, p),
+    area: || vec![vec![("S", 12), ("W", 8)], vec![("S", 20), ("W", 8)]],
+    area_model: None,
+    test_models: || {
+        abc_test(
+            10,
+            &[
+                (20, 4, 8, Quant::HalfUp),
+                (12, 4, 5, Quant::HalfEven),
+                (7, 0, 3, Quant::Trunc),
+            ],
+        )
+    },
+    regression: &[Regression {
+        dir: "abc10",
+        count: 1000,
+        seed: 1,
+        flags: defaults,
+    }],
+    scene: true,
+};

@@ -97,3 +97,43 @@ impl UnitModel for CfbUnit {
             .collect()
     }
 }
+
+/// The registry's entry.
+pub static CFB_ADDR: UnitInfo = UnitInfo {
+    name: "cfb_addr",
+    description: "skewed CFB memory: module and address of a voxel",
+    flags: "--modules",
+    verilog: &[("cfb_addr.v", include_str!("../../hdl/cfb_addr.v"))],
+    from_flags: |f| {
+        Ok(Box::new(CfbUnit {
+            cfb: CfbAddr::new(CfbParams { n: f.modules })?,
+        }))
+    },
+    from_params: |p| {
+        Ok(Box::new(CfbUnit {
+            cfb: CfbAddr::new(CfbParams {
+                n: param_u32(p, "n")?,
+            })?,
+        }))
+    },
+    area: || vec![vec![("NMOD", 256), ("B", 8)]],
+    area_model: None,
+    test_models: || {
+        // n = 7: 9 input bits, exhaustive.
+        [256, 7]
+            .into_iter()
+            .map(|n| {
+                Box::new(CfbUnit {
+                    cfb: CfbAddr::new(CfbParams { n }).expect("valid test parameters"),
+                }) as Box<dyn UnitModel>
+            })
+            .collect()
+    },
+    regression: &[Regression {
+        dir: "cfb_addr",
+        count: 1000,
+        seed: 1,
+        flags: defaults,
+    }],
+    scene: true,
+};

@@ -100,3 +100,57 @@ impl UnitModel for ClassifyUnit {
         vec![("lut", self.outputs(), rows)]
     }
 }
+
+fn classify_model(s: u32, g: u32, l: u32, a: u32) -> Result<Box<dyn UnitModel>, VectorError> {
+    Ok(Box::new(ClassifyUnit::new(ClassifyParams {
+        sample_bits: s,
+        sample_frac: g,
+        lut_bits: l,
+        alpha_bits: a,
+    })?))
+}
+
+/// The registry's entry.
+pub static CLASSIFY: UnitInfo = UnitInfo {
+    name: "classify",
+    description: "opacity and colour LUT by density",
+    flags: "--sample-bits --sample-frac --lut-bits --alpha-bits",
+    verilog: &[("classify.v", include_str!("../../hdl/classify.v"))],
+    from_flags: |f| classify_model(f.sample_bits, f.sample_frac, f.lut_bits, f.alpha_bits),
+    from_params: |p| {
+        classify_model(
+            param_u32(p, "sample_bits")?,
+            param_u32(p, "sample_frac")?,
+            param_u32(p, "lut_bits")?,
+            param_u32(p, "alpha_bits")?,
+        )
+    },
+    // The table is a ROM of combinational logic here (the reference reads it
+    // asynchronously; a registered read would map it to block RAM).
+    area: || vec![vec![("S", 12), ("L", 12), ("A", 12)]],
+    area_model: Some(|v| {
+        let s = area_param(v, "S", 12);
+        classify_model(
+            s,
+            4.min(s - 1),
+            area_param(v, "L", 12),
+            area_param(v, "A", 12),
+        )
+    }),
+    test_models: || {
+        [(12, 4, 12, 12), (14, 4, 9, 8)]
+            .into_iter()
+            .map(|(s, g, l, a)| classify_model(s, g, l, a).expect("valid test parameters"))
+            .collect()
+    },
+    regression: &[Regression {
+        dir: "classify",
+        count: 1000,
+        seed: 1,
+        flags: |f| {
+            f.sample_bits = 12;
+            f.sample_frac = 4;
+        },
+    }],
+    scene: true,
+};

@@ -1,4 +1,5 @@
-//! Vector sets for the units other than TRILIN, through one interface.
+//! Vector sets of every unit, through one interface; each unit's file also
+//! holds its entry of the registry (`crate::registry`).
 //!
 //! A [`UnitModel`] says what a unit's ports are, evaluates the bit-exact
 //! model on raw port values, and lists its corner cases and a biased random
@@ -19,6 +20,7 @@
 //! | `shade` | `cube3_rtl::shade::Shade::eval` (per-view constants as ports) | `vectors/hdl/shade.v` (rsqrt and specular tables from `shade.rsq.hex`, `shade.spc.hex`) |
 
 use crate::manifest::{ClassSpec, FileSpec, Manifest, TableSpec, VectorSet};
+use crate::registry::{defaults, Flags, Regression, UnitInfo};
 use crate::rng::SplitMix64;
 use crate::VectorError;
 use cube3_rtl::abc::{Abc, Abc10In, Abc26In, Abc6In, Params as AbcParams};
@@ -39,6 +41,7 @@ mod rpc_op;
 mod rpc_tree;
 mod shade;
 mod template;
+mod trilin;
 
 pub use abc::*;
 pub use cfb_addr::*;
@@ -48,8 +51,31 @@ pub use rpc_op::*;
 pub use rpc_tree::*;
 pub use shade::*;
 pub use template::*;
+pub use trilin::*;
 
 pub use crate::EXHAUSTIVE_MAX_BITS;
+
+/// An unsigned integer parameter of a manifest's `params`.
+pub fn param_u32(p: &serde_json::Value, k: &str) -> Result<u32, VectorError> {
+    p.get(k)
+        .and_then(|v| v.as_u64())
+        .and_then(|v| u32::try_from(v).ok())
+        .ok_or_else(|| VectorError::Layout(format!("manifest params.{k} is missing")))
+}
+
+/// A rounding-mode parameter of a manifest's `params`.
+pub fn param_quant(p: &serde_json::Value, k: &'static str) -> Result<Quant, VectorError> {
+    let s = p
+        .get(k)
+        .and_then(|v| v.as_str())
+        .ok_or_else(|| VectorError::Layout(format!("manifest params.{k} is missing")))?;
+    Ok(Quant::parse(k, s)?)
+}
+
+/// A Verilog parameter of an area configuration, or its default.
+pub fn area_param(params: &[(&str, i64)], k: &str, default: i64) -> u32 {
+    params.iter().find(|p| p.0 == k).map_or(default, |p| p.1) as u32
+}
 
 /// A table a unit's Verilog loads: name, entry fields, entries (field values).
 pub type Table = (&'static str, Vec<PortField>, Vec<Vec<u64>>);
@@ -103,6 +129,18 @@ pub trait UnitModel {
     /// Tables the Verilog loads (`$readmemh`): name, entry fields, entries.
     fn tables(&self) -> Vec<Table> {
         Vec::new()
+    }
+    /// Expect fields the generated testbench reads from inside the module
+    /// by hierarchical reference (`dut.<name>`) instead of from a port
+    /// (TRILIN's internal stages).
+    fn probes(&self) -> Vec<&'static str> {
+        Vec::new()
+    }
+    /// The unit's own standard set, for a unit whose generator does more
+    /// than [`generate`]'s corner / exhaustive / random classes (TRILIN: a
+    /// worst-case class and per-stage coverage); `None`: the generic one.
+    fn own_set(&self, _count: usize, _seed: u64) -> Option<Result<VectorSet, VectorError>> {
+        None
     }
     /// What the unit's roundings did for one input: (stage, event) pairs.
     /// Empty for exact units.
@@ -216,6 +254,9 @@ fn exhaustive(u: &dyn UnitModel) -> Option<Vec<Vec<u64>>> {
 /// The standard set of a unit: corner, then exhaustive (small input spaces)
 /// or `count` random vectors from `seed`.
 pub fn generate(u: &dyn UnitModel, count: usize, seed: u64) -> Result<VectorSet, VectorError> {
+    if let Some(set) = u.own_set(count, seed) {
+        return set;
+    }
     let mut classes = vec![("corner".to_string(), u.corner())];
     match exhaustive(u) {
         Some(all) => classes.push(("exhaustive".into(), all)),
@@ -307,93 +348,11 @@ pub fn build_classes(
     })
 }
 
-/// Rebuild a unit from a manifest's `unit` and `params`.
+/// Rebuild a unit from a manifest's `unit` and `params` (through the
+/// registry).
 pub fn from_manifest(unit: &str, p: &serde_json::Value) -> Result<Box<dyn UnitModel>, VectorError> {
-    let int = |k: &str| {
-        p.get(k)
-            .and_then(|v| v.as_u64())
-            .map(|v| v as u32)
-            .ok_or_else(|| VectorError::Layout(format!("manifest params.{k} is missing")))
-    };
-    let quant = |k: &'static str| -> Result<Quant, VectorError> {
-        let s = p
-            .get(k)
-            .and_then(|v| v.as_str())
-            .ok_or_else(|| VectorError::Layout(format!("manifest params.{k} is missing")))?;
-        Ok(Quant::parse(k, s)?)
-    };
-    match unit {
-        "abc6" | "abc26" | "abc10" => {
-            let n = unit[3..].parse().expect("known unit names");
-            let ap = AbcParams {
-                sample_bits: int("sample_bits")?,
-                sample_frac: int("sample_frac")?,
-                weight_bits: int("weight_bits")?,
-                quant: quant("quant")?,
-            };
-            Ok(Box::new(AbcUnit::new(n, ap)?))
-        }
-        "rpc_node" => Ok(Box::new(RpcNodeUnit::new(
-            int("alpha_bits")?,
-            quant("quant")?,
-        )?)),
-        "rpc_tree" => Ok(Box::new(
-            RpcTreeUnit::new(int("alpha_bits")?, quant("quant")?, int("leaves")?)?
-                .with_internal(p.get("internal").and_then(|v| v.as_bool()).unwrap_or(false)),
-        )),
-        "shade" => {
-            let sp = ShadeParams {
-                in_bits: int("in_bits")?,
-                in_frac: int("in_frac")?,
-                coef_frac: int("coef_frac")?,
-                grad_frac: int("grad_frac")?,
-                light_frac: int("light_frac")?,
-                rsqrt_bits: int("rsqrt_bits")?,
-                rsqrt_frac: int("rsqrt_frac")?,
-                alpha_bits: int("alpha_bits")?,
-            };
-            Ok(Box::new(ShadeUnit::new(sp, int("shininess")?)?))
-        }
-        "rpc_op" => {
-            let name = p.get("op").and_then(|v| v.as_str()).unwrap_or("");
-            let op = cube3_rtl::rpc::NodeOp::parse(name).ok_or_else(|| {
-                VectorError::Layout(format!(
-                    "manifest params.op = {name:?}: allowed max, min, sum, first"
-                ))
-            })?;
-            Ok(Box::new(RpcOpUnit::new(op, int("sample_bits")?)?))
-        }
-        "classify" => {
-            let cp = ClassifyParams {
-                sample_bits: int("sample_bits")?,
-                sample_frac: int("sample_frac")?,
-                lut_bits: int("lut_bits")?,
-                alpha_bits: int("alpha_bits")?,
-            };
-            Ok(Box::new(ClassifyUnit::new(cp)?))
-        }
-        "cfb_addr" => Ok(Box::new(CfbUnit {
-            cfb: CfbAddr::new(CfbParams { n: int("n")? })?,
-        })),
-        "template" => {
-            let tp = TemplateParams {
-                shear_bits: int("shear_bits")?,
-                weight_bits: int("weight_bits")?,
-            };
-            Ok(Box::new(TemplateUnitModel {
-                unit: TemplateUnit::new(tp)?,
-                slice_bits: checked_slice_bits(int("slice_bits")?)?,
-            }))
-        }
-        u => Err(VectorError::UnknownUnit(u.to_string(), UNITS.join(", "))),
-    }
+    (crate::registry::find(unit)?.from_params)(p)
 }
-
-/// Units with a generic vector set (TRILIN has its own generator).
-pub const UNITS: [&str; 10] = [
-    "abc6", "abc26", "abc10", "shade", "classify", "rpc_node", "rpc_op", "rpc_tree", "template",
-    "cfb_addr",
-];
 
 /// Check the TEMPLATE's slice index width (1..=12).
 pub fn checked_slice_bits(n: u32) -> Result<u32, ParamError> {

@@ -140,3 +140,40 @@ impl UnitModel for RpcNodeUnit {
         [a, b].concat()
     }
 }
+
+/// The registry's entry.
+pub static RPC_NODE: UnitInfo = UnitInfo {
+    name: "rpc_node",
+    description: "one RPC compositing node (Eq. 1)",
+    flags: "--alpha-bits --quant",
+    verilog: &[("rpc_node.v", include_str!("../../hdl/rpc_node.v"))],
+    from_flags: |f| Ok(Box::new(RpcNodeUnit::new(f.alpha_bits, f.quant()?)?)),
+    from_params: |p| {
+        Ok(Box::new(RpcNodeUnit::new(
+            param_u32(p, "alpha_bits")?,
+            param_quant(p, "quant")?,
+        )?))
+    },
+    area: || vec![vec![("A", 8)], vec![("A", 12)]],
+    area_model: None,
+    test_models: || {
+        // A = 1: 16 input bits, exhaustive.
+        [
+            (12, Quant::HalfUp),
+            (1, Quant::HalfEven),
+            (15, Quant::Trunc),
+        ]
+        .into_iter()
+        .map(|(a, q)| {
+            Box::new(RpcNodeUnit::new(a, q).expect("valid test parameters")) as Box<dyn UnitModel>
+        })
+        .collect()
+    },
+    regression: &[Regression {
+        dir: "rpc_node",
+        count: 1000,
+        seed: 1,
+        flags: defaults,
+    }],
+    scene: true,
+};

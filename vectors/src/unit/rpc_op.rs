@@ -81,3 +81,83 @@ impl UnitModel for RpcOpUnit {
         "0 (exact: comparisons and an exact sum)".into()
     }
 }
+
+fn op_from(name: &str, what: &str) -> Result<cube3_rtl::rpc::NodeOp, VectorError> {
+    cube3_rtl::rpc::NodeOp::parse(name).ok_or_else(|| {
+        VectorError::Layout(format!("{what} = {name:?}: allowed max, min, sum, first"))
+    })
+}
+
+/// The registry's entry.
+pub static RPC_OP: UnitInfo = UnitInfo {
+    name: "rpc_op",
+    description: "one RPC node of MIP / MinIP / x-ray / first opaque",
+    flags: "--op max|min|sum|first --sample-bits",
+    verilog: &[("rpc_op.v", include_str!("../../hdl/rpc_op.v"))],
+    from_flags: |f| {
+        Ok(Box::new(RpcOpUnit::new(
+            op_from(&f.op, "--op")?,
+            f.sample_bits,
+        )?))
+    },
+    from_params: |p| {
+        let name = p.get("op").and_then(|v| v.as_str()).unwrap_or("");
+        Ok(Box::new(RpcOpUnit::new(
+            op_from(name, "manifest params.op")?,
+            param_u32(p, "sample_bits")?,
+        )?))
+    },
+    area: || (0..4).map(|op| vec![("S", 12), ("OP", op)]).collect(),
+    area_model: None,
+    test_models: || {
+        use cube3_rtl::rpc::NodeOp;
+        // Min at S = 4: exhaustive.
+        [
+            (NodeOp::Max, 20),
+            (NodeOp::Min, 4),
+            (NodeOp::Sum, 32),
+            (NodeOp::First, 12),
+        ]
+        .into_iter()
+        .map(|(op, s)| {
+            Box::new(RpcOpUnit::new(op, s).expect("valid test parameters")) as Box<dyn UnitModel>
+        })
+        .collect()
+    },
+    regression: &[
+        Regression {
+            dir: "rpc_op_max",
+            count: 1000,
+            seed: 1,
+            flags: |f| f.op = "max".into(),
+        },
+        Regression {
+            dir: "rpc_op_min",
+            count: 1000,
+            seed: 1,
+            flags: |f| f.op = "min".into(),
+        },
+        Regression {
+            dir: "rpc_op_sum",
+            count: 1000,
+            seed: 1,
+            flags: |f| f.op = "sum".into(),
+        },
+        Regression {
+            dir: "rpc_op_first",
+            count: 1000,
+            seed: 1,
+            flags: |f| f.op = "first".into(),
+        },
+        Regression {
+            dir: "rpc_op_sum_s4",
+            count: 1000,
+            seed: 1,
+            flags: |f| {
+                f.op = "sum".into();
+                f.sample_bits = 4;
+            },
+        },
+    ],
+    scene: false,
+};

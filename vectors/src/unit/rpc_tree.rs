@@ -311,3 +311,65 @@ impl UnitModel for RpcTreeUnit {
         )]
     }
 }
+
+/// The registry's entry.
+pub static RPC_TREE: UnitInfo = UnitInfo {
+    name: "rpc_tree",
+    description: "an RPC compositing tree of n leaves",
+    flags: "--alpha-bits --quant --leaves --internal",
+    verilog: &[("rpc_tree.v", include_str!("../../hdl/rpc_tree.v"))],
+    from_flags: |f| {
+        Ok(Box::new(
+            RpcTreeUnit::new(f.alpha_bits, f.quant()?, f.leaves)?.with_internal(f.internal),
+        ))
+    },
+    from_params: |p| {
+        Ok(Box::new(
+            RpcTreeUnit::new(
+                param_u32(p, "alpha_bits")?,
+                param_quant(p, "quant")?,
+                param_u32(p, "leaves")?,
+            )?
+            .with_internal(p.get("internal").and_then(|v| v.as_bool()).unwrap_or(false)),
+        ))
+    },
+    // Synthesized as part of rpc_node's area; no configuration of its own.
+    area: Vec::new,
+    area_model: None,
+    test_models: || {
+        [
+            (12, Quant::HalfUp, 8, false),
+            (4, Quant::HalfEven, 2, false),
+            (10, Quant::Trunc, 32, false),
+            (12, Quant::HalfUp, 8, true),
+            (6, Quant::HalfEven, 32, true),
+        ]
+        .into_iter()
+        .map(|(a, q, n, i)| {
+            Box::new(
+                RpcTreeUnit::new(a, q, n)
+                    .expect("valid test parameters")
+                    .with_internal(i),
+            ) as Box<dyn UnitModel>
+        })
+        .collect()
+    },
+    regression: &[
+        Regression {
+            dir: "rpc_tree",
+            count: 1000,
+            seed: 1,
+            flags: defaults,
+        },
+        Regression {
+            dir: "rpc_tree_internal",
+            count: 500,
+            seed: 4,
+            flags: |f| {
+                f.internal = true;
+                f.leaves = 16;
+            },
+        },
+    ],
+    scene: true,
+};

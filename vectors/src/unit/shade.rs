@@ -323,3 +323,101 @@ impl UnitModel for ShadeUnit {
         ]
     }
 }
+
+fn shade_from_flags(f: &Flags) -> Result<Box<dyn UnitModel>, VectorError> {
+    let n26 = match f.gradient.as_str() {
+        "6" | "10" => false,
+        "26" => true,
+        g => {
+            return Err(VectorError::Layout(format!(
+                "--gradient {g:?}: allowed 6, 26, 10"
+            )))
+        }
+    };
+    let in_bits = f.sample_bits + if n26 { 5 } else { 1 };
+    let in_frac = f.sample_frac + if n26 { 2 } else { 0 };
+    let mut p = ShadeParams::new(in_bits, in_frac, f.alpha_bits);
+    p.rsqrt_bits = f.rsqrt_bits;
+    Ok(Box::new(ShadeUnit::new(p, f.shininess)?))
+}
+
+fn shade_from_params(p: &serde_json::Value) -> Result<Box<dyn UnitModel>, VectorError> {
+    let sp = ShadeParams {
+        in_bits: param_u32(p, "in_bits")?,
+        in_frac: param_u32(p, "in_frac")?,
+        coef_frac: param_u32(p, "coef_frac")?,
+        grad_frac: param_u32(p, "grad_frac")?,
+        light_frac: param_u32(p, "light_frac")?,
+        rsqrt_bits: param_u32(p, "rsqrt_bits")?,
+        rsqrt_frac: param_u32(p, "rsqrt_frac")?,
+        alpha_bits: param_u32(p, "alpha_bits")?,
+    };
+    Ok(Box::new(ShadeUnit::new(sp, param_u32(p, "shininess")?)?))
+}
+
+/// The registry's entry.
+pub static SHADE: UnitInfo = UnitInfo {
+    name: "shade",
+    description: "Phong shading from the ABC gradient, rsqrt-LUT normalization (§4)",
+    flags: "--sample-bits --sample-frac --gradient 6|26|10 --alpha-bits --rsqrt-bits --shininess",
+    verilog: &[("shade.v", include_str!("../../hdl/shade.v"))],
+    from_flags: shade_from_flags,
+    from_params: shade_from_params,
+    // The tables are ROMs of combinational logic here; SHADE takes about two
+    // minutes to synthesize.
+    area: || vec![vec![("IN", 13), ("IF", 4), ("GG", 6), ("A", 12)]],
+    area_model: Some(|v| {
+        let mut p = ShadeParams::new(
+            area_param(v, "IN", 13),
+            area_param(v, "IF", 4),
+            area_param(v, "A", 12),
+        );
+        p.grad_frac = area_param(v, "GG", p.grad_frac as i64);
+        Ok(Box::new(ShadeUnit::new(p, 16)?))
+    }),
+    test_models: || {
+        let mk = |p: ShadeParams, s| {
+            Box::new(ShadeUnit::new(p, s).expect("valid test parameters")) as Box<dyn UnitModel>
+        };
+        vec![
+            mk(ShadeParams::new(21, 4, 12), 16),
+            mk(
+                ShadeParams {
+                    rsqrt_bits: 8,
+                    ..ShadeParams::new(25, 6, 12)
+                },
+                64,
+            ),
+            mk(
+                ShadeParams {
+                    rsqrt_bits: 4,
+                    coef_frac: 6,
+                    light_frac: 5,
+                    rsqrt_frac: 9,
+                    ..ShadeParams::new(9, 2, 6)
+                },
+                3,
+            ),
+        ]
+    },
+    regression: &[
+        Regression {
+            dir: "shade",
+            count: 1000,
+            seed: 1,
+            flags: defaults,
+        },
+        Regression {
+            dir: "shade_g26",
+            count: 1000,
+            seed: 2,
+            flags: |f| {
+                f.gradient = "26".into();
+                f.sample_bits = 12;
+                f.shininess = 64;
+                f.rsqrt_bits = 8;
+            },
+        },
+    ],
+    scene: true,
+};

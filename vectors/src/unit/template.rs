@@ -162,3 +162,60 @@ impl UnitModel for TemplateUnitModel {
         ]
     }
 }
+
+/// The registry's entry.
+pub static TEMPLATE: UnitInfo = UnitInfo {
+    name: "template",
+    description: "one step of the discrete-ray template (DDA)",
+    flags: "--shear-bits --weight-bits --slice-bits",
+    verilog: &[("template.v", include_str!("../../hdl/template.v"))],
+    from_flags: |f| {
+        let unit = TemplateUnit::new(TemplateParams {
+            shear_bits: f.shear_bits,
+            weight_bits: f.weight_bits,
+        })?;
+        Ok(Box::new(TemplateUnitModel {
+            unit,
+            slice_bits: checked_slice_bits(f.slice_bits)?,
+        }))
+    },
+    from_params: |p| {
+        let unit = TemplateUnit::new(TemplateParams {
+            shear_bits: param_u32(p, "shear_bits")?,
+            weight_bits: param_u32(p, "weight_bits")?,
+        })?;
+        Ok(Box::new(TemplateUnitModel {
+            unit,
+            slice_bits: checked_slice_bits(param_u32(p, "slice_bits")?)?,
+        }))
+    },
+    area: || vec![vec![("S", 16), ("W", 8), ("N", 9)]],
+    area_model: None,
+    test_models: || {
+        [
+            (TemplateParams::default(), 9),
+            (
+                TemplateParams {
+                    shear_bits: 6,
+                    weight_bits: 3,
+                },
+                4,
+            ),
+        ]
+        .into_iter()
+        .map(|(p, n)| {
+            Box::new(TemplateUnitModel {
+                unit: TemplateUnit::new(p).expect("valid test parameters"),
+                slice_bits: n,
+            }) as Box<dyn UnitModel>
+        })
+        .collect()
+    },
+    regression: &[Regression {
+        dir: "template",
+        count: 1000,
+        seed: 1,
+        flags: defaults,
+    }],
+    scene: true,
+};
