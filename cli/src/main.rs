@@ -554,8 +554,3 @@ fn load_scene(path: &Option<PathBuf>) -> Result<Scene, Fail> {
         None => Scene::builtin_default(),
     })
 }
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}

@@ -13,6 +13,7 @@
 //! image grid directly. [`hwtime`] models the hardware's cycles per frame.
 #![deny(missing_docs)]
 
+pub mod bench;
 pub mod experiment;
 pub mod hwtime;
 pub mod plot;

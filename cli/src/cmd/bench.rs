@@ -14,56 +14,23 @@ pub(crate) fn cmd_bench_table(a: &BenchArgs, sizes: &[usize]) -> Result<(), Fail
     if a.frames == 0 {
         return Err(Fail(2, "--frames must be at least 1".into()));
     }
-    let mut rows = Vec::new();
     let total = sizes.len() * a.thread_counts.len() * 2 * a.models.len() * a.frames;
     let pb = progress_bar(total as u64, "frames");
-    for &n in sizes {
-        if !(8..=1024).contains(&n) {
-            return Err(Fail(2, format!("--sizes {n}: allowed 8..=1024")));
-        }
-        let mut scene = Scene::builtin_default();
-        scene.volume = VolumeSource::Phantom {
-            dims: [n; 3],
-            bits: 8,
-        };
-        let static_vol = scene.volume.load()?;
-        for &t in &a.thread_counts {
-            let pool = thread_pool(Some(t))?;
-            for dynamic in [false, true] {
-                for m in &a.models {
-                    let mut sc = scene.clone();
-                    let model = if m == "rtl-mip" {
-                        sc.projection = cube3_core::scene::Projection::Mip;
-                        sc.lighting = None;
-                        Model::Rtl
-                    } else {
-                        Model::parse(m)?
-                    };
-                    if dynamic {
-                        sc.frames = Some(a.frames);
-                    }
-                    let (mut times, mut samples) = (Vec::new(), 0u64);
-                    for f in 0..a.frames {
-                        let owned;
-                        let vol = if dynamic {
-                            owned = sc.volume_at(f)?;
-                            &owned
-                        } else {
-                            &static_vol
-                        };
-                        let r = pool.install(|| {
-                            cube3_sim::render(&sc, vol, model, &RenderOptions::default())
-                        })?;
-                        times.push(r.report.seconds);
-                        samples = r.report.samples;
-                        pb.inc(1);
-                    }
-                    let med = median(&mut times);
-                    rows.push((n, t, dynamic, m.clone(), med * 1e3, samples as f64 / med));
-                }
-            }
-        }
-    }
+    let table =
+        cube3_sim::bench::size_table(sizes, &a.thread_counts, &a.models, a.frames, || pb.inc(1))?;
+    let rows: Vec<_> = table
+        .iter()
+        .map(|r| {
+            (
+                r.n,
+                r.threads,
+                r.dynamic,
+                r.row.name.clone(),
+                r.row.ms,
+                r.row.samples_per_s,
+            )
+        })
+        .collect();
     pb.finish_and_clear();
     if a.json {
         let v: Vec<serde_json::Value> = rows
@@ -123,19 +90,7 @@ pub(crate) fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
     if a.dynamic && scene.frames.is_none() {
         scene.frames = Some(a.frames);
     }
-    // (row name, model, scene)
-    let mut runs: Vec<(String, Model, Scene)> = Vec::new();
-    for m in &a.models {
-        if m == "rtl-mip" {
-            let mut s = scene.clone();
-            s.projection = cube3_core::scene::Projection::Mip;
-            s.lighting = None;
-            s.gradient_opacity = None;
-            runs.push((m.clone(), Model::Rtl, s));
-        } else {
-            runs.push((m.clone(), Model::parse(m)?, scene.clone()));
-        }
-    }
+    let runs = cube3_sim::bench::runs(&scene, &a.models)?;
     let pool = thread_pool(a.threads)?;
     let static_vol = if a.dynamic {
         None
@@ -146,50 +101,27 @@ pub(crate) fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
         Some(v) => v.dims,
         None => scene.volume_at(0)?.dims,
     };
-    let mut rows = Vec::new();
-    for (name, m, sc) in &runs {
-        let pb = progress_bar(a.frames as u64, name);
-        let (mut times, mut arrivals) = (Vec::new(), Vec::new());
-        let mut stages: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-        let mut samples = 0;
-        for t in 0..a.frames {
-            let owned;
-            let vol = match &static_vol {
-                Some(v) => v,
-                None => {
-                    let t0 = std::time::Instant::now();
-                    owned = sc.volume_at(t % sc.frames.unwrap_or(1).max(1))?;
-                    arrivals.push(t0.elapsed().as_secs_f64());
-                    &owned
-                }
-            };
-            let r = pool.install(|| cube3_sim::render(sc, vol, *m, &RenderOptions::default()))?;
-            times.push(r.report.seconds);
-            for (k, ms) in &r.report.stages_ms {
-                stages.entry(k.clone()).or_default().push(*ms);
-            }
-            samples = r.report.samples;
-            pb.inc(1);
-        }
-        pb.finish_and_clear();
-        let t = median(&mut times);
-        let arr = if arrivals.is_empty() {
-            0.0
-        } else {
-            median(&mut arrivals)
-        };
-        let stages: BTreeMap<String, f64> = stages
-            .into_iter()
-            .map(|(k, mut v)| (k, median(&mut v)))
-            .collect();
-        rows.push((name.clone(), t * 1e3, samples as f64 / t, arr * 1e3, stages));
-    }
+    let pb = progress_bar((a.frames * runs.len()) as u64, "frames");
+    let results = cube3_sim::bench::run(&runs, a.frames, static_vol.as_ref(), &pool, || pb.inc(1))?;
+    pb.finish_and_clear();
+    let rows: Vec<BenchRow> = results
+        .iter()
+        .map(|r| {
+            (
+                r.name.clone(),
+                r.ms,
+                r.samples_per_s,
+                r.arrival_ms,
+                r.stages.clone(),
+            )
+        })
+        .collect();
     if a.json {
         let models: Vec<serde_json::Value> = rows
             .iter()
             .map(|(m, ms, sps, arr, st)| {
-                let mut v =
-                    serde_json::json!({"model": m, "ms_per_frame": ms, "samples_per_s": sps});
+                let spread = results.iter().find(|r| &r.name == m).map(|r| [r.ms_min, r.ms_max]);
+                let mut v = serde_json::json!({"model": m, "ms_per_frame": ms, "ms_min_max": spread, "samples_per_s": sps});
                 if a.dynamic {
                     v["arrival_ms"] = serde_json::json!(arr);
                 }
@@ -205,7 +137,7 @@ pub(crate) fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
         );
     } else {
         println!(
-            "{} {:?} volume{}, {}x{} image, {} threads, median of {} frames",
+            "{} {:?} volume{}, {}x{} image, {} threads, median of {} frames (models interleaved frame by frame)",
             scene.origin,
             dims,
             if a.dynamic {
@@ -219,16 +151,20 @@ pub(crate) fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
             a.frames
         );
         println!(
-            "{:<12} {:>12} {:>16} {:>12}",
-            "model", "ms/frame", "Msamples/s", "arrival ms"
+            "{:<12} {:>12} {:>16} {:>16} {:>12}",
+            "model", "ms/frame", "spread ms", "Msamples/s", "arrival ms"
         );
-        for (m, ms, sps, arr, _) in &rows {
+        for (r, (m, ms, sps, arr, _)) in results.iter().zip(&rows) {
             let arr = if a.dynamic {
                 format!("{arr:.1}")
             } else {
                 "-".into()
             };
-            println!("{m:<12} {ms:>12.1} {:>16.1} {arr:>12}", sps / 1e6);
+            let spread = format!("{:.1}-{:.1}", r.ms_min, r.ms_max);
+            println!(
+                "{m:<12} {ms:>12.1} {spread:>16} {:>16.1} {arr:>12}",
+                sps / 1e6
+            );
         }
         if a.stages {
             print_stages(&rows);

@@ -83,7 +83,7 @@ pub(crate) fn render_series(
     cube3_core::image::save_apng(&a.out, &images, 100)?;
     let last = last.expect("n >= 1");
     let mut secs: Vec<f64> = steps.iter().filter_map(|s| s["seconds"].as_f64()).collect();
-    let med = median(&mut secs);
+    let med = cube3_sim::bench::median(&mut secs);
     if let Some(p) = &a.report {
         let mut rep = serde_json::to_value(&last.report).map_err(|e| Fail(2, e.to_string()))?;
         rep["seconds"] = serde_json::json!(med);

@@ -31,6 +31,9 @@ use cube3_golden::template;
 use glam::DVec3;
 use rayon::prelude::*;
 
+mod files;
+pub use files::*;
+
 /// One angle's result.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GradientRow {

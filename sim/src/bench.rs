@@ -1,0 +1,218 @@
+//! `cube3 bench`'s measurement loops. Models are timed side by side in one
+//! run: frame `t` of every model, then frame `t + 1` of every model, so a
+//! minute of machine noise falls on all of them alike; each row reports the
+//! median and the spread (fastest and slowest frame). Dynamic runs load
+//! one new volume per frame, shared by the models of that frame, and time
+//! its arrival apart (excluded from the frame time).
+
+use crate::{render, Model, RenderOptions, SimError};
+use cube3_core::scene::{Projection, Scene, VolumeSource};
+use cube3_core::volume::Volume;
+use std::collections::BTreeMap;
+
+/// One timed configuration: a row name, the model, the scene it renders.
+#[derive(Debug, Clone)]
+pub struct BenchRun {
+    /// Row name (`rtl`, `rtl-mip`, `volren`, …).
+    pub name: String,
+    /// The model.
+    pub model: Model,
+    /// The scene.
+    pub scene: Scene,
+}
+
+/// The runs of `models` on `scene`: a model name, or `rtl-mip` (the rtl
+/// model on the scene as a MIP, unlit, without gradient opacity).
+pub fn runs(scene: &Scene, models: &[String]) -> Result<Vec<BenchRun>, SimError> {
+    models
+        .iter()
+        .map(|m| {
+            if m == "rtl-mip" {
+                let mut s = scene.clone();
+                s.projection = Projection::Mip;
+                s.lighting = None;
+                s.gradient_opacity = None;
+                Ok(BenchRun {
+                    name: m.clone(),
+                    model: Model::Rtl,
+                    scene: s,
+                })
+            } else {
+                Ok(BenchRun {
+                    name: m.clone(),
+                    model: Model::parse(m)?,
+                    scene: scene.clone(),
+                })
+            }
+        })
+        .collect()
+}
+
+/// One row of results.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchRow {
+    /// Row name.
+    pub name: String,
+    /// Median ms per frame.
+    pub ms: f64,
+    /// Fastest frame, ms.
+    pub ms_min: f64,
+    /// Slowest frame, ms.
+    pub ms_max: f64,
+    /// Ray samples per second at the median.
+    pub samples_per_s: f64,
+    /// Median arrival of a new volume, ms (dynamic runs; 0 otherwise).
+    pub arrival_ms: f64,
+    /// Median ms per stage (rtl).
+    pub stages: BTreeMap<String, f64>,
+}
+
+/// The median of `v` (the mean of the middle two for an even count).
+///
+/// # Panics
+/// When `v` is empty.
+pub fn median(v: &mut [f64]) -> f64 {
+    assert!(!v.is_empty(), "median of no values");
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Time `frames` frames of every run, interleaved, in `pool`. With
+/// `static_vol`, every frame renders it; without, frame `t` renders
+/// `runs[0].scene.volume_at(t mod frames)` (a time series: the runs share
+/// the scene's volume). `tick` is called after each frame.
+pub fn run(
+    runs: &[BenchRun],
+    frames: usize,
+    static_vol: Option<&Volume>,
+    pool: &rayon::ThreadPool,
+    mut tick: impl FnMut(),
+) -> Result<Vec<BenchRow>, SimError> {
+    if frames == 0 || runs.is_empty() {
+        return Err(SimError::Other(
+            "a benchmark needs at least one frame and one model".into(),
+        ));
+    }
+    let n = runs.len();
+    let mut times = vec![Vec::with_capacity(frames); n];
+    let mut stages: Vec<BTreeMap<String, Vec<f64>>> = vec![BTreeMap::new(); n];
+    let mut samples = vec![0u64; n];
+    let mut arrivals = Vec::new();
+    for t in 0..frames {
+        let owned;
+        let vol = match static_vol {
+            Some(v) => v,
+            None => {
+                let sc = &runs[0].scene;
+                let t0 = std::time::Instant::now();
+                owned = sc.volume_at(t % sc.frames.unwrap_or(1).max(1))?;
+                arrivals.push(t0.elapsed().as_secs_f64());
+                &owned
+            }
+        };
+        for (k, r) in runs.iter().enumerate() {
+            let out = pool.install(|| render(&r.scene, vol, r.model, &RenderOptions::default()))?;
+            times[k].push(out.report.seconds);
+            for (s, ms) in &out.report.stages_ms {
+                stages[k].entry(s.clone()).or_default().push(*ms);
+            }
+            samples[k] = out.report.samples;
+            tick();
+        }
+    }
+    let arrival_ms = if arrivals.is_empty() {
+        0.0
+    } else {
+        median(&mut arrivals) * 1e3
+    };
+    Ok(runs
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let t = &mut times[k];
+            let med = median(t);
+            BenchRow {
+                name: r.name.clone(),
+                ms: med * 1e3,
+                ms_min: t[0] * 1e3,
+                ms_max: t[t.len() - 1] * 1e3,
+                samples_per_s: samples[k] as f64 / med,
+                arrival_ms,
+                stages: std::mem::take(&mut stages[k])
+                    .into_iter()
+                    .map(|(s, mut v)| (s, median(&mut v)))
+                    .collect(),
+            }
+        })
+        .collect())
+}
+
+/// One row of the size table (`cube3 bench --sizes`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SizeRow {
+    /// Extent `n` of the `n³` phantom.
+    pub n: usize,
+    /// Worker threads.
+    pub threads: usize,
+    /// A new volume every frame.
+    pub dynamic: bool,
+    /// The timings.
+    pub row: BenchRow,
+}
+
+/// The size table: the built-in scene on an `n³` phantom for every `n` of
+/// `sizes`, every thread count, static and dynamic, every model (models
+/// interleaved frame by frame); `tick` after each frame.
+pub fn size_table(
+    sizes: &[usize],
+    thread_counts: &[usize],
+    models: &[String],
+    frames: usize,
+    mut tick: impl FnMut(),
+) -> Result<Vec<SizeRow>, SimError> {
+    if let Some(n) = sizes.iter().find(|n| !(8..=1024).contains(*n)) {
+        return Err(SimError::Other(format!("--sizes {n}: allowed 8..=1024")));
+    }
+    if let Some(t) = thread_counts.iter().find(|t| !(1..=256).contains(*t)) {
+        return Err(SimError::Other(format!(
+            "--thread-counts {t}: allowed 1..=256"
+        )));
+    }
+    let mut out = Vec::new();
+    for &n in sizes {
+        let mut scene = Scene::builtin_default();
+        scene.volume = VolumeSource::Phantom {
+            dims: [n; 3],
+            bits: 8,
+        };
+        let static_vol = scene.volume.load()?;
+        for &t in thread_counts {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .map_err(|e| SimError::Other(format!("thread pool: {e}")))?;
+            for dynamic in [false, true] {
+                let mut sc = scene.clone();
+                if dynamic {
+                    sc.frames = Some(frames);
+                }
+                let rs = runs(&sc, models)?;
+                let vol = (!dynamic).then_some(&static_vol);
+                for row in run(&rs, frames, vol, &pool, &mut tick)? {
+                    out.push(SizeRow {
+                        n,
+                        threads: t,
+                        dynamic,
+                        row,
+                    });
+                }
+            }
+        }
+    }
+    Ok(out)
+}
