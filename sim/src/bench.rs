@@ -176,11 +176,11 @@ pub fn size_table(
     mut tick: impl FnMut(),
 ) -> Result<Vec<SizeRow>, SimError> {
     if let Some(n) = sizes.iter().find(|n| !(8..=1024).contains(*n)) {
-        return Err(SimError::Other(format!("--sizes {n}: allowed 8..=1024")));
+        return Err(SimError::Other(format!("size {n}: allowed 8..=1024")));
     }
     if let Some(t) = thread_counts.iter().find(|t| !(1..=256).contains(*t)) {
         return Err(SimError::Other(format!(
-            "--thread-counts {t}: allowed 1..=256"
+            "thread count {t}: allowed 1..=256"
         )));
     }
     let mut out = Vec::new();

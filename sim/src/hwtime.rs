@@ -58,10 +58,10 @@ pub fn model(
     gradient: bool,
 ) -> Result<HwTime, String> {
     if pipelines == 0 || pipelines > 1 << 20 {
-        return Err(format!("--pipelines {pipelines}: allowed 1..=1048576"));
+        return Err(format!("pipelines = {pipelines}: allowed 1..=1048576"));
     }
     if !(clock_mhz.is_finite() && clock_mhz > 0.0 && clock_mhz <= 10_000.0) {
-        return Err(format!("--clock-mhz {clock_mhz}: allowed (0, 10000]"));
+        return Err(format!("clock_mhz = {clock_mhz}: allowed (0, 10000]"));
     }
     let [wb, hb] = view.base_size();
     let nw = view.n[2];

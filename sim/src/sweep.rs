@@ -138,7 +138,9 @@ pub fn run(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<SweepRow>, SimError> {
     if spec.frames == 0 {
-        return Err(SimError::Other("--frames must be at least 1".into()));
+        return Err(SimError::Other(
+            "frames = 0: a sweep times at least 1 frame".into(),
+        ));
     }
     let reads_gradient = scene.needs_gradient();
     let methods: Vec<Option<Method>> = if reads_gradient {

@@ -478,8 +478,8 @@ fn render_captured_vectors_reproduce_frame_samples() {
             nonzero += (*smp > 0) as usize;
         }
         assert!(nonzero > 10, "angle {angle}: captured only empty samples");
-        let a = cube3_vectors::trilin::from_scene(&p, &vol, &view, 300, 8).unwrap();
-        let b = cube3_vectors::trilin::from_scene(&p, &vol, &view, 300, 8).unwrap();
+        let a = cube3_vectors::capture::trilin_from_scene(&p, &vol, &view, 300, 8).unwrap();
+        let b = cube3_vectors::capture::trilin_from_scene(&p, &vol, &view, 300, 8).unwrap();
         assert_eq!(a.stim, b.stim);
         assert_eq!(a.manifest.classes[0].name, "scene");
     }

@@ -8,7 +8,7 @@
 //!
 //! | unit | population sampled |
 //! |---|---|
-//! | `trilin` | samples whose neighbourhood touches the volume (`crate::trilin::from_scene`) |
+//! | `trilin` | samples whose neighbourhood touches the volume (`trilin_from_scene`) |
 //! | `classify`, `abc6/26/10`, `shade` | the same samples; their interpolated values and neighbours come from the frame's own sample planes |
 //! | `rpc_node` | every node of the trees of rays that touch the volume |
 //! | `rpc_op` | the same for MIP, MinIP, x-ray and first-opaque scenes (leaf flags: inside the volume for MinIP, at or above the threshold for first opaque) |
@@ -241,10 +241,12 @@ pub fn from_scene(
     leaves: u32,
 ) -> Result<crate::manifest::VectorSet, VectorError> {
     if count == 0 {
-        return Err(VectorError::Layout("--count must be at least 1".into()));
+        return Err(VectorError::Layout(
+            "count = 0: a capture needs at least 1 vector".into(),
+        ));
     }
     if unit == "trilin" {
-        return crate::trilin::from_scene(p, vol, view, count, seed);
+        return trilin_from_scene(p, vol, view, count, seed);
     }
     let mut rng = SplitMix64::new(seed);
     let [wb, _] = view.base_size();
@@ -368,12 +370,12 @@ pub fn from_scene(
             let tree_leaves = if unit == "rpc_tree" {
                 if !leaves.is_power_of_two() || !(2..=32).contains(&leaves) {
                     return Err(VectorError::Layout(format!(
-                        "--leaves {leaves}: allowed a power of two 2..=32"
+                        "leaves = {leaves}: allowed a power of two 2..=32"
                     )));
                 }
                 if leaves as usize > npad {
                     return Err(VectorError::Layout(format!(
-                        "--leaves {leaves} is more than the scene's padded ray length {npad}"
+                        "leaves = {leaves} is more than the scene's padded ray length {npad}"
                     )));
                 }
                 leaves as usize
@@ -562,4 +564,36 @@ pub fn from_scene(
 
 fn view_label(view: &View) -> String {
     format!("rotate {:?}", view.rotate_deg)
+}
+
+/// Vectors captured from a real frame: `count` TRILIN stimuli the frame's
+/// pipeline feeds the unit while rendering `view` of `vol`, sampled
+/// uniformly (with `seed`) over the samples the frame evaluates, read from
+/// the frame's own PRP buffers. One class, `scene`. The unit's parameters
+/// are the pipeline's (from the scene's widths).
+pub fn trilin_from_scene(
+    p: &cube3_rtl::frame::Pipeline,
+    vol: &cube3_core::volume::Volume,
+    view: &cube3_core::view::View,
+    count: usize,
+    seed: u64,
+) -> Result<crate::manifest::VectorSet, VectorError> {
+    let mut r = SplitMix64::new(seed);
+    let picks = draw_live(p, view, count, &mut r)?;
+    let captured = p.capture_trilin(vol, view, &picks);
+    for (i, smp) in &captured {
+        debug_assert_eq!(
+            p.trilin.eval(i).sample,
+            *smp,
+            "captured stimulus does not reproduce the frame's sample"
+        );
+    }
+    crate::trilin::build_set(
+        &p.trilin,
+        seed,
+        vec![(
+            "scene".to_string(),
+            captured.into_iter().map(|c| c.0).collect(),
+        )],
+    )
 }

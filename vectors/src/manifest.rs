@@ -355,3 +355,17 @@ pub fn write_all_atomic(dir: &Path, files: &[(String, String)]) -> Result<(), Ve
     }
     Ok(())
 }
+
+/// Add one rounding's event to the coverage of `stage`.
+pub fn count_event(
+    cov: &mut std::collections::BTreeMap<String, StageCoverage>,
+    stage: &str,
+    ev: &cube3_rtl::fx::QuantEvent,
+) {
+    let c = cov.entry(stage.to_string()).or_default();
+    c.roundings += 1;
+    c.inexact += ev.inexact as u64;
+    c.ties += ev.tie as u64;
+    c.rounded_up += ev.rounded_up as u64;
+    c.overflow += ev.overflow as u64;
+}

@@ -93,7 +93,7 @@ pub fn prp_set(
         Some(j) if j < hb => j,
         Some(j) => {
             return Err(VectorError::Layout(format!(
-                "--row {j} is outside the base plane (0..{hb})"
+                "row {j} is outside the base plane (rows 0..{hb})"
             )))
         }
         None => (0..hb)

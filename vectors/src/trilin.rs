@@ -12,6 +12,7 @@
 //!    smooth neighbourhoods (all corners within a few LSBs), as real data is.
 
 use crate::bounds;
+pub use crate::manifest::count_event;
 use crate::manifest::{ClassSpec, FileSpec, Manifest, StageCoverage, VectorSet};
 use crate::rng::SplitMix64;
 use crate::VectorError;
@@ -259,20 +260,6 @@ fn add_coverage(cov: &mut BTreeMap<String, StageCoverage>, t: &Trilin, i: &Trili
     }
 }
 
-/// Add one rounding's event to the coverage of `stage`.
-pub fn count_event(
-    cov: &mut BTreeMap<String, StageCoverage>,
-    stage: &str,
-    ev: &cube3_rtl::fx::QuantEvent,
-) {
-    let c = cov.entry(stage.to_string()).or_default();
-    c.roundings += 1;
-    c.inexact += ev.inexact as u64;
-    c.ties += ev.tie as u64;
-    c.rounded_up += ev.rounded_up as u64;
-    c.overflow += ev.overflow as u64;
-}
-
 /// The expect fields: `sample`, after the stage outputs `z00 z10 z01 z11
 /// x0 x1` when `internal`.
 pub fn output_fields(t: &Trilin, internal: bool) -> Vec<cube3_rtl::port::PortField> {
@@ -412,36 +399,4 @@ pub fn generate_with(
         }
     }
     build_set_with(t, seed, classes, internal)
-}
-
-/// Vectors captured from a real frame: `count` TRILIN stimuli the frame's
-/// pipeline feeds the unit while rendering `view` of `vol`, sampled
-/// uniformly (with `seed`) over the samples the frame evaluates, read from
-/// the frame's own PRP buffers. One class, `scene`. The unit's parameters
-/// are the pipeline's (from the scene's widths).
-pub fn from_scene(
-    p: &cube3_rtl::frame::Pipeline,
-    vol: &cube3_core::volume::Volume,
-    view: &cube3_core::view::View,
-    count: usize,
-    seed: u64,
-) -> Result<VectorSet, VectorError> {
-    let mut r = SplitMix64::new(seed);
-    let picks = crate::capture::draw_live(p, view, count, &mut r)?;
-    let captured = p.capture_trilin(vol, view, &picks);
-    for (i, smp) in &captured {
-        debug_assert_eq!(
-            p.trilin.eval(i).sample,
-            *smp,
-            "captured stimulus does not reproduce the frame's sample"
-        );
-    }
-    build_set(
-        &p.trilin,
-        seed,
-        vec![(
-            "scene".to_string(),
-            captured.into_iter().map(|c| c.0).collect(),
-        )],
-    )
 }

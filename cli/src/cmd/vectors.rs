@@ -69,7 +69,9 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
                     let vol = scene.volume.load()?;
                     let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
                     let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
-                    let set = cube3_vectors::trilin::from_scene(&p, &vol, &view, a.count, a.seed)?;
+                    let set = cube3_vectors::capture::trilin_from_scene(
+                        &p, &vol, &view, a.count, a.seed,
+                    )?;
                     (p.trilin, set)
                 }
                 None => {
@@ -201,7 +203,7 @@ fn regression(a: &VectorsArgs) -> Result<(), Fail> {
     for u in units.iter().filter(|u| u.scene) {
         let (count, seed) = (500, 1);
         let set = if u.name == "trilin" {
-            cube3_vectors::trilin::from_scene(&p, &vol, &view, count, seed)?
+            cube3_vectors::capture::trilin_from_scene(&p, &vol, &view, count, seed)?
         } else {
             cube3_vectors::capture::from_scene(u.name, &p, &vol, &view, count, seed, 8)?
         };

@@ -20,7 +20,6 @@
 //! | `shade` | `cube3_rtl::shade::Shade::eval` (per-view constants as ports) | `vectors/hdl/shade.v` (rsqrt and specular tables from `shade.rsq.hex`, `shade.spc.hex`) |
 
 use crate::manifest::{ClassSpec, FileSpec, Manifest, TableSpec, VectorSet};
-use crate::registry::{defaults, Flags, Regression, UnitInfo};
 use crate::rng::SplitMix64;
 use crate::VectorError;
 use cube3_rtl::abc::{Abc, Abc10In, Abc26In, Abc6In, Params as AbcParams};
@@ -31,11 +30,13 @@ use cube3_rtl::port::PortField;
 use cube3_rtl::rpc::composite_node;
 use cube3_rtl::shade::{Params as ShadeParams, Shade};
 use cube3_rtl::template::{Params as TemplateParams, TemplateUnit};
+use info::{defaults, Flags, Regression, UnitInfo};
 use std::collections::BTreeMap;
 
 mod abc;
 mod cfb_addr;
 mod classify;
+pub mod info;
 mod rpc_node;
 mod rpc_op;
 mod rpc_tree;
@@ -294,7 +295,7 @@ pub fn build_classes(
                 continue;
             }
             for (stage, ev) in u.rounding_events(&v) {
-                crate::trilin::count_event(cov, stage, &ev);
+                crate::manifest::count_event(cov, stage, &ev);
             }
             expect.push(u.eval(&v));
             stim.push(v);
@@ -346,12 +347,6 @@ pub fn build_classes(
         expect,
         tables: tables.into_iter().map(|t| t.1).collect(),
     })
-}
-
-/// Rebuild a unit from a manifest's `unit` and `params` (through the
-/// registry).
-pub fn from_manifest(unit: &str, p: &serde_json::Value) -> Result<Box<dyn UnitModel>, VectorError> {
-    (crate::registry::find(unit)?.from_params)(p)
 }
 
 /// Check the TEMPLATE's slice index width (1..=12).

@@ -96,7 +96,7 @@ pub static RPC_OP: UnitInfo = UnitInfo {
     verilog: &[("rpc_op.v", include_str!("../../hdl/rpc_op.v"))],
     from_flags: |f| {
         Ok(Box::new(RpcOpUnit::new(
-            op_from(&f.op, "--op")?,
+            op_from(&f.op, "op")?,
             f.sample_bits,
         )?))
     },

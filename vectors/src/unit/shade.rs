@@ -330,7 +330,7 @@ fn shade_from_flags(f: &Flags) -> Result<Box<dyn UnitModel>, VectorError> {
         "26" => true,
         g => {
             return Err(VectorError::Layout(format!(
-                "--gradient {g:?}: allowed 6, 26, 10"
+                "gradient = {g:?}: allowed 6, 26, 10"
             )))
         }
     };

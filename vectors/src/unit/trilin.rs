@@ -116,7 +116,7 @@ fn from_params(p: &serde_json::Value) -> Result<Box<dyn UnitModel>, VectorError>
     Ok(Box::new(TrilinUnit { t, internal }))
 }
 
-fn area() -> Vec<crate::registry::AreaConfig> {
+fn area() -> Vec<super::info::AreaConfig> {
     [(8, 8, 4), (12, 8, 4), (16, 8, 4), (16, 8, 0), (16, 12, 8)]
         .into_iter()
         .map(|(v, w, g)| vec![("V", v), ("W", w), ("G", g)])
