@@ -67,7 +67,7 @@ pub struct GoldenGradient {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GoldenOptions {
     /// The exact shortcuts: skipping samples that are exactly transparent
-    /// ([`Clear`]), and interpolating a value shared by a sample and the
+    /// (the clear-cell table), and interpolating a value shared by a sample and the
     /// gradients of its neighbours once per chunk of rows.
     pub shortcuts: bool,
 }
