@@ -2,7 +2,6 @@
 //! Verilator, and fails on a corrupted expected file. These tests run
 //! whenever the simulators are installed and must run when CI=true.
 
-use cube3_rtl::fx::Quant;
 use cube3_rtl::trilin::{Params, Trilin};
 use cube3_vectors::hdlsim::{self, Sim};
 use cube3_vectors::trilin::generate;
@@ -20,59 +19,10 @@ fn export(p: Params, count: usize, dir: &Path) -> std::path::PathBuf {
         .unwrap()
 }
 
-fn params_sets() -> Vec<Params> {
-    vec![
-        Params::default(),
-        // G ≥ W: the z stage shifts left; mixed rounding modes.
-        Params {
-            voxel_bits: 8,
-            weight_bits: 3,
-            guard_bits: 5,
-            z_quant: Quant::Trunc,
-            x_quant: Quant::HalfEven,
-            y_quant: Quant::TowardZero,
-        },
-        // Narrow and exhaustive (2^19 inputs would be slow here: 8·1 + 3·3 = 17 bits).
-        Params {
-            voxel_bits: 1,
-            weight_bits: 3,
-            guard_bits: 0,
-            z_quant: Quant::HalfEven,
-            x_quant: Quant::HalfEven,
-            y_quant: Quant::HalfEven,
-        },
-        // Widest voxels.
-        Params {
-            voxel_bits: 32,
-            weight_bits: 24,
-            guard_bits: 0,
-            z_quant: Quant::HalfUp,
-            x_quant: Quant::Trunc,
-            y_quant: Quant::HalfEven,
-        },
-    ]
-}
 
-#[test]
-fn trilin_hdl_passes_vectors() {
-    for sim in sims() {
-        for p in params_sets() {
-            let d = tempfile::tempdir().unwrap();
-            let m = export(p, 400, d.path());
-            let o = hdlsim::run(&m, sim, &d.path().join("build"), None).unwrap();
-            assert!(
-                o.ok(),
-                "{} {}: {} passed, {} failed\n{}",
-                sim.name(),
-                p.tag(),
-                o.passed,
-                o.failed,
-                o.log
-            );
-            assert!(o.passed > 400);
-        }
-    }
-}
+// TRILIN's sets at its test parameters (default, G ≥ W with mixed rounding,
+// 1-bit exhaustive, 32-bit voxels, internal stages) pass both simulators in
+// the registry-driven `unit_vectors_pass_both_simulators_and_fail_on_corruption`.
 
 #[test]
 fn trilin_hdl_fails_on_corrupted_expect_line() {

@@ -214,23 +214,33 @@ fn rpc_node_within_bound_of_f64_eq1() {
 )]
 fn unit_vectors_pass_both_simulators_and_fail_on_corruption() {
     for sim in sims() {
-        for u in units() {
-            let d = tempfile::tempdir().unwrap();
-            let m = generate(u.as_ref(), 300, 5)
-                .unwrap()
-                .write(d.path())
-                .unwrap();
-            let o = hdlsim::run(&m, sim, &d.path().join("build"), None).unwrap();
-            assert!(
-                o.ok(),
-                "{} {}: {} passed, {} failed\n{}",
-                sim.name(),
-                u.tag(),
-                o.passed,
-                o.failed,
-                o.log
-            );
-        }
+        // Two workers (the machine's cores): each unit's set is built and
+        // simulated on its own; the models are independent.
+        let models = units();
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        std::thread::scope(|sc| {
+            for _ in 0..2 {
+                sc.spawn(|| loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(u) = models.get(k) else { break };
+                    let d = tempfile::tempdir().unwrap();
+                    let m = generate(u.as_ref(), 300, 5)
+                        .unwrap()
+                        .write(d.path())
+                        .unwrap();
+                    let o = hdlsim::run(&m, sim, &d.path().join("build"), None).unwrap();
+                    assert!(
+                        o.ok(),
+                        "{} {}: {} passed, {} failed\n{}",
+                        sim.name(),
+                        u.tag(),
+                        o.passed,
+                        o.failed,
+                        o.log
+                    );
+                });
+            }
+        });
         // A corrupted expected line fails.
         let u = AbcUnit::new(
             10,

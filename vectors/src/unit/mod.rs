@@ -82,7 +82,7 @@ pub fn area_param(params: &[(&str, i64)], k: &str, default: i64) -> u32 {
 pub type Table = (&'static str, Vec<PortField>, Vec<Vec<u64>>);
 
 /// A unit as the vector tools see it.
-pub trait UnitModel {
+pub trait UnitModel: Send + Sync {
     /// Unit name (`abc6`, …), also the Verilog module and file stem.
     fn name(&self) -> &'static str;
     /// Set name with the parameters, e.g. `abc6_s20_g4`.

@@ -139,17 +139,16 @@ fn test_models() -> Vec<Box<dyn UnitModel>> {
         }) as Box<dyn UnitModel>
     };
     let hu = [Quant::HalfUp; 3];
+    use Quant::*;
     vec![
         mk(16, 8, 4, hu, false),
         mk(16, 8, 4, hu, true),
-        mk(
-            12,
-            6,
-            2,
-            [Quant::Trunc, Quant::HalfEven, Quant::HalfUp],
-            false,
-        ),
-        mk(4, 3, 0, hu, false),
+        // G ≥ W: the z stage shifts left; mixed rounding modes.
+        mk(8, 3, 5, [Trunc, HalfEven, TowardZero], false),
+        // Narrow: 8·1 + 3·3 = 17 input bits, exhaustive.
+        mk(1, 3, 0, [HalfEven; 3], false),
+        // Widest voxels and weights.
+        mk(32, 24, 0, [HalfUp, Trunc, HalfEven], false),
     ]
 }
 
