@@ -19,7 +19,6 @@ fn export(p: Params, count: usize, dir: &Path) -> std::path::PathBuf {
         .unwrap()
 }
 
-
 // TRILIN's sets at its test parameters (default, G ≥ W with mixed rounding,
 // 1-bit exhaustive, 32-bit voxels, internal stages) pass both simulators in
 // the registry-driven `unit_vectors_pass_both_simulators_and_fail_on_corruption`.

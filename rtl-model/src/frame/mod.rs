@@ -60,7 +60,6 @@ pub use ops::Ops;
 use plain::*;
 use scratch::*;
 use select::*;
-use shaded::Lit;
 use transpose::*;
 use tree::*;
 

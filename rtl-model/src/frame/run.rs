@@ -108,11 +108,7 @@ impl Pipeline {
             gradient: Some(gs),
         } = &self.projection
         {
-            let lit = Lit {
-                gs,
-                classify,
-                quant: *quant,
-            };
+            let quant = *quant;
             // A gradient reads the neighbouring samples: TRILIN skips only
             // blocks none of whose samples is a visible sample or the
             // gradient neighbour of one (`Select::Needed`).
@@ -124,10 +120,12 @@ impl Pipeline {
                     if let Some(tok) = isa.avx2() {
                         // SAFETY: the token proves the CPU has the features.
                         return unsafe {
-                            self.shaded_rows_avx2(tok, &geo, lit, &gv, rows, hb, sc, npad)
+                            self.shaded_rows_avx2(
+                                tok, &geo, gs, classify, quant, &gv, rows, hb, sc, npad,
+                            )
                         };
                     }
-                    self.shaded_rows(None, &geo, lit, &gv, rows, hb, sc, npad)
+                    self.shaded_rows(None, &geo, gs, classify, quant, &gv, rows, hb, sc, npad)
                 });
             timing.lap("rows", t);
             return self.finish(raw, pixels, results, timing, [wb, hb], tp, guard);
@@ -317,14 +315,16 @@ impl Pipeline {
         &self,
         tok: Avx2,
         geo: &Geo,
-        lit: Lit,
+        gs: &GradientStage,
+        classify: &Classify,
+        quant: Quant,
         gv: &GradView,
         rows: std::ops::Range<usize>,
         hb: usize,
         sc: &mut Scratch,
         npad: usize,
     ) -> (Vec<[u64; 4]>, Ops) {
-        self.shaded_rows(Some(tok), geo, lit, gv, rows, hb, sc, npad)
+        self.shaded_rows(Some(tok), geo, gs, classify, quant, gv, rows, hb, sc, npad)
     }
 
     #[allow(clippy::too_many_arguments)]

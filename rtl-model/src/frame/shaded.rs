@@ -3,15 +3,6 @@
 
 use super::*;
 
-/// The units of a compositing frame with a gradient: its gradient stage
-/// and the compositing projection's classification and node rounding.
-#[derive(Clone, Copy)]
-pub(super) struct Lit<'a> {
-    pub(super) gs: &'a GradientStage,
-    pub(super) classify: &'a Classify,
-    pub(super) quant: Quant,
-}
-
 impl Pipeline {
     /// Rows `rows` of a frame with a gradient: a window of three sample
     /// planes (below, current, above) slides down the rows; plane `j + 1`
@@ -23,7 +14,9 @@ impl Pipeline {
         &self,
         tok: Option<Avx2>,
         geo: &Geo,
-        lit: Lit,
+        gs: &GradientStage,
+        classify: &Classify,
+        quant: Quant,
         gv: &GradView,
         rows: std::ops::Range<usize>,
         hb: usize,
@@ -61,7 +54,7 @@ impl Pipeline {
                 sc.next_vmask.fill(0);
             }
             let t = Instant::now();
-            self.project_shaded(geo, lit, gv, sc, npad, &mut out, &mut ops);
+            self.project_shaded(geo, gs, classify, quant, gv, sc, npad, &mut out, &mut ops);
             ops.lap("project", t);
             std::mem::swap(&mut sc.prev, &mut sc.mid);
             std::mem::swap(&mut sc.mid, &mut sc.next);
@@ -142,14 +135,16 @@ impl Pipeline {
     pub(super) fn project_shaded(
         &self,
         geo: &Geo,
-        lit: Lit,
+        gs: &GradientStage,
+        classify: &Classify,
+        quant: Quant,
         gv: &GradView,
         sc: &mut Scratch,
         npad: usize,
         out: &mut Vec<[u64; 4]>,
         ops: &mut Ops,
     ) {
-        let (gs, classify, quant) = (lit.gs, lit.classify, &lit.quant);
+        let quant = &quant;
         let (wb, nw) = (geo.wb, geo.nw);
         let nb = wb_blocks(wb);
         let planes = [&sc.prev, &sc.mid, &sc.next];
