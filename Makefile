@@ -21,8 +21,9 @@ VCDFLAG := $(if $(filter 1,$(VCD)),--vcd,)
 
 default: test
 
+# The whole workspace, so that the binary the release tests built is reused.
 build:
-	$(CARGO) build --release -p cube3-cli
+	$(CARGO) build --release --workspace
 
 demo: build
 	rm -rf $(OUT)/demo

@@ -214,9 +214,19 @@ fn rpc_node_within_bound_of_f64_eq1() {
 )]
 fn unit_vectors_pass_both_simulators_and_fail_on_corruption() {
     for sim in sims() {
-        // Two workers (the machine's cores): each unit's set is built and
-        // simulated on its own; the models are independent.
-        let models = units();
+        // Icarus runs every unit at each of its test parameter sets;
+        // Verilator (a C++ build of about five seconds a set) runs each
+        // unit's first set here, and every unit's regression sets and
+        // scene captures in `make hdl-sim` (`cube3 vectors --all`). Two
+        // workers: the sets are independent.
+        let models: Vec<Box<dyn UnitModel>> = cube3_vectors::registry::UNITS
+            .iter()
+            .flat_map(|u| {
+                let all = (u.test_models)();
+                let n = if sim == Sim::Verilator { 1 } else { all.len() };
+                all.into_iter().take(n)
+            })
+            .collect();
         let next = std::sync::atomic::AtomicUsize::new(0);
         std::thread::scope(|sc| {
             for _ in 0..2 {
