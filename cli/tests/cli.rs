@@ -540,3 +540,38 @@ fn cli_sweep_writes_table_and_plots_and_names_bad_input() {
         stderr(&o)
     );
 }
+
+/// A vector count that would not fit in memory is refused before anything
+/// is allocated or written, naming the count that would fit, for a
+/// synthetic set of every unit and for a capture from a scene.
+#[test]
+fn cli_vector_count_beyond_memory_is_a_clear_error_and_writes_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("v");
+    let o_str = out.to_str().unwrap();
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/phantom.toml");
+    let units = stdout(&cube3(&["vectors", "--list"]));
+    let mut runs: Vec<Vec<&str>> = units
+        .lines()
+        .map(|l| vec!["--unit", l.split_whitespace().next().unwrap()])
+        .collect();
+    runs.push(vec!["--unit", "trilin", "--from-scene", scene]);
+    runs.push(vec!["--unit", "cfb_addr", "--from-scene", scene]);
+    assert!(runs.len() >= 13, "{units}");
+    for extra in runs {
+        let mut args = vec!["vectors", "--count", "99999999999", "--out", o_str];
+        args.extend(&extra);
+        let o = cube3(&args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {e}");
+        assert!(
+            e.contains("count = 99999999999") && e.contains("allowed count <="),
+            "{extra:?}: {e}"
+        );
+        assert!(
+            !e.contains("panicked") && !e.contains("memory allocation"),
+            "{e}"
+        );
+        assert!(!out.exists(), "{extra:?} wrote {o_str}");
+    }
+}

@@ -91,3 +91,14 @@ pub fn readable(f: &std::fs::File) -> std::io::Result<()> {
     let _ = f;
     Ok(())
 }
+
+/// Bytes of memory the system can give this process now (`MemAvailable` of
+/// `/proc/meminfo`), or `None` where that is not known.
+pub fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    text.lines()
+        .find_map(|l| l.strip_prefix("MemAvailable:"))
+        .and_then(|v| v.trim().strip_suffix("kB"))
+        .and_then(|v| v.trim().parse::<u64>().ok())
+        .map(|kb| kb * 1024)
+}

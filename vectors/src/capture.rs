@@ -131,6 +131,9 @@ pub(crate) fn draw_live(
     count: usize,
     r: &mut SplitMix64,
 ) -> Result<Vec<(usize, usize, usize)>, VectorError> {
+    // The widest unit's vector (rpc_tree's 32 leaves) bounds what a
+    // captured vector takes.
+    crate::check_count("a capture", count, 32 * 4 + 4, 32 * 4 * 13, 4 * 13)?;
     let tp = p.template_for(view);
     let [wb, hb] = view.base_size();
     let nw = view.n[2];
@@ -245,6 +248,7 @@ pub fn from_scene(
             "count = 0: a capture needs at least 1 vector".into(),
         ));
     }
+    crate::check_count("a capture", count, 32 * 4 + 4, 32 * 4 * 13, 4 * 13)?;
     if unit == "trilin" {
         return trilin_from_scene(p, vol, view, count, seed);
     }

@@ -83,6 +83,44 @@ pub enum VectorError {
     /// A simulator is missing or failed to build or run.
     #[error("{0}")]
     Sim(String),
+    /// A request larger than the memory it would need.
+    #[error("{0}")]
+    TooLarge(String),
+}
+
+/// Memory a vector set may take: half of what the system has available
+/// now, or 8 GiB where that is not known.
+pub fn memory_budget() -> u64 {
+    cube3_core::available_memory().map_or(8 << 30, |b| b / 2)
+}
+
+/// Check, before anything is allocated, that `count` vectors of `unit`
+/// (`inputs` + `outputs` fields in words of `in_bits` + `out_bits`) fit
+/// [`memory_budget`]: each vector is held as two vectors of 64-bit fields
+/// and written as two lines of hex. The error names the count that would fit.
+pub fn check_count(
+    unit: &str,
+    count: usize,
+    fields: usize,
+    in_bits: u32,
+    out_bits: u32,
+) -> Result<(), VectorError> {
+    let per = 2 * 24
+        + 8 * fields as u64
+        + (in_bits as u64).div_ceil(4)
+        + (out_bits as u64).div_ceil(4)
+        + 2;
+    let budget = memory_budget();
+    let need = (count as u64).saturating_mul(per);
+    if need > budget {
+        return Err(VectorError::TooLarge(format!(
+            "count = {count}: {count} vectors of {unit} need about {:.1} GiB, more than half of the memory available ({:.1} GiB): allowed count <= {}",
+            need as f64 / (1u64 << 30) as f64,
+            2.0 * budget as f64 / (1u64 << 30) as f64,
+            budget / per
+        )));
+    }
+    Ok(())
 }
 
 impl VectorError {

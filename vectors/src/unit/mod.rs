@@ -255,6 +255,9 @@ fn exhaustive(u: &dyn UnitModel) -> Option<Vec<Vec<u64>>> {
 /// The standard set of a unit: corner, then exhaustive (small input spaces)
 /// or `count` random vectors from `seed`.
 pub fn generate(u: &dyn UnitModel, count: usize, seed: u64) -> Result<VectorSet, VectorError> {
+    let (i, o) = (u.inputs(), u.outputs());
+    let bits = |f: &[PortField]| f.iter().map(|p| p.width).sum::<u32>();
+    crate::check_count(u.name(), count, i.len() + o.len(), bits(&i), bits(&o))?;
     if let Some(set) = u.own_set(count, seed) {
         return set;
     }
