@@ -519,6 +519,15 @@ fn main() -> ExitCode {
     }
 }
 
+/// Print, on stderr, the transfer-function values the scene's rtl widths
+/// lose (`cube3_sim::precision`).
+fn warn_precision(scene: &Scene, vol: &cube3_core::volume::Volume) -> Result<(), Fail> {
+    for w in cube3_sim::precision_warnings(scene, vol)? {
+        eprintln!("cube3: warning: {}", w.message);
+    }
+    Ok(())
+}
+
 fn known_units() -> String {
     cube3_vectors::registry::names()
 }

@@ -575,3 +575,49 @@ fn cli_vector_count_beyond_memory_is_a_clear_error_and_writes_nothing() {
         assert!(!out.exists(), "{extra:?} wrote {o_str}");
     }
 }
+
+/// A transfer function whose opacity the widths round to 0 is warned
+/// about, naming the entry and the width that holds it; the report lists
+/// it. The default scene has none.
+#[test]
+fn cli_render_warns_of_opacity_lost_to_the_widths() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = d.path().join("slab.toml");
+    fs::write(
+        &scene,
+        "[volume]\nsource = \"phantom\"\ndims = [24, 24, 24]\nbits = 8\n[image]\nsize = [32, 32]\n[transfer]\nopacity = [[0, 0.0001], [255, 0.0001]]\ncolor = [[0, 1, 1, 1]]\n",
+    )
+    .unwrap();
+    let (png, rep) = (d.path().join("s.png"), d.path().join("s.json"));
+    let o = cube3(&[
+        "render",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+        "--report",
+        rep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("warning: transfer.opacity[0] (density 0) = 1.000e-4 rounds to 0 at widths.alpha_bits = 12; widths.alpha_bits = 15 holds it"),
+        "{e}"
+    );
+    let r: serde_json::Value = serde_json::from_str(&fs::read_to_string(&rep).unwrap()).unwrap();
+    assert_eq!(r["warnings"][0]["suggest"], 15, "{r}");
+    let o = cube3(&[
+        "render",
+        "--out",
+        png.to_str().unwrap(),
+        "--report",
+        rep.to_str().unwrap(),
+    ]);
+    assert!(
+        o.status.success() && !stderr(&o).contains("warning"),
+        "{}",
+        stderr(&o)
+    );
+    let r: serde_json::Value = serde_json::from_str(&fs::read_to_string(&rep).unwrap()).unwrap();
+    assert!(r.get("warnings").is_none(), "{r}");
+}

@@ -17,6 +17,7 @@ pub mod bench;
 pub mod experiment;
 pub mod hwtime;
 pub mod plot;
+pub mod precision;
 pub mod sweep;
 
 use cube3_core::gradient::{light_dirs, Method};
@@ -311,6 +312,10 @@ pub struct Report {
     /// the compositing tree): summed over worker threads, within `rows`.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub stages_ms: BTreeMap<String, f64>,
+    /// rtl: transfer-function values the scene's widths lose
+    /// ([`precision::precision_warnings`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<precision::PrecisionWarning>,
 }
 
 /// How a render runs (none of it changes an image): the rtl frame's
@@ -362,9 +367,11 @@ pub fn render(
     let base_size = view.base_size();
     let mut units = BTreeMap::new();
     let mut stages_ms = BTreeMap::new();
+    let mut warnings = Vec::new();
     let (image, samples, raw) = match model {
         Model::Rtl => {
             let p = pipeline(scene, vol, opts.frame)?;
+            warnings = precision::precision_warnings(scene, &p);
             let f = p.render(vol, &view);
             let tw = Instant::now();
             let img = warp(&view, &f.base.pixels, f.base.size, scene.size, scene.zoom);
@@ -416,6 +423,19 @@ pub fn render(
             "base_plane": base_size,
         }),
         stages_ms,
+        warnings,
     };
     Ok(Rendered { image, report, raw })
+}
+
+/// The transfer-function values `scene`'s rtl widths lose (building its
+/// pipeline for `vol`), for the commands that print them before they run.
+pub fn precision_warnings(
+    scene: &Scene,
+    vol: &Volume,
+) -> Result<Vec<precision::PrecisionWarning>, SimError> {
+    Ok(precision::precision_warnings(
+        scene,
+        &pipeline(scene, vol, FrameOptions::default())?,
+    ))
 }

@@ -97,10 +97,15 @@ pub(crate) fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
     } else {
         Some(scene.volume.load()?)
     };
-    let dims = match &static_vol {
-        Some(v) => v.dims,
-        None => scene.volume_at(0)?.dims,
+    let first = match &static_vol {
+        Some(v) => v.clone(),
+        None => scene.volume_at(0)?,
     };
+    let dims = first.dims;
+    if runs.iter().any(|r| r.model == Model::Rtl) {
+        warn_precision(&scene, &first)?;
+    }
+    drop(first);
     let pb = progress_bar((a.frames * runs.len()) as u64, "frames");
     let results = cube3_sim::bench::run(&runs, a.frames, static_vol.as_ref(), &pool, || pb.inc(1))?;
     pb.finish_and_clear();

@@ -27,6 +27,9 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<(), Fail> {
         return render_series(&scene, n, model, &pool, &a);
     }
     let vol = scene.volume.load()?;
+    if model == Model::Rtl {
+        warn_precision(&scene, &vol)?;
+    }
     let r = pool.install(|| {
         cube3_sim::render(&scene, &vol, model, &RenderOptions::with_skip(!a.no_skip))
     })?;
@@ -69,6 +72,9 @@ pub(crate) fn render_series(
         let t0 = std::time::Instant::now();
         let vol = scene.volume_at(t)?;
         let arrival = t0.elapsed().as_secs_f64();
+        if t == 0 && model == Model::Rtl {
+            pb.suspend(|| warn_precision(scene, &vol))?;
+        }
         let r = pool.install(|| {
             cube3_sim::render(scene, &vol, model, &RenderOptions::with_skip(!a.no_skip))
         })?;

@@ -14,6 +14,7 @@ pub(crate) fn cmd_sweep(a: SweepArgs) -> Result<(), Fail> {
         }
     }
     let vol = scene.volume_at(0)?;
+    warn_precision(&scene, &vol)?;
     let gradients = match &a.gradient {
         None => vec![scene.gradient_method],
         Some(list) => list

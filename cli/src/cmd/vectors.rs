@@ -67,6 +67,7 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
                 Some(sp) => {
                     let scene = Scene::load(sp)?;
                     let vol = scene.volume.load()?;
+                    warn_precision(&scene, &vol)?;
                     let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
                     let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
                     let set = cube3_vectors::capture::trilin_from_scene(
@@ -121,6 +122,7 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
             })?;
             let scene = Scene::load(sp)?;
             let vol = scene.volume.load()?;
+            warn_precision(&scene, &vol)?;
             let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
             let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
             let set = cube3_vectors::prp::prp_set(&p, &vol, &view, a.row)?;
@@ -142,6 +144,7 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
                 Some(sp) => {
                     let scene = Scene::load(sp)?;
                     let vol = scene.volume.load()?;
+                    warn_precision(&scene, &vol)?;
                     let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
                     let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
                     cube3_vectors::capture::from_scene(
