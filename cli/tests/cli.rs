@@ -601,11 +601,12 @@ fn cli_render_warns_of_opacity_lost_to_the_widths() {
     assert!(o.status.success(), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(
-        e.contains("warning: transfer.opacity[0] (density 0) = 1.000e-4 rounds to 0 at widths.alpha_bits = 12; widths.alpha_bits = 15 holds it"),
+        e.contains("warning: transfer.opacity[0] (density 0) = 1.000e-4 rounds to 0 at widths.alpha_bits = 12; widths.alpha_bits = 13 holds it"),
         "{e}"
     );
     let r: serde_json::Value = serde_json::from_str(&fs::read_to_string(&rep).unwrap()).unwrap();
-    assert_eq!(r["warnings"][0]["suggest"], 15, "{r}");
+    assert_eq!(r["warnings"][0]["suggest"], 13, "{r}");
+    assert_eq!(r["warnings"][0]["ray"], 24, "{r}");
     let o = cube3(&[
         "render",
         "--out",

@@ -371,7 +371,8 @@ pub fn render(
     let (image, samples, raw) = match model {
         Model::Rtl => {
             let p = pipeline(scene, vol, opts.frame)?;
-            warnings = precision::precision_warnings(scene, &p);
+            warnings =
+                precision::precision_warnings(scene, &p, vol.dims.into_iter().max().unwrap_or(1));
             let f = p.render(vol, &view);
             let tw = Instant::now();
             let img = warp(&view, &f.base.pixels, f.base.size, scene.size, scene.zoom);
@@ -437,5 +438,6 @@ pub fn precision_warnings(
     Ok(precision::precision_warnings(
         scene,
         &pipeline(scene, vol, FrameOptions::default())?,
+        vol.dims.into_iter().max().unwrap_or(1),
     ))
 }

@@ -162,3 +162,63 @@ fn hard_degenerate_volumes() {
         }
     }
 }
+
+/// Issue 17's translucent slab: 64×64×512 voxels of one density, opacity
+/// `x` per sample, viewed along the long axis. Where the default widths
+/// lose `x` (`cube3_sim::precision`), the warning names the width that
+/// holds it, and at that width the rtl slab is within one grey level of
+/// Sheared3D-f64 (plus the compositing tree's own roundings, at most
+/// 511 · 2^-(A+1)); where it says no width holds it, 15 bits are indeed
+/// more than a grey level off. The centre pixel is the slab seen through.
+#[test]
+fn slab_warning_and_the_width_it_suggests() {
+    let vol = Volume {
+        dims: [64, 64, 512],
+        bits: 8,
+        data: vec![100; 64 * 64 * 512],
+    };
+    let centre = |s: &Scene, m: Model| {
+        let r = render(s, &vol, m, &RenderOptions::default()).unwrap();
+        let [w, h] = s.size;
+        r.image.data[w / 2 + w * (h / 2)][0]
+    };
+    for (x, want) in [(0.00015, Some(15)), (0.0001, None), (0.00005, None)] {
+        let mut s = scene([0.0, 0.0, 0.0], Projection::Composite);
+        s.size = [64, 64];
+        s.zoom = 4.0;
+        s.transfer = Transfer {
+            opacity: vec![[0.0, x], [255.0, x]],
+            color: vec![[0.0, 1.0, 1.0, 1.0]],
+        };
+        let exact = 1.0 - (1.0 - x).powi(512);
+        let f64_px = centre(&s, Model::ShearedF64);
+        assert!(
+            (f64_px - exact).abs() < 1e-6,
+            "{x}: f64 {f64_px} exact {exact}"
+        );
+        let w = cube3_sim::precision_warnings(&s, &vol).unwrap();
+        assert!(!w.is_empty(), "{x}: no warning at the default widths");
+        assert_eq!((w[0].ray, w[0].suggest), (512, want), "{}", w[0].message);
+        let at12 = centre(&s, Model::Rtl);
+        assert!(
+            (at12 - exact).abs() > 1.0 / 255.0,
+            "{x}: the default widths were not off: {at12} vs {exact}"
+        );
+        let a = want.unwrap_or(15);
+        s.widths.alpha_bits = Some(a);
+        let wide = centre(&s, Model::Rtl);
+        let tree = 511.0 * (-(a as f64 + 1.0)).exp2();
+        if want.is_some() {
+            assert!(cube3_sim::precision_warnings(&s, &vol).unwrap().is_empty());
+            assert!(
+                (wide - exact).abs() <= 1.0 / 255.0 + tree,
+                "{x} at {a} bits: {wide} vs {exact}"
+            );
+        } else {
+            assert!(
+                (wide - exact).abs() > 1.0 / 255.0,
+                "{x} at 15 bits: {wide} vs {exact}"
+            );
+        }
+    }
+}
