@@ -65,11 +65,7 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
         "trilin" => {
             let (t, set) = match &a.from_scene {
                 Some(sp) => {
-                    let scene = Scene::load(sp)?;
-                    let vol = scene.volume.load()?;
-                    warn_precision(&scene, &vol)?;
-                    let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
-                    let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
+                    let (vol, view, p) = scene_frame(sp)?;
                     let set = cube3_vectors::capture::trilin_from_scene(
                         &p, &vol, &view, a.count, a.seed,
                     )?;
@@ -120,11 +116,7 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
                     "--unit prp needs --from-scene SCENE.toml (the whole pipeline of one projection ray plane)".into(),
                 )
             })?;
-            let scene = Scene::load(sp)?;
-            let vol = scene.volume.load()?;
-            warn_precision(&scene, &vol)?;
-            let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
-            let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
+            let (vol, view, p) = scene_frame(sp)?;
             let set = cube3_vectors::prp::prp_set(&p, &vol, &view, a.row)?;
             let path = set.write(&out)?;
             let mf = &set.manifest;
@@ -142,11 +134,7 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
         u => {
             let set = match &a.from_scene {
                 Some(sp) => {
-                    let scene = Scene::load(sp)?;
-                    let vol = scene.volume.load()?;
-                    warn_precision(&scene, &vol)?;
-                    let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
-                    let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
+                    let (vol, view, p) = scene_frame(sp)?;
                     cube3_vectors::capture::from_scene(
                         u, &p, &vol, &view, a.count, a.seed, a.leaves,
                     )?
@@ -179,10 +167,7 @@ fn regression(a: &VectorsArgs) -> Result<(), Fail> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("scenes/phantom.toml"));
     // Everything that can fail on input is checked before anything is written.
-    let scene = Scene::load(&scene_path)?;
-    let vol = scene.volume.load()?;
-    let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
-    let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
+    let (vol, view, p) = scene_frame(&scene_path)?;
     let sets: usize = units
         .iter()
         .map(|u| u.regression.len() + u.scene as usize)
@@ -222,4 +207,24 @@ fn regression(a: &VectorsArgs) -> Result<(), Fail> {
     }
     println!("{} sets -> {}", rows.len(), out.display());
     Ok(())
+}
+
+/// The frame of the scene at `path` whose traffic a capture records: its
+/// volume, view and rtl pipeline (the precision warnings printed first).
+fn scene_frame(
+    path: &Path,
+) -> Result<
+    (
+        cube3_core::volume::Volume,
+        cube3_core::view::View,
+        cube3_rtl::frame::Pipeline,
+    ),
+    Fail,
+> {
+    let scene = Scene::load(path)?;
+    let vol = scene.volume.load()?;
+    warn_precision(&scene, &vol)?;
+    let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
+    let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
+    Ok((vol, view, p))
 }
