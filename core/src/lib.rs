@@ -4,7 +4,7 @@
 //!
 //! | module | what |
 //! |---|---|
-//! | [`volume`] | voxel grids, built-in data sets, raw and NIfTI-1 readers |
+//! | [`volume`] | voxel grids, built-in data sets, raw and NIfTI-1/2 readers |
 //! | [`scene`] | the TOML scene file |
 //! | [`view`] | view direction, major axis, shear, base plane, warp matrix |
 //! | [`gradient`] | ABC gradient stencil geometry: differences → object-space gradient |

@@ -212,7 +212,7 @@ pub enum VolumeSource {
         /// Voxel type.
         voxel_type: RawType,
     },
-    /// A NIfTI-1 file.
+    /// A NIfTI-1 or NIfTI-2 file.
     Nifti {
         /// The file.
         path: PathBuf,
@@ -230,7 +230,7 @@ impl VolumeSource {
             })
         } else {
             Err(CoreError::Volume(format!(
-                "{s}: only NIfTI-1 (.nii, .nii.gz) files can be given without dims; for raw data set [volume] source = \"raw\", path, dims, voxel_type in the scene"
+                "{s}: only NIfTI-1/NIfTI-2 (.nii, .nii.gz) files can be given without dims; for raw data set [volume] source = \"raw\", path, dims, voxel_type in the scene"
             )))
         }
     }

@@ -284,19 +284,20 @@ pub fn load_raw(path: &Path, dims: [usize; 3], t: RawType) -> Result<Volume, Cor
     })
 }
 
-/// Read a NIfTI-1 volume (`.nii` or `.nii.gz`), unsigned 8- or 16-bit (or
-/// signed 16-bit with no negative voxels), 3D (a 4th dimension of 1 is
-/// accepted). Spacing (`pixdim`) must be isotropic within 1 %: the
-/// renderer's rays step in voxels, so anisotropic data is rejected rather
-/// than shown distorted. The header is checked before the data is read, so
-/// absurd dims are never allocated and a truncated file is an error.
+/// Read a NIfTI-1 or NIfTI-2 volume (`.nii` or `.nii.gz`; the version from
+/// `sizeof_hdr`, 348 or 540), unsigned 8- or 16-bit (or signed 16-bit with
+/// no negative voxels), 3D (a 4th dimension of 1 is accepted). Spacing
+/// (`pixdim`) must be isotropic within 1 %: the renderer's rays step in
+/// voxels, so anisotropic data is rejected rather than shown distorted. The
+/// header is checked before the data is read, so absurd dims are never
+/// allocated and a truncated file is an error.
 pub fn load_nifti(path: &Path) -> Result<Volume, CoreError> {
     let name = path.display().to_string();
     let gz = name.ends_with(".gz");
     let mut raw = Vec::new();
     let file = std::fs::File::open(path).map_err(|e| CoreError::io(path, e))?;
-    // Read at most the header first.
-    let mut head = vec![0u8; 352];
+    // Read at most the larger (NIfTI-2) header and its extension flags first.
+    let mut head = vec![0u8; 544];
     let mut reader: Box<dyn Read> = if gz {
         Box::new(flate2::read::GzDecoder::new(std::io::BufReader::new(file)))
     } else {
@@ -304,16 +305,35 @@ pub fn load_nifti(path: &Path) -> Result<Volume, CoreError> {
     };
     let got = read_up_to(&mut reader, &mut head)
         .map_err(|e| CoreError::Volume(format!("{name}: {e}")))?;
-    if got < 348 {
+    let size = if got >= 4 {
+        let (le, be) = (
+            i32::from_le_bytes([head[0], head[1], head[2], head[3]]),
+            i32::from_be_bytes([head[0], head[1], head[2], head[3]]),
+        );
+        if le == 540 || be == 540 {
+            540
+        } else {
+            348
+        }
+    } else {
+        348
+    };
+    if got < size {
         return Err(CoreError::Volume(format!(
-            "{name}: {got} bytes: too short for a NIfTI-1 header (348 bytes)"
+            "{name}: {got} bytes: too short for a NIfTI-{} header ({size} bytes)",
+            if size == 540 { 2 } else { 1 }
         )));
     }
-    let h = nifti_header(&head[..348]).map_err(|m| CoreError::Volume(format!("{name}: {m}")))?;
+    let h = if size == 540 {
+        nifti2_header(&head[..540])
+    } else {
+        nifti_header(&head[..348])
+    }
+    .map_err(|m| CoreError::Volume(format!("{name}: {m}")))?;
     check_dims(h.dims)?;
     let n = h.dims.iter().map(|&d| d as u64).product::<u64>();
     let nbytes = n * h.bytes;
-    if h.vox_offset < 348 {
+    if h.vox_offset < size as u64 {
         return Err(CoreError::Volume(format!(
             "{name}: vox_offset {} is inside the header",
             h.vox_offset
@@ -392,7 +412,11 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
     let little = match (le, be) {
         (348, _) => true,
         (_, 348) => false,
-        _ => return Err(format!("sizeof_hdr is {le}, not 348: not a NIfTI-1 file")),
+        _ => {
+            return Err(format!(
+                "sizeof_hdr is {le}, not 348 or 540: not a NIfTI-1 or NIfTI-2 file"
+            ))
+        }
     };
     let i16at = |o: usize| {
         if little {
@@ -431,6 +455,29 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
     }
     let datatype = i16at(70);
     let bitpix = i16at(72);
+    let pix = [f32at(80), f32at(84), f32at(88)].map(f64::from);
+    let vox = f32at(108) as f64;
+    let (slope, inter) = (f32at(112) as f64, f32at(116) as f64);
+    let (bytes, vox) = nifti_checks(datatype, bitpix, pix, vox, slope, inter)?;
+    Ok(NiftiHead {
+        dims: [d[0] as usize, d[1] as usize, d[2] as usize],
+        datatype,
+        bytes,
+        vox_offset: vox,
+        little,
+    })
+}
+
+/// The checks NIfTI-1 and NIfTI-2 share: a supported datatype (its bytes
+/// per voxel), isotropic finite spacing, a valid voxel offset, no scaling.
+fn nifti_checks(
+    datatype: i16,
+    bitpix: i16,
+    pix: [f64; 3],
+    vox: f64,
+    slope: f64,
+    inter: f64,
+) -> Result<(u64, u64), String> {
     let bytes = match (datatype, bitpix) {
         (2, 8) => 1,
         (512, 16) | (4, 16) => 2,
@@ -440,39 +487,137 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
             ))
         }
     };
-    let pix = [f32at(80), f32at(84), f32at(88)];
     if pix.iter().any(|p| !p.is_finite()) {
         return Err(format!("pixdim {pix:?} is not finite"));
     }
-    let pos: Vec<f32> = pix.iter().map(|p| p.abs()).filter(|&p| p > 0.0).collect();
+    let pos: Vec<f64> = pix.iter().map(|p| p.abs()).filter(|&p| p > 0.0).collect();
     if pos.len() == 3 {
         let (mn, mx) = pos
             .iter()
-            .fold((f32::MAX, 0f32), |(a, b), &p| (a.min(p), b.max(p)));
+            .fold((f64::MAX, 0f64), |(a, b), &p| (a.min(p), b.max(p)));
         if mx > mn * 1.01 {
             return Err(format!(
                 "spacing (pixdim) {pix:?} is anisotropic: resample to isotropic voxels first"
             ));
         }
     }
-    let vox = f32at(108);
-    if !vox.is_finite() || vox < 0.0 {
+    if !vox.is_finite() || vox < 0.0 || vox > u32::MAX as f64 {
         return Err(format!("vox_offset {vox} is invalid"));
     }
-    let slope = f32at(112);
-    let inter = f32at(116);
     if !(slope == 0.0 || slope == 1.0) || inter != 0.0 {
         return Err(format!(
             "scl_slope {slope} / scl_inter {inter}: scaled data is not supported"
         ));
     }
+    Ok((bytes, vox as u64))
+}
+
+/// Parse the fields of a NIfTI-2 header (540 bytes: 64-bit dims and
+/// offset, f64 spacing and scaling) this reader needs, validating them.
+fn nifti2_header(h: &[u8]) -> Result<NiftiHead, String> {
+    let little = i32::from_le_bytes([h[0], h[1], h[2], h[3]]) == 540;
+    let b8 = |o: usize| -> [u8; 8] { h[o..o + 8].try_into().expect("8 bytes") };
+    let i16at = |o: usize| {
+        let b = [h[o], h[o + 1]];
+        if little {
+            i16::from_le_bytes(b)
+        } else {
+            i16::from_be_bytes(b)
+        }
+    };
+    let i64at = |o: usize| {
+        if little {
+            i64::from_le_bytes(b8(o))
+        } else {
+            i64::from_be_bytes(b8(o))
+        }
+    };
+    let f64at = |o: usize| {
+        if little {
+            f64::from_le_bytes(b8(o))
+        } else {
+            f64::from_be_bytes(b8(o))
+        }
+    };
+    let magic = &h[4..12];
+    if magic != b"n+2\0\r\n\x1a\n" {
+        return Err(format!(
+            "magic {magic:?} is not \"n+2\": only single-file NIfTI-2 (.nii) is read"
+        ));
+    }
+    let ndim = i64at(16);
+    if !(3..=4).contains(&ndim) {
+        return Err(format!("dim[0] = {ndim}: a 3D volume is needed"));
+    }
+    let d: Vec<i64> = (1..=4).map(|k| i64at(16 + 8 * k)).collect();
+    if ndim == 4 && d[3] != 1 {
+        return Err(format!(
+            "dim[4] = {}: time series are not read from one file",
+            d[3]
+        ));
+    }
+    if d[..3].iter().any(|&x| x < 1 || x > MAX_DIM as i64) {
+        return Err(format!(
+            "dims {:?}: each extent is out of range: allowed 1..={MAX_DIM}",
+            &d[..3]
+        ));
+    }
+    let pix = [f64at(112), f64at(120), f64at(128)];
+    let vox = i64at(168);
+    if vox < 0 {
+        return Err(format!("vox_offset {vox} is invalid"));
+    }
+    let (bytes, vox) = nifti_checks(
+        i16at(12),
+        i16at(14),
+        pix,
+        vox as f64,
+        f64at(176),
+        f64at(184),
+    )?;
     Ok(NiftiHead {
         dims: [d[0] as usize, d[1] as usize, d[2] as usize],
-        datatype,
+        datatype: i16at(12),
         bytes,
-        vox_offset: vox as u64,
+        vox_offset: vox,
         little,
     })
+}
+
+/// Write a NIfTI-2 `.nii` file (uncompressed, little endian) — for tests.
+pub fn write_nifti2(path: &Path, v: &Volume) -> Result<(), CoreError> {
+    let mut h = vec![0u8; 544];
+    h[0..4].copy_from_slice(&540i32.to_le_bytes());
+    h[4..12].copy_from_slice(b"n+2\0\r\n\x1a\n");
+    let (dt, bp): (i16, i16) = if v.bits == 8 { (2, 8) } else { (512, 16) };
+    h[12..14].copy_from_slice(&dt.to_le_bytes());
+    h[14..16].copy_from_slice(&bp.to_le_bytes());
+    let dims = [
+        3i64,
+        v.dims[0] as i64,
+        v.dims[1] as i64,
+        v.dims[2] as i64,
+        1,
+        1,
+        1,
+        1,
+    ];
+    for (k, x) in dims.iter().enumerate() {
+        h[16 + 8 * k..24 + 8 * k].copy_from_slice(&x.to_le_bytes());
+    }
+    for k in 0..4 {
+        h[104 + 8 * k..112 + 8 * k].copy_from_slice(&1.0f64.to_le_bytes());
+    }
+    h[168..176].copy_from_slice(&544i64.to_le_bytes());
+    h[176..184].copy_from_slice(&1.0f64.to_le_bytes());
+    for &x in &v.data {
+        if v.bits == 8 {
+            h.push(x as u8);
+        } else {
+            h.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    crate::write_atomic(path, &h)
 }
 
 /// Write a NIfTI-1 `.nii` file (uncompressed, little endian) — for tests and
@@ -543,6 +688,50 @@ mod tests {
             load_raw(&p, [4, 4, 4], RawType::U8).unwrap().get(3, 3, 3),
             7
         );
+    }
+
+    /// NIfTI-2 (540-byte header, 64-bit dims): the same voxels as
+    /// NIfTI-1, gzip too, and the same header-first errors.
+    #[test]
+    fn nifti2_roundtrip_and_errors() {
+        let d = tempfile::tempdir().unwrap();
+        let (p1, p2) = (d.path().join("v1.nii"), d.path().join("v2.nii"));
+        for v in [
+            builtin::sphere([9, 8, 7], 16).unwrap(),
+            builtin::phantom([6, 5, 4], 8).unwrap(),
+        ] {
+            write_nifti(&p1, &v).unwrap();
+            write_nifti2(&p2, &v).unwrap();
+            assert_eq!(load_nifti(&p2).unwrap(), v);
+            assert_eq!(load_nifti(&p2).unwrap(), load_nifti(&p1).unwrap());
+        }
+        let gz = d.path().join("v2.nii.gz");
+        let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        std::io::Write::write_all(&mut enc, &std::fs::read(&p2).unwrap()).unwrap();
+        std::fs::write(&gz, enc.finish().unwrap()).unwrap();
+        assert_eq!(load_nifti(&gz).unwrap(), load_nifti(&p2).unwrap());
+        let bytes = std::fs::read(&p2).unwrap();
+        let err = |b: &[u8]| {
+            std::fs::write(&p2, b).unwrap();
+            load_nifti(&p2).unwrap_err().to_string()
+        };
+        assert!(err(&bytes[..bytes.len() - 3]).contains("truncated"));
+        assert!(err(&bytes[..500]).contains("too short for a NIfTI-2 header"));
+        let mut b = bytes.clone();
+        b[24..32].copy_from_slice(&(1i64 << 40).to_le_bytes());
+        assert!(err(&b).contains("out of range"), "{}", err(&b));
+        let mut b = bytes.clone();
+        b[4] = b'x';
+        assert!(err(&b).contains("not \"n+2\""));
+        let mut b = bytes.clone();
+        b[112..120].copy_from_slice(&2.0f64.to_le_bytes());
+        assert!(err(&b).contains("anisotropic"));
+        let mut b = bytes.clone();
+        b[12..14].copy_from_slice(&16i16.to_le_bytes());
+        assert!(err(&b).contains("not supported"));
+        let mut b = bytes;
+        b[176..184].copy_from_slice(&2.0f64.to_le_bytes());
+        assert!(err(&b).contains("scaled data"));
     }
 
     #[test]
