@@ -439,20 +439,10 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
             "magic {magic:?} is not \"n+1\": only single-file NIfTI-1 (.nii) is read"
         ));
     }
-    let ndim = i16at(40);
-    if !(3..=4).contains(&ndim) {
-        return Err(format!("dim[0] = {ndim}: a 3D volume is needed"));
-    }
-    let d: Vec<i16> = (1..=4).map(|k| i16at(40 + 2 * k)).collect();
-    if ndim == 4 && d[3] != 1 {
-        return Err(format!(
-            "dim[4] = {}: time series are not read from one file",
-            d[3]
-        ));
-    }
-    if d[..3].iter().any(|&x| x < 1) {
-        return Err(format!("dims {:?} must be positive", &d[..3]));
-    }
+    let d = nifti_dims(
+        i16at(40) as i64,
+        std::array::from_fn(|k| i16at(42 + 2 * k) as i64),
+    )?;
     let datatype = i16at(70);
     let bitpix = i16at(72);
     let pix = [f32at(80), f32at(84), f32at(88)].map(f64::from);
@@ -466,6 +456,35 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
         vox_offset: vox,
         little,
     })
+}
+
+/// `dim[0]` and `dim[1..=4]` of a NIfTI header: a 3D volume (a 4th
+/// dimension of 1 accepted), positive extents.
+fn nifti_dims(ndim: i64, d: [i64; 4]) -> Result<[i64; 3], String> {
+    if !(3..=4).contains(&ndim) {
+        return Err(format!("dim[0] = {ndim}: a 3D volume is needed"));
+    }
+    if ndim == 4 && d[3] != 1 {
+        return Err(format!(
+            "dim[4] = {}: time series are not read from one file",
+            d[3]
+        ));
+    }
+    if d[..3].iter().any(|&x| x < 1) {
+        return Err(format!("dims {:?} must be positive", &d[..3]));
+    }
+    Ok([d[0], d[1], d[2]])
+}
+
+/// Append the voxels of `v`, little endian (8 or 16 bits).
+fn push_voxels(h: &mut Vec<u8>, v: &Volume) {
+    for &x in &v.data {
+        if v.bits == 8 {
+            h.push(x as u8);
+        } else {
+            h.extend_from_slice(&x.to_le_bytes());
+        }
+    }
 }
 
 /// The checks NIfTI-1 and NIfTI-2 share: a supported datatype (its bytes
@@ -545,21 +564,11 @@ fn nifti2_header(h: &[u8]) -> Result<NiftiHead, String> {
             "magic {magic:?} is not \"n+2\": only single-file NIfTI-2 (.nii) is read"
         ));
     }
-    let ndim = i64at(16);
-    if !(3..=4).contains(&ndim) {
-        return Err(format!("dim[0] = {ndim}: a 3D volume is needed"));
-    }
-    let d: Vec<i64> = (1..=4).map(|k| i64at(16 + 8 * k)).collect();
-    if ndim == 4 && d[3] != 1 {
-        return Err(format!(
-            "dim[4] = {}: time series are not read from one file",
-            d[3]
-        ));
-    }
-    if d[..3].iter().any(|&x| x < 1 || x > MAX_DIM as i64) {
+    let d = nifti_dims(i64at(16), std::array::from_fn(|k| i64at(24 + 8 * k)))?;
+    if d.iter().any(|&x| x > MAX_DIM as i64) {
         return Err(format!(
             "dims {:?}: each extent is out of range: allowed 1..={MAX_DIM}",
-            &d[..3]
+            d
         ));
     }
     let pix = [f64at(112), f64at(120), f64at(128)];
@@ -610,13 +619,7 @@ pub fn write_nifti2(path: &Path, v: &Volume) -> Result<(), CoreError> {
     }
     h[168..176].copy_from_slice(&544i64.to_le_bytes());
     h[176..184].copy_from_slice(&1.0f64.to_le_bytes());
-    for &x in &v.data {
-        if v.bits == 8 {
-            h.push(x as u8);
-        } else {
-            h.extend_from_slice(&x.to_le_bytes());
-        }
-    }
+    push_voxels(&mut h, v);
     crate::write_atomic(path, &h)
 }
 
@@ -641,13 +644,7 @@ pub fn write_nifti(path: &Path, v: &Volume) -> Result<(), CoreError> {
     put32f(&mut h, 108, 352.0);
     put32f(&mut h, 112, 1.0);
     h[344..348].copy_from_slice(b"n+1\0");
-    for &x in &v.data {
-        if v.bits == 8 {
-            h.push(x as u8);
-        } else {
-            h.extend_from_slice(&x.to_le_bytes());
-        }
-    }
+    push_voxels(&mut h, v);
     crate::write_atomic(path, &h)
 }
 
