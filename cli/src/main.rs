@@ -171,6 +171,10 @@ struct RenderArgs {
     /// Rotation X,Y,Z in degrees overriding the scene's.
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     rotate: Option<Vec<f64>>,
+    /// Perspective: the eye's distance from the volume centre in voxels,
+    /// overriding the scene's `[view] eye_distance` (`inf`: parallel).
+    #[arg(long)]
+    eye_distance: Option<f64>,
     /// Model: rtl, sheared-f64, true3d, volren.
     #[arg(long, default_value = "rtl")]
     model: String,

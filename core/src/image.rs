@@ -182,7 +182,7 @@ fn floor_i64(x: f64) -> i64 {
 
 /// Bilinear sample of a base-plane image (`w × h`, row-major) at continuous
 /// index `(i, j)`; outside is black.
-fn bilinear(base: &[[f64; 3]], w: usize, h: usize, i: f64, j: f64) -> [f64; 3] {
+pub(crate) fn bilinear(base: &[[f64; 3]], w: usize, h: usize, i: f64, j: f64) -> [f64; 3] {
     let (i0, j0) = (floor_i64(i), floor_i64(j));
     let (fi, fj) = (i - i0 as f64, j - j0 as f64);
     let px = |a: i64, b: i64| {
@@ -246,6 +246,33 @@ pub fn warp(
                 }
             }
         });
+    out
+}
+
+/// The host-side warp of a perspective view (§2, Fig. 7): each pixel's
+/// ray from the eye takes its region's base image (by the ray's class,
+/// [`crate::perspective::Perspective::base_coords`]) at the point where it
+/// meets that region's base plane, bilinearly — the central projection of
+/// each base plane through the eye, a 2D projective map. Every pixel reads
+/// one region; pixels whose class has no region are black.
+pub fn warp_perspective(
+    p: &crate::perspective::Perspective,
+    bases: &[&[[f64; 3]]],
+    size: [usize; 2],
+    zoom: f64,
+) -> Rgb {
+    use rayon::prelude::*;
+    let mut out = Rgb::new(size[0], size[1]);
+    let w = size[0].max(1);
+    out.data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        for (x, px) in row.iter_mut().enumerate() {
+            let d = p.pixel_ray(x as f64, y as f64, size, zoom);
+            if let Some((ri, [i, j])) = p.base_coords(d) {
+                let [bw, bh] = p.regions[ri].size;
+                *px = bilinear(bases[ri], bw, bh, i, j);
+            }
+        }
+    });
     out
 }
 

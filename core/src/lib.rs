@@ -13,6 +13,7 @@
 
 pub mod gradient;
 pub mod image;
+pub mod perspective;
 pub mod scene;
 pub mod view;
 pub mod volume;

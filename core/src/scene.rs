@@ -104,11 +104,17 @@ struct VolumeFile {
 struct ViewFile {
     #[serde(default)]
     rotate: [f64; 3],
+    /// Perspective: the eye's distance from the volume centre (voxels);
+    /// absent or `inf`: parallel.
+    eye_distance: Option<f64>,
 }
 
 impl Default for ViewFile {
     fn default() -> Self {
-        ViewFile { rotate: [0.0; 3] }
+        ViewFile {
+            rotate: [0.0; 3],
+            eye_distance: None,
+        }
     }
 }
 
@@ -384,6 +390,9 @@ pub struct Scene {
     pub volume: VolumeSource,
     /// Rotation in degrees about x, then y, then z.
     pub rotate: [f64; 3],
+    /// Perspective: the eye's distance from the volume centre, voxels
+    /// (`None`: parallel).
+    pub eye_distance: Option<f64>,
     /// Output image size `[width, height]`.
     pub size: [usize; 2],
     /// Zoom (1: the volume diagonal fits the smaller image side).
@@ -418,6 +427,7 @@ impl Scene {
                 bits: 8,
             },
             rotate: [70.0, 45.0, 0.0],
+            eye_distance: None,
             size: [256, 256],
             zoom: 1.0,
             projection: Projection::Composite,
@@ -501,6 +511,15 @@ impl Scene {
                 return Err(err(format!("view.rotate[{k}] = {a} is not a finite angle")));
             }
         }
+        let eye_distance = match f.view.eye_distance {
+            Some(l) if l.is_nan() || l <= 0.0 => {
+                return Err(err(format!(
+                    "view.eye_distance = {l} is not a distance: allowed a positive number of voxels, or inf for a parallel view"
+                )))
+            }
+            Some(l) if l.is_infinite() => None,
+            l => l,
+        };
         for (k, &s) in f.image.size.iter().enumerate() {
             if s == 0 || s > 8192 {
                 return Err(err(format!(
@@ -640,6 +659,7 @@ impl Scene {
             origin,
             volume,
             rotate: f.view.rotate,
+            eye_distance,
             size: f.image.size,
             zoom: f.image.zoom,
             projection,

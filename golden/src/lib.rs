@@ -9,11 +9,13 @@
 //! | [`trilin`] | `cube3_rtl::trilin` |
 //! | [`abc`] | `cube3_rtl::abc` |
 //! | [`template`] | `cube3_rtl::template` |
+//! | [`persp_template`] | `cube3_rtl::persp_template` |
 //! | [`shade`] | `cube3_rtl::shade` |
 //! | [`render`] | `cube3_rtl::frame` (and the VolRen / True3D models of §6) |
 #![deny(missing_docs)]
 
 pub mod abc;
+pub mod persp_template;
 pub mod render;
 pub mod shade;
 pub mod template;

@@ -12,6 +12,7 @@
 //! | [`port`] | port field descriptions (name, width, signedness, fraction bits) |
 //! | [`trilin`] | TRILIN: sheared tri-linear interpolation (§3, Fig. 4) |
 //! | [`template`] | TEMPLATE: discrete-ray steps and weights of a parallel view (§2–3) |
+//! | [`persp_template`] | PERSP_TEMPLATE: the two n² tables of a perspective region, relative (frustum) weights (§2–4, Fig. 4b) |
 //! | [`abc`] | ABC: 6-, 26- and 10-neighbourhood gradient differences (§4) |
 //! | [`shade`] | SHADE: Phong shading from the ABC gradient, rsqrt-LUT normalization (§4) |
 //! | [`classify`] | CLASSIFY: opacity and colour LUT by density |
@@ -26,6 +27,7 @@ pub mod classify;
 pub mod frame;
 pub mod fx;
 pub mod isa;
+pub mod persp_template;
 pub mod port;
 pub mod rpc;
 pub mod shade;

@@ -631,6 +631,45 @@ impl Trilin {
         }
     }
 
+    /// [`Trilin::eval_row`] with an X weight per ray (`wx[r]`, a
+    /// perspective region's relative weights): the same stages and
+    /// roundings, so the same bits as [`Trilin::eval`] (tested).
+    #[allow(clippy::too_many_arguments)]
+    pub fn eval_row_wx(
+        &self,
+        f0: &[u16],
+        f1: &[u16],
+        b0: &[u16],
+        b1: &[u16],
+        wz: u32,
+        wx: &[u32],
+        wy: u32,
+        out: &mut [u32],
+    ) {
+        let p = &self.params;
+        let wb = p.weight_bits as i32;
+        let g = p.guard_bits as i32;
+        let (kz, kxy) = (wb - g, wb);
+        let (qz, qx, qy) = (p.z_quant, p.x_quant, p.y_quant);
+        let n = out.len();
+        let (f0, f1, b0, b1) = (&f0[..n + 1], &f1[..n + 1], &b0[..n + 1], &b1[..n + 1]);
+        let (wz, wy) = (wz as i64, wy as i64);
+        let lerp = |a: i64, b: i64, w: i64, k: i32, q: Quant| -> i64 {
+            let acc = (a << wb) + w * (b - a);
+            round_nonneg!(i64, acc, k, q)
+        };
+        for r in 0..n {
+            let w = wx[r] as i64;
+            let z00 = lerp(f0[r] as i64, b0[r] as i64, wz, kz, qz);
+            let z10 = lerp(f0[r + 1] as i64, b0[r + 1] as i64, wz, kz, qz);
+            let z01 = lerp(f1[r] as i64, b1[r] as i64, wz, kz, qz);
+            let z11 = lerp(f1[r + 1] as i64, b1[r + 1] as i64, wz, kz, qz);
+            let x0 = lerp(z00, z10, w, kxy, qx);
+            let x1 = lerp(z01, z11, w, kxy, qx);
+            out[r] = lerp(x0, x1, wy, kxy, qy) as u32;
+        }
+    }
+
     /// Evaluate a row of samples of one projection-ray-plane pair, as the
     /// frame pipeline feeds the unit: for `r` in `0..out.len()`,
     /// `p000 = f0[r], p100 = f0[r+1], p010 = f1[r], p110 = f1[r+1]` (front

@@ -21,7 +21,8 @@ pub mod precision;
 pub mod sweep;
 
 use cube3_core::gradient::{light_dirs, Method};
-use cube3_core::image::{warp, Rgb};
+use cube3_core::image::{warp, warp_perspective, Rgb};
+use cube3_core::perspective::Perspective;
 use cube3_core::scene::gradient_modulation;
 use cube3_core::scene::{Projection, Scene};
 use cube3_core::view::View;
@@ -356,6 +357,9 @@ pub fn render(
     model: Model,
     opts: &RenderOptions,
 ) -> Result<Rendered, SimError> {
+    if let Some(l) = scene.eye_distance {
+        return render_perspective(scene, vol, model, opts, l);
+    }
     let view = View::new(scene.rotate, vol.dims)?;
     let t0 = Instant::now();
     let sh = Shading {
@@ -426,6 +430,110 @@ pub fn render(
         stages_ms,
         warnings,
     };
+    Ok(Rendered { image, report, raw })
+}
+
+/// [`render`] for a perspective scene (eye distance `l`): every region's
+/// base image by the model (rtl: [`Pipeline::render_perspective`]; True3D
+/// and Sheared3D-f64 on the same discrete rays), warped by
+/// [`warp_perspective`]; VolRen casts from the eye directly. The raw rtl
+/// roots are the regions' in order.
+fn render_perspective(
+    scene: &Scene,
+    vol: &Volume,
+    model: Model,
+    opts: &RenderOptions,
+    l: f64,
+) -> Result<Rendered, SimError> {
+    let p = Perspective::new(scene.rotate, vol.dims, l)?;
+    let t0 = Instant::now();
+    let sh = Shading {
+        transfer: &scene.transfer,
+        projection: scene.projection,
+        max: vol.max_value() as f64,
+        gradient: golden_gradient(scene, &p.view),
+    };
+    let mut units = BTreeMap::new();
+    let mut stages_ms = BTreeMap::new();
+    let mut warnings = Vec::new();
+    let (image, samples, raw) = match model {
+        Model::Rtl => {
+            let pl = pipeline(scene, vol, opts.frame)?;
+            warnings =
+                precision::precision_warnings(scene, &pl, vol.dims.into_iter().max().unwrap_or(1));
+            let frames = pl.render_perspective(vol, &p);
+            let tw = Instant::now();
+            let bases: Vec<&[[f64; 3]]> = frames.iter().map(|f| &f.base.pixels[..]).collect();
+            let img = warp_perspective(&p, &bases, scene.size, scene.zoom);
+            stages_ms.insert("warp".to_string(), tw.elapsed().as_secs_f64() * 1e3);
+            let mut samples = 0;
+            let mut raw = Vec::new();
+            for f in &frames {
+                for (k, ns) in &f.ops.stage_ns {
+                    *stages_ms.entry(k.to_string()).or_insert(0.0) += *ns as f64 / 1e6;
+                }
+                for (k, v) in &f.ops.units {
+                    units.entry(k.to_string()).or_insert(UnitOps { ops: 0 }).ops += *v;
+                }
+                samples += f.ops.units.get("trilin").unwrap_or(&0) + f.ops.samples_skipped;
+                raw.extend_from_slice(&f.base.raw);
+            }
+            (img, samples, Some(raw))
+        }
+        Model::ShearedF64 | Model::True3D => {
+            let m = if model == Model::True3D {
+                DiscreteModel::True3D
+            } else {
+                DiscreteModel::Sheared3D
+            };
+            let mut n = 0;
+            let bases: Vec<Vec<[f64; 3]>> = p
+                .regions
+                .iter()
+                .map(|r| {
+                    let (b, k) = golden::discrete_persp(vol, r, &sh, m);
+                    n += k;
+                    b
+                })
+                .collect();
+            let refs: Vec<&[[f64; 3]]> = bases.iter().map(|b| &b[..]).collect();
+            (warp_perspective(&p, &refs, scene.size, scene.zoom), n, None)
+        }
+        Model::VolRen => {
+            let (img, n) = golden::volren_persp(vol, &p, &sh, scene.size, scene.zoom);
+            (img, n, None)
+        }
+    };
+    let seconds = t0.elapsed().as_secs_f64();
+    let axes = ["x", "y", "z"];
+    let regions: Vec<serde_json::Value> = p
+        .regions
+        .iter()
+        .map(|r| {
+            serde_json::json!({
+                "major_axis": axes[r.view.axes[2]],
+                "depth": r.depth(),
+                "base_plane": r.size,
+                "offset": r.view.offset,
+            })
+        })
+        .collect();
+    let report = Report {
+        model: model.name().to_string(),
+        image: scene.size,
+        samples,
+        seconds,
+        units,
+        view: serde_json::json!({
+            "rotate_deg": scene.rotate,
+            "eye_distance": l,
+            "spacing_ratio": p.spacing_ratio(),
+            "regions": regions,
+        }),
+        stages_ms,
+        warnings,
+    };
+    let _ = opts.golden;
     Ok(Rendered { image, report, raw })
 }
 

@@ -21,6 +21,15 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<(), Fail> {
         }
         scene.rotate = [r[0], r[1], r[2]];
     }
+    if let Some(l) = a.eye_distance {
+        if l.is_nan() || l <= 0.0 {
+            return Err(Fail(
+                2,
+                format!("--eye-distance = {l} is not a distance: allowed a positive number of voxels, or inf"),
+            ));
+        }
+        scene.eye_distance = l.is_finite().then_some(l);
+    }
     let model = Model::parse(&a.model)?;
     let pool = thread_pool(a.threads)?;
     if let Some(n) = scene.frames {

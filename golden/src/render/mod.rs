@@ -27,12 +27,14 @@ use rayon::prelude::*;
 
 mod clear;
 mod discrete;
+mod persp;
 #[cfg(test)]
 mod tests;
 mod volren;
 
 use clear::*;
 pub use discrete::*;
+pub use persp::*;
 pub use volren::*;
 
 /// Classification and projection shared by the golden models.

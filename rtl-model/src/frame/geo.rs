@@ -28,6 +28,45 @@ pub(super) struct Geo<'a> {
     /// Rows of `data` per step of v and of w (u, the beams' axis, is its
     /// contiguous axis: stride ±1, rows of `n_u` voxels).
     pub(super) row_strides: [i64; 2],
+    /// A perspective region's rays (`None`: the parallel template's).
+    pub(super) persp: Option<PerspRays<'a>>,
+}
+
+/// The rays of a perspective region as the frame reads them: absolute
+/// columns and rows of every ray at every slice (from the PERSP_TEMPLATE
+/// tables), and per slice the rays inside the volume and the live rays.
+pub(super) struct PerspRays<'a> {
+    pub(super) t: &'a PerspTemplate,
+    /// `u0 + r + ξ_r[s]`, `[s * nr + r]`, `s ∈ 0 ..= nw`, `r ∈ 0 ..= wb`.
+    cols: Vec<i64>,
+    /// `v0 + j + η_j[s]`, `[s * nj + j]`, `j ∈ 0 ..= hb + 1`.
+    rows: Vec<i64>,
+    nr: usize,
+    nj: usize,
+    /// Per slice `0 .. nw`: the buffer columns whose voxel is inside along u.
+    span: Vec<(usize, usize)>,
+    /// Per slice `0 .. nw`: rays whose neighbourhood may touch the volume.
+    live: Vec<(usize, usize)>,
+}
+
+impl PerspRays<'_> {
+    /// Column of ray `r` at slice `s`.
+    #[inline(always)]
+    pub(super) fn col(&self, s: usize, r: usize) -> i64 {
+        self.cols[s * self.nr + r]
+    }
+
+    /// Row of PRP `j` at slice `s` (`None` beyond the table).
+    #[inline(always)]
+    pub(super) fn row(&self, s: usize, j: i64) -> Option<i64> {
+        (j >= 0 && (j as usize) < self.nj).then(|| self.rows[s * self.nj + j as usize])
+    }
+
+    /// TRILIN's X weights of rays `a .. a + len` at slice `s`.
+    #[inline(always)]
+    pub(super) fn wx(&self, s: usize, a: usize, len: usize) -> &[u32] {
+        &self.t.x.weights[s * self.nr + a..s * self.nr + a + len]
+    }
 }
 
 impl<'a> Geo<'a> {
@@ -53,6 +92,72 @@ impl<'a> Geo<'a> {
             beams: None,
             poison: 0,
             row_strides: [1, 2].map(|k| strides[view.axes[k]] / view.n[0].max(1) as i64),
+            persp: None,
+        }
+    }
+
+    /// The frame geometry of perspective region `reg` (its frame in
+    /// `reg.view`) with template `pt`; `tp` carries only the offset.
+    pub(super) fn new_persp(
+        data: Voxels<'a>,
+        strides: [i64; 3],
+        reg: &'a Region,
+        tp: &'a Template,
+        pt: &'a PerspTemplate,
+    ) -> Geo<'a> {
+        let mut g = Geo::new(data, strides, &reg.view, tp);
+        let [wb, hb] = reg.size;
+        let [u0, v0] = reg.origin;
+        let (nr, nj, nw) = (wb + 1, hb + 2, reg.view.n[2]);
+        debug_assert_eq!((pt.x.rays(), pt.y.rays(), pt.n), (nr, nj, nw));
+        let cols: Vec<i64> = (0..=nw)
+            .flat_map(|s| (0..nr).map(move |r| u0 + r as i64 + pt.x.step(s, r) as i64))
+            .collect();
+        let rows: Vec<i64> = (0..=nw)
+            .flat_map(|s| (0..nj).map(move |j| v0 + j as i64 + pt.y.step(s, j) as i64))
+            .collect();
+        let nu = reg.view.n[0] as i64;
+        // Columns increase with r (the rays keep their order), so each
+        // range is found by a partition point.
+        let first =
+            |s: usize, t: i64, k: usize| cols[s * nr..s * nr + k].partition_point(|&c| c < t);
+        let span = (0..nw)
+            .map(|s| (first(s, 0, nr), first(s, nu, nr)))
+            .collect();
+        let live = (0..nw)
+            .map(|s| {
+                // Ray r reads columns of r and r + 1 at s and s + 1.
+                let lo = (0..wb)
+                    .position(|r| cols[s * nr + r + 1].max(cols[(s + 1) * nr + r + 1]) >= 0)
+                    .unwrap_or(wb);
+                let hi = (0..wb)
+                    .rposition(|r| cols[s * nr + r].min(cols[(s + 1) * nr + r]) < nu)
+                    .map_or(0, |r| r + 1);
+                (lo, hi.max(lo))
+            })
+            .collect();
+        g.u0 = u0;
+        g.v0 = v0;
+        g.wb = wb;
+        g.persp = Some(PerspRays {
+            t: pt,
+            cols,
+            rows,
+            nr,
+            nj,
+            span,
+            live,
+        });
+        g
+    }
+
+    /// Row `v` of beam `s` of PRP `j`: `v0 + j + Y[s]` (parallel) or the
+    /// Y table's (perspective; `None` beyond it).
+    #[inline(always)]
+    pub(super) fn beam_v(&self, j: i64, s: usize) -> Option<i64> {
+        match &self.persp {
+            None => Some(self.v0 + j + self.tp.steps[s].y as i64),
+            Some(p) => p.row(s, j),
         }
     }
 
@@ -65,7 +170,7 @@ impl<'a> Geo<'a> {
         let n = self.view.n;
         for (s, h) in out.iter_mut().enumerate() {
             *h = s < self.nw && {
-                let v = self.v0 + j + self.tp.steps[s].y as i64;
+                let v = self.beam_v(j, s).unwrap_or(-1);
                 v >= 0
                     && v < n[1] as i64
                     && self
@@ -107,6 +212,40 @@ impl<'a> Geo<'a> {
         let idx =
             |p: [i64; 3]| p[0] * self.strides[0] + p[1] * self.strides[1] + p[2] * self.strides[2];
         let mut fetched = 0u64;
+        if let Some(p) = &self.persp {
+            // De-fanning: per slice an order-preserving gather of each
+            // ray's voxel from its beam (the voxels between rays are not
+            // stored, Fig. 3b).
+            for s in 0..self.nw {
+                let row = &mut buf[s * cols..(s + 1) * cols];
+                if need.is_some_and(|n| !n[s]) {
+                    if cfg!(debug_assertions) {
+                        row.fill(self.poison);
+                    }
+                    continue;
+                }
+                let (lo, hi) = self.beam_span(j, s);
+                row[..lo].fill(0);
+                row[hi..].fill(0);
+                if lo >= hi {
+                    continue;
+                }
+                let v = p.row(s, j as i64).unwrap_or(-1);
+                let p0 = idx(self.view.voxel_of(0, v, s as i64));
+                let stride = idx(self.view.voxel_of(1, v, s as i64)) - p0;
+                for (r, out) in row.iter_mut().enumerate().take(hi).skip(lo) {
+                    let i = (p0 + stride * p.col(s, r)) as usize;
+                    *out = match self.data {
+                        Voxels::Wide(d) => d[i],
+                        Voxels::Narrow(d) => d[i] as u16,
+                    };
+                }
+                fetched += (hi - lo) as u64;
+            }
+            buf[self.nw * cols..(self.nw + 1) * cols].fill(0);
+            ops.count("prp_fetch", fetched);
+            return;
+        }
         for s in 0..self.nw {
             let st = self.tp.steps[s];
             let v = bv + st.y as i64;
@@ -173,6 +312,12 @@ impl<'a> Geo<'a> {
         if s >= self.nw {
             return (0, 0);
         }
+        if let Some(p) = &self.persp {
+            return match p.row(s, j as i64) {
+                Some(v) if v >= 0 && v < n[1] as i64 => p.span[s],
+                _ => (0, 0),
+            };
+        }
         let st = self.tp.steps[s];
         let v = self.v0 + j as i64 + st.y as i64;
         if v < 0 || v >= n[1] as i64 {
@@ -187,6 +332,9 @@ impl<'a> Geo<'a> {
     /// Rays `r` of slice `s` whose neighbourhood may touch the volume.
     #[inline(always)]
     pub(super) fn live_range(&self, s: usize) -> (usize, usize) {
+        if let Some(p) = &self.persp {
+            return p.live[s];
+        }
         let n = self.view.n;
         let (a, b) = (self.tp.steps[s].x as i64, self.tp.steps[s + 1].x as i64);
         let lo = (-(self.u0 + b) - 1).max(0) as usize;
@@ -198,6 +346,12 @@ impl<'a> Geo<'a> {
     #[inline(always)]
     pub(super) fn rows_live(&self, j: usize, s: usize) -> bool {
         let n = self.view.n[1] as i64;
+        if let Some(p) = &self.persp {
+            return s < self.nw
+                && [(s, j), (s, j + 1), (s + 1, j), (s + 1, j + 1)]
+                    .iter()
+                    .any(|&(s, j)| p.row(s, j as i64).is_some_and(|v| v >= 0 && v < n));
+        }
         let bv = self.v0 + j as i64;
         let (a, b) = (self.tp.steps[s].y as i64, self.tp.steps[s + 1].y as i64);
         [bv + a, bv + 1 + a, bv + b, bv + 1 + b]
@@ -212,6 +366,20 @@ impl<'a> Geo<'a> {
         let n = self.view.n;
         if s + 1 >= self.nw {
             return false;
+        }
+        if let Some(p) = &self.persp {
+            let (j, nv) = (j as i64, n[1] as i64);
+            let u_lo = p.col(s, r).min(p.col(s + 1, r));
+            let u_hi = p.col(s, r + 1).max(p.col(s + 1, r + 1));
+            let (Some(a), Some(b), Some(c), Some(d)) = (
+                p.row(s, j),
+                p.row(s + 1, j),
+                p.row(s, j + 1),
+                p.row(s + 1, j + 1),
+            ) else {
+                return false;
+            };
+            return u_lo >= 0 && u_hi < n[0] as i64 && a.min(b) >= 0 && c.max(d) < nv;
         }
         let bv = self.v0 + j as i64;
         let (a, b) = (self.tp.steps[s], self.tp.steps[s + 1]);

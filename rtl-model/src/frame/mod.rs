@@ -28,11 +28,13 @@ use crate::abc::{Abc, Abc10In, Abc26In, Abc6In};
 use crate::classify::Classify;
 use crate::fx::Quant;
 use crate::isa::{Avx2, Isa};
+use crate::persp_template::{PerspTemplate, PerspTemplateUnit};
 use crate::rpc::{self, TreeOps};
 use crate::shade::{Phong, Shade, ShadeView};
 use crate::template::{Template, TemplateUnit};
 use crate::trilin::{Trilin, TrilinIn};
 use cube3_core::gradient::{self, Method, Stencil};
+use cube3_core::perspective::{Perspective, Region};
 use cube3_core::view::View;
 use cube3_core::volume::Volume;
 use rayon::prelude::*;
@@ -290,6 +292,8 @@ pub struct Frame {
     pub base: BaseImage,
     /// What each unit did.
     pub ops: Ops,
-    /// The template used.
+    /// The template used (of a perspective region: only its offset).
     pub template: Template,
+    /// A perspective region's template.
+    pub persp: Option<PerspTemplate>,
 }

@@ -20,11 +20,13 @@ impl Pipeline {
     /// TRILIN for rays `a .. a + out.len()` of slice `s` from the PRP pair
     /// `(cur, up, cols)`; returns the number of samples.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn trilin_run(
         &self,
         geo: &Geo,
         st: crate::template::Step,
         (cur, up, cols): (&[u16], &[u16], usize),
+        j: usize,
         s: usize,
         a: usize,
         out: &mut [u32],
@@ -33,6 +35,14 @@ impl Pipeline {
         let f1 = &up[s * cols + a..(s + 1) * cols];
         let b0 = &cur[(s + 1) * cols + a..(s + 2) * cols];
         let b1 = &up[(s + 1) * cols + a..(s + 2) * cols];
+        if let Some(p) = &geo.persp {
+            // Relative weights: X per ray, Y per PRP row.
+            let wy = p.t.y.weight(s, j);
+            let wx = p.wx(s, a, out.len());
+            self.trilin
+                .eval_row_wx(f0, f1, b0, b1, geo.tp.offset, wx, wy, out);
+            return out.len() as u64;
+        }
         self.trilin.eval_row(
             self.options.isa,
             f0,
@@ -107,7 +117,7 @@ impl Pipeline {
                 row[..lo].fill(0);
                 row[hi..].fill(0);
             }
-            let st = geo.tp.steps[s];
+            let st = geo.tp.steps.get(s).copied().unwrap_or_default();
             let m = &mut bmax[s * nb..(s + 1) * nb];
             if need_bmax {
                 m.fill(0);
@@ -143,7 +153,7 @@ impl Pipeline {
                     }
                     let (a, e) = ((start * BLOCK).max(lo), (b * BLOCK).min(hi));
                     let cb = (cur, up, cols);
-                    evaluated += self.trilin_run(geo, st, cb, s, a, &mut row[a..e]);
+                    evaluated += self.trilin_run(geo, st, cb, j, s, a, &mut row[a..e]);
                     for (m, &x) in mip[a..e].iter_mut().zip(&row[a..e]) {
                         *m = (*m).max(x);
                     }
@@ -163,7 +173,7 @@ impl Pipeline {
                         row[x0..a].fill(0);
                         row[e..x1].fill(0);
                         let cb = (cur, up, cols);
-                        evaluated += self.trilin_run(geo, st, cb, s, a, &mut row[a..e]);
+                        evaluated += self.trilin_run(geo, st, cb, j, s, a, &mut row[a..e]);
                         if need_bmax {
                             block_max(row, m, start, b);
                             for (bb, &x) in m.iter().enumerate().take(b).skip(start) {

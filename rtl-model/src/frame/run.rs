@@ -7,14 +7,63 @@ use super::*;
 impl Pipeline {
     /// Render the base-plane image of `vol` for `view`.
     pub fn render(&self, vol: &Volume, view: &View) -> Frame {
-        let tu = &self.template;
-        let tp = tu.eval(
-            tu.quantize_shear(view.dx),
-            tu.quantize_shear(view.dy),
-            tu.quantize_offset(view.offset),
-            view.n[2],
-        );
-        let [wb, hb] = view.base_size();
+        self.render_rays(vol, view, self.template_for(view), None)
+    }
+
+    /// Render the base-plane image of region `reg` of a perspective view:
+    /// the same frame with the rays of its PERSP_TEMPLATE (de-fanned PRP
+    /// fetch, relative X/Y weights). Beam skipping is off (it reasons about
+    /// parallel beams; it changes only `prp_fetch`); every other shortcut
+    /// is exact here as well (tested).
+    pub fn render_region(&self, vol: &Volume, reg: &Region) -> Frame {
+        let pt = self.persp_template_for(reg);
+        let tp = Template {
+            dx_q: 0,
+            dy_q: 0,
+            offset: pt.offset,
+            steps: Vec::new(),
+        };
+        self.render_rays(vol, &reg.view, tp, Some((reg, pt)))
+    }
+
+    /// Every region of a perspective view, in its order.
+    pub fn render_perspective(&self, vol: &Volume, p: &Perspective) -> Vec<Frame> {
+        p.regions
+            .iter()
+            .map(|r| self.render_region(vol, r))
+            .collect()
+    }
+
+    /// The PERSP_TEMPLATE of region `reg` (slopes quantized to the
+    /// template's `S` bits, the region's offset to `W` bits).
+    pub fn persp_template_for(&self, reg: &Region) -> PerspTemplate {
+        let pu = PerspTemplateUnit::new(*self.template.params())
+            .expect("the template's parameters were validated");
+        let (su, sv) = reg.slopes();
+        let q = |v: Vec<f64>| {
+            v.into_iter()
+                .map(|a| pu.quantize_slope(a))
+                .collect::<Vec<_>>()
+        };
+        pu.eval(
+            &q(su),
+            &q(sv),
+            pu.quantize_offset(reg.view.offset),
+            reg.view.n[2],
+        )
+    }
+
+    fn render_rays(
+        &self,
+        vol: &Volume,
+        view: &View,
+        tp: Template,
+        persp: Option<(&Region, PerspTemplate)>,
+    ) -> Frame {
+        let [wb, hb] = match &persp {
+            Some((r, _)) => r.size,
+            None => view.base_size(),
+        };
         let nw = view.n[2];
         // The beams of a PRP run along u. When u is not the volume's
         // contiguous axis (major axis x, u = y), the frame first copies the
@@ -31,7 +80,7 @@ impl Pipeline {
         // visible density is never worth fetching unless a picked block
         // reads it (`Scratch::plan_beams`).
         let vis = self.visible_from();
-        let skip_beams = vis.is_some() && self.options.beam_skip;
+        let skip_beams = vis.is_some() && self.options.beam_skip && persp.is_none();
         let isa = self.options.isa;
         let mut beams = Vec::new();
         let (data, strides): (Voxels, [i64; 3]) = if view.axes[0] == 1 && nx > 1 {
@@ -83,7 +132,10 @@ impl Pipeline {
             }
             (Voxels::Wide(&vol.data), [1, nx as i64, (nx * ny) as i64])
         };
-        let mut geo = Geo::new(data, strides, view, &tp);
+        let mut geo = match &persp {
+            Some((reg, pt)) => Geo::new_persp(data, strides, reg, &tp, pt),
+            None => Geo::new(data, strides, view, &tp),
+        };
         if let RtlProjection::Composite { classify, .. } = &self.projection {
             geo.first_visible = classify.first_visible_sample();
         }
@@ -128,7 +180,8 @@ impl Pipeline {
                     self.shaded_rows(None, &geo, gs, classify, quant, &gv, rows, hb, sc, npad)
                 });
             timing.lap("rows", t);
-            return self.finish(raw, pixels, results, timing, [wb, hb], tp, guard);
+            let pt = persp.map(|p| p.1);
+            return self.finish(raw, pixels, results, timing, [wb, hb], (tp, pt), guard);
         }
         let t = Instant::now();
         let (raw, pixels, results) = self.run_chunks(
@@ -146,7 +199,8 @@ impl Pipeline {
             },
         );
         timing.lap("rows", t);
-        self.finish(raw, pixels, results, timing, [wb, hb], tp, guard)
+        let pt = persp.map(|p| p.1);
+        self.finish(raw, pixels, results, timing, [wb, hb], (tp, pt), guard)
     }
 
     /// Run `rows` for every chunk of `chunk` base rows in parallel (each
@@ -335,12 +389,18 @@ impl Pipeline {
         results: Vec<Ops>,
         timing: Ops,
         [wb, hb]: [usize; 2],
-        tp: Template,
+        (tp, persp): (Template, Option<PerspTemplate>),
         guard: Option<Transposed>,
     ) -> Frame {
         let t = Instant::now();
         let mut ops = timing;
-        ops.count("template", tp.steps.len() as u64);
+        match &persp {
+            Some(p) => ops.count(
+                "persp_template",
+                ((p.x.rays() + p.y.rays()) * (p.n + 1)) as u64,
+            ),
+            None => ops.count("template", tp.steps.len() as u64),
+        }
         for o in &results {
             ops.add(o);
         }
@@ -366,6 +426,7 @@ impl Pipeline {
             },
             ops,
             template: tp,
+            persp,
         }
     }
 
