@@ -485,7 +485,12 @@ mod tests {
 
     #[test]
     fn corner_views_have_three_regions_and_every_ray_one() {
-        let p = Perspective::new([35.26, 45.0, 0.0], [32, 32, 32], 60.0).unwrap();
+        let p = Perspective::new(
+            tilt_then_spin(54.735610317245346, 45.0),
+            [32, 32, 32],
+            100.0,
+        )
+        .unwrap();
         assert_eq!(p.regions.len(), 3, "{:?}", p.region_of_axis);
         // Every pixel ray that meets the volume has a region whose base image
         // contains its coordinates.

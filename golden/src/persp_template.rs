@@ -7,21 +7,34 @@
 /// One axis: `(ξ, weight)` per slice `0 ..= n` (outer) and ray (inner);
 /// the last ray's weights are 0.
 pub fn axis(slopes: &[f64], o: f64, n: usize) -> Vec<Vec<(i64, f64)>> {
-    let xi = |a: f64, s: usize| (a * (s as f64 + o)).floor();
+    axis_on(slopes, o, slopes, o, n)
+}
+
+/// [`axis`] with the discrete rays `ξ` stepped by other slopes and offset
+/// (`step_slopes`, `step_o`: the rtl template's quantized ones, so that
+/// both walk the same voxels) and the weights placing each sample at its
+/// exact position `a·(s + o)` between them (clamped to `[0, 1]`, which
+/// matters only where rounding moved a ray across a voxel boundary).
+pub fn axis_on(
+    step_slopes: &[f64],
+    step_o: f64,
+    slopes: &[f64],
+    o: f64,
+    n: usize,
+) -> Vec<Vec<(i64, f64)>> {
+    let xi = |r: usize, s: usize| (step_slopes[r] * (s as f64 + step_o)).floor();
     (0..=n)
         .map(|s| {
             (0..slopes.len())
                 .map(|r| {
-                    let a = slopes[r];
-                    let x = xi(a, s);
-                    let w = match slopes.get(r + 1) {
-                        Some(&b) => {
-                            let p0 = x + o * (xi(a, s + 1) - x);
-                            let y = xi(b, s);
-                            let p1 = 1.0 + y + o * (xi(b, s + 1) - y);
-                            ((a * (s as f64 + o) - p0) / (p1 - p0)).clamp(0.0, 1.0)
-                        }
-                        None => 0.0,
+                    let x = xi(r, s);
+                    let w = if r + 1 < slopes.len() {
+                        let p0 = x + o * (xi(r, s + 1) - x);
+                        let y = xi(r + 1, s);
+                        let p1 = 1.0 + y + o * (xi(r + 1, s + 1) - y);
+                        ((slopes[r] * (s as f64 + o) - p0) / (p1 - p0)).clamp(0.0, 1.0)
+                    } else {
+                        0.0
                     };
                     (x as i64, w)
                 })

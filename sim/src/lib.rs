@@ -433,6 +433,25 @@ pub fn render(
     Ok(Rendered { image, report, raw })
 }
 
+/// The rays of region `reg` for the discrete golden models: samples at
+/// the region's exact positions, discrete rays stepped by the rtl
+/// template's slopes `a_q / 2^S` and offset `o_q / 2^W` (both exact in
+/// f64), so both models read the same voxels.
+pub fn template_rays(pl: &Pipeline, reg: &cube3_core::perspective::Region) -> golden::Rays {
+    let pt = pl.persp_template_for(reg);
+    let tp = pl.template.params();
+    let (s, w) = (
+        (tp.shear_bits as f64).exp2(),
+        (tp.weight_bits as f64).exp2(),
+    );
+    golden::Rays {
+        step_su: pt.x.slopes.iter().map(|&a| a as f64 / s).collect(),
+        step_sv: pt.y.slopes.iter().map(|&a| a as f64 / s).collect(),
+        step_o: pt.offset as f64 / w,
+        ..golden::Rays::exact(reg)
+    }
+}
+
 /// [`render`] for a perspective scene (eye distance `l`): every region's
 /// base image by the model (rtl: [`Pipeline::render_perspective`]; True3D
 /// and Sheared3D-f64 on the same discrete rays), warped by
@@ -486,12 +505,14 @@ fn render_perspective(
             } else {
                 DiscreteModel::Sheared3D
             };
+            let pl = pipeline(scene, vol, opts.frame)?;
             let mut n = 0;
             let bases: Vec<Vec<[f64; 3]>> = p
                 .regions
                 .iter()
                 .map(|r| {
-                    let (b, k) = golden::discrete_persp(vol, r, &sh, m);
+                    let rays = template_rays(&pl, r);
+                    let (b, k) = golden::discrete_persp(vol, r, &rays, &sh, m);
                     n += k;
                     b
                 })

@@ -19,21 +19,61 @@ fn voxel(vol: &Volume, view: &View, u: i64, v: i64, w: i64) -> f64 {
     vol.data[p[0] as usize + nx * (p[1] as usize + ny * p[2] as usize)] as f64
 }
 
-/// A discrete-ray golden model of perspective region `reg`: its base
-/// image (`reg.size`) and the sample count.
+/// The rays of a perspective region as the golden models take them: the
+/// slopes of rays `0 ..= wb` and PRPs `0 ..= hb + 1` and the offset that
+/// place the samples (the region's own, exact), and those that step the
+/// discrete rays (`step_*`). [`Rays::exact`] steps by the exact ones; the
+/// simulator passes the rtl template's (slopes rounded to `S` bits, its
+/// admissible `o_q`) so that Sheared3D-f64 reads the voxels the rtl model
+/// reads, and rtl − Sheared3D-f64 is the arithmetic and the weights alone
+/// (a ray near a voxel boundary would otherwise step differently).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rays {
+    /// Slopes along u, per ray.
+    pub su: Vec<f64>,
+    /// Slopes along v, per PRP.
+    pub sv: Vec<f64>,
+    /// The offset `o`.
+    pub o: f64,
+    /// Slopes that step the discrete rays along u.
+    pub step_su: Vec<f64>,
+    /// Slopes that step the discrete rays along v.
+    pub step_sv: Vec<f64>,
+    /// Offset that steps the discrete rays.
+    pub step_o: f64,
+}
+
+impl Rays {
+    /// The region's exact slopes and offset, for both.
+    pub fn exact(reg: &Region) -> Rays {
+        let (su, sv) = reg.slopes();
+        Rays {
+            step_su: su.clone(),
+            step_sv: sv.clone(),
+            step_o: reg.view.offset,
+            su,
+            sv,
+            o: reg.view.offset,
+        }
+    }
+}
+
+/// A discrete-ray golden model of perspective region `reg` on `rays`: its
+/// base image (`reg.size`) and the sample count.
 pub fn discrete_persp(
     vol: &Volume,
     reg: &Region,
+    rays: &Rays,
     sh: &Shading,
     model: DiscreteModel,
 ) -> (Vec<[f64; 3]>, u64) {
     let view = &reg.view;
-    let (o, nw, n) = (view.offset, view.n[2], view.n);
+    let (o, nw, n) = (rays.o, view.n[2], view.n);
     let [wb, hb] = reg.size;
     let [u0, v0] = reg.origin;
-    let (su, sv) = reg.slopes();
-    let tx = persp_template::axis(&su, o, nw);
-    let ty = persp_template::axis(&sv, o, nw);
+    let (su, sv) = (&rays.su, &rays.sv);
+    let tx = persp_template::axis_on(&rays.step_su, rays.step_o, su, o, nw);
+    let ty = persp_template::axis_on(&rays.step_sv, rays.step_o, sv, o, nw);
     let col = |s: usize, i: usize| u0 + i as i64 + tx[s][i].0;
     let row = |s: usize, j: usize| v0 + j as i64 + ty[s][j].0;
     // Sample `s` of ray `i` of PRP `j` (0 outside the base image and the
@@ -46,7 +86,9 @@ pub fn discrete_persp(
         match model {
             DiscreteModel::True3D => {
                 let (bu, bv) = ((u0 + i as i64) as f64, (v0 + j as i64) as f64);
-                trilinear(vol, reg.sample_point(bu, bv, s as f64, o)).0
+                let w = s as f64 + o;
+                let q = DVec3::new(bu + su[i] * w, bv + sv[j] * w, w);
+                trilinear(vol, view.to_object(q)).0
             }
             DiscreteModel::Sheared3D => {
                 let z = |ii: usize, jj: usize| {
@@ -111,9 +153,11 @@ pub fn discrete_persp(
 }
 
 /// VolRen in perspective: the ray of each pixel from the eye, samples at
-/// unit distances from the eye inside the volume's box (with its one-voxel
-/// margin), exact trilinear, central differences. Returns the image and
-/// the sample count.
+/// unit steps along it inside the volume's box (with its one-voxel margin),
+/// exact trilinear, central differences. The steps are at distances
+/// `L − P + k` from the eye, `P` the parallel VolRen's image-plane distance
+/// from the centre, so a distant eye samples where the parallel VolRen
+/// does. Returns the image and the sample count.
 pub fn volren_persp(
     vol: &Volume,
     p: &Perspective,
@@ -124,7 +168,9 @@ pub fn volren_persp(
     let lo = DVec3::splat(-1.0);
     let hi = DVec3::new(vol.dims[0] as f64, vol.dims[1] as f64, vol.dims[2] as f64);
     let r = p.view.diagonal() / 2.0 + 2.0;
-    let (t0, t1) = ((p.eye_distance - r).max(0.0).floor(), p.eye_distance + r);
+    let phase = p.eye_distance - p.view.image_plane_distance();
+    let first = (p.eye_distance - r - phase).floor().max(-phase.floor());
+    let (t0, t1) = (phase + first, p.eye_distance + r);
     let nw = p.view.n[2];
     let rows: Vec<(Vec<[f64; 3]>, u64)> = (0..size[1])
         .into_par_iter()

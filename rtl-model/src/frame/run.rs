@@ -16,7 +16,13 @@ impl Pipeline {
     /// parallel beams; it changes only `prp_fetch`); every other shortcut
     /// is exact here as well (tested).
     pub fn render_region(&self, vol: &Volume, reg: &Region) -> Frame {
-        let pt = self.persp_template_for(reg);
+        self.render_region_with(vol, reg, self.persp_template_for(reg))
+    }
+
+    /// [`Pipeline::render_region`] with a given template (`pt` must have
+    /// `wb + 1` X rays, `hb + 2` Y rays and `n_w` slices): with every slope
+    /// equal it is the parallel frame, bit for bit (tested).
+    pub fn render_region_with(&self, vol: &Volume, reg: &Region, pt: PerspTemplate) -> Frame {
         let tp = Template {
             dx_q: 0,
             dy_q: 0,
