@@ -217,10 +217,9 @@ fn perspective_rtl_vs_sheared_f64_within_bounds() {
             let mut w_err: f64 = 0.0;
             for s_ in 0..reg.view.n[2] {
                 for (axis, twin) in [(&pt.x, &tx), (&pt.y, &ty)] {
-                    for r in 0..axis.rays() - 1 {
-                        assert_eq!(axis.step(s_, r) as i64, twin[s_][r].0, "steps differ");
-                        w_err =
-                            w_err.max((axis.weight(s_, r) as f64 / wscale - twin[s_][r].1).abs());
+                    for (r, &(xi, w)) in twin[s_].iter().enumerate().take(axis.rays() - 1) {
+                        assert_eq!(axis.step(s_, r) as i64, xi, "steps differ");
+                        w_err = w_err.max((axis.weight(s_, r) as f64 / wscale - w).abs());
                     }
                 }
             }
