@@ -151,34 +151,46 @@ impl PerspTemplateUnit {
         a * (((s as i64) << self.params.weight_bits) + o as i64)
     }
 
+    /// `ξ` of a ray of slope `a` at slice `s`.
+    #[inline]
+    pub fn step(&self, a: i64, o: u32, s: usize) -> i32 {
+        (self.pos(a, o, s) >> (self.params.shear_bits + self.params.weight_bits)) as i32
+    }
+
+    /// The weight of the ray of slope `a` at slice `s` between itself and
+    /// its neighbour of slope `a_next ≥ a` (one entry of a table; what the
+    /// Verilog computes).
+    pub fn weight(&self, a: i64, a_next: i64, o: u32, s: usize) -> u32 {
+        let (sb, w) = (self.params.shear_bits, self.params.weight_bits);
+        let f = sb + w;
+        let corner = |a: i64, c: i64| {
+            let (x0, x1) = (self.step(a, o, s) as i64, self.step(a, o, s + 1) as i64);
+            ((c + x0) << f) + (((o as i64) << sb) * (x1 - x0))
+        };
+        let p0 = corner(a, 0);
+        let p1 = corner(a_next, 1);
+        let num = self.pos(a, o, s) - p0;
+        let den = p1 - p0;
+        debug_assert!(
+            num >= 0 && num < den,
+            "persp_template: sample outside its rays"
+        );
+        let wt = ((num.max(0) as i128) << w) / den.max(1) as i128;
+        (wt as u64).min((1u64 << w) - 1) as u32
+    }
+
     /// One axis for `slopes` (quantized), offset `o` (admissible) and `n`
     /// slices.
     pub fn axis(&self, slopes: &[i64], o: u32, n: usize) -> Axis {
-        let (sb, w) = (self.params.shear_bits, self.params.weight_bits);
-        let f = sb + w;
         let rays = slopes.len();
-        let xi = |r: usize, s: usize| (self.pos(slopes[r], o, s) >> f) as i32;
         let mut steps = vec![0i32; (n + 1) * rays];
         let mut weights = vec![0u32; (n + 1) * rays];
         for s in 0..=n {
-            for r in 0..rays {
-                steps[s * rays + r] = xi(r, s);
+            for (r, &a) in slopes.iter().enumerate() {
+                steps[s * rays + r] = self.step(a, o, s);
             }
-            for r in 0..rays.saturating_sub(1) {
-                let corner = |r: usize, c: i64| {
-                    let (a, b) = (xi(r, s) as i64, xi(r, s + 1) as i64);
-                    ((c + a) << f) + (((o as i64) << sb) * (b - a))
-                };
-                let p0 = corner(r, 0);
-                let p1 = corner(r + 1, 1);
-                let num = self.pos(slopes[r], o, s) - p0;
-                let den = p1 - p0;
-                debug_assert!(
-                    num >= 0 && num < den,
-                    "persp_template: sample outside its rays"
-                );
-                let wt = ((num.max(0) as i128) << w) / den.max(1) as i128;
-                weights[s * rays + r] = (wt as u64).min((1u64 << w) - 1) as u32;
+            for (r, p) in slopes.windows(2).enumerate() {
+                weights[s * rays + r] = self.weight(p[0], p[1], o, s);
             }
         }
         Axis {
@@ -299,8 +311,11 @@ mod tests {
                     let dxi = t.x.step(s + 1, r) - t.x.step(s, r);
                     prop_assert!(dxi.abs() <= 1);
                     let gap = 1 + t.x.step(s, r + 1) - t.x.step(s, r);
-                    let k = (d + s as f64 + 1.0) / d;
-                    prop_assert!(gap >= 1 && gap as f64 <= k.ceil() + 1.0, "gap {}", gap);
+                    // Adjacent rays spread by their (quantized) slope
+                    // difference per slice: at most 1 + ⌈Δa·(s + 1)⌉ apart,
+                    // ⌈k(s)⌉ + 1 with exact slopes.
+                    let da = (su[r + 1] - a) as f64 / one;
+                    prop_assert!(gap >= 1 && gap as f64 <= 1.0 + (da * (s as f64 + 1.0)).ceil(), "gap {}", gap);
                     prop_assert!(t.x.weight(s, r) < (1 << w));
                     let (pos, den) = position(&t.x, oq, w, s, r);
                     let exact = a as f64 / one * (s as f64 + oq);

@@ -24,6 +24,7 @@ pub static UNITS: &[&UnitInfo] = &[
     &crate::unit::RPC_OP,
     &crate::unit::RPC_TREE,
     &crate::unit::TEMPLATE,
+    &crate::unit::PERSP_TEMPLATE,
     &crate::unit::CFB_ADDR,
 ];
 

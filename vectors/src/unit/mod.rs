@@ -15,6 +15,7 @@
 //! | `rpc_op` | `cube3_rtl::rpc::NodeOp` (MIP, MinIP, x-ray, first-opaque nodes) | `vectors/hdl/rpc_op.v` |
 //! | `rpc_tree` | `cube3_rtl::rpc::composite_tree` (n leaves) | `vectors/hdl/rpc_tree.v` (a heap of `rpc_node`s) |
 //! | `template` | one step of `cube3_rtl::template::TemplateUnit` | `vectors/hdl/template.v` |
+//! | `persp_template` | one entry of `cube3_rtl::persp_template::PerspTemplateUnit` | `vectors/hdl/persp_template.v` |
 //! | `cfb_addr` | `cube3_rtl::cfb::CfbAddr` | `vectors/hdl/cfb_addr.v` |
 //! | `classify` | `cube3_rtl::classify::Classify` (paper transfer function) | `vectors/hdl/classify.v` (LUT from `classify.lut.hex`) |
 //! | `shade` | `cube3_rtl::shade::Shade::eval` (per-view constants as ports) | `vectors/hdl/shade.v` (rsqrt and specular tables from `shade.rsq.hex`, `shade.spc.hex`) |
@@ -37,6 +38,7 @@ mod abc;
 mod cfb_addr;
 mod classify;
 pub mod info;
+mod persp_template;
 mod rpc_node;
 mod rpc_op;
 mod rpc_tree;
@@ -47,6 +49,7 @@ mod trilin;
 pub use abc::*;
 pub use cfb_addr::*;
 pub use classify::*;
+pub use persp_template::*;
 pub use rpc_node::*;
 pub use rpc_op::*;
 pub use rpc_tree::*;
