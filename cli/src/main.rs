@@ -107,6 +107,21 @@ enum ExperimentCmd {
         #[arg(long, default_value_t = 128)]
         size: usize,
     },
+    /// Perspective: ray divergence against eye distance, errors against perspective strength, sampling density, gradients on diverging rays.
+    Perspective {
+        /// Output directory (divergence.csv, perspective.csv, perspective.png, sampling.csv, perspective_gradients.csv).
+        #[arg(long)]
+        out: PathBuf,
+        /// Extent of the built-in phantom of the error curves.
+        #[arg(long, value_delimiter = ',', default_value = "256,256,225")]
+        dims: Vec<usize>,
+        /// Image size (square) of the error curves.
+        #[arg(long, default_value_t = 256)]
+        size: usize,
+        /// Extent of the cubic sphere volume of the gradient rows.
+        #[arg(long, default_value_t = 128)]
+        sphere: usize,
+    },
 }
 
 #[derive(Args)]
@@ -512,6 +527,12 @@ fn main() -> ExitCode {
             size,
             step,
         }) => cmd_interpolation(&out, volume.as_deref(), &dims, size, step).map(|_| ()),
+        Cmd::Experiment(ExperimentCmd::Perspective {
+            out,
+            dims,
+            size,
+            sphere,
+        }) => cmd_perspective(&out, &dims, size, sphere),
         Cmd::HdlArea { out, work } => cmd_hdl_area(&out, &work),
     };
     match r {

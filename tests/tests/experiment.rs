@@ -72,3 +72,48 @@ fn experiment_interpolation_structure() {
         assert!(r.rtl_vs_sheared_pct < 0.5 * r.vs_true3d_pct, "{r:?}");
     }
 }
+
+/// The perspective experiment's claims: the paper's two-voxel divergence
+/// at 256³ (D = 256: 2, D = 250: 3), rtl against Sheared3D-f64 flat and
+/// small while Sheared3D against VolRen grows with perspective strength,
+/// and the per-slice gradient correction helping on diverging rays.
+#[test]
+fn experiment_perspective_claims() {
+    use cube3_core::scene::VolumeSource;
+    use cube3_sim::experiment::persp;
+    assert_eq!(persp::divergence(256, 256.0).unwrap(), 2);
+    assert_eq!(persp::divergence(256, 250.0).unwrap(), 3);
+    assert_eq!(persp::divergence(256, 512.0).unwrap(), 2);
+    let source = VolumeSource::Phantom {
+        dims: [48, 48, 42],
+        bits: 8,
+    };
+    let vol = source.load().unwrap();
+    let rows: Vec<persp::PerspRow> = [1.0, 2.0]
+        .iter()
+        .map(|&rho| persp::perspective_at(&vol, &source, 30.0, rho, [64, 64]).unwrap())
+        .collect();
+    // Flat: the fixed-point error does not grow with perspective (this
+    // small lit volume's parallel figure is itself ~0.2 %).
+    assert!(
+        rows[1].rtl_vs_sheared_pct < 1.5 * rows[0].rtl_vs_sheared_pct,
+        "{rows:?}"
+    );
+    assert!(
+        rows[1].sheared_vs_volren_pct > rows[0].sheared_vs_volren_pct,
+        "{rows:?}"
+    );
+    assert!(rows[1].fov_deg > 40.0 && rows[0].eye_distance.is_infinite());
+    let sd = [40; 3];
+    let svol = cube3_core::volume::builtin::sphere(sd, 8).unwrap();
+    let (c, _) = cube3_core::volume::builtin::sphere_geometry(sd);
+    let g = persp::persp_gradients_at(&svol, glam::DVec3::from_array(c), 127.5, 30.0, 2.0).unwrap();
+    for m in 0..3 {
+        assert!(g.corrected_deg[m] < g.constant_deg[m], "{g:?}");
+    }
+    // Zoom 2 on a strong perspective view undersamples more than zoom 0.5.
+    let rot = cube3_core::view::tilt_then_spin(70.0, 30.0);
+    let a = persp::sampling_at([48, 48, 42], rot, 120.0, [64, 64], 0.5).unwrap();
+    let b = persp::sampling_at([48, 48, 42], rot, 120.0, [64, 64], 2.0).unwrap();
+    assert!(b.undersampled > a.undersampled && b.spacing_px[1] > a.spacing_px[1]);
+}

@@ -58,6 +58,118 @@ impl Rays {
     }
 }
 
+/// The discrete rays of a perspective region in f64: the f64 template
+/// tables and the samples of the two discrete models, indexed by ray `i`,
+/// PRP `j` and slice `s` (0 outside the base image and the slices).
+pub struct PerspSampler<'a> {
+    vol: &'a Volume,
+    reg: &'a Region,
+    tx: Vec<Vec<(i64, f64)>>,
+    ty: Vec<Vec<(i64, f64)>>,
+    su: &'a [f64],
+    sv: &'a [f64],
+    o: f64,
+}
+
+impl<'a> PerspSampler<'a> {
+    /// The tables of `reg` on `rays`.
+    pub fn new(vol: &'a Volume, reg: &'a Region, rays: &'a Rays) -> PerspSampler<'a> {
+        let nw = reg.view.n[2];
+        PerspSampler {
+            vol,
+            reg,
+            tx: persp_template::axis_on(&rays.step_su, rays.step_o, &rays.su, rays.o, nw),
+            ty: persp_template::axis_on(&rays.step_sv, rays.step_o, &rays.sv, rays.o, nw),
+            su: &rays.su,
+            sv: &rays.sv,
+            o: rays.o,
+        }
+    }
+
+    fn col(&self, s: usize, i: usize) -> i64 {
+        self.reg.origin[0] + i as i64 + self.tx[s][i].0
+    }
+
+    fn row(&self, s: usize, j: usize) -> i64 {
+        self.reg.origin[1] + j as i64 + self.ty[s][j].0
+    }
+
+    fn outside(&self, i: i64, j: i64, s: i64) -> bool {
+        let [wb, hb] = self.reg.size;
+        i < 0
+            || j < 0
+            || s < 0
+            || i >= wb as i64
+            || j >= hb as i64
+            || s >= self.reg.view.n[2] as i64
+    }
+
+    /// The sample position of `(i, j, s)` (object space).
+    pub fn point(&self, i: usize, j: usize, s: usize) -> DVec3 {
+        let [u0, v0] = self.reg.origin;
+        let w = s as f64 + self.o;
+        let q = DVec3::new(
+            (u0 + i as i64) as f64 + self.su[i] * w,
+            (v0 + j as i64) as f64 + self.sv[j] * w,
+            w,
+        );
+        self.reg.view.to_object(q)
+    }
+
+    /// True3D: exact trilinear at the sample position.
+    pub fn true3d(&self, i: i64, j: i64, s: i64) -> f64 {
+        if self.outside(i, j, s) {
+            return 0.0;
+        }
+        trilinear(self.vol, self.point(i as usize, j as usize, s as usize)).0
+    }
+
+    /// Sheared3D-f64: Z-lerps with `o` along the four discrete rays, then X
+    /// and Y with the relative weights.
+    pub fn sheared(&self, i: i64, j: i64, s: i64) -> f64 {
+        if self.outside(i, j, s) {
+            return 0.0;
+        }
+        let (i, j, s) = (i as usize, j as usize, s as usize);
+        let (view, o) = (&self.reg.view, self.o);
+        let z = |ii: usize, jj: usize| {
+            let f = voxel(self.vol, view, self.col(s, ii), self.row(s, jj), s as i64);
+            let b = voxel(
+                self.vol,
+                view,
+                self.col(s + 1, ii),
+                self.row(s + 1, jj),
+                s as i64 + 1,
+            );
+            f + o * (b - f)
+        };
+        let (wx, wy) = (self.tx[s][i].1, self.ty[s][j].1);
+        let x0 = z(i, j) + wx * (z(i + 1, j) - z(i, j));
+        let x1 = z(i, j + 1) + wx * (z(i + 1, j + 1) - z(i, j + 1));
+        x0 + wy * (x1 - x0)
+    }
+
+    /// Whether the neighbourhood of `(i, j, s)` is inside the volume.
+    pub fn inside(&self, i: usize, j: usize, s: usize) -> bool {
+        let n = self.reg.view.n;
+        s + 1 < n[2] && {
+            let ulo = self.col(s, i).min(self.col(s + 1, i));
+            let uhi = self.col(s, i + 1).max(self.col(s + 1, i + 1));
+            let vlo = self.row(s, j).min(self.row(s + 1, j));
+            let vhi = self.row(s, j + 1).max(self.row(s + 1, j + 1));
+            ulo >= 0 && vlo >= 0 && uhi < n[0] as i64 && vhi < n[1] as i64
+        }
+    }
+
+    /// The model's value.
+    pub fn value(&self, model: DiscreteModel, i: i64, j: i64, s: i64) -> f64 {
+        match model {
+            DiscreteModel::True3D => self.true3d(i, j, s),
+            DiscreteModel::Sheared3D => self.sheared(i, j, s),
+        }
+    }
+}
+
 /// A discrete-ray golden model of perspective region `reg` on `rays`: its
 /// base image (`reg.size`) and the sample count.
 pub fn discrete_persp(
@@ -68,50 +180,11 @@ pub fn discrete_persp(
     model: DiscreteModel,
 ) -> (Vec<[f64; 3]>, u64) {
     let view = &reg.view;
-    let (o, nw, n) = (rays.o, view.n[2], view.n);
+    let nw = view.n[2];
     let [wb, hb] = reg.size;
-    let [u0, v0] = reg.origin;
-    let (su, sv) = (&rays.su, &rays.sv);
-    let tx = persp_template::axis_on(&rays.step_su, rays.step_o, su, o, nw);
-    let ty = persp_template::axis_on(&rays.step_sv, rays.step_o, sv, o, nw);
-    let col = |s: usize, i: usize| u0 + i as i64 + tx[s][i].0;
-    let row = |s: usize, j: usize| v0 + j as i64 + ty[s][j].0;
-    // Sample `s` of ray `i` of PRP `j` (0 outside the base image and the
-    // slices).
-    let value = |i: i64, j: i64, s: i64| -> f64 {
-        if i < 0 || j < 0 || s < 0 || i >= wb as i64 || j >= hb as i64 || s >= nw as i64 {
-            return 0.0;
-        }
-        let (i, j, s) = (i as usize, j as usize, s as usize);
-        match model {
-            DiscreteModel::True3D => {
-                let (bu, bv) = ((u0 + i as i64) as f64, (v0 + j as i64) as f64);
-                let w = s as f64 + o;
-                let q = DVec3::new(bu + su[i] * w, bv + sv[j] * w, w);
-                trilinear(vol, view.to_object(q)).0
-            }
-            DiscreteModel::Sheared3D => {
-                let z = |ii: usize, jj: usize| {
-                    let f = voxel(vol, view, col(s, ii), row(s, jj), s as i64);
-                    let b = voxel(vol, view, col(s + 1, ii), row(s + 1, jj), s as i64 + 1);
-                    f + o * (b - f)
-                };
-                let (wx, wy) = (tx[s][i].1, ty[s][j].1);
-                let x0 = z(i, j) + wx * (z(i + 1, j) - z(i, j));
-                let x1 = z(i, j + 1) + wx * (z(i + 1, j + 1) - z(i, j + 1));
-                x0 + wy * (x1 - x0)
-            }
-        }
-    };
-    let inside = |i: usize, j: usize, s: usize| {
-        s + 1 < nw && {
-            let ulo = col(s, i).min(col(s + 1, i));
-            let uhi = col(s, i + 1).max(col(s + 1, i + 1));
-            let vlo = row(s, j).min(row(s + 1, j));
-            let vhi = row(s, j + 1).max(row(s + 1, j + 1));
-            ulo >= 0 && vlo >= 0 && uhi < n[0] as i64 && vhi < n[1] as i64
-        }
-    };
+    let ps = PerspSampler::new(vol, reg, rays);
+    let value = |i: i64, j: i64, s: i64| ps.value(model, i, j, s);
+    let inside = |i: usize, j: usize, s: usize| ps.inside(i, j, s);
     let stencil = sh
         .gradient
         .as_ref()

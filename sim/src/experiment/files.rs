@@ -143,3 +143,75 @@ pub fn write_gradients(
     img.save_png(&out.join("gradients_maps.png"))?;
     Ok(())
 }
+
+/// Write the perspective experiment's files into `out`: `divergence.csv`
+/// (`d, max_gap`), `perspective.csv` and `perspective.png` (errors against
+/// `rho`), `sampling.csv` (ray spacing in the image against zoom) and
+/// `perspective_gradients.csv` (angular errors against `rho`).
+pub fn write_perspective(
+    out: &Path,
+    divergence: &[(f64, i64)],
+    rows: &[persp::PerspRow],
+    sampling: &[persp::SamplingRow],
+    gradients: &[persp::PerspGradientRow],
+) -> Result<(), SimError> {
+    let mut csv = String::from("d,max_gap\n");
+    for (d, g) in divergence {
+        csv += &format!("{d},{g}\n");
+    }
+    cube3_core::write_atomic(&out.join("divergence.csv"), csv.as_bytes())?;
+    let mut csv = String::from("rho,eye_distance,fov_deg,rtl_vs_sheared_pct,sheared_vs_true3d_pct,sheared_vs_volren_pct,true3d_vs_volren_pct\n");
+    for r in rows {
+        csv += &format!(
+            "{},{:.3},{:.3},{:.5},{:.5},{:.5},{:.5}\n",
+            r.rho,
+            r.eye_distance,
+            r.fov_deg,
+            r.rtl_vs_sheared_pct,
+            r.sheared_vs_true3d_pct,
+            r.sheared_vs_volren_pct,
+            r.true3d_vs_volren_pct
+        );
+    }
+    cube3_core::write_atomic(&out.join("perspective.csv"), csv.as_bytes())?;
+    type Get = fn(&persp::PerspRow) -> f64;
+    let curves: [(&str, Get); 4] = [
+        ("rtl vs Sheared3D-f64", |r| r.rtl_vs_sheared_pct),
+        ("Sheared3D-f64 vs True3D", |r| r.sheared_vs_true3d_pct),
+        ("Sheared3D-f64 vs VolRen", |r| r.sheared_vs_volren_pct),
+        ("True3D vs VolRen", |r| r.true3d_vs_volren_pct),
+    ];
+    let series: Vec<crate::plot::Series> = curves
+        .iter()
+        .map(|(n, f)| (n.to_string(), rows.iter().map(|r| (r.rho, f(r))).collect()))
+        .collect();
+    crate::plot::line_chart(
+        &out.join("perspective.png"),
+        "Error against perspective strength (phantom, 70 deg tilt)",
+        "back/front ray spacing rho (1 = parallel)",
+        "relative Euclidean RGB error (%)",
+        &series,
+    )
+    .map_err(|e| SimError::Other(format!("plot: {e}")))?;
+    let mut csv = String::from(
+        "zoom,fov_deg,spacing_px_min,spacing_px_median,spacing_px_max,undersampled_fraction\n",
+    );
+    for r in sampling {
+        csv += &format!(
+            "{},{:.3},{:.4},{:.4},{:.4},{:.4}\n",
+            r.zoom, r.fov_deg, r.spacing_px[0], r.spacing_px[1], r.spacing_px[2], r.undersampled
+        );
+    }
+    cube3_core::write_atomic(&out.join("sampling.csv"), csv.as_bytes())?;
+    let mut csv = String::from("rho,err6_deg,err26_deg,err10_deg,err6_corrected_deg,err26_corrected_deg,err10_corrected_deg,points\n");
+    for r in gradients {
+        let [a, b, c] = r.constant_deg;
+        let [d, e, f] = r.corrected_deg;
+        csv += &format!(
+            "{},{a:.4},{b:.4},{c:.4},{d:.4},{e:.4},{f:.4},{}\n",
+            r.rho, r.points
+        );
+    }
+    cube3_core::write_atomic(&out.join("perspective_gradients.csv"), csv.as_bytes())?;
+    Ok(())
+}

@@ -7,6 +7,10 @@
 //! **§6.2 (Figures 14–15), [`gradients_at`]:** ABC gradients against the
 //! analytic normal of a volume-sampled sphere.
 //!
+//! **Perspective (`docs/perspective.md`), [`persp`]:** divergence of the
+//! discrete rays, the models' errors against perspective strength, the
+//! base rays' density in the image, gradients on diverging rays.
+//!
 //! For each angle (rotation about the vertical axis, 0..90 step 5), every
 //! ray of the base plane is marched with Sheared3D-f64 samples until the
 //! first sample at or above the threshold (the surface point). There the
@@ -32,6 +36,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 mod files;
+pub mod persp;
 pub use files::*;
 
 /// One angle's result.
