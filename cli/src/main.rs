@@ -327,10 +327,15 @@ struct VectorsArgs {
     all: bool,
     /// Record the stimulus the unit sees while rendering this scene (every
     /// unit the scene's frame runs: trilin, abc6/abc26/abc10, shade,
-    /// classify, rpc_node, rpc_op, rpc_tree, template, cfb_addr; prp for the
-    /// whole-pipeline set); the unit's widths come from the scene.
+    /// classify, rpc_node, rpc_op, rpc_tree, template (persp_template for a
+    /// perspective scene), cfb_addr; prp for the whole-pipeline set); the
+    /// unit's widths come from the scene.
     #[arg(long)]
     from_scene: Option<PathBuf>,
+    /// Perspective scenes: the region (base plane) whose frame is captured,
+    /// 0.. in x, y, z order of the regions present (default: the largest).
+    #[arg(long)]
+    region: Option<usize>,
     /// trilin: add the internal stage outputs (z00 z10 z01 z11 x0 x1) as expect fields;
     /// rpc_tree: every internal node, level by level.
     #[arg(long)]

@@ -446,3 +446,68 @@ fn spin_through_45_degrees_is_smooth() {
         "steps {steps:?} (median {median})"
     );
 }
+
+/// A perspective region's whole-PRP set recomputes from its files alone
+/// (de-fanned beams, per-ray weights), lit and unlit, and the captured
+/// PERSP_TEMPLATE stimuli give the frame's own table entries.
+#[test]
+fn perspective_prp_set_and_template_capture() {
+    use cube3_vectors::manifest::Manifest;
+    let dims = [34, 30, 28];
+    for lit in [false, true] {
+        let mut s = phantom_scene(dims, tilt_then_spin(70.0, 45.0), Projection::Composite);
+        s.eye_distance = Some(70.0);
+        if lit {
+            s.lighting = Some(Default::default());
+        }
+        let vol = s.volume.load().unwrap();
+        let p = Perspective::new(s.rotate, dims, 70.0).unwrap();
+        let pl = pipeline(&s, &vol, FrameOptions::default()).unwrap();
+        assert!(p.regions.len() >= 2);
+        for (k, reg) in p.regions.iter().enumerate() {
+            let cast = pl.cast_region(reg, format!("region {k}"));
+            let set = match cube3_vectors::prp::prp_set_cast(&pl, &vol, &cast, None) {
+                Ok(set) => set,
+                Err(e) => panic!("region {k}: {e}"),
+            };
+            let d = tempfile::tempdir().unwrap();
+            let mpath = set.write(d.path()).unwrap();
+            let m = Manifest::read(&mpath).unwrap();
+            assert_eq!(m.params["perspective"], true);
+            let got = cube3_vectors::prp::reference(d.path(), &m).unwrap();
+            let want: Vec<[u32; 4]> = set
+                .expect
+                .iter()
+                .map(|e| [e[0] as u32, e[1] as u32, e[2] as u32, e[3] as u32])
+                .collect();
+            assert_eq!(got, want, "lit {lit} region {k}");
+        }
+        let reg = &p.regions[0];
+        let cast = pl.cast_region(reg, "r0".into());
+        let set = cube3_vectors::capture::from_cast("persp_template", &pl, &vol, &cast, 200, 3, 8)
+            .unwrap();
+        let pt = cast.persp.as_ref().unwrap();
+        let sb = pl.template.params().shear_bits + 2;
+        let sext = |v: u64| ((v << (64 - sb)) as i64) >> (64 - sb);
+        for (x, e) in set.stim.iter().zip(&set.expect) {
+            let (a0, a1, s_) = (sext(x[0]), sext(x[1]), x[4] as usize);
+            // The entry of the table whose rays have slopes a0, a1.
+            let (axis, r) = [&pt.x, &pt.y]
+                .into_iter()
+                .find_map(|a| {
+                    a.slopes
+                        .windows(2)
+                        .position(|w| w == [a0, a1])
+                        .map(|r| (a, r))
+                })
+                .unwrap();
+            assert_eq!(e[1] as u32, axis.weight(s_, r), "weight");
+            assert_eq!(e[2] as u32, pt.offset, "offset");
+        }
+        // A parallel scene has no PERSP_TEMPLATE traffic, and a perspective
+        // scene no parallel TEMPLATE's.
+        let e =
+            cube3_vectors::capture::from_cast("template", &pl, &vol, &cast, 10, 1, 8).unwrap_err();
+        assert!(e.to_string().contains("persp_template"), "{e}");
+    }
+}

@@ -14,6 +14,7 @@
 //! | `rpc_op` | the same for MIP, MinIP, x-ray and first-opaque scenes (leaf flags: inside the volume for MinIP, at or above the threshold for first opaque) |
 //! | `rpc_tree` | aligned groups of `leaves` consecutive leaves of those rays (the subtrees of that size) |
 //! | `template` | the view's slices (every one when `count` ≥ slices) |
+//! | `persp_template` | perspective scenes: entries of the region's two tables (adjacent rays, a slice), drawn uniformly |
 //! | `cfb_addr` | the in-volume voxels of the beams the samples read |
 //!
 //! ABC and SHADE need a scene that reads a gradient with that neighbourhood
@@ -21,15 +22,16 @@
 
 use crate::rng::SplitMix64;
 use crate::unit::{
-    build_classes, AbcUnit, CfbUnit, ClassifyUnit, RpcNodeUnit, RpcOpUnit, RpcTreeUnit, ShadeUnit,
-    TemplateUnitModel, UnitModel,
+    build_classes, AbcUnit, CfbUnit, ClassifyUnit, PerspTemplateUnitModel, RpcNodeUnit, RpcOpUnit,
+    RpcTreeUnit, ShadeUnit, TemplateUnitModel, UnitModel,
 };
 use crate::VectorError;
 use cube3_core::gradient::Method;
 use cube3_core::view::View;
 use cube3_core::volume::Volume;
 use cube3_rtl::classify::Rgba;
-use cube3_rtl::frame::{GradView, Pipeline, RtlProjection};
+use cube3_rtl::frame::{Cast, GradView, Pipeline, RtlProjection};
+use cube3_rtl::persp_template::PerspTemplateUnit;
 use cube3_rtl::rpc::composite_node;
 use cube3_rtl::shade::Shade;
 use std::collections::BTreeMap;
@@ -39,7 +41,7 @@ use std::collections::BTreeMap;
 struct Planes<'a> {
     p: &'a Pipeline,
     vol: &'a Volume,
-    view: &'a View,
+    cast: &'a Cast,
     wb: usize,
     hb: usize,
     nw: usize,
@@ -47,15 +49,15 @@ struct Planes<'a> {
 }
 
 impl<'a> Planes<'a> {
-    fn new(p: &'a Pipeline, vol: &'a Volume, view: &'a View) -> Planes<'a> {
-        let [wb, hb] = view.base_size();
+    fn new(p: &'a Pipeline, vol: &'a Volume, cast: &'a Cast) -> Planes<'a> {
+        let [wb, hb] = cast.size;
         Planes {
             p,
             vol,
-            view,
+            cast,
             wb,
             hb,
-            nw: view.n[2],
+            nw: cast.nw(),
             cache: BTreeMap::new(),
         }
     }
@@ -74,7 +76,7 @@ impl<'a> Planes<'a> {
             .collect();
         let v = self
             .p
-            .capture_trilin(self.vol, self.view, &picks)
+            .capture_cast(self.vol, self.cast, &picks)
             .into_iter()
             .map(|x| x.1)
             .collect();
@@ -113,11 +115,11 @@ impl<'a> Planes<'a> {
 /// `count` live samples `(j, s, r)` drawn uniformly with `r`, sorted by row.
 fn live_samples(
     p: &Pipeline,
-    view: &View,
+    cast: &Cast,
     count: usize,
     r: &mut SplitMix64,
 ) -> Result<Vec<(usize, usize, usize)>, VectorError> {
-    let mut picks = draw_live(p, view, count, r)?;
+    let mut picks = draw_live(p, cast, count, r)?;
     picks.sort_unstable();
     Ok(picks)
 }
@@ -127,16 +129,15 @@ fn live_samples(
 /// drawing order.
 pub(crate) fn draw_live(
     p: &Pipeline,
-    view: &View,
+    cast: &Cast,
     count: usize,
     r: &mut SplitMix64,
 ) -> Result<Vec<(usize, usize, usize)>, VectorError> {
     // The widest unit's vector (rpc_tree's 32 leaves) bounds what a
     // captured vector takes.
     crate::check_count("a capture", count, 32 * 4 + 4, 32 * 4 * 13, 4 * 13)?;
-    let tp = p.template_for(view);
-    let [wb, hb] = view.base_size();
-    let nw = view.n[2];
+    let [wb, hb] = cast.size;
+    let nw = cast.nw();
     let mut picks = Vec::with_capacity(count);
     let mut tries = 0u64;
     while picks.len() < count {
@@ -152,7 +153,7 @@ pub(crate) fn draw_live(
             r.below(nw as u64) as usize,
             r.below(wb as u64) as usize,
         );
-        if p.trilin_live(view, &tp, pick.0, pick.1, pick.2) {
+        if p.cast_live(cast, pick.0, pick.1, pick.2) {
             picks.push(pick);
         }
     }
@@ -243,6 +244,21 @@ pub fn from_scene(
     seed: u64,
     leaves: u32,
 ) -> Result<crate::manifest::VectorSet, VectorError> {
+    from_cast(unit, p, vol, &p.cast(view), count, seed, leaves)
+}
+
+/// [`from_scene`] for the rays of any frame: a parallel view's
+/// ([`Pipeline::cast`]) or a perspective region's
+/// ([`Pipeline::cast_region`]; then `persp_template` is the template unit).
+pub fn from_cast(
+    unit: &str,
+    p: &Pipeline,
+    vol: &Volume,
+    cast: &Cast,
+    count: usize,
+    seed: u64,
+    leaves: u32,
+) -> Result<crate::manifest::VectorSet, VectorError> {
     if count == 0 {
         return Err(VectorError::Layout(
             "count = 0: a capture needs at least 1 vector".into(),
@@ -250,11 +266,11 @@ pub fn from_scene(
     }
     crate::check_count("a capture", count, 32 * 4 + 4, 32 * 4 * 13, 4 * 13)?;
     if unit == "trilin" {
-        return trilin_from_scene(p, vol, view, count, seed);
+        return trilin_from_cast(p, vol, cast, count, seed);
     }
     let mut rng = SplitMix64::new(seed);
-    let [wb, _] = view.base_size();
-    let nw = view.n[2];
+    let [wb, _] = cast.size;
+    let nw = cast.nw();
     let tparams = p.trilin.params();
     let sample_bits = tparams.voxel_bits + tparams.guard_bits;
     let composite = match &p.projection {
@@ -263,8 +279,8 @@ pub fn from_scene(
         } => Some((classify, *quant)),
         _ => None,
     };
-    let gv = p.gradient().map(|g| g.setup(view));
-    let mut planes = Planes::new(p, vol, view);
+    let gv = p.gradient().map(|g| g.setup(&cast.view));
+    let mut planes = Planes::new(p, vol, cast);
     let (model, stim): (Box<dyn UnitModel>, Vec<Vec<u64>>) = match unit {
         "classify" => {
             let (c, _) = need(
@@ -276,12 +292,12 @@ pub fn from_scene(
                     "classify capture of a gradient-modulated scene is not supported: its table is 2D (density x magnitude bin) and the unit's vectors have a density port only".into(),
                 ));
             }
-            let picks = live_samples(p, view, count, &mut rng)?;
+            let picks = live_samples(p, cast, count, &mut rng)?;
             let stim = picks
                 .iter()
                 .map(|&(j, s, r)| vec![planes.at(j as i64, s as i64, r as i64) as u64])
                 .collect();
-            let u = ClassifyUnit::with_table(c.clone(), format!("scene {}", view_label(view)));
+            let u = ClassifyUnit::with_table(c.clone(), format!("scene {}", cast.label.clone()));
             (Box::new(u), stim)
         }
         "abc6" | "abc26" | "abc10" => {
@@ -299,7 +315,7 @@ pub fn from_scene(
                 )));
             }
             let gv = gv.as_ref().expect("with a gradient stage");
-            let picks = live_samples(p, view, count, &mut rng)?;
+            let picks = live_samples(p, cast, count, &mut rng)?;
             let mut stim = Vec::with_capacity(count);
             for (j, s, r) in picks {
                 let (j, s, r) = (j as i64, s as i64, r as i64);
@@ -350,7 +366,7 @@ pub fn from_scene(
                 shade: gs.shade.clone(),
                 shininess: phong.shininess,
             };
-            let picks = live_samples(p, view, count, &mut rng)?;
+            let picks = live_samples(p, cast, count, &mut rng)?;
             let mut stim = Vec::with_capacity(count);
             let mut win_row = None;
             let mut win = [Vec::new(), Vec::new(), Vec::new()];
@@ -387,7 +403,7 @@ pub fn from_scene(
                 2
             };
             // Rays through the volume, then a node (or subtree) of each.
-            let rays = live_samples(p, view, count, &mut rng)?;
+            let rays = live_samples(p, cast, count, &mut rng)?;
             let mut picks: Vec<(usize, usize, usize)> = rays
                 .iter()
                 .map(|&(j, _, r)| {
@@ -462,8 +478,7 @@ pub fn from_scene(
             let depth = npad.trailing_zeros();
             // Sums grow one bit a level: the unit is as wide as the root.
             let width = sample_bits + if op == NodeOp::Sum { depth } else { 0 };
-            let tp = p.template_for(view);
-            let rays = live_samples(p, view, count, &mut rng)?;
+            let rays = live_samples(p, cast, count, &mut rng)?;
             let mut picks: Vec<(usize, usize, usize)> = rays
                 .iter()
                 .map(|&(j, _, r)| (j, r, rng.below(npad as u64 - 1) as usize))
@@ -478,7 +493,7 @@ pub fn from_scene(
                         }
                         let x = planes.at(j as i64, s as i64, r as i64) as u64;
                         let f = match op {
-                            NodeOp::Min => p.sample_inside(view, &tp, j, s, r),
+                            NodeOp::Min => p.cast_inside(cast, j, s, r),
                             NodeOp::First => x >= thr,
                             _ => true,
                         };
@@ -499,8 +514,49 @@ pub fn from_scene(
             }
             (Box::new(RpcOpUnit::new(op, width)?), stim)
         }
+        "template" if cast.persp.is_some() => {
+            return Err(VectorError::Layout(
+                "the scene is a perspective view: its template unit is persp_template".into(),
+            ))
+        }
+        "persp_template" => {
+            let pt = need(
+                cast.persp.as_ref(),
+                "persp_template sees no traffic in a parallel view (set [view] eye_distance; its template unit is template)",
+            )?;
+            let pu = PerspTemplateUnit::new(*p.template.params())?;
+            let bits = (usize::BITS - nw.leading_zeros()).max(1);
+            let u = PerspTemplateUnitModel {
+                unit: pu,
+                slice_bits: crate::unit::checked_slice_bits(bits)?,
+            };
+            let amax =
+                pt.x.slopes
+                    .iter()
+                    .chain(&pt.y.slopes)
+                    .map(|a| a.unsigned_abs())
+                    .max()
+                    .unwrap_or(0);
+            let o_req = pu.quantize_offset(cast.view.offset);
+            let sb = p.template.params().shear_bits + 2;
+            // Entries of both tables, drawn uniformly: (table, ray, slice).
+            let (nx, ny) = (pt.x.rays() - 1, pt.y.rays() - 1);
+            let n = (nx + ny) * nw;
+            let stim = (0..count.min(n))
+                .map(|_| {
+                    let k = rng.below(n as u64) as usize;
+                    let (s, e) = (k % nw, k / nw);
+                    let (ax, r) = if e < nx { (&pt.x, e) } else { (&pt.y, e - nx) };
+                    let (a0, a1) = (ax.slopes[r], ax.slopes[r + 1]);
+                    let t = |a: i64| (a as u64) & ((1u64 << sb) - 1);
+                    vec![t(a0), t(a1), amax, o_req as u64, s as u64]
+                })
+                .collect();
+            (Box::new(u), stim)
+        }
         "template" => {
             let tu = p.template;
+            let view = &cast.view;
             let bits = (usize::BITS - nw.leading_zeros()).max(1);
             let u = TemplateUnitModel {
                 unit: tu,
@@ -533,8 +589,6 @@ pub fn from_scene(
         "cfb_addr" => {
             let n = *vol.dims.iter().max().expect("three dims") as u32;
             let cfb = cube3_rtl::cfb::CfbAddr::new(cube3_rtl::cfb::Params { n: n.max(2) })?;
-            let tp = p.template_for(view);
-            let [u0, v0] = view.base_origin();
             let mut stim = Vec::with_capacity(count);
             let mut tries = 0usize;
             while stim.len() < count {
@@ -544,11 +598,10 @@ pub fn from_scene(
                         "too few in-volume voxels in the scene's beams".into(),
                     ));
                 }
-                let picks = live_samples(p, view, 1, &mut rng)?;
+                let picks = live_samples(p, cast, 1, &mut rng)?;
                 let (j, s, r) = picks[0];
-                let st = tp.steps[s];
-                let (u, v) = (u0 + r as i64 + st.x as i64, v0 + j as i64 + st.y as i64);
-                let [x, y, z] = view.voxel_of(u, v, s as i64);
+                let [u, v] = cast.beam_voxel(j, s, r);
+                let [x, y, z] = cast.view.voxel_of(u, v, s as i64);
                 let [nx, ny, nz] = vol.dims.map(|d| d as i64);
                 if (0..nx).contains(&x) && (0..ny).contains(&y) && (0..nz).contains(&z) {
                     stim.push(vec![x as u64, y as u64, z as u64]);
@@ -566,10 +619,6 @@ pub fn from_scene(
     build_classes(model.as_ref(), vec![("scene".to_string(), stim)], seed)
 }
 
-fn view_label(view: &View) -> String {
-    format!("rotate {:?}", view.rotate_deg)
-}
-
 /// Vectors captured from a real frame: `count` TRILIN stimuli the frame's
 /// pipeline feeds the unit while rendering `view` of `vol`, sampled
 /// uniformly (with `seed`) over the samples the frame evaluates, read from
@@ -582,9 +631,20 @@ pub fn trilin_from_scene(
     count: usize,
     seed: u64,
 ) -> Result<crate::manifest::VectorSet, VectorError> {
+    trilin_from_cast(p, vol, &p.cast(view), count, seed)
+}
+
+/// [`trilin_from_scene`] for the rays of any frame ([`Cast`]).
+pub fn trilin_from_cast(
+    p: &cube3_rtl::frame::Pipeline,
+    vol: &cube3_core::volume::Volume,
+    cast: &Cast,
+    count: usize,
+    seed: u64,
+) -> Result<crate::manifest::VectorSet, VectorError> {
     let mut r = SplitMix64::new(seed);
-    let picks = draw_live(p, view, count, &mut r)?;
-    let captured = p.capture_trilin(vol, view, &picks);
+    let picks = draw_live(p, cast, count, &mut r)?;
+    let captured = p.capture_cast(vol, cast, &picks);
     for (i, smp) in &captured {
         debug_assert_eq!(
             p.trilin.eval(i).sample,

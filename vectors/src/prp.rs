@@ -34,7 +34,7 @@ use cube3_core::view::View;
 use cube3_core::volume::Volume;
 use cube3_rtl::abc::{Abc, Abc10In, Abc26In, Abc6In, Params as AbcParams};
 use cube3_rtl::classify::{Classify, Params as ClassifyParams, Rgba};
-use cube3_rtl::frame::{Pipeline, RtlProjection};
+use cube3_rtl::frame::{Cast, Pipeline, RtlProjection};
 use cube3_rtl::fx::Quant;
 use cube3_rtl::rpc::{composite_tree, TreeOps};
 use cube3_rtl::shade::{Params as ShadeParams, Shade};
@@ -77,6 +77,22 @@ pub fn prp_set(
     view: &View,
     row: Option<usize>,
 ) -> Result<VectorSet, VectorError> {
+    prp_set_cast(p, vol, &p.cast(view), row)
+}
+
+/// [`prp_set`] for any frame's rays: a parallel view's, or a perspective
+/// region's ([`Pipeline::cast_region`]). A perspective set's beams are the
+/// de-fanned PRP buffers (column `r` holds ray `r`'s voxel), and its
+/// weights are per ray: tables `prp.wx.hex` (per slice, `wx0 … wx{w_b−1}`)
+/// and `prp.wy.hex` (per PRP of `params.prps`, per slice, `wy`) instead of
+/// `prp.template.hex`; `params.perspective` is true.
+pub fn prp_set_cast(
+    p: &Pipeline,
+    vol: &Volume,
+    cast: &Cast,
+    row: Option<usize>,
+) -> Result<VectorSet, VectorError> {
+    let view = &cast.view;
     let RtlProjection::Composite {
         classify, quant, ..
     } = &p.projection
@@ -86,7 +102,10 @@ pub fn prp_set(
                 .into(),
         ));
     };
-    let frame = p.render(vol, view);
+    let frame = match &cast.region {
+        Some(reg) => p.render_region(vol, reg),
+        None => p.render(vol, view),
+    };
     let [wb, hb] = frame.base.size;
     let nw = view.n[2];
     let j = match row {
@@ -117,7 +136,7 @@ pub fn prp_set(
         let buf = if k < 0 {
             vec![0u16; (nw + 1) * (wb + 1)]
         } else {
-            p.prp_buffer(vol, view, k as usize)
+            p.cast_prp_buffer(vol, cast, k as usize)
         };
         for s in 0..=nw {
             beams.push(
@@ -131,11 +150,72 @@ pub fn prp_set(
     let tp = &frame.template;
     let wbits = tpar.weight_bits;
     let sb = bits_for(nw + 1);
-    let template: Vec<Vec<u64>> = tp
-        .steps
-        .iter()
-        .map(|st| vec![st.x as u64, st.y as u64, st.wx as u64, st.wy as u64])
-        .collect();
+    let template_table = match &frame.persp {
+        None => {
+            let template: Vec<Vec<u64>> = tp
+                .steps
+                .iter()
+                .map(|st| vec![st.x as u64, st.y as u64, st.wx as u64, st.wy as u64])
+                .collect();
+            vec![(
+                TableSpec {
+                    name: "template".into(),
+                    spec: spec(
+                        "prp.template.hex".into(),
+                        &[
+                            ("x".into(), sb, false, 0),
+                            ("y".into(), sb, false, 0),
+                            ("wx".into(), wbits, false, wbits),
+                            ("wy".into(), wbits, false, wbits),
+                        ],
+                    ),
+                    count: template.len(),
+                },
+                template,
+            )]
+        }
+        Some(pt) => {
+            let wx: Vec<Vec<u64>> = (0..=nw)
+                .map(|s| (0..wb).map(|r| pt.x.weight(s, r) as u64).collect())
+                .collect();
+            let wy: Vec<Vec<u64>> = prps
+                .iter()
+                .flat_map(|&k| {
+                    (0..=nw).map(move |s| {
+                        let w = if k >= 0 && (k as usize) < pt.y.rays() - 1 {
+                            pt.y.weight(s, k as usize)
+                        } else {
+                            0
+                        };
+                        vec![w as u64]
+                    })
+                })
+                .collect();
+            vec![
+                (
+                    TableSpec {
+                        name: "wx".into(),
+                        spec: spec(
+                            "prp.wx.hex".into(),
+                            &(0..wb)
+                                .map(|r| (format!("wx{r}"), wbits, false, wbits))
+                                .collect::<Vec<_>>(),
+                        ),
+                        count: wx.len(),
+                    },
+                    wx,
+                ),
+                (
+                    TableSpec {
+                        name: "wy".into(),
+                        spec: spec("prp.wy.hex".into(), &[("wy".into(), wbits, false, wbits)]),
+                        count: wy.len(),
+                    },
+                    wy,
+                ),
+            ]
+        }
+    };
     let cp = *classify.params();
     let a = cp.alpha_bits;
     let lut: Vec<Vec<u64>> = classify
@@ -159,22 +239,6 @@ pub fn prp_set(
         ),
         (
             TableSpec {
-                name: "template".into(),
-                spec: spec(
-                    "prp.template.hex".into(),
-                    &[
-                        ("x".into(), sb, false, 0),
-                        ("y".into(), sb, false, 0),
-                        ("wx".into(), wbits, false, wbits),
-                        ("wy".into(), wbits, false, wbits),
-                    ],
-                ),
-                count: template.len(),
-            },
-            template,
-        ),
-        (
-            TableSpec {
                 name: "lut".into(),
                 spec: spec(
                     "prp.lut.hex".into(),
@@ -185,6 +249,9 @@ pub fn prp_set(
             lut,
         ),
     ];
+    for (k, t) in template_table.into_iter().enumerate() {
+        tables.insert(1 + k, t);
+    }
     let mut gradient = serde_json::Value::Null;
     if let Some(gs) = p.gradient() {
         let gv = gs.setup(view);
@@ -234,7 +301,8 @@ pub fn prp_set(
         "wz": tp.offset,
         "lut_bits": cp.lut_bits, "alpha_bits": a, "mag_bits": classify.mag_bits(), "node_quant": quant.name(),
         "gradient": gradient,
-        "view": {"rotate_deg": view.rotate_deg, "dx": view.dx, "dy": view.dy, "offset": view.offset},
+        "view": {"rotate_deg": view.rotate_deg, "dx": view.dx, "dy": view.dy, "offset": view.offset, "frame": cast.label},
+        "perspective": frame.persp.is_some(),
     });
     let visible = expect.iter().filter(|e| e[0] > 0).count();
     let manifest = Manifest {
@@ -325,10 +393,41 @@ pub fn reference(dir: &Path, m: &Manifest) -> Result<Vec<Rgba>, VectorError> {
     let g = int(p, "guard_bits")? as u32;
     let a = int(p, "alpha_bits")? as u32;
     let beams = table_fields(dir, m, "beams")?;
-    let tpl = table_fields(dir, m, "template")?;
-    if beams.len() != prps.len() * (nw + 1) || tpl.len() != nw + 1 {
+    let persp = p
+        .get("perspective")
+        .and_then(|x| x.as_bool())
+        .unwrap_or(false);
+    // Weights per slice: wx per ray, wy per PRP of `prps`.
+    let (wx, wy): (Vec<Vec<u64>>, Vec<Vec<u64>>) = if persp {
+        let wx = table_fields(dir, m, "wx")?;
+        let wy: Vec<u64> = table_fields(dir, m, "wy")?
+            .into_iter()
+            .map(|e| e[0])
+            .collect();
+        if wx.len() != nw + 1
+            || wx.iter().any(|w| w.len() != wb)
+            || wy.len() != prps.len() * (nw + 1)
+        {
+            return Err(VectorError::Layout(
+                "prp set: the wx or wy table has the wrong length".into(),
+            ));
+        }
+        (wx, wy.chunks(nw + 1).map(|c| c.to_vec()).collect())
+    } else {
+        let tpl = table_fields(dir, m, "template")?;
+        if tpl.len() != nw + 1 {
+            return Err(VectorError::Layout(
+                "prp set: the template table has the wrong length".into(),
+            ));
+        }
+        (
+            tpl.iter().map(|t| vec![t[2]; wb]).collect(),
+            vec![tpl.iter().map(|t| t[3]).collect(); prps.len()],
+        )
+    };
+    if beams.len() != prps.len() * (nw + 1) {
         return Err(VectorError::Layout(
-            "prp set: beams or template table has the wrong length".into(),
+            "prp set: beams table has the wrong length".into(),
         ));
     }
     let lut: Vec<Rgba> = table_fields(dir, m, "lut")?
@@ -374,8 +473,8 @@ pub fn reference(dir: &Path, m: &Manifest) -> Result<Vec<Rgba>, VectorError> {
                         p011: b1[r] as u32,
                         p111: b1[r + 1] as u32,
                         wz,
-                        wx: tpl[s][2] as u32,
-                        wy: tpl[s][3] as u32,
+                        wx: wx[s][r] as u32,
+                        wy: wy[i0][s] as u32,
                     })
                     .sample;
             }

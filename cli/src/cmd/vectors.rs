@@ -65,10 +65,9 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
         "trilin" => {
             let (t, set) = match &a.from_scene {
                 Some(sp) => {
-                    let (vol, view, p) = scene_frame(sp)?;
-                    let set = cube3_vectors::capture::trilin_from_scene(
-                        &p, &vol, &view, a.count, a.seed,
-                    )?;
+                    let (vol, cast, p) = scene_frame(sp, a.region)?;
+                    let set =
+                        cube3_vectors::capture::trilin_from_cast(&p, &vol, &cast, a.count, a.seed)?;
                     (p.trilin, set)
                 }
                 None => {
@@ -116,8 +115,8 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
                     "--unit prp needs --from-scene SCENE.toml (the whole pipeline of one projection ray plane)".into(),
                 )
             })?;
-            let (vol, view, p) = scene_frame(sp)?;
-            let set = cube3_vectors::prp::prp_set(&p, &vol, &view, a.row)?;
+            let (vol, cast, p) = scene_frame(sp, a.region)?;
+            let set = cube3_vectors::prp::prp_set_cast(&p, &vol, &cast, a.row)?;
             let path = set.write(&out)?;
             let mf = &set.manifest;
             println!(
@@ -134,9 +133,9 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
         u => {
             let set = match &a.from_scene {
                 Some(sp) => {
-                    let (vol, view, p) = scene_frame(sp)?;
-                    cube3_vectors::capture::from_scene(
-                        u, &p, &vol, &view, a.count, a.seed, a.leaves,
+                    let (vol, cast, p) = scene_frame(sp, a.region)?;
+                    cube3_vectors::capture::from_cast(
+                        u, &p, &vol, &cast, a.count, a.seed, a.leaves,
                     )?
                 }
                 None => cube3_vectors::registry::find(u)?.generate(&a.flags(), a.count, a.seed)?,
@@ -167,7 +166,7 @@ fn regression(a: &VectorsArgs) -> Result<(), Fail> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("scenes/phantom.toml"));
     // Everything that can fail on input is checked before anything is written.
-    let (vol, view, p) = scene_frame(&scene_path)?;
+    let (vol, cast, p) = scene_frame(&scene_path, a.region)?;
     let sets: usize = units
         .iter()
         .map(|u| u.regression.len() + u.scene as usize)
@@ -191,9 +190,9 @@ fn regression(a: &VectorsArgs) -> Result<(), Fail> {
     for u in units.iter().filter(|u| u.scene) {
         let (count, seed) = (500, 1);
         let set = if u.name == "trilin" {
-            cube3_vectors::capture::trilin_from_scene(&p, &vol, &view, count, seed)?
+            cube3_vectors::capture::trilin_from_cast(&p, &vol, &cast, count, seed)?
         } else {
-            cube3_vectors::capture::from_scene(u.name, &p, &vol, &view, count, seed, 8)?
+            cube3_vectors::capture::from_cast(u.name, &p, &vol, &cast, count, seed, 8)?
         };
         let dir = format!("scene_{}", u.name);
         set.write(&out.join(&dir))?;
@@ -213,10 +212,11 @@ fn regression(a: &VectorsArgs) -> Result<(), Fail> {
 /// volume, view and rtl pipeline (the precision warnings printed first).
 fn scene_frame(
     path: &Path,
+    region: Option<usize>,
 ) -> Result<
     (
         cube3_core::volume::Volume,
-        cube3_core::view::View,
+        cube3_rtl::frame::Cast,
         cube3_rtl::frame::Pipeline,
     ),
     Fail,
@@ -224,7 +224,41 @@ fn scene_frame(
     let scene = Scene::load(path)?;
     let vol = scene.volume.load()?;
     warn_precision(&scene, &vol)?;
-    let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
     let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
-    Ok((vol, view, p))
+    let cast = match scene.eye_distance {
+        None => {
+            if region.is_some() {
+                return Err(Fail(
+                    2,
+                    "--region is for perspective scenes ([view] eye_distance)".into(),
+                ));
+            }
+            p.cast(&cube3_core::view::View::new(scene.rotate, vol.dims)?)
+        }
+        Some(l) => {
+            let pv = cube3_core::perspective::Perspective::new(scene.rotate, vol.dims, l)?;
+            let n = pv.regions.len();
+            let k = match region {
+                Some(k) if k < n => k,
+                Some(k) => {
+                    return Err(Fail(
+                        2,
+                        format!("--region {k}: the view has {n} region(s), 0..{n}"),
+                    ))
+                }
+                None => (0..n)
+                    .max_by_key(|&k| pv.regions[k].size[0] * pv.regions[k].size[1])
+                    .unwrap_or(0),
+            };
+            let r = &pv.regions[k];
+            let label = format!(
+                "rotate {:?} eye_distance {l} region {} of {n} (base plane {})",
+                scene.rotate,
+                k,
+                ["x", "y", "z"][r.view.axes[2]]
+            );
+            p.cast_region(r, label)
+        }
+    };
+    Ok((vol, cast, p))
 }

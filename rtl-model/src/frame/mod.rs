@@ -60,6 +60,7 @@ use geo::*;
 use maxima::*;
 pub use ops::Ops;
 use plain::*;
+pub use probe::Cast;
 use scratch::*;
 use select::*;
 use transpose::*;
