@@ -94,13 +94,18 @@ make_fp() {
 }
 
 compare_fp() {
-    local a=$1 b=$2 bad=0 grey=0 same=0
+    local a=$1 b=$2 bad=0 grey=0 same=0 added removed
     [ -f "$a/SHA256SUMS" ] || die "$a has no SHA256SUMS (not a fingerprint)"
     [ -f "$b/SHA256SUMS" ] || die "$b has no SHA256SUMS (not a fingerprint)"
-    if ! diff <(awk '{print $2}' "$a/SHA256SUMS") <(awk '{print $2}' "$b/SHA256SUMS") >/dev/null; then
-        echo "DIFFERENT FILE LISTS:"
-        diff <(awk '{print $2}' "$a/SHA256SUMS") <(awk '{print $2}' "$b/SHA256SUMS") | head -20
-        bad=1
+    # A file only in NEW (a new scene, a new unit) is an addition, reported
+    # but not a change; a file missing from NEW is a change.
+    removed=$(comm -23 <(awk '{print $2}' "$a/SHA256SUMS" | LC_ALL=C sort) <(awk '{print $2}' "$b/SHA256SUMS" | LC_ALL=C sort))
+    added=$(comm -13 <(awk '{print $2}' "$a/SHA256SUMS" | LC_ALL=C sort) <(awk '{print $2}' "$b/SHA256SUMS" | LC_ALL=C sort))
+    if [ -n "$removed" ]; then
+        echo "MISSING from $b:"; echo "$removed" | head -20; bad=1
+    fi
+    if [ -n "$added" ]; then
+        echo "added in $b ($(echo "$added" | wc -l) files, not compared):"; echo "$added" | head -10
     fi
     while read -r sum f; do
         local other

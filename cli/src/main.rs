@@ -226,10 +226,11 @@ struct BenchArgs {
     /// Frames per model (the median is reported).
     #[arg(long, default_value_t = 5)]
     frames: usize,
-    /// Models, comma separated (`rtl-mip`: the rtl model on the scene as a MIP).
+    /// Models, comma separated (`rtl-mip`: the rtl model on the scene as a
+    /// MIP; `rtl-persp`: in perspective, back/front ray spacing 2).
     #[arg(
         long,
-        default_value = "rtl,rtl-mip,sheared-f64,true3d,volren",
+        default_value = "rtl,rtl-mip,rtl-persp,sheared-f64,true3d,volren",
         value_delimiter = ','
     )]
     models: Vec<String>,

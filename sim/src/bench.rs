@@ -6,6 +6,7 @@
 //! its arrival apart (excluded from the frame time).
 
 use crate::{render, Model, RenderOptions, SimError};
+use cube3_core::perspective::Perspective;
 use cube3_core::scene::{Projection, Scene, VolumeSource};
 use cube3_core::volume::Volume;
 use std::collections::BTreeMap;
@@ -21,13 +22,26 @@ pub struct BenchRun {
     pub scene: Scene,
 }
 
-/// The runs of `models` on `scene`: a model name, or `rtl-mip` (the rtl
-/// model on the scene as a MIP, unlit, without gradient opacity).
-pub fn runs(scene: &Scene, models: &[String]) -> Result<Vec<BenchRun>, SimError> {
+/// The runs of `models` on `scene` (of a volume of `dims`): a model name,
+/// `rtl-mip` (the rtl model on the scene as a MIP, unlit, without gradient
+/// opacity), or `rtl-persp` (the rtl model on the scene in perspective,
+/// the eye where adjacent rays of the main base plane are twice as far
+/// apart at the back of the volume as at the front:
+/// [`Perspective::eye_distance_for_ratio`] of 2).
+pub fn runs(scene: &Scene, models: &[String], dims: [usize; 3]) -> Result<Vec<BenchRun>, SimError> {
     models
         .iter()
         .map(|m| {
-            if m == "rtl-mip" {
+            if m == "rtl-persp" {
+                let mut s = scene.clone();
+                let view = cube3_core::view::View::new(s.rotate, dims)?;
+                s.eye_distance = Some(Perspective::eye_distance_for_ratio(&view, 2.0));
+                Ok(BenchRun {
+                    name: m.clone(),
+                    model: Model::Rtl,
+                    scene: s,
+                })
+            } else if m == "rtl-mip" {
                 let mut s = scene.clone();
                 s.projection = Projection::Mip;
                 s.lighting = None;
@@ -201,7 +215,7 @@ pub fn size_table(
                 if dynamic {
                     sc.frames = Some(frames);
                 }
-                let rs = runs(&sc, models)?;
+                let rs = runs(&sc, models, static_vol.dims)?;
                 let vol = (!dynamic).then_some(&static_vol);
                 for row in run(&rs, frames, vol, &pool, &mut tick)? {
                     out.push(SizeRow {

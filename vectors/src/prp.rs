@@ -294,16 +294,21 @@ pub fn prp_set_cast(
         .iter()
         .map(|px| px.to_vec())
         .collect();
-    let params = json!({
+    let mut params = json!({
         "row": j, "base_size": [wb, hb], "slices": nw, "npad": nw.next_power_of_two(), "prps": prps,
         "voxel_bits": v, "weight_bits": wbits, "guard_bits": tpar.guard_bits,
         "z_quant": tpar.z_quant.name(), "x_quant": tpar.x_quant.name(), "y_quant": tpar.y_quant.name(),
         "wz": tp.offset,
         "lut_bits": cp.lut_bits, "alpha_bits": a, "mag_bits": classify.mag_bits(), "node_quant": quant.name(),
         "gradient": gradient,
-        "view": {"rotate_deg": view.rotate_deg, "dx": view.dx, "dy": view.dy, "offset": view.offset, "frame": cast.label},
-        "perspective": frame.persp.is_some(),
+        "view": {"rotate_deg": view.rotate_deg, "dx": view.dx, "dy": view.dy, "offset": view.offset},
     });
+    // Perspective sets say so (and which region); parallel sets keep
+    // their params as they were.
+    if frame.persp.is_some() {
+        params["perspective"] = json!(true);
+        params["view"]["frame"] = json!(cast.label);
+    }
     let visible = expect.iter().filter(|e| e[0] > 0).count();
     let manifest = Manifest {
         unit: "prp".into(),

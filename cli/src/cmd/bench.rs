@@ -90,7 +90,6 @@ pub(crate) fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
     if a.dynamic && scene.frames.is_none() {
         scene.frames = Some(a.frames);
     }
-    let runs = cube3_sim::bench::runs(&scene, &a.models)?;
     let pool = thread_pool(a.threads)?;
     let static_vol = if a.dynamic {
         None
@@ -102,6 +101,7 @@ pub(crate) fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
         None => scene.volume_at(0)?,
     };
     let dims = first.dims;
+    let runs = cube3_sim::bench::runs(&scene, &a.models, dims)?;
     if runs.iter().any(|r| r.model == Model::Rtl) {
         warn_precision(&scene, &first)?;
     }
