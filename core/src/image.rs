@@ -264,9 +264,14 @@ pub fn warp_perspective(
     use rayon::prelude::*;
     let mut out = Rgb::new(size[0], size[1]);
     let w = size[0].max(1);
+    let f = p.focal(size, zoom);
+    let v = &p.view;
     out.data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        let dy = (y as f64 + 0.5 - size[1] as f64 / 2.0) / f;
         for (x, px) in row.iter_mut().enumerate() {
-            let d = p.pixel_ray(x as f64, y as f64, size, zoom);
+            // `Perspective::pixel_ray` with the focal length hoisted.
+            let dx = (x as f64 + 0.5 - size[0] as f64 / 2.0) / f;
+            let d = v.dir + dx * v.e_col + dy * v.e_row;
             if let Some((ri, [i, j])) = p.base_coords(d) {
                 let [bw, bh] = p.regions[ri].size;
                 *px = bilinear(bases[ri], bw, bh, i, j);

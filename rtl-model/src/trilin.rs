@@ -633,10 +633,12 @@ impl Trilin {
 
     /// [`Trilin::eval_row`] with an X weight per ray (`wx[r]`, a
     /// perspective region's relative weights): the same stages and
-    /// roundings, so the same bits as [`Trilin::eval`] (tested).
+    /// roundings, so the same bits as [`Trilin::eval`] (tested). `isa`
+    /// chooses the build, as for `eval_row`.
     #[allow(clippy::too_many_arguments)]
     pub fn eval_row_wx(
         &self,
+        isa: Isa,
         f0: &[u16],
         f1: &[u16],
         b0: &[u16],
@@ -647,6 +649,20 @@ impl Trilin {
         out: &mut [u32],
     ) {
         let p = &self.params;
+        if p.voxel_bits <= 16
+            && p.sample_bits() + p.weight_bits < 31
+            && p.z_quant == p.x_quant
+            && p.x_quant == p.y_quant
+        {
+            match p.z_quant {
+                Quant::Trunc | Quant::TowardZero => {
+                    self.wx_dispatch::<0>(isa, f0, f1, b0, b1, wz, wx, wy, out)
+                }
+                Quant::HalfUp => self.wx_dispatch::<2>(isa, f0, f1, b0, b1, wz, wx, wy, out),
+                Quant::HalfEven => self.wx_dispatch::<3>(isa, f0, f1, b0, b1, wz, wx, wy, out),
+            }
+            return;
+        }
         let wb = p.weight_bits as i32;
         let g = p.guard_bits as i32;
         let (kz, kxy) = (wb - g, wb);
@@ -667,6 +683,95 @@ impl Trilin {
             let x0 = lerp(z00, z10, w, kxy, qx);
             let x1 = lerp(z01, z11, w, kxy, qx);
             out[r] = lerp(x0, x1, wy, kxy, qy) as u32;
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn wx_dispatch<const Q: u32>(
+        &self,
+        isa: Isa,
+        f0: &[u16],
+        f1: &[u16],
+        b0: &[u16],
+        b1: &[u16],
+        wz: u32,
+        wx: &[u32],
+        wy: u32,
+        out: &mut [u32],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(tok) = isa.avx2() {
+            // SAFETY: the token proves the CPU has AVX2.
+            unsafe { self.row_wx_avx2::<Q>(tok, f0, f1, b0, b1, wz, wx, wy, out) };
+            return;
+        }
+        let _ = isa;
+        self.row_wx::<Q>(f0, f1, b0, b1, wz, wx, wy, out)
+    }
+
+    /// [`Trilin::row_wx`] compiled for AVX2 (same integer operations).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    fn row_wx_avx2<const Q: u32>(
+        &self,
+        _: Avx2,
+        f0: &[u16],
+        f1: &[u16],
+        b0: &[u16],
+        b1: &[u16],
+        wz: u32,
+        wx: &[u32],
+        wy: u32,
+        out: &mut [u32],
+    ) {
+        self.row_wx::<Q>(f0, f1, b0, b1, wz, wx, wy, out)
+    }
+
+    /// [`Trilin::row_fast`] with a weight per ray.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn row_wx<const Q: u32>(
+        &self,
+        f0: &[u16],
+        f1: &[u16],
+        b0: &[u16],
+        b1: &[u16],
+        wz: u32,
+        wx: &[u32],
+        wy: u32,
+        out: &mut [u32],
+    ) {
+        let p = &self.params;
+        let (wb, g) = (p.weight_bits as i32, p.guard_bits as i32);
+        let stage = |k: i32| {
+            let (sl, sr) = ((-k).max(0) as u32, k.max(0) as u32);
+            let half = if sr > 0 { 1i32 << (sr - 1) } else { 0 };
+            let mask = if sr > 0 { (1i32 << sr) - 1 } else { 0 };
+            (sl, sr, half, mask)
+        };
+        let (zl, zr, zh, zm) = stage(wb - g);
+        let (xl, xr, xh, xm) = stage(wb);
+        let wbu = wb as u32;
+        let (wz, wy) = (wz as i32, wy as i32);
+        let n = out.len();
+        let (f0, f1, b0, b1) = (&f0[..n + 1], &f1[..n + 1], &b0[..n + 1], &b1[..n + 1]);
+        let wx = &wx[..n];
+        for r in 0..n {
+            let lz = |a: u16, b: u16| {
+                let (a, b) = (a as i32, b as i32);
+                round_fast::<Q>((a << wbu) + wz * (b - a), zl, zr, zh, zm)
+            };
+            let lx =
+                |a: i32, b: i32, w: i32| round_fast::<Q>((a << wbu) + w * (b - a), xl, xr, xh, xm);
+            let w = wx[r] as i32;
+            let z00 = lz(f0[r], b0[r]);
+            let z10 = lz(f0[r + 1], b0[r + 1]);
+            let z01 = lz(f1[r], b1[r]);
+            let z11 = lz(f1[r + 1], b1[r + 1]);
+            let x0 = lx(z00, z10, w);
+            let x1 = lx(z01, z11, w);
+            out[r] = lx(x0, x1, wy) as u32;
         }
     }
 
@@ -803,6 +908,68 @@ mod tests {
             let tr = t.eval_trace(&TrilinIn::from_voxels([0, 0, 0, 0, 1, 1, 1, 1], 2, 0, 0));
             assert_eq!(tr.sample, want, "mode {q}");
             assert!(tr.events[0].tie);
+        }
+    }
+
+    /// The per-ray-weight row kernel (perspective) is [`Trilin::eval`] at
+    /// every instruction-set level, for uniform and mixed rounding modes
+    /// (the fast i32 build and the i64 fallback).
+    #[test]
+    fn trilin_eval_row_wx_matches_eval() {
+        let mut r = 7u64;
+        let mut next = |m: u32| {
+            r = r
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((r >> 33) as u32) & m
+        };
+        for (v, w, g) in [(8, 8, 4), (16, 8, 4), (16, 12, 8), (12, 3, 6), (16, 16, 16)] {
+            for q in Quant::ALL {
+                for yq in [q, Quant::HalfEven] {
+                    let t = Trilin::new(Params {
+                        voxel_bits: v,
+                        weight_bits: w,
+                        guard_bits: g,
+                        z_quant: q,
+                        x_quant: q,
+                        y_quant: yq,
+                    })
+                    .unwrap();
+                    let (vm, wm) = ((1u32 << v) - 1, (1u32 << w) - 1);
+                    let rows: Vec<Vec<u16>> = (0..4)
+                        .map(|_| (0..41).map(|_| next(vm) as u16).collect())
+                        .collect();
+                    let wx: Vec<u32> = (0..40).map(|_| next(wm)).collect();
+                    let (wz, wy) = (next(wm), next(wm));
+                    for isa in Isa::available() {
+                        let mut o = vec![0u32; 40];
+                        t.eval_row_wx(
+                            isa, &rows[0], &rows[1], &rows[2], &rows[3], wz, &wx, wy, &mut o,
+                        );
+                        for k in 0..40 {
+                            let i = TrilinIn {
+                                p000: rows[0][k] as u32,
+                                p100: rows[0][k + 1] as u32,
+                                p010: rows[1][k] as u32,
+                                p110: rows[1][k + 1] as u32,
+                                p001: rows[2][k] as u32,
+                                p101: rows[2][k + 1] as u32,
+                                p011: rows[3][k] as u32,
+                                p111: rows[3][k + 1] as u32,
+                                wz,
+                                wx: wx[k],
+                                wy,
+                            };
+                            assert_eq!(
+                                o[k],
+                                t.eval(&i).sample,
+                                "{isa} {} ray {k}",
+                                t.params().tag()
+                            );
+                        }
+                    }
+                }
+            }
         }
     }
 

@@ -131,8 +131,9 @@ fn scene_for(vol: &Volume, rotate: [f64; 3], l: f64, projection: Projection, siz
     s
 }
 
-/// Skipping on or off and one or two threads give the same roots, for
-/// every projection and lit compositing, with one, two and three regions.
+/// Skipping on or off, the instruction-set level and one or two threads
+/// give the same roots, for every projection and lit compositing, with
+/// one, two and three regions.
 #[test]
 fn perspective_skipping_and_threads_change_nothing() {
     let dims = [34, 30, 28];
@@ -149,13 +150,22 @@ fn perspective_skipping_and_threads_change_nothing() {
                 s.lighting = Some(Default::default());
             }
             let vol = s.volume.load().unwrap();
+            // `skip = false`: the reference (no skipping, plain-Rust
+            // kernels); `true`: every shortcut at the machine's level.
             let raw = |skip: bool, threads: usize| {
                 let pool = rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
                     .build()
                     .unwrap();
                 pool.install(|| {
-                    let o = RenderOptions::with_skip(skip);
+                    let o = if skip {
+                        RenderOptions::with_skip(true)
+                    } else {
+                        RenderOptions {
+                            frame: FrameOptions::reference(),
+                            ..Default::default()
+                        }
+                    };
                     render(&s, &vol, Model::Rtl, &o).unwrap().raw.unwrap()
                 })
             };

@@ -32,13 +32,32 @@ pub(super) struct Geo<'a> {
     pub(super) persp: Option<PerspRays<'a>>,
 }
 
+/// `dst[k] = f(beam[cols[k]])`: the de-fanning gather of one beam.
+#[inline(always)]
+fn gather<T: Copy>(dst: &mut [u16], cols: &[i32], beam: &[T], f: impl Fn(T) -> u16) {
+    for (o, &c) in dst.iter_mut().zip(cols) {
+        *o = f(beam[c as usize]);
+    }
+}
+
+/// [`gather`] from a beam stored against u (`beam[n_u − 1 − c]`).
+#[inline(always)]
+fn gather_rev<T: Copy>(dst: &mut [u16], cols: &[i32], beam: &[T], f: impl Fn(T) -> u16) {
+    let top = beam.len() - 1;
+    for (o, &c) in dst.iter_mut().zip(cols) {
+        *o = f(beam[top - c as usize]);
+    }
+}
+
 /// The rays of a perspective region as the frame reads them: absolute
 /// columns and rows of every ray at every slice (from the PERSP_TEMPLATE
 /// tables), and per slice the rays inside the volume and the live rays.
 pub(super) struct PerspRays<'a> {
     pub(super) t: &'a PerspTemplate,
     /// `u0 + r + ξ_r[s]`, `[s * nr + r]`, `s ∈ 0 ..= nw`, `r ∈ 0 ..= wb`.
-    cols: Vec<i64>,
+    /// (i32: 4096-voxel extents and their aprons fit; the table is read
+    /// once per PRP, so its size is the fetch's traffic.)
+    cols: Vec<i32>,
     /// `v0 + j + η_j[s]`, `[s * nj + j]`, `j ∈ 0 ..= hb + 1`.
     rows: Vec<i64>,
     nr: usize,
@@ -53,7 +72,7 @@ impl PerspRays<'_> {
     /// Column of ray `r` at slice `s`.
     #[inline(always)]
     pub(super) fn col(&self, s: usize, r: usize) -> i64 {
-        self.cols[s * self.nr + r]
+        self.cols[s * self.nr + r] as i64
     }
 
     /// Row of PRP `j` at slice `s` (`None` beyond the table).
@@ -110,17 +129,17 @@ impl<'a> Geo<'a> {
         let [u0, v0] = reg.origin;
         let (nr, nj, nw) = (wb + 1, hb + 2, reg.view.n[2]);
         debug_assert_eq!((pt.x.rays(), pt.y.rays(), pt.n), (nr, nj, nw));
-        let cols: Vec<i64> = (0..=nw)
-            .flat_map(|s| (0..nr).map(move |r| u0 + r as i64 + pt.x.step(s, r) as i64))
+        let cols: Vec<i32> = (0..=nw)
+            .flat_map(|s| (0..nr).map(move |r| (u0 + r as i64 + pt.x.step(s, r) as i64) as i32))
             .collect();
         let rows: Vec<i64> = (0..=nw)
             .flat_map(|s| (0..nj).map(move |j| v0 + j as i64 + pt.y.step(s, j) as i64))
             .collect();
-        let nu = reg.view.n[0] as i64;
+        let nu = reg.view.n[0] as i32;
         // Columns increase with r (the rays keep their order), so each
         // range is found by a partition point.
         let first =
-            |s: usize, t: i64, k: usize| cols[s * nr..s * nr + k].partition_point(|&c| c < t);
+            |s: usize, t: i32, k: usize| cols[s * nr..s * nr + k].partition_point(|&c| c < t);
         let span = (0..nw)
             .map(|s| (first(s, 0, nr), first(s, nu, nr)))
             .collect();
@@ -233,12 +252,34 @@ impl<'a> Geo<'a> {
                 let v = p.row(s, j as i64).unwrap_or(-1);
                 let p0 = idx(self.view.voxel_of(0, v, s as i64));
                 let stride = idx(self.view.voxel_of(1, v, s as i64)) - p0;
-                for (r, out) in row.iter_mut().enumerate().take(hi).skip(lo) {
-                    let i = (p0 + stride * p.col(s, r)) as usize;
-                    *out = match self.data {
-                        Voxels::Wide(d) => d[i],
-                        Voxels::Narrow(d) => d[i] as u16,
-                    };
+                let nu = self.view.n[0];
+                let cs = &p.cols[s * p.nr + lo..s * p.nr + hi];
+                let dst = &mut row[lo..hi];
+                // The beam as a slice of `n_u` voxels (contiguous when u
+                // is the data's first axis, as the frame arranges); each
+                // ray's column indexes it.
+                if stride == 1 || stride == -1 {
+                    let a = if stride == 1 {
+                        p0
+                    } else {
+                        p0 - (nu as i64 - 1)
+                    } as usize;
+                    match (self.data, stride == 1) {
+                        (Voxels::Wide(d), true) => gather(dst, cs, &d[a..a + nu], |x| x),
+                        (Voxels::Wide(d), false) => gather_rev(dst, cs, &d[a..a + nu], |x| x),
+                        (Voxels::Narrow(d), true) => gather(dst, cs, &d[a..a + nu], |x| x as u16),
+                        (Voxels::Narrow(d), false) => {
+                            gather_rev(dst, cs, &d[a..a + nu], |x| x as u16)
+                        }
+                    }
+                } else {
+                    for (out, &c) in dst.iter_mut().zip(cs) {
+                        let i = (p0 + stride * c as i64) as usize;
+                        *out = match self.data {
+                            Voxels::Wide(d) => d[i],
+                            Voxels::Narrow(d) => d[i] as u16,
+                        };
+                    }
                 }
                 fetched += (hi - lo) as u64;
             }

@@ -40,7 +40,7 @@ impl Pipeline {
             let wy = p.t.y.weight(s, j);
             let wx = p.wx(s, a, out.len());
             self.trilin
-                .eval_row_wx(f0, f1, b0, b1, geo.tp.offset, wx, wy, out);
+                .eval_row_wx(self.options.isa, f0, f1, b0, b1, geo.tp.offset, wx, wy, out);
             return out.len() as u64;
         }
         self.trilin.eval_row(
