@@ -109,7 +109,7 @@ enum ExperimentCmd {
     },
     /// Perspective: ray divergence against eye distance, errors against perspective strength, sampling density, gradients on diverging rays.
     Perspective {
-        /// Output directory (divergence.csv, perspective.csv, perspective.png, sampling.csv, perspective_gradients.csv).
+        /// Output directory (divergence.csv, perspective.csv, perspective.png, sampling.csv, perspective_gradients.csv, passes.csv).
         #[arg(long)]
         out: PathBuf,
         /// Extent of the built-in phantom of the error curves.
@@ -190,6 +190,10 @@ struct RenderArgs {
     /// overriding the scene's `[view] eye_distance` (`inf`: parallel).
     #[arg(long)]
     eye_distance: Option<f64>,
+    /// Perspective: k x k sub-pixel passes per frame (1..=4), overriding
+    /// the scene's `[view] passes`.
+    #[arg(long)]
+    passes: Option<usize>,
     /// Model: rtl, sheared-f64, true3d, volren.
     #[arg(long, default_value = "rtl")]
     model: String,

@@ -335,7 +335,14 @@ fn cli_bench_json_has_a_row_per_model() {
         .collect();
     assert_eq!(
         models,
-        ["rtl", "rtl-mip", "sheared-f64", "true3d", "volren"]
+        [
+            "rtl",
+            "rtl-mip",
+            "rtl-persp",
+            "sheared-f64",
+            "true3d",
+            "volren"
+        ]
     );
     for m in v["models"].as_array().unwrap() {
         assert!(

@@ -254,13 +254,17 @@ pub fn warp(
 /// [`crate::perspective::Perspective::base_coords`]) at the point where it
 /// meets that region's base plane, bilinearly — the central projection of
 /// each base plane through the eye, a 2D projective map. Every pixel reads
-/// one region; pixels whose class has no region are black.
+/// one region; pixels whose class has no region are black. With `k × k`
+/// sub-pixel passes the base images are `k` times finer (`k·w_b × k·h_b`,
+/// pass `(p, q)`'s ray `(i, j)` at `(k·i + p, k·j + q)`).
 pub fn warp_perspective(
     p: &crate::perspective::Perspective,
     bases: &[&[[f64; 3]]],
+    k: usize,
     size: [usize; 2],
     zoom: f64,
 ) -> Rgb {
+    let kf = k.max(1) as f64;
     use rayon::prelude::*;
     let mut out = Rgb::new(size[0], size[1]);
     let w = size[0].max(1);
@@ -274,7 +278,7 @@ pub fn warp_perspective(
             let d = v.dir + dx * v.e_col + dy * v.e_row;
             if let Some((ri, [i, j])) = p.base_coords(d) {
                 let [bw, bh] = p.regions[ri].size;
-                *px = bilinear(bases[ri], bw, bh, i, j);
+                *px = bilinear(bases[ri], k * bw, k * bh, kf * i, kf * j);
             }
         }
     });

@@ -28,8 +28,8 @@
 //!
 //! **Errors.** An eye inside the bounding sphere, or inside the slab of an
 //! axis that is the class of a ray through the volume (that base plane would
-//! lie on both sides of the eye), or less than one voxel in front of a base
-//! plane, cannot be cast: [`Perspective::new`] says so, naming
+//! lie on both sides of the eye), or less than [`MIN_DEPTH`] voxels in front
+//! of a base plane, cannot be cast: [`Perspective::new`] says so, naming
 //! `eye_distance` and the smallest distance that would work.
 //!
 //! **Offset.** The region whose frame is the parallel view's takes the
@@ -57,6 +57,10 @@ pub struct Region {
     pub origin: [i64; 2],
     /// Rays per base row and base rows: `[wb, hb]`.
     pub size: [usize; 2],
+    /// Sub-pixel start of the rays, `[δu, δv]` in `[0, 1)`: ray `r` of PRP
+    /// `j` leaves the base plane at `(u0 + r + δu, v0 + j + δv)` (0 but in
+    /// the passes of [`Perspective::shifted`]).
+    pub shift: [f64; 2],
 }
 
 impl Region {
@@ -83,12 +87,13 @@ impl Region {
     pub fn slopes(&self) -> (Vec<f64>, Vec<f64>) {
         let [wb, hb] = self.size;
         let [u0, v0] = self.origin;
+        let [du, dv] = self.shift;
         (
             (0..=wb as i64)
-                .map(|r| self.slope_u((u0 + r) as f64))
+                .map(|r| self.slope_u((u0 + r) as f64 + du))
                 .collect(),
             (0..=hb as i64 + 1)
-                .map(|j| self.slope_v((v0 + j) as f64))
+                .map(|j| self.slope_v((v0 + j) as f64 + dv))
                 .collect(),
         )
     }
@@ -142,6 +147,11 @@ pub struct Perspective {
     pub region_of_axis: [Option<usize>; 3],
 }
 
+/// The least distance of the eye in front of a base plane: the apron
+/// rays' slopes, `|a| ≤ 1 + 2/D` with a sub-pixel shift, stay inside the
+/// template's `(−2, 2)`.
+pub const MIN_DEPTH: f64 = 3.0;
+
 /// Why an eye distance cannot be cast (`None`: it can).
 fn not_castable(view: &View, l: f64) -> Option<String> {
     let r = view.diagonal() / 2.0;
@@ -169,11 +179,11 @@ fn not_castable(view: &View, l: f64) -> Option<String> {
                     ["x", "y", "z"][k]
                 ));
             }
-        } else if dist[k] < 1.0 {
+        } else if dist[k] < MIN_DEPTH {
             let far = e[k].max(top[k] - e[k]);
             if far >= dist[i].max(dist[j]) {
                 return Some(format!(
-                    "puts the eye {:.3} voxels in front of the {} base plane (at least 1 needed)",
+                    "puts the eye {:.3} voxels in front of the {} base plane (at least {MIN_DEPTH} needed)",
                     dist[k],
                     ["x", "y", "z"][k]
                 ));
@@ -300,6 +310,7 @@ impl Perspective {
             eye: e,
             origin,
             size,
+            shift: [0.0; 2],
         };
         let mid = [0, 1].map(|a| reg.origin[a] as f64 + (reg.size[a] as f64 - 1.0) / 2.0);
         reg.view.dx = reg.slope_u(mid[0]).abs().min(1.0);
@@ -309,6 +320,18 @@ impl Perspective {
         let [mu, mv] = reg.max_slopes();
         reg.view.offset = reduce_offset(reg.view.offset_raw, eq3_max_offset(mu, mv));
         Some(reg)
+    }
+
+    /// The view with every region's rays started `shift` (in `[0, 1)²`)
+    /// of a base pixel on: one pass of `k × k` sub-pixel passes (shifts
+    /// `(p/k, q/k)`), whose base images interleave into one of `k` times
+    /// the resolution (`docs/perspective.md`, sampling).
+    pub fn shifted(&self, shift: [f64; 2]) -> Perspective {
+        let mut p = self.clone();
+        for r in &mut p.regions {
+            r.shift = shift;
+        }
+        p
     }
 
     /// `F`: pixels per unit of `tan` of the angle off the view direction.

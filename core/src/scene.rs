@@ -107,6 +107,8 @@ struct ViewFile {
     /// Perspective: the eye's distance from the volume centre (voxels);
     /// absent or `inf`: parallel.
     eye_distance: Option<f64>,
+    /// Perspective: `k × k` sub-pixel passes per frame (1..=4, default 1).
+    passes: Option<usize>,
 }
 
 impl Default for ViewFile {
@@ -114,6 +116,7 @@ impl Default for ViewFile {
         ViewFile {
             rotate: [0.0; 3],
             eye_distance: None,
+            passes: None,
         }
     }
 }
@@ -393,6 +396,9 @@ pub struct Scene {
     /// Perspective: the eye's distance from the volume centre, voxels
     /// (`None`: parallel).
     pub eye_distance: Option<f64>,
+    /// Perspective: `k × k` sub-pixel passes per frame, their base images
+    /// interleaved into one of `k` times the resolution (1: one pass).
+    pub passes: usize,
     /// Output image size `[width, height]`.
     pub size: [usize; 2],
     /// Zoom (1: the volume diagonal fits the smaller image side).
@@ -428,6 +434,7 @@ impl Scene {
             },
             rotate: [70.0, 45.0, 0.0],
             eye_distance: None,
+            passes: 1,
             size: [256, 256],
             zoom: 1.0,
             projection: Projection::Composite,
@@ -520,6 +527,17 @@ impl Scene {
             Some(l) if l.is_infinite() => None,
             l => l,
         };
+        let passes = f.view.passes.unwrap_or(1);
+        if !(1..=4).contains(&passes) {
+            return Err(err(format!(
+                "view.passes = {passes} is out of range: allowed 1..=4"
+            )));
+        }
+        if passes > 1 && eye_distance.is_none() {
+            return Err(err(
+                "view.passes is for perspective views: set view.eye_distance".into(),
+            ));
+        }
         for (k, &s) in f.image.size.iter().enumerate() {
             if s == 0 || s > 8192 {
                 return Err(err(format!(
@@ -660,6 +678,7 @@ impl Scene {
             volume,
             rotate: f.view.rotate,
             eye_distance,
+            passes,
             size: f.image.size,
             zoom: f.image.zoom,
             projection,
@@ -715,6 +734,28 @@ mod tests {
         assert_eq!(s.size, [256, 256]);
         assert_eq!(s.projection, Projection::Composite);
         assert_eq!(s.transfer.alpha(90.0), 0.375);
+    }
+
+    #[test]
+    fn scene_perspective_keys() {
+        let s = parse("[volume]\nsource = \"sphere\"\n[view]\neye_distance = 300\npasses = 2\n")
+            .unwrap();
+        assert_eq!((s.eye_distance, s.passes), (Some(300.0), 2));
+        let s = parse("[volume]\nsource = \"sphere\"\n[view]\neye_distance = inf\n").unwrap();
+        assert_eq!((s.eye_distance, s.passes), (None, 1));
+        for (text, key) in [
+            ("eye_distance = nan", "view.eye_distance = NaN"),
+            ("eye_distance = -4", "view.eye_distance = -4"),
+            ("eye_distance = 0", "view.eye_distance = 0"),
+            ("eye_distance = 300\npasses = 5", "view.passes = 5"),
+            ("eye_distance = 300\npasses = 0", "view.passes = 0"),
+            ("passes = 2", "view.passes is for perspective views"),
+        ] {
+            let e = parse(&format!("[volume]\nsource = \"sphere\"\n[view]\n{text}\n"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(key), "{text}: {e}");
+        }
     }
 
     #[test]

@@ -7,22 +7,25 @@
 /// One axis: `(ξ, weight)` per slice `0 ..= n` (outer) and ray (inner);
 /// the last ray's weights are 0.
 pub fn axis(slopes: &[f64], o: f64, n: usize) -> Vec<Vec<(i64, f64)>> {
-    axis_on(slopes, o, slopes, o, n)
+    axis_on(slopes, o, slopes, o, 0.0, n)
 }
 
 /// [`axis`] with the discrete rays `ξ` stepped by other slopes and offset
 /// (`step_slopes`, `step_o`: the rtl template's quantized ones, so that
 /// both walk the same voxels) and the weights placing each sample at its
 /// exact position `a·(s + o)` between them (clamped to `[0, 1]`, which
-/// matters only where rounding moved a ray across a voxel boundary).
+/// matters only where rounding moved a ray across a voxel boundary); the
+/// rays start `start` (a sub-pixel pass's shift, `[0, 1)`) of a base pixel
+/// on.
 pub fn axis_on(
     step_slopes: &[f64],
     step_o: f64,
     slopes: &[f64],
     o: f64,
+    start: f64,
     n: usize,
 ) -> Vec<Vec<(i64, f64)>> {
-    let xi = |r: usize, s: usize| (step_slopes[r] * (s as f64 + step_o)).floor();
+    let xi = |r: usize, s: usize| (start + step_slopes[r] * (s as f64 + step_o)).floor();
     (0..=n)
         .map(|s| {
             (0..slopes.len())
@@ -32,7 +35,7 @@ pub fn axis_on(
                         let p0 = x + o * (xi(r, s + 1) - x);
                         let y = xi(r + 1, s);
                         let p1 = 1.0 + y + o * (xi(r + 1, s + 1) - y);
-                        ((slopes[r] * (s as f64 + o) - p0) / (p1 - p0)).clamp(0.0, 1.0)
+                        ((start + slopes[r] * (s as f64 + o) - p0) / (p1 - p0)).clamp(0.0, 1.0)
                     } else {
                         0.0
                     };

@@ -9,7 +9,7 @@
 //! slope, then the *relative* weight of the frustum neighbourhood (Fig. 4b):
 //!
 //! ```text
-//! pos_r(s)  = a_q(r) · (s·2^W + o_q)                 S + W fraction bits, signed, exact
+//! pos_r(s)  = δ_q·2^S + a_q(r) · (s·2^W + o_q)       S + W fraction bits, signed, exact
 //! ξ_r[s]    = pos_r(s) >> (S + W)                    floor: integer step (signed)
 //! Δ_r[s]    = ξ_r[s+1] − ξ_r[s]
 //! P_r       = ξ_r[s]·2^(S+W) + o_q·2^S·Δ_r[s]        ray r after its Z-lerp (weight o)
@@ -17,7 +17,9 @@
 //! wx_r[s]   = ⌊(pos_r(s) − P_r)·2^W / (P_r+1 − P_r)⌋      W bits: a divider
 //! ```
 //!
-//! (positions relative to base column `u0 + r`). TRILIN is unchanged: its
+//! (positions relative to base column `u0 + r`; `δ_q` (W bits) is the
+//! table's sub-pixel start, 0 but in the sub-pixel passes of
+//! `Perspective::shifted`). TRILIN is unchanged: its
 //! X-lerp between the Z-lerped rays `r` and `r + 1` with `wx_r[s]` lands on
 //! the sample. When every slope is the same, `P_r+1 − P_r = 2^(S+W)` and
 //! the entries are the parallel [`crate::template`]'s, bit for bit (tested).
@@ -52,13 +54,16 @@ use crate::fx::ParamError;
 use crate::template::{Params, Step, Template, TemplateUnit};
 use serde::Serialize;
 
-/// One axis of a perspective template: per ray (or PRP) `r` and slice `s`
+/// One axis of a perspective template (its rays start `start / 2^W` of a
+/// base pixel on): per ray (or PRP) `r` and slice `s`
 /// (`0 ..= n`), the step `ξ_r[s]` and the relative weight, laid out
 /// slice-major (`[s * rays + r]`), so a slice's row is contiguous.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct Axis {
     /// Quantized slope of each ray (`S` fraction bits, signed).
     pub slopes: Vec<i64>,
+    /// Sub-pixel start of the rays (W bits).
+    pub start: u32,
     /// `ξ_r[s]`, `(n + 1) × rays` entries.
     pub steps: Vec<i32>,
     /// Relative weights (W bits), `(n + 1) × rays` entries; the last ray's
@@ -145,31 +150,43 @@ impl PerspTemplateUnit {
         o
     }
 
-    /// DDA position of slice `s` (S + W fraction bits).
+    /// DDA position of slice `s` (S + W fraction bits) of a ray of slope
+    /// `a` starting `start / 2^W` on.
     #[inline]
-    fn pos(&self, a: i64, o: u32, s: usize) -> i64 {
-        a * (((s as i64) << self.params.weight_bits) + o as i64)
+    fn pos(&self, a: i64, start: u32, o: u32, s: usize) -> i64 {
+        ((start as i64) << self.params.shear_bits)
+            + a * (((s as i64) << self.params.weight_bits) + o as i64)
     }
 
-    /// `ξ` of a ray of slope `a` at slice `s`.
+    /// Quantize a sub-pixel start in `[0, 1)` to `W` bits (nearest; the
+    /// passes' `p/k` are exact for `k ≤ 2^W`).
+    pub fn quantize_start(&self, d: f64) -> u32 {
+        let w = self.params.weight_bits;
+        ((d.clamp(0.0, 1.0) * (w as f64).exp2()).round() as u64).min((1 << w) - 1) as u32
+    }
+
+    /// `ξ` of a ray of slope `a` (starting `start`) at slice `s`.
     #[inline]
-    pub fn step(&self, a: i64, o: u32, s: usize) -> i32 {
-        (self.pos(a, o, s) >> (self.params.shear_bits + self.params.weight_bits)) as i32
+    pub fn step(&self, a: i64, start: u32, o: u32, s: usize) -> i32 {
+        (self.pos(a, start, o, s) >> (self.params.shear_bits + self.params.weight_bits)) as i32
     }
 
     /// The weight of the ray of slope `a` at slice `s` between itself and
     /// its neighbour of slope `a_next ≥ a` (one entry of a table; what the
     /// Verilog computes).
-    pub fn weight(&self, a: i64, a_next: i64, o: u32, s: usize) -> u32 {
+    pub fn weight(&self, a: i64, a_next: i64, start: u32, o: u32, s: usize) -> u32 {
         let (sb, w) = (self.params.shear_bits, self.params.weight_bits);
         let f = sb + w;
         let corner = |a: i64, c: i64| {
-            let (x0, x1) = (self.step(a, o, s) as i64, self.step(a, o, s + 1) as i64);
+            let (x0, x1) = (
+                self.step(a, start, o, s) as i64,
+                self.step(a, start, o, s + 1) as i64,
+            );
             ((c + x0) << f) + (((o as i64) << sb) * (x1 - x0))
         };
         let p0 = corner(a, 0);
         let p1 = corner(a_next, 1);
-        let num = self.pos(a, o, s) - p0;
+        let num = self.pos(a, start, o, s) - p0;
         let den = p1 - p0;
         debug_assert!(
             num >= 0 && num < den,
@@ -179,30 +196,45 @@ impl PerspTemplateUnit {
         (wt as u64).min((1u64 << w) - 1) as u32
     }
 
-    /// One axis for `slopes` (quantized), offset `o` (admissible) and `n`
-    /// slices.
-    pub fn axis(&self, slopes: &[i64], o: u32, n: usize) -> Axis {
+    /// One axis for `slopes` (quantized), sub-pixel start `start` (W
+    /// bits), offset `o` (admissible) and `n` slices.
+    pub fn axis(&self, slopes: &[i64], start: u32, o: u32, n: usize) -> Axis {
         let rays = slopes.len();
         let mut steps = vec![0i32; (n + 1) * rays];
         let mut weights = vec![0u32; (n + 1) * rays];
         for s in 0..=n {
             for (r, &a) in slopes.iter().enumerate() {
-                steps[s * rays + r] = self.step(a, o, s);
+                steps[s * rays + r] = self.step(a, start, o, s);
             }
             for (r, p) in slopes.windows(2).enumerate() {
-                weights[s * rays + r] = self.weight(p[0], p[1], o, s);
+                weights[s * rays + r] = self.weight(p[0], p[1], start, o, s);
             }
         }
         Axis {
             slopes: slopes.to_vec(),
+            start,
             steps,
             weights,
         }
     }
 
     /// The template of a region with X slopes `su` (rays), Y slopes `sv`
-    /// (PRPs), requested offset `o_req` and `n` slices.
+    /// (PRPs), requested offset `o_req` and `n` slices (rays from the
+    /// base pixels: no sub-pixel start).
     pub fn eval(&self, su: &[i64], sv: &[i64], o_req: u32, n: usize) -> PerspTemplate {
+        self.eval_from(su, sv, [0, 0], o_req, n)
+    }
+
+    /// [`PerspTemplateUnit::eval`] with the rays started `start` (W bits,
+    /// per table) on.
+    pub fn eval_from(
+        &self,
+        su: &[i64],
+        sv: &[i64],
+        start: [u32; 2],
+        o_req: u32,
+        n: usize,
+    ) -> PerspTemplate {
         let m = su
             .iter()
             .chain(sv)
@@ -213,8 +245,8 @@ impl PerspTemplateUnit {
         PerspTemplate {
             offset: o,
             n,
-            x: self.axis(su, o, n),
-            y: self.axis(sv, o, n),
+            x: self.axis(su, start[0], o, n),
+            y: self.axis(sv, start[1], o, n),
         }
     }
 

@@ -452,6 +452,37 @@ pub fn template_rays(pl: &Pipeline, reg: &cube3_core::perspective::Region) -> go
     }
 }
 
+/// The base image of each region of `p` from `k × k` passes: pass
+/// `(a, b)`'s ray `(i, j)` (`base(pass, region)`, row-major) lands at
+/// `(k·i + a, k·j + b)` of a `k·w_b × k·h_b` image.
+fn interleave(
+    p: &Perspective,
+    k: usize,
+    base: impl Fn(usize, usize) -> Vec<[f64; 3]>,
+) -> Vec<Vec<[f64; 3]>> {
+    p.regions
+        .iter()
+        .enumerate()
+        .map(|(ri, r)| {
+            let [wb, hb] = r.size;
+            if k == 1 {
+                return base(0, ri);
+            }
+            let mut out = vec![[0.0; 3]; k * wb * k * hb];
+            for pass in 0..k * k {
+                let (a, b) = (pass % k, pass / k);
+                let img = base(pass, ri);
+                for j in 0..hb {
+                    for i in 0..wb {
+                        out[(k * j + b) * k * wb + k * i + a] = img[j * wb + i];
+                    }
+                }
+            }
+            out
+        })
+        .collect()
+}
+
 /// [`render`] for a perspective scene (eye distance `l`): every region's
 /// base image by the model (rtl: [`Pipeline::render_perspective`]; True3D
 /// and Sheared3D-f64 on the same discrete rays), warped by
@@ -475,19 +506,29 @@ fn render_perspective(
     let mut units = BTreeMap::new();
     let mut stages_ms = BTreeMap::new();
     let mut warnings = Vec::new();
+    // The sub-pixel passes, `(p, q)` row-major, each the view with its rays
+    // started `(p/k, q/k)` on.
+    let k = scene.passes.max(1);
+    let passes: Vec<Perspective> = (0..k * k)
+        .map(|i| p.shifted([(i % k) as f64 / k as f64, (i / k) as f64 / k as f64]))
+        .collect();
     let (image, samples, raw) = match model {
         Model::Rtl => {
             let pl = pipeline(scene, vol, opts.frame)?;
             warnings =
                 precision::precision_warnings(scene, &pl, vol.dims.into_iter().max().unwrap_or(1));
-            let frames = pl.render_perspective(vol, &p);
+            let frames: Vec<Vec<_>> = passes
+                .iter()
+                .map(|pp| pl.render_perspective(vol, pp))
+                .collect();
             let tw = Instant::now();
-            let bases: Vec<&[[f64; 3]]> = frames.iter().map(|f| &f.base.pixels[..]).collect();
-            let img = warp_perspective(&p, &bases, scene.size, scene.zoom);
+            let bases = interleave(&p, k, |pass, ri| frames[pass][ri].base.pixels.clone());
+            let refs: Vec<&[[f64; 3]]> = bases.iter().map(|b| &b[..]).collect();
+            let img = warp_perspective(&p, &refs, k, scene.size, scene.zoom);
             stages_ms.insert("warp".to_string(), tw.elapsed().as_secs_f64() * 1e3);
             let mut samples = 0;
             let mut raw = Vec::new();
-            for f in &frames {
+            for f in frames.iter().flatten() {
                 for (k, ns) in &f.ops.stage_ns {
                     *stages_ms.entry(k.to_string()).or_insert(0.0) += *ns as f64 / 1e6;
                 }
@@ -507,18 +548,24 @@ fn render_perspective(
             };
             let pl = pipeline(scene, vol, opts.frame)?;
             let mut n = 0;
-            let bases: Vec<Vec<[f64; 3]>> = p
-                .regions
-                .iter()
-                .map(|r| {
+            let mut images = Vec::new();
+            for pp in &passes {
+                let mut per = Vec::new();
+                for r in &pp.regions {
                     let rays = template_rays(&pl, r);
-                    let (b, k) = golden::discrete_persp(vol, r, &rays, &sh, m);
-                    n += k;
-                    b
-                })
-                .collect();
+                    let (b, c) = golden::discrete_persp(vol, r, &rays, &sh, m);
+                    n += c;
+                    per.push(b);
+                }
+                images.push(per);
+            }
+            let bases = interleave(&p, k, |pass, ri| images[pass][ri].clone());
             let refs: Vec<&[[f64; 3]]> = bases.iter().map(|b| &b[..]).collect();
-            (warp_perspective(&p, &refs, scene.size, scene.zoom), n, None)
+            (
+                warp_perspective(&p, &refs, k, scene.size, scene.zoom),
+                n,
+                None,
+            )
         }
         Model::VolRen => {
             let (img, n) = golden::volren_persp(vol, &p, &sh, scene.size, scene.zoom);
@@ -548,6 +595,7 @@ fn render_perspective(
         view: serde_json::json!({
             "rotate_deg": scene.rotate,
             "eye_distance": l,
+            "passes": k,
             "spacing_ratio": p.spacing_ratio(),
             "regions": regions,
         }),

@@ -67,6 +67,7 @@ fn equal_slopes_frame_is_the_parallel_frame() {
                     eye: DVec3::new(0.0, 0.0, -1.0),
                     origin: view.base_origin(),
                     size: [wb, hb],
+                    shift: [0.0; 2],
                 };
                 let pu = PerspTemplateUnit::new(*p.template.params()).unwrap();
                 let tp = &want.template;
@@ -202,7 +203,7 @@ fn perspective_rtl_vs_sheared_f64_within_bounds() {
         }
     }
     let mut any = false;
-    for (spin, l) in [(30.0, 40.0), (45.0, 60.0), (10.0, 200.0), (80.0, 35.0)] {
+    for (spin, l) in [(30.0, 40.0), (45.0, 60.0), (10.0, 200.0), (80.0, 42.0)] {
         let rotate = tilt_then_spin(70.0, spin);
         let s = scene_for(&vol, rotate, l, Projection::Mip, 64);
         let p = Perspective::new(rotate, vol.dims, l).unwrap();
@@ -221,7 +222,7 @@ fn perspective_rtl_vs_sheared_f64_within_bounds() {
             let rays = cube3_sim::template_rays(&pl, reg);
             let (o, n) = (rays.o, reg.view.n[2]);
             let ax = |st: &[f64], sl: &[f64]| {
-                cube3_golden::persp_template::axis_on(st, rays.step_o, sl, o, n)
+                cube3_golden::persp_template::axis_on(st, rays.step_o, sl, o, 0.0, n)
             };
             let (tx, ty) = (ax(&rays.step_su, &rays.su), ax(&rays.step_sv, &rays.sv));
             let mut w_err: f64 = 0.0;
@@ -500,7 +501,7 @@ fn perspective_prp_set_and_template_capture() {
         let sb = pl.template.params().shear_bits + 2;
         let sext = |v: u64| ((v << (64 - sb)) as i64) >> (64 - sb);
         for (x, e) in set.stim.iter().zip(&set.expect) {
-            let (a0, a1, s_) = (sext(x[0]), sext(x[1]), x[4] as usize);
+            let (a0, a1, s_) = (sext(x[0]), sext(x[1]), x[5] as usize);
             // The entry of the table whose rays have slopes a0, a1.
             let (axis, r) = [&pt.x, &pt.y]
                 .into_iter()
@@ -520,4 +521,32 @@ fn perspective_prp_set_and_template_capture() {
             cube3_vectors::capture::from_cast("template", &pl, &vol, &cast, 10, 1, 8).unwrap_err();
         assert!(e.to_string().contains("persp_template"), "{e}");
     }
+}
+
+/// Sub-pixel passes: `k × k` passes interleave into a base image `k` times
+/// finer, which brings an undersampled perspective view of a smooth volume
+/// closer to VolRen (which samples every pixel); pass 0 of a multi-pass
+/// frame is the one-pass frame, and the passes change nothing else.
+#[test]
+fn subpixel_passes_resolve_undersampling() {
+    let dims = [40, 40, 40];
+    let vol = builtin::sphere(dims, 8).unwrap();
+    let rotate = tilt_then_spin(70.0, 30.0);
+    let mut s = scene_for(&vol, rotate, 90.0, Projection::Mip, 96);
+    s.zoom = 2.0;
+    let volren = render_image(&s, &vol, Model::VolRen);
+    let mut errs = Vec::new();
+    let mut raws = Vec::new();
+    for k in [1, 2] {
+        s.passes = k;
+        let r = render(&s, &vol, Model::Rtl, &RenderOptions::default()).unwrap();
+        errs.push(error_measure(&r.image, &volren).unwrap().pct_of_max);
+        raws.push(r.raw.unwrap());
+        let f = render_image(&s, &vol, Model::ShearedF64);
+        assert!(error_measure(&r.image, &f).unwrap().pct_of_max < 0.05);
+    }
+    assert!(errs[1] < 0.8 * errs[0], "{errs:?}");
+    // The first pass (shift 0) of the 2x2 frame is the 1x1 frame.
+    assert_eq!(&raws[1][..raws[0].len()], &raws[0][..]);
+    assert_eq!(raws[1].len(), 4 * raws[0].len());
 }

@@ -4,13 +4,14 @@
 // step of a ray of slope a0 at slice s and its relative (frustum) weight
 // towards the neighbouring ray of slope a1 >= a0.
 //   o      = o_req halved until (o << S) <= ((2^S - amax) << W); 0 if amax >= 2^S
-//   pos(a) = a * (s*2^W + o)                     signed, S+W fraction bits
+//   pos(a) = (start << S) + a * (s*2^W + o)      signed, S+W fraction bits
 //   xi(a)  = pos(a) >>> (S+W)                    floor
 //   P0     = xi0 << (S+W) + (o << S) * (xi0(s+1) - xi0)
 //   P1     = (1 + xi1) << (S+W) + (o << S) * (xi1(s+1) - xi1)
 //   w      = ((pos(a0) - P0) << W) / (P1 - P0)   a W-step divider (floor)
 // a0, a1: signed S+2 bits, value / 2^S in (-2, 2); amax: unsigned S+1 bits,
-// the largest |a| of the region's tables; o_req, o, w: unsigned W bits;
+// the largest |a| of the region's tables; start (the table's sub-pixel
+// start, 0 but in sub-pixel passes), o_req, o, w: unsigned W bits;
 // s: N bits; xi: signed N+3 bits. Combinational.
 module persp_template #(
     parameter S = 16,  // slope fraction bits
@@ -19,6 +20,7 @@ module persp_template #(
 ) (
     input  wire signed [S+1:0] a0, a1,
     input  wire        [S:0]   amax,
+    input  wire        [W-1:0] start,
     input  wire        [W-1:0] o_req,
     input  wire        [N-1:0] s,
     output wire signed [N+2:0] xi,
@@ -57,10 +59,11 @@ module persp_template #(
     wire signed [63:0] b1 = b0 + $signed(64'd1 << W);
     wire signed [63:0] sa0 = {{(62-S){a0[S+1]}}, a0};
     wire signed [63:0] sa1 = {{(62-S){a1[S+1]}}, a1};
-    wire signed [63:0] p00 = sa0 * b0;
-    wire signed [63:0] p01 = sa0 * b1;
-    wire signed [63:0] p10 = sa1 * b0;
-    wire signed [63:0] p11 = sa1 * b1;
+    wire signed [63:0] st = $signed({{(64-W){1'b0}}, start} << S);
+    wire signed [63:0] p00 = st + sa0 * b0;
+    wire signed [63:0] p01 = st + sa0 * b1;
+    wire signed [63:0] p10 = st + sa1 * b0;
+    wire signed [63:0] p11 = st + sa1 * b1;
     wire signed [63:0] x00 = p00 >>> F;
     wire signed [63:0] x01 = p01 >>> F;
     wire signed [63:0] x10 = p10 >>> F;

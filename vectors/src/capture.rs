@@ -549,7 +549,7 @@ pub fn from_cast(
                     let (ax, r) = if e < nx { (&pt.x, e) } else { (&pt.y, e - nx) };
                     let (a0, a1) = (ax.slopes[r], ax.slopes[r + 1]);
                     let t = |a: i64| (a as u64) & ((1u64 << sb) - 1);
-                    vec![t(a0), t(a1), amax, o_req as u64, s as u64]
+                    vec![t(a0), t(a1), amax, ax.start as u64, o_req as u64, s as u64]
                 })
                 .collect();
             (Box::new(u), stim)

@@ -167,8 +167,10 @@ pub(crate) fn cmd_perspective(
     let rhos = [1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5];
     let zooms = [0.5, 1.0, 1.25, 1.4, 1.6, 2.0, 3.0];
     let grhos = [1.0, 1.5, 2.0, 2.5];
+    let pzooms = [1.0, 2.0, 3.0];
+    let ks = [1usize, 2, 4];
     let pb = progress_bar(
-        (ds.len() + rhos.len() + zooms.len() + grhos.len()) as u64,
+        (ds.len() + rhos.len() + zooms.len() + grhos.len() + pzooms.len() * ks.len()) as u64,
         "steps",
     );
     let mut div = Vec::new();
@@ -211,8 +213,20 @@ pub(crate) fn cmd_perspective(
         )?);
         pb.inc(1);
     }
+    // Sub-pixel passes on a smooth volume (MIP of the 64³ sphere), the
+    // same view direction, eye at back/front spacing 2.
+    let sd = [64; 3];
+    let sview = cube3_core::view::View::new(rot, sd)?;
+    let ls = cube3_core::perspective::Perspective::eye_distance_for_ratio(&sview, 2.0);
+    let mut prow = Vec::new();
+    for &z in &pzooms {
+        for &k in &ks {
+            prow.push(persp::passes_at(sd, rot, ls, [size, size], z, k)?);
+            pb.inc(1);
+        }
+    }
     pb.finish_and_clear();
-    cube3_sim::experiment::write_perspective(out, &div, &rows, &samp, &grads)?;
+    cube3_sim::experiment::write_perspective(out, &div, &rows, &samp, &grads, &prow)?;
     println!("{:>8} {:>8}", "d", "max gap");
     for (dd, g) in &div {
         println!("{dd:>8} {g:>8}");
@@ -265,6 +279,20 @@ pub(crate) fn cmd_perspective(
             r.points
         );
     }
-    println!("wrote {}/divergence.csv, perspective.csv, perspective.png, sampling.csv, perspective_gradients.csv", out.display());
+    println!(
+        "{:>5} {:>7} {:>11} {:>12} {:>8}",
+        "zoom", "passes", "spacing px", "rtl:volren", "ms rtl"
+    );
+    for r in &prow {
+        println!(
+            "{:>5} {:>7} {:>11.3} {:>12.4} {:>8.1}",
+            r.zoom,
+            format!("{0}x{0}", r.passes),
+            r.spacing_px,
+            r.rtl_vs_volren_pct,
+            r.ms
+        );
+    }
+    println!("wrote {}/divergence.csv, perspective.csv, perspective.png, sampling.csv, perspective_gradients.csv, passes.csv", out.display());
     Ok(())
 }

@@ -30,6 +30,18 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<(), Fail> {
         }
         scene.eye_distance = l.is_finite().then_some(l);
     }
+    if let Some(k) = a.passes {
+        if !(1..=4).contains(&k) {
+            return Err(Fail(2, format!("--passes {k}: allowed 1..=4")));
+        }
+        scene.passes = k;
+    }
+    if scene.passes > 1 && scene.eye_distance.is_none() {
+        return Err(Fail(
+            2,
+            "--passes is for perspective views: give --eye-distance or [view] eye_distance".into(),
+        ));
+    }
     let model = Model::parse(&a.model)?;
     let pool = thread_pool(a.threads)?;
     if let Some(n) = scene.frames {

@@ -78,8 +78,22 @@ impl<'a> PerspSampler<'a> {
         PerspSampler {
             vol,
             reg,
-            tx: persp_template::axis_on(&rays.step_su, rays.step_o, &rays.su, rays.o, nw),
-            ty: persp_template::axis_on(&rays.step_sv, rays.step_o, &rays.sv, rays.o, nw),
+            tx: persp_template::axis_on(
+                &rays.step_su,
+                rays.step_o,
+                &rays.su,
+                rays.o,
+                reg.shift[0],
+                nw,
+            ),
+            ty: persp_template::axis_on(
+                &rays.step_sv,
+                rays.step_o,
+                &rays.sv,
+                rays.o,
+                reg.shift[1],
+                nw,
+            ),
             su: &rays.su,
             sv: &rays.sv,
             o: rays.o,
@@ -107,10 +121,11 @@ impl<'a> PerspSampler<'a> {
     /// The sample position of `(i, j, s)` (object space).
     pub fn point(&self, i: usize, j: usize, s: usize) -> DVec3 {
         let [u0, v0] = self.reg.origin;
+        let [du, dv] = self.reg.shift;
         let w = s as f64 + self.o;
         let q = DVec3::new(
-            (u0 + i as i64) as f64 + self.su[i] * w,
-            (v0 + j as i64) as f64 + self.sv[j] * w,
+            (u0 + i as i64) as f64 + du + self.su[i] * w,
+            (v0 + j as i64) as f64 + dv + self.sv[j] * w,
             w,
         );
         self.reg.view.to_object(q)

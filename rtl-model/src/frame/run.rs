@@ -41,7 +41,8 @@ impl Pipeline {
     }
 
     /// The PERSP_TEMPLATE of region `reg` (slopes quantized to the
-    /// template's `S` bits, the region's offset to `W` bits).
+    /// template's `S` bits, the region's offset and sub-pixel start to `W`
+    /// bits).
     pub fn persp_template_for(&self, reg: &Region) -> PerspTemplate {
         let pu = PerspTemplateUnit::new(*self.template.params())
             .expect("the template's parameters were validated");
@@ -51,9 +52,10 @@ impl Pipeline {
                 .map(|a| pu.quantize_slope(a))
                 .collect::<Vec<_>>()
         };
-        pu.eval(
+        pu.eval_from(
             &q(su),
             &q(sv),
+            reg.shift.map(|d| pu.quantize_start(d)),
             pu.quantize_offset(reg.view.offset),
             reg.view.n[2],
         )

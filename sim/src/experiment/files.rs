@@ -147,14 +147,24 @@ pub fn write_gradients(
 /// Write the perspective experiment's files into `out`: `divergence.csv`
 /// (`d, max_gap`), `perspective.csv` and `perspective.png` (errors against
 /// `rho`), `sampling.csv` (ray spacing in the image against zoom) and
-/// `perspective_gradients.csv` (angular errors against `rho`).
+/// `perspective_gradients.csv` (angular errors against `rho`) and
+/// `passes.csv` (sub-pixel passes against zoom).
 pub fn write_perspective(
     out: &Path,
     divergence: &[(f64, i64)],
     rows: &[persp::PerspRow],
     sampling: &[persp::SamplingRow],
     gradients: &[persp::PerspGradientRow],
+    passes: &[persp::PassRow],
 ) -> Result<(), SimError> {
+    let mut csv = String::from("zoom,passes,spacing_px_median,rtl_vs_volren_pct,ms_rtl\n");
+    for r in passes {
+        csv += &format!(
+            "{},{},{:.4},{:.5},{:.1}\n",
+            r.zoom, r.passes, r.spacing_px, r.rtl_vs_volren_pct, r.ms
+        );
+    }
+    cube3_core::write_atomic(&out.join("passes.csv"), csv.as_bytes())?;
     let mut csv = String::from("d,max_gap\n");
     for (d, g) in divergence {
         csv += &format!("{d},{g}\n");

@@ -29,7 +29,7 @@ pub fn divergence(n: usize, d: f64) -> Result<i64, SimError> {
         su.iter().map(|a| a.unsigned_abs()).max().unwrap_or(0),
     );
     let s = n - 1;
-    let col = |r: usize| reg.origin[0] + r as i64 + pu.step(su[r], o, s) as i64;
+    let col = |r: usize| reg.origin[0] + r as i64 + pu.step(su[r], 0, o, s) as i64;
     Ok((0..su.len() - 1)
         .filter(|&r| col(r) >= 0 && col(r + 1) < n as i64)
         .map(|r| col(r + 1) - col(r))
@@ -245,5 +245,55 @@ pub fn persp_gradients_at(
         constant_deg: [mean(0), mean(1), mean(2)],
         corrected_deg: [mean(3), mean(4), mean(5)],
         points: errs.len(),
+    })
+}
+
+/// One row of the sub-pixel experiment: `k × k` passes at a zoom.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassRow {
+    /// Zoom.
+    pub zoom: f64,
+    /// `k` (`k²` passes).
+    pub passes: usize,
+    /// Median image spacing of the (interleaved) base rays, pixels.
+    pub spacing_px: f64,
+    /// rtl against VolRen (which samples every pixel), %.
+    pub rtl_vs_volren_pct: f64,
+    /// rtl milliseconds per frame.
+    pub ms: f64,
+}
+
+/// The remedy for undersampling measured: a smooth volume (the built-in
+/// sphere, MIP, so shading texture does not mask sampling) in perspective
+/// at `rotate`, eye distance `l`, rendered by rtl with `k × k` sub-pixel
+/// passes and compared with VolRen.
+pub fn passes_at(
+    dims: [usize; 3],
+    rotate: [f64; 3],
+    l: f64,
+    size: [usize; 2],
+    zoom: f64,
+    k: usize,
+) -> Result<PassRow, SimError> {
+    let source = VolumeSource::Sphere { dims, bits: 8 };
+    let vol = source.load()?;
+    let mut s = Scene::builtin_default();
+    s.volume = source;
+    s.rotate = rotate;
+    s.eye_distance = Some(l);
+    s.passes = k;
+    s.size = size;
+    s.zoom = zoom;
+    s.projection = cube3_core::scene::Projection::Mip;
+    s.lighting = None;
+    let rtl = render(&s, &vol, Model::Rtl, &RenderOptions::default())?;
+    let volren = render(&s, &vol, Model::VolRen, &RenderOptions::default())?;
+    let sp = sampling_at(dims, rotate, l, size, zoom)?;
+    Ok(PassRow {
+        zoom,
+        passes: k,
+        spacing_px: sp.spacing_px[1] / k as f64,
+        rtl_vs_volren_pct: error_measure(&rtl.image, &volren.image)?.pct_of_max,
+        ms: rtl.report.seconds * 1e3,
     })
 }

@@ -69,6 +69,12 @@ impl UnitModel for PerspTemplateUnitModel {
                 frac_bits: p.shear_bits,
             },
             PortField {
+                name: "start",
+                width: p.weight_bits,
+                signed: false,
+                frac_bits: p.weight_bits,
+            },
+            PortField {
                 name: "o_req",
                 width: p.weight_bits,
                 signed: false,
@@ -108,11 +114,12 @@ impl UnitModel for PerspTemplateUnitModel {
     fn eval(&self, x: &[u64]) -> Vec<u64> {
         let b = self.slope_bits();
         let (a0, a1) = (signed(b, x[0]), signed(b, x[1]));
-        let o = self.unit.admissible_offset(x[3] as u32, x[2]);
-        let s = x[4] as usize;
+        let start = x[3] as u32;
+        let o = self.unit.admissible_offset(x[4] as u32, x[2]);
+        let s = x[5] as usize;
         vec![
-            two(self.slice_bits + 3, self.unit.step(a0, o, s) as i64),
-            self.unit.weight(a0, a1, o, s) as u64,
+            two(self.slice_bits + 3, self.unit.step(a0, start, o, s) as i64),
+            self.unit.weight(a0, a1, start, o, s) as u64,
             o as u64,
         ]
     }
@@ -162,7 +169,9 @@ impl UnitModel for PerspTemplateUnitModel {
                 }
                 for &o in &[0, 1, wmax / 2, wmax] {
                     for &s in &[0, 1, smax / 2, smax] {
-                        v.push(vec![two(b, a0), two(b, a1), amax, o, s]);
+                        for &st in &[0, wmax / 2 + 1] {
+                            v.push(vec![two(b, a0), two(b, a1), amax, st, o, s]);
+                        }
                     }
                 }
             }
@@ -184,10 +193,17 @@ impl UnitModel for PerspTemplateUnitModel {
         } else {
             lim.max(a0.abs()).max(a1.abs())
         };
+        // Sub-pixel starts: 0 mostly, the passes' p/k, any W-bit value.
+        let start = if r.chance(1, 2) {
+            0
+        } else {
+            biased(r, p.weight_bits)
+        };
         vec![
             two(b, a0),
             two(b, a1),
             amax as u64,
+            start,
             biased(r, p.weight_bits),
             biased(r, self.slice_bits),
         ]
