@@ -88,7 +88,29 @@ impl Pipeline {
         // visible density is never worth fetching unless a picked block
         // reads it (`Scratch::plan_beams`).
         let vis = self.visible_from();
-        let skip_beams = vis.is_some() && self.options.beam_skip && persp.is_none();
+        let skip_beams = vis.is_some() && self.options.beam_skip;
+        // The transpose's reach in planes of v: PRPs ±d at slices ±d lie
+        // within ±2d rows of a fetched beam in parallel (the template's Y
+        // steps by at most one a slice); in perspective adjacent PRPs are
+        // up to `gap` rows apart and a row steps by up to `step` a slice
+        // (more than 1 only on the apron), so ±d·(gap + step).
+        let row_reach = match &persp {
+            Some((_, pt)) => {
+                let (mut gap, mut step) = (1, 1);
+                for s in 0..=pt.n {
+                    for j in 0..pt.y.rays() {
+                        if j + 1 < pt.y.rays() {
+                            gap = gap.max(1 + pt.y.step(s, j + 1) - pt.y.step(s, j));
+                        }
+                        if s < pt.n {
+                            step = step.max((pt.y.step(s + 1, j) - pt.y.step(s, j)).abs());
+                        }
+                    }
+                }
+                (gap + step) as usize
+            }
+            None => 2,
+        };
         let isa = self.options.isa;
         let mut beams = Vec::new();
         let (data, strides): (Voxels, [i64; 3]) = if view.axes[0] == 1 && nx > 1 {
@@ -104,7 +126,7 @@ impl Pipeline {
                 } else {
                     REACH_PLAIN
                 };
-                (th, d)
+                (th, d, d * row_reach)
             });
             let poison = crate::fx::mask(vol.bits) as u16;
             // 8-bit voxels are copied in 8 bits; should a voxel not fit (its

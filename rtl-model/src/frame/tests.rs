@@ -258,7 +258,7 @@ fn transpose_xy_matches_the_definition_at_ragged_sizes() {
         ] {
             for isa in Isa::available() {
                 let (mut ts, mut bs) = (vec![1u16; vol.data.len()], Vec::new());
-                transpose_xy(isa, &vol, &mut ts, &mut bs, Some((th, d)), 9);
+                transpose_xy(isa, &vol, &mut ts, &mut bs, Some((th, d, 2 * d)), 9);
                 assert_eq!(bs, beams, "{dims:?} {th} {d}");
                 let hot = |x: i64, z: i64| {
                     (0..nx as i64).contains(&x)

@@ -53,20 +53,23 @@ pub(super) enum Transposed {
 /// With `skip = (t, d)` (a frame skipping beams, [`Scratch::plan_beams`]
 /// with threshold `t` and reach `d`), only the columns a PRP may fetch are
 /// copied: the 8-column groups ([`near_groups`]) within ±`d` columns and
-/// ±`2d` planes of a beam reaching `t` (a beam within ±`d` PRPs and ±`d`
-/// slices of a fetched one: major axis x, slices are planes of x and PRPs
-/// run along z, and the template's Y steps by at most one per slice). The
+/// ±`p` planes of a beam reaching `t`, `skip = (t, d, p)` (a beam within
+/// ±`d` PRPs and ±`d` slices of a fetched one: major axis x, slices are
+/// columns of x and PRPs run along z; `p = 2d` for a parallel view, the
+/// template's Y stepping by at most one per slice, `d·(gap + step)` for a
+/// perspective region whose adjacent PRPs are up to `gap` rows apart and
+/// whose rows step by up to `step` a slice). The
 /// other rows of `t` keep what they held; debug builds fill them with
 /// `poison`, so that a frame reading one would change its image. A run
-/// takes each plane's maxima `2d` planes before it copies the plane (the
-/// copy of plane `z` needs the maxima up to `z + 2d`), so the copy reads
+/// takes each plane's maxima `p` planes before it copies the plane (the
+/// copy of plane `z` needs the maxima up to `z + p`), so the copy reads
 /// voxels the maxima have just brought into cache.
 pub(super) fn transpose_xy<C: Cell>(
     isa: Isa,
     vol: &Volume,
     t: &mut Vec<C>,
     beams: &mut Vec<u16>,
-    skip: Option<(u32, usize)>,
+    skip: Option<(u32, usize, usize)>,
     poison: C,
 ) {
     let [nx, ny, nz] = vol.dims;
@@ -74,7 +77,7 @@ pub(super) fn transpose_xy<C: Cell>(
     t.resize(vol.data.len(), C::default());
     beams.clear();
     beams.resize(nx * nz, 0);
-    let Some((th, d)) = skip else {
+    let Some((th, d, p)) = skip else {
         let planes = t.par_chunks_mut(plane).zip(beams.par_chunks_mut(nx));
         planes.enumerate().for_each(|(z, (dst, bz))| {
             let src = &vol.data[z * plane..(z + 1) * plane];
@@ -82,7 +85,7 @@ pub(super) fn transpose_xy<C: Cell>(
         });
         return;
     };
-    // Runs of planes, each swept in order with its own maxima of the `2d`
+    // Runs of planes, each swept in order with its own maxima of the `p`
     // planes either side.
     const RUN: usize = 32;
     let ng = nx.div_ceil(TILE);
@@ -91,7 +94,7 @@ pub(super) fn transpose_xy<C: Cell>(
         .zip(beams.par_chunks_mut(RUN * nx));
     runs.enumerate().for_each(|(c, (dst, bz))| {
         let (z0, z1) = (c * RUN, (c * RUN + RUN).min(nz));
-        let (h0, h1) = (z0.saturating_sub(2 * d), (z1 + 2 * d).min(nz));
+        let (h0, h1) = (z0.saturating_sub(p), (z1 + p).min(nz));
         // Maxima and near groups of planes `h0..h1`.
         let mut maxima = vec![0u16; (h1 - h0) * nx];
         let mut near = vec![false; (h1 - h0) * ng];
@@ -99,7 +102,7 @@ pub(super) fn transpose_xy<C: Cell>(
         let mut next = z0;
         let mut copy = |z: usize, near: &[bool], need: &mut [bool]| {
             need.fill(false);
-            for q in z.saturating_sub(2 * d).max(h0)..(z + 2 * d + 1).min(h1) {
+            for q in z.saturating_sub(p).max(h0)..(z + p + 1).min(h1) {
                 for (o, &h) in need.iter_mut().zip(&near[(q - h0) * ng..(q - h0 + 1) * ng]) {
                     *o |= h;
                 }
@@ -119,7 +122,7 @@ pub(super) fn transpose_xy<C: Cell>(
             let m = &mut maxima[(z - h0) * nx..(z - h0 + 1) * nx];
             column_maxima(isa, &vol.data[z * plane..(z + 1) * plane], m);
             near_groups(m, th, d, &mut near[(z - h0) * ng..(z - h0 + 1) * ng]);
-            while next < z1 && next + 2 * d <= z {
+            while next < z1 && next + p <= z {
                 copy(next, &near, &mut need);
                 next += 1;
             }
