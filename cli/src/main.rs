@@ -180,7 +180,7 @@ struct RenderArgs {
     /// Scene file (TOML); default: the built-in scene (phantom 256x256x225, 70/45 degrees).
     #[arg(long)]
     scene: Option<PathBuf>,
-    /// Volume file overriding the scene's (.nii or .nii.gz).
+    /// Volume file overriding the scene's (.nii, .nii.gz, .nrrd, .nhdr, .mha, .mhd).
     #[arg(long)]
     volume: Option<PathBuf>,
     /// Rotation X,Y,Z in degrees overriding the scene's.

@@ -304,6 +304,20 @@ fn cli_render_bad_input_is_a_clear_error_and_writes_nothing() {
         stderr(&o)
     );
     assert!(!png.exists(), "an output image was written on error");
+    // Malformed NRRD and MetaImage files: clear errors, exit 2, no image.
+    for (name, text) in [
+        ("bad.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n\nxyz"),
+        ("bad.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: bzip2\ndata file: x.raw\n\n"),
+        ("bad.mha", "NDims = 3\nDimSize = 8 8 8\nElementType = MET_UCHAR\nElementDataFile = LOCAL\nabc"),
+        ("bad.mhd", "NDims = 3\nDimSize = 8 8 8\nElementType = MET_DOUBLE\nElementDataFile = x.raw\n"),
+    ] {
+        let f = d.path().join(name);
+        fs::write(&f, text).unwrap();
+        let o = cube3(&["render", "--scene", s, "--volume", f.to_str().unwrap(), "--out", p]);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains(name), "{name}: {}", stderr(&o));
+        assert!(!png.exists(), "{name}: an output image was written on error");
+    }
     let o = cube3(&["render", "--scene", "/nonexistent/scene.toml", "--out", p]);
     assert!(
         stderr(&o).contains("/nonexistent/scene.toml"),

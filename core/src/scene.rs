@@ -226,20 +226,35 @@ pub enum VolumeSource {
         /// The file.
         path: PathBuf,
     },
+    /// A NRRD file (`.nrrd`, or a detached `.nhdr` header).
+    Nrrd {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A MetaImage file (`.mha`, or a `.mhd` header and its data file).
+    MetaImage {
+        /// The file.
+        path: PathBuf,
+    },
 }
 
 impl VolumeSource {
-    /// The source for a path given on the command line: `.nii`/`.nii.gz` is
-    /// NIfTI; anything else needs dims and type (raw).
+    /// The source for a path given on the command line, by its extension:
+    /// `.nii`/`.nii.gz` NIfTI, `.nrrd`/`.nhdr` NRRD, `.mha`/`.mhd`
+    /// MetaImage; anything else needs dims and type (raw).
     pub fn from_path(path: &Path) -> Result<VolumeSource, CoreError> {
-        let s = path.to_string_lossy();
+        let s = path.to_string_lossy().to_ascii_lowercase();
+        let path = path.to_path_buf();
         if s.ends_with(".nii") || s.ends_with(".nii.gz") {
-            Ok(VolumeSource::Nifti {
-                path: path.to_path_buf(),
-            })
+            Ok(VolumeSource::Nifti { path })
+        } else if s.ends_with(".nrrd") || s.ends_with(".nhdr") {
+            Ok(VolumeSource::Nrrd { path })
+        } else if s.ends_with(".mha") || s.ends_with(".mhd") {
+            Ok(VolumeSource::MetaImage { path })
         } else {
             Err(CoreError::Volume(format!(
-                "{s}: only NIfTI-1/NIfTI-2 (.nii, .nii.gz) files can be given without dims; for raw data set [volume] source = \"raw\", path, dims, voxel_type in the scene"
+                "{}: only NIfTI (.nii, .nii.gz), NRRD (.nrrd, .nhdr) and MetaImage (.mha, .mhd) files can be given without dims; for raw data set [volume] source = \"raw\", path, dims, voxel_type in the scene",
+                path.display()
             )))
         }
     }
@@ -277,6 +292,8 @@ impl VolumeSource {
                 voxel_type,
             } => volume::load_raw(&numbered(path)?, *dims, *voxel_type),
             VolumeSource::Nifti { path } => volume::load_nifti(&numbered(path)?),
+            VolumeSource::Nrrd { path } => crate::formats::load_nrrd(&numbered(path)?),
+            VolumeSource::MetaImage { path } => crate::formats::load_metaimage(&numbered(path)?),
         }
     }
 
@@ -294,6 +311,8 @@ impl VolumeSource {
                 voxel_type,
             } => volume::load_raw(path, *dims, *voxel_type),
             VolumeSource::Nifti { path } => volume::load_nifti(path),
+            VolumeSource::Nrrd { path } => crate::formats::load_nrrd(path),
+            VolumeSource::MetaImage { path } => crate::formats::load_metaimage(path),
         }
     }
 }
@@ -507,9 +526,11 @@ impl Scene {
                 VolumeSource::Raw { path: needs_path("raw")?, dims: d, voxel_type: RawType::parse(t).map_err(|e| err(format!("volume.voxel_type: {e}")))? }
             }
             "nifti" => VolumeSource::Nifti { path: needs_path("nifti")? },
+            "nrrd" => VolumeSource::Nrrd { path: needs_path("nrrd")? },
+            "metaimage" => VolumeSource::MetaImage { path: needs_path("metaimage")? },
             s => {
                 return Err(err(format!(
-                    "volume.source = {s:?} is not known: allowed sphere, marschner-lobb, phantom, raw, nifti"
+                    "volume.source = {s:?} is not known: allowed sphere, marschner-lobb, phantom, raw, nifti, nrrd, metaimage"
                 )))
             }
         };
@@ -664,7 +685,10 @@ impl Scene {
             }
             if matches!(
                 volume,
-                VolumeSource::Raw { .. } | VolumeSource::Nifti { .. }
+                VolumeSource::Raw { .. }
+                    | VolumeSource::Nifti { .. }
+                    | VolumeSource::Nrrd { .. }
+                    | VolumeSource::MetaImage { .. }
             ) && !v.path.as_deref().unwrap_or("").contains('#')
             {
                 return Err(err("volume.path needs a run of # for the frame number when volume.frames is set (e.g. \"scan_###.nii\")".into()));
