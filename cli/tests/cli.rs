@@ -447,6 +447,31 @@ fn cli_experiment_interpolation_writes_csv_plot_and_45_degree_images() {
     );
 }
 
+/// `--volume` with a 4D NIfTI file renders its time series: a PNG per step
+/// and the animation.
+#[test]
+fn cli_render_of_a_4d_nifti_is_a_time_series() {
+    let d = tempfile::tempdir().unwrap();
+    let vols: Vec<_> = (0..3)
+        .map(|t| cube3_core::volume::builtin::sphere_at([16, 16, 16], 8, t as f64 / 3.0).unwrap())
+        .collect();
+    let nii = d.path().join("s4d.nii");
+    cube3_core::volume::write_nifti_series(&nii, &vols).unwrap();
+    let out = d.path().join("a.png");
+    let o = cube3(&[
+        "render",
+        "--volume",
+        nii.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for t in 0..3 {
+        assert!(d.path().join(format!("a_{t:04}.png")).exists(), "step {t}");
+    }
+    assert!(fs::read(&out).unwrap().windows(4).any(|w| w == b"acTL"));
+}
+
 #[test]
 fn cli_dynamic_render_writes_every_step_and_an_animation_and_bench_times_it() {
     let d = tempfile::tempdir().unwrap();

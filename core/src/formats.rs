@@ -254,20 +254,21 @@ pub fn load_nrrd(path: &Path) -> Result<Volume, CoreError> {
     }
     let get = |k: &str| f.get(k).map(String::as_str);
     let need = |k: &str| get(k).ok_or_else(|| err(path, format!("the header has no {k:?} field")));
-    let elem =
-        match need("type")? {
-            "uchar" | "unsigned char" | "uint8" | "uint8_t" => Elem::U8,
-            "ushort" | "unsigned short" | "unsigned short int" | "uint16" | "uint16_t" => Elem::U16,
-            "short" | "short int" | "signed short" | "signed short int" | "int16" | "int16_t" => {
-                Elem::I16
-            }
-            t => return Err(err(
+    let elem = match need("type")? {
+        "uchar" | "unsigned char" | "uint8" | "uint8_t" => Elem::U8,
+        "ushort" | "unsigned short" | "unsigned short int" | "uint16" | "uint16_t" => Elem::U16,
+        "short" | "short int" | "signed short" | "signed short int" | "int16" | "int16_t" => {
+            Elem::I16
+        }
+        t => {
+            return Err(err(
                 path,
                 format!(
                     "type {t:?} is not supported: allowed uchar/uint8, ushort/uint16, short/int16"
                 ),
-            )),
-        };
+            ))
+        }
+    };
     let dim: usize = need("dimension")?
         .parse()
         .map_err(|_| err(path, "dimension is not a number"))?;
@@ -436,18 +437,19 @@ pub fn load_metaimage(path: &Path) -> Result<Volume, CoreError> {
     }
     let dims = [sizes[0], sizes[1], sizes[2]].map(|s| s.min(usize::MAX as u64) as usize);
     check_dims(dims).map_err(|e| err(path, e))?;
-    let elem =
-        match need("ElementType")? {
-            "MET_UCHAR" => Elem::U8,
-            "MET_USHORT" => Elem::U16,
-            "MET_SHORT" => Elem::I16,
-            t => return Err(err(
+    let elem = match need("ElementType")? {
+        "MET_UCHAR" => Elem::U8,
+        "MET_USHORT" => Elem::U16,
+        "MET_SHORT" => Elem::I16,
+        t => {
+            return Err(err(
                 path,
                 format!(
                     "ElementType = {t} is not supported: allowed MET_UCHAR, MET_USHORT, MET_SHORT"
                 ),
-            )),
-        };
+            ))
+        }
+    };
     if let Some(c) = get("ElementNumberOfChannels") {
         if c.trim() != "1" {
             return Err(err(

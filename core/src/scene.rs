@@ -291,6 +291,10 @@ impl VolumeSource {
                 dims,
                 voxel_type,
             } => volume::load_raw(&numbered(path)?, *dims, *voxel_type),
+            // A path without a run of # is one 4D file: its step `first + t`.
+            VolumeSource::Nifti { path } if !path.to_string_lossy().contains('#') => {
+                volume::load_nifti_frame(path, first + t)
+            }
             VolumeSource::Nifti { path } => volume::load_nifti(&numbered(path)?),
             VolumeSource::Nrrd { path } => crate::formats::load_nrrd(&numbered(path)?),
             VolumeSource::MetaImage { path } => crate::formats::load_metaimage(&numbered(path)?),
@@ -683,15 +687,15 @@ impl Scene {
                     "volume.frames = {n} is out of range: allowed 1..=10000"
                 )));
             }
+            // (A NIfTI path without # is one 4D file.)
             if matches!(
                 volume,
                 VolumeSource::Raw { .. }
-                    | VolumeSource::Nifti { .. }
                     | VolumeSource::Nrrd { .. }
                     | VolumeSource::MetaImage { .. }
             ) && !v.path.as_deref().unwrap_or("").contains('#')
             {
-                return Err(err("volume.path needs a run of # for the frame number when volume.frames is set (e.g. \"scan_###.nii\")".into()));
+                return Err(err("volume.path needs a run of # for the frame number when volume.frames is set (e.g. \"scan_###.nii\"; a 4D NIfTI file needs none)".into()));
             }
         }
         if v.first.is_some() && v.frames.is_none() {

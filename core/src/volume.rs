@@ -292,9 +292,36 @@ pub fn load_raw(path: &Path, dims: [usize; 3], t: RawType) -> Result<Volume, Cor
 /// header is checked before the data is read, so absurd dims are never
 /// allocated and a truncated file is an error.
 pub fn load_nifti(path: &Path) -> Result<Volume, CoreError> {
+    let (v, frames) = nifti_frame(path, 0)?;
+    if frames > 1 {
+        return Err(CoreError::Volume(format!(
+            "{}: a 4D time series of {frames} volumes: render it as one ([volume] frames = {frames}, or --volume, which does so)",
+            path.display()
+        )));
+    }
+    Ok(v)
+}
+
+/// The number of time steps of a NIfTI file (1 for a 3D file), from its
+/// header alone.
+pub fn nifti_frames(path: &Path) -> Result<usize, CoreError> {
+    Ok(nifti_head(path)?.0.frames)
+}
+
+/// Time step `t` of a (4D) NIfTI file: the `t`-th volume after
+/// `vox_offset`. A step past the file's `dim[4]` is an error.
+pub fn load_nifti_frame(path: &Path, t: usize) -> Result<Volume, CoreError> {
+    Ok(nifti_frame(path, t)?.0)
+}
+
+/// A NIfTI file opened: its parsed header, the bytes read so far, the
+/// reader positioned after them and the header's size.
+type OpenNifti = (NiftiHead, Vec<u8>, Box<dyn Read>, usize);
+
+/// Open a NIfTI file and parse its header.
+fn nifti_head(path: &Path) -> Result<OpenNifti, CoreError> {
     let name = path.display().to_string();
     let gz = name.ends_with(".gz");
-    let mut raw = Vec::new();
     let file = std::fs::File::open(path).map_err(|e| CoreError::io(path, e))?;
     // Read at most the larger (NIfTI-2) header and its extension flags first.
     let mut head = vec![0u8; 544];
@@ -331,31 +358,60 @@ pub fn load_nifti(path: &Path) -> Result<Volume, CoreError> {
     }
     .map_err(|m| CoreError::Volume(format!("{name}: {m}")))?;
     check_dims(h.dims)?;
-    let n = h.dims.iter().map(|&d| d as u64).product::<u64>();
-    let nbytes = n * h.bytes;
     if h.vox_offset < size as u64 {
         return Err(CoreError::Volume(format!(
             "{name}: vox_offset {} is inside the header",
             h.vox_offset
         )));
     }
-    raw.extend_from_slice(&head[..got]);
-    // Skip to vox_offset, then read exactly the voxels.
-    let need = h.vox_offset + nbytes;
+    head.truncate(got);
+    Ok((h, head, reader, size))
+}
+
+/// Time step `t` of a NIfTI file and the file's number of steps.
+fn nifti_frame(path: &Path, t: usize) -> Result<(Volume, usize), CoreError> {
+    let name = path.display().to_string();
+    let (h, head, mut reader, _) = nifti_head(path)?;
+    if t >= h.frames {
+        return Err(CoreError::Volume(format!(
+            "{name}: time step {t} is past the file's {} (dim[4])",
+            h.frames
+        )));
+    }
+    let n = h.dims.iter().map(|&d| d as u64).product::<u64>();
+    let nbytes = n * h.bytes;
+    // Step t's voxels start here; part of them may be in the bytes read
+    // with the header.
+    let start = h.vox_offset + t as u64 * nbytes;
+    let got = head.len() as u64;
+    let mut raw: Vec<u8> = Vec::new();
+    if start < got {
+        let end = (start + nbytes).min(got);
+        raw.extend_from_slice(&head[start as usize..end as usize]);
+    } else {
+        let skip = start - got;
+        let skipped = std::io::copy(&mut (&mut reader).take(skip), &mut std::io::sink())
+            .map_err(|e| CoreError::Volume(format!("{name}: {e}")))?;
+        if skipped < skip {
+            return Err(CoreError::Volume(format!(
+                "{name}: truncated: the file ends before time step {t}"
+            )));
+        }
+    }
     let mut rest = Vec::new();
     reader
-        .take(need.saturating_sub(got as u64))
+        .take(nbytes - raw.len() as u64)
         .read_to_end(&mut rest)
         .map_err(|e| CoreError::Volume(format!("{name}: {e}")))?;
     raw.extend_from_slice(&rest);
-    if (raw.len() as u64) < need {
+    if (raw.len() as u64) < nbytes {
         return Err(CoreError::Volume(format!(
-            "{name}: truncated: {} bytes, the header's dims {:?} need {need}",
+            "{name}: truncated: the file ends {} bytes into time step {t}; the header's dims {:?} need {nbytes}",
             raw.len(),
             h.dims
         )));
     }
-    let body = &raw[h.vox_offset as usize..need as usize];
+    let body = &raw[..];
     let data: Vec<u16> = match (h.datatype, h.little) {
         (2, _) => body.iter().map(|&b| b as u16).collect(),
         (512, true) => decode(body, RawType::U16Le),
@@ -379,11 +435,14 @@ pub fn load_nifti(path: &Path) -> Result<Volume, CoreError> {
         _ => unreachable!("datatype checked in nifti_header"),
     };
     // Apply scl_slope / scl_inter only when they are the identity.
-    Ok(Volume {
-        dims: h.dims,
-        bits: if h.bytes == 1 { 8 } else { 16 },
-        data,
-    })
+    Ok((
+        Volume {
+            dims: h.dims,
+            bits: if h.bytes == 1 { 8 } else { 16 },
+            data,
+        },
+        h.frames,
+    ))
 }
 
 fn read_up_to(r: &mut dyn Read, buf: &mut [u8]) -> std::io::Result<usize> {
@@ -403,6 +462,8 @@ struct NiftiHead {
     bytes: u64,
     vox_offset: u64,
     little: bool,
+    /// Time steps (`dim[4]` of a 4D file; 1 for 3D).
+    frames: usize,
 }
 
 /// Parse the fields of a NIfTI-1 header this reader needs, validating them.
@@ -439,7 +500,7 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
             "magic {magic:?} is not \"n+1\": only single-file NIfTI-1 (.nii) is read"
         ));
     }
-    let d = nifti_dims(
+    let (d, frames) = nifti_dims(
         i16at(40) as i64,
         std::array::from_fn(|k| i16at(42 + 2 * k) as i64),
     )?;
@@ -455,26 +516,33 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
         bytes,
         vox_offset: vox,
         little,
+        frames: frames as usize,
     })
 }
 
-/// `dim[0]` and `dim[1..=4]` of a NIfTI header: a 3D volume (a 4th
-/// dimension of 1 accepted), positive extents.
-fn nifti_dims(ndim: i64, d: [i64; 4]) -> Result<[i64; 3], String> {
+/// `dim[0]` and `dim[1..=4]` of a NIfTI header: a 3D volume, or a 4D one
+/// (a time series of `dim[4]` volumes), positive extents. Returns the three
+/// extents and the number of time steps.
+fn nifti_dims(ndim: i64, d: [i64; 4]) -> Result<([i64; 3], i64), String> {
     if !(3..=4).contains(&ndim) {
-        return Err(format!("dim[0] = {ndim}: a 3D volume is needed"));
-    }
-    if ndim == 4 && d[3] != 1 {
         return Err(format!(
-            "dim[4] = {}: time series are not read from one file",
-            d[3]
+            "dim[0] = {ndim}: a 3D volume or a 4D time series is needed"
+        ));
+    }
+    let t = if ndim == 4 { d[3] } else { 1 };
+    if !(1..=MAX_FRAMES).contains(&t) {
+        return Err(format!(
+            "dim[4] = {t}: time steps are out of range: allowed 1..={MAX_FRAMES}"
         ));
     }
     if d[..3].iter().any(|&x| x < 1) {
         return Err(format!("dims {:?} must be positive", &d[..3]));
     }
-    Ok([d[0], d[1], d[2]])
+    Ok(([d[0], d[1], d[2]], t))
 }
+
+/// The most time steps a 4D NIfTI file may hold.
+pub const MAX_FRAMES: i64 = 100_000;
 
 /// Append the voxels of `v`, little endian (8 or 16 bits).
 fn push_voxels(h: &mut Vec<u8>, v: &Volume) {
@@ -564,7 +632,7 @@ fn nifti2_header(h: &[u8]) -> Result<NiftiHead, String> {
             "magic {magic:?} is not \"n+2\": only single-file NIfTI-2 (.nii) is read"
         ));
     }
-    let d = nifti_dims(i64at(16), std::array::from_fn(|k| i64at(24 + 8 * k)))?;
+    let (d, frames) = nifti_dims(i64at(16), std::array::from_fn(|k| i64at(24 + 8 * k)))?;
     if d.iter().any(|&x| x > MAX_DIM as i64) {
         return Err(format!(
             "dims {:?}: each extent is out of range: allowed 1..={MAX_DIM}",
@@ -590,6 +658,7 @@ fn nifti2_header(h: &[u8]) -> Result<NiftiHead, String> {
         bytes,
         vox_offset: vox,
         little,
+        frames: frames as usize,
     })
 }
 
@@ -626,15 +695,29 @@ pub fn write_nifti2(path: &Path, v: &Volume) -> Result<(), CoreError> {
 /// Write a NIfTI-1 `.nii` file (uncompressed, little endian) — for tests and
 /// for exporting the built-in volumes.
 pub fn write_nifti(path: &Path, v: &Volume) -> Result<(), CoreError> {
+    write_nifti_series(path, std::slice::from_ref(v))
+}
+
+/// Write volumes of one size and type as a NIfTI-1 `.nii` file: 3D for one
+/// volume, a 4D time series (`dim[4]` = their number) for more. Atomic.
+pub fn write_nifti_series(path: &Path, vols: &[Volume]) -> Result<(), CoreError> {
+    let v = vols
+        .first()
+        .ok_or_else(|| CoreError::Volume("a NIfTI file needs at least one volume".into()))?;
+    if vols.iter().any(|w| w.dims != v.dims || w.bits != v.bits) {
+        return Err(CoreError::Volume(
+            "the volumes of a time series must share dims and bits".into(),
+        ));
+    }
     let mut h = vec![0u8; 352];
     h[0..4].copy_from_slice(&348i32.to_le_bytes());
     let put16 = |h: &mut Vec<u8>, o: usize, x: i16| h[o..o + 2].copy_from_slice(&x.to_le_bytes());
     let put32f = |h: &mut Vec<u8>, o: usize, x: f32| h[o..o + 4].copy_from_slice(&x.to_le_bytes());
-    put16(&mut h, 40, 3);
+    put16(&mut h, 40, if vols.len() > 1 { 4 } else { 3 });
     for k in 0..3 {
         put16(&mut h, 42 + 2 * k, v.dims[k] as i16);
     }
-    put16(&mut h, 48, 1);
+    put16(&mut h, 48, vols.len() as i16);
     let (dt, bp) = if v.bits == 8 { (2, 8) } else { (512, 16) };
     put16(&mut h, 70, dt);
     put16(&mut h, 72, bp);
@@ -644,13 +727,55 @@ pub fn write_nifti(path: &Path, v: &Volume) -> Result<(), CoreError> {
     put32f(&mut h, 108, 352.0);
     put32f(&mut h, 112, 1.0);
     h[344..348].copy_from_slice(b"n+1\0");
-    push_voxels(&mut h, v);
+    for w in vols {
+        push_voxels(&mut h, w);
+    }
     crate::write_atomic(path, &h)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A 4D NIfTI file is a time series: each step reads back as written,
+    /// `load_nifti` says to render it as one, a step past `dim[4]` and a
+    /// file cut inside a step are errors (also gzipped).
+    #[test]
+    fn nifti_4d_time_series() {
+        let d = tempfile::tempdir().unwrap();
+        let vols: Vec<Volume> = (0..3)
+            .map(|t| builtin::sphere_at([9, 8, 7], 8, t as f64 / 3.0).unwrap())
+            .collect();
+        let p = d.path().join("s.nii");
+        write_nifti_series(&p, &vols).unwrap();
+        assert_eq!(nifti_frames(&p).unwrap(), 3);
+        for (t, v) in vols.iter().enumerate() {
+            assert_eq!(&load_nifti_frame(&p, t).unwrap(), v, "step {t}");
+        }
+        let e = load_nifti(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("4D time series of 3") && e.contains("frames = 3"),
+            "{e}"
+        );
+        let e = load_nifti_frame(&p, 3).unwrap_err().to_string();
+        assert!(e.contains("time step 3 is past"), "{e}");
+        let bytes = std::fs::read(&p).unwrap();
+        let cut = d.path().join("cut.nii");
+        std::fs::write(&cut, &bytes[..bytes.len() - 10]).unwrap();
+        assert!(load_nifti_frame(&cut, 1).is_ok());
+        assert!(load_nifti_frame(&cut, 2)
+            .unwrap_err()
+            .to_string()
+            .contains("truncated"));
+        let gz = d.path().join("s.nii.gz");
+        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        std::io::Write::write_all(&mut e, &bytes).unwrap();
+        std::fs::write(&gz, e.finish().unwrap()).unwrap();
+        assert_eq!(load_nifti_frame(&gz, 2).unwrap(), vols[2]);
+        // One volume is a 3D file, as before.
+        write_nifti_series(&p, &vols[..1]).unwrap();
+        assert_eq!(load_nifti(&p).unwrap(), vols[0]);
+    }
 
     #[test]
     fn volume_rejects_absurd_dims() {

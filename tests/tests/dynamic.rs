@@ -80,12 +80,32 @@ fn dynamic_file_series_and_errors() {
         assert_eq!(v.data, want.data, "step {t}");
     }
     let bad = Scene::parse(
-        "[volume]\nsource = \"nifti\"\npath = \"scan.nii\"\nframes = 3\n",
+        "[volume]\nsource = \"raw\"\npath = \"scan.raw\"\ndims = [2, 2, 2]\nvoxel_type = \"u8\"\nframes = 3\n",
         &d.path().join("s.toml"),
     )
     .unwrap_err()
     .to_string();
     assert!(bad.contains("run of #"), "{bad}");
+    // A NIfTI path without # is one 4D file: the same three steps from it,
+    // and a step past its dim[4] is an error naming the file.
+    let vols: Vec<_> = (0..3)
+        .map(|t| cube3_core::volume::builtin::sphere_at([12, 12, 10], 8, t as f64 / 3.0).unwrap())
+        .collect();
+    cube3_core::volume::write_nifti_series(&d.path().join("scan4d.nii"), &vols).unwrap();
+    let s4 = series(
+        "[volume]\nsource = \"nifti\"\npath = \"scan4d.nii\"\nframes = 3\n",
+        d.path(),
+    );
+    for (t, want) in vols.iter().enumerate() {
+        assert_eq!(&s4.volume_at(t).unwrap(), want, "4D step {t}");
+        assert_eq!(s4.volume_at(t).unwrap().data, s.volume_at(t).unwrap().data);
+    }
+    let s5 = series(
+        "[volume]\nsource = \"nifti\"\npath = \"scan4d.nii\"\nframes = 4\n",
+        d.path(),
+    );
+    let e = s5.volume_at(3).unwrap_err().to_string();
+    assert!(e.contains("scan4d.nii") && e.contains("past"), "{e}");
     let bad = Scene::parse(
         "[volume]\nsource = \"sphere\"\nframes = 0\n",
         &d.path().join("s.toml"),

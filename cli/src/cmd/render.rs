@@ -6,6 +6,14 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<(), Fail> {
     let mut scene = load_scene(&a.scene)?;
     if let Some(v) = &a.volume {
         scene.volume = VolumeSource::from_path(v)?;
+        // A 4D NIfTI file is a time series of its dim[4] volumes.
+        if let VolumeSource::Nifti { path } = &scene.volume {
+            let t = cube3_core::volume::nifti_frames(path)?;
+            if t > 1 {
+                scene.frames = Some(t);
+                scene.first = 0;
+            }
+        }
     }
     if let Some(r) = &a.rotate {
         if r.len() != 3 {
