@@ -548,23 +548,42 @@ pub fn write_nrrd(path: &Path, v: &Volume, gzip: bool, detached: bool) -> Result
     let [nx, ny, nz] = v.dims;
     let data = voxel_bytes(v, false);
     let data = if gzip { compress(&data, true)? } else { data };
-    let mut h = format!(
+    let h = format!(
         "NRRD0004\n# written by cube3\ntype: {t}\ndimension: 3\nsizes: {nx} {ny} {nz}\nspacings: 1 1 1\nencoding: {}\nendian: little\n",
         if gzip { "gzip" } else { "raw" }
     );
-    if detached {
-        let name = format!(
-            "{}.{}",
-            path.file_stem().and_then(|s| s.to_str()).unwrap_or("data"),
-            if gzip { "raw.gz" } else { "raw" }
-        );
-        h += &format!("data file: {name}\n\n");
-        crate::write_atomic(&path.with_file_name(&name), &data)?;
-        crate::write_atomic(path, h.as_bytes())
-    } else {
-        let mut b = (h + "\n").into_bytes();
-        b.extend_from_slice(&data);
-        crate::write_atomic(path, &b)
+    let ext = if gzip { "raw.gz" } else { "raw" };
+    write_split(path, h, &data, detached.then_some(ext), |f| match f {
+        Some(name) => format!("data file: {name}\n\n"),
+        None => "\n".into(),
+    })
+}
+
+/// Write a text header `h` and its `data`: after the header in `path`, or
+/// with `detached = Some(ext)` into `<stem>.<ext>` beside it. The header
+/// ends with `last(None)` (attached) or `last(Some(data file name))`.
+/// Both files are written atomically, the data first.
+fn write_split(
+    path: &Path,
+    mut h: String,
+    data: &[u8],
+    detached: Option<&str>,
+    last: impl Fn(Option<&str>) -> String,
+) -> Result<(), CoreError> {
+    match detached {
+        Some(ext) => {
+            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("data");
+            let name = format!("{stem}.{ext}");
+            h += &last(Some(&name));
+            crate::write_atomic(&path.with_file_name(&name), data)?;
+            crate::write_atomic(path, h.as_bytes())
+        }
+        None => {
+            h += &last(None);
+            let mut b = h.into_bytes();
+            b.extend_from_slice(data);
+            crate::write_atomic(path, &b)
+        }
     }
 }
 
@@ -589,26 +608,15 @@ pub fn write_metaimage(
     } else {
         data
     };
-    let mut h = format!(
+    let h = format!(
         "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\nCompressedData = {}\n{}DimSize = {nx} {ny} {nz}\nElementSpacing = 1 1 1\nElementNumberOfChannels = 1\nElementType = {t}\n",
         if compressed { "True" } else { "False" },
         if compressed { format!("CompressedDataSize = {}\n", data.len()) } else { String::new() },
     );
-    if detached {
-        let name = format!(
-            "{}.{}",
-            path.file_stem().and_then(|s| s.to_str()).unwrap_or("data"),
-            if compressed { "zraw" } else { "raw" }
-        );
-        h += &format!("ElementDataFile = {name}\n");
-        crate::write_atomic(&path.with_file_name(&name), &data)?;
-        crate::write_atomic(path, h.as_bytes())
-    } else {
-        h += "ElementDataFile = LOCAL\n";
-        let mut b = h.into_bytes();
-        b.extend_from_slice(&data);
-        crate::write_atomic(path, &b)
-    }
+    let ext = if compressed { "zraw" } else { "raw" };
+    write_split(path, h, &data, detached.then_some(ext), |f| {
+        format!("ElementDataFile = {}\n", f.unwrap_or("LOCAL"))
+    })
 }
 
 #[cfg(test)]
