@@ -277,14 +277,7 @@ pub fn volren_persp(
                     }
                     n += 1;
                     let (v, inside) = trilinear(vol, q);
-                    let grad = || {
-                        let f = |x: DVec3| trilinear(vol, x).0;
-                        DVec3::new(
-                            f(q + DVec3::X) - f(q - DVec3::X),
-                            f(q + DVec3::Y) - f(q - DVec3::Y),
-                            f(q + DVec3::Z) - f(q - DVec3::Z),
-                        ) * 0.5
-                    };
+                    let grad = || super::volren::central_gradient(vol, q);
                     if !acc.add(sh, v, inside, grad) {
                         break;
                     }

@@ -49,14 +49,7 @@ pub fn volren(
                     let (v, inside) = trilinear(vol, p);
                     // VolRen's gradient: central differences of trilinear
                     // values one voxel along each object axis (§6).
-                    let grad = || {
-                        let f = |q: DVec3| trilinear(vol, q).0;
-                        DVec3::new(
-                            f(p + DVec3::X) - f(p - DVec3::X),
-                            f(p + DVec3::Y) - f(p - DVec3::Y),
-                            f(p + DVec3::Z) - f(p - DVec3::Z),
-                        ) * 0.5
-                    };
+                    let grad = || central_gradient(vol, p);
                     if !acc.add(sh, v, inside, grad) {
                         break;
                     }
@@ -73,4 +66,16 @@ pub fn volren(
         n += k;
     }
     (img, n)
+}
+
+/// VolRen's gradient at `p`: central differences of trilinear values one
+/// voxel along each object axis (§6).
+#[inline]
+pub(super) fn central_gradient(vol: &Volume, p: DVec3) -> DVec3 {
+    let f = |q: DVec3| trilinear(vol, q).0;
+    DVec3::new(
+        f(p + DVec3::X) - f(p - DVec3::X),
+        f(p + DVec3::Y) - f(p - DVec3::Y),
+        f(p + DVec3::Z) - f(p - DVec3::Z),
+    ) * 0.5
 }
