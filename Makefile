@@ -4,7 +4,12 @@
 #                             difference images), run the two section-6 experiments and print their
 #                             headlines beside the paper's, export TRILIN vectors, simulate them,
 #                             print the bound table
-#   make test                 lint, tests (debug and release), HDL simulation
+#   make test                 lint, tests (debug and release), HDL simulation, the live model in
+#                             testbenches (DPI-C, Python, cocotb)
+#   make dpi                  every unit's pipelined Verilog under Verilator, checked live through DPI-C
+#   make python               the Python module `cube3` into $(VENV) (maturin), and its tests
+#   make cocotb               cocotb testbenches of every unit (Icarus), cube3.eval as scoreboard
+#   make python-bench         TRILIN evaluations per second from Python
 #   make hdl-sim [VECTORS=DIR] [VCD=1] [SIMS=icarus,verilator]
 #   make bounds               the bound table (exhaustive search where affordable)
 
@@ -16,14 +21,20 @@ BIN   := target/release/cube3
 # cargo-nextest when installed, cargo test otherwise.
 TEST  := $(shell $(CARGO) nextest --version >/dev/null 2>&1 && echo "nextest run --no-fail-fast" || echo "test --no-fail-fast")
 VCDFLAG := $(if $(filter 1,$(VCD)),--vcd,)
+VENV  ?= .venv
+PY    := $(VENV)/bin/python
+# Pinned: cocotb 2.x runs on Icarus (Debian's Verilator 5.006 is older than it supports).
+PIP_PKGS := 'maturin>=1.16,<2' 'numpy>=1.21' 'cocotb==2.1.0'
+LIB   := target/release/libcube3_ffi.a
 
-.PHONY: default build demo test lint test-debug test-release hdl-sim hdl-area bounds clean
+.PHONY: default build demo test lint test-debug test-release hdl-sim hdl-area bounds clean dpi ffi-example python cocotb python-bench
 
 default: test
 
-# The whole workspace, so that the binary the release tests built is reused.
+# The whole workspace (but the Python extension, which `make python` builds
+# with maturin), so that the binary the release tests built is reused.
 build:
-	$(CARGO) build --release --workspace
+	$(CARGO) build --release --workspace --exclude cube3-py
 
 demo: build
 	rm -rf $(OUT)/demo
@@ -32,17 +43,17 @@ demo: build
 	$(BIN) hdl-sim --vectors $(OUT)/demo/vectors --sim $(SIMS) $(VCDFLAG)
 	$(BIN) bounds --table
 
-test: lint test-debug test-release hdl-sim
+test: lint test-debug test-release hdl-sim dpi cocotb
 
 lint:
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --all-targets -- -D warnings
 
 test-debug:
-	$(CARGO) $(TEST) --workspace
+	$(CARGO) $(TEST) --workspace --exclude cube3-py
 
 test-release:
-	$(CARGO) $(TEST) --workspace --release
+	$(CARGO) $(TEST) --workspace --exclude cube3-py --release
 
 # Without VECTORS: the regression of every registered unit (its sets at the
 # default and non-default parameters, and the traffic captured from
@@ -54,8 +65,51 @@ ifdef VECTORS
 else
 	rm -rf $(OUT)/hdl-sim
 	$(BIN) vectors --all --out $(OUT)/hdl-sim
-	$(BIN) hdl-sim --vectors $(OUT)/hdl-sim --sim $(SIMS) $(VCDFLAG)
+	$(BIN) hdl-sim --vectors $(OUT)/hdl-sim --sim $(SIMS) $(VCDFLAG) --junit $(OUT)/hdl-sim/junit.xml
 endif
+
+# The live model inside a Verilator testbench (DPI-C): every unit at each of
+# its regression sets' parameters and several pipeline depths, random
+# stimulus, every output checked by valid. Then a DUT built with one wrong
+# Verilog parameter (TRILIN's Z rounding) must fail, and the C example runs.
+dpi: build ffi-example
+	rm -rf $(OUT)/dpi $(OUT)/dpi-broken
+	$(BIN) dpi --out $(OUT)/dpi --count 3000 --junit $(OUT)/dpi/junit.xml
+	@if $(BIN) dpi --units trilin --stages 2 --count 500 --break-param QZ=0 --out $(OUT)/dpi-broken > $(OUT)/dpi-broken.log 2>&1; then \
+		cat $(OUT)/dpi-broken.log; echo "dpi: the broken DUT passed: the check cannot fail"; exit 1; \
+	elif grep -q "^MISMATCH trilin" $(OUT)/dpi-broken.log; then \
+		echo "dpi: a DUT with QZ=0 fails, as it must ($$(grep -c '^MISMATCH' $(OUT)/dpi-broken.log) mismatches shown)"; \
+	else cat $(OUT)/dpi-broken.log; echo "dpi: the broken run failed without mismatches"; exit 1; fi
+
+# The C ABI from C (self-checking).
+ffi-example: build
+	mkdir -p $(OUT)
+	$${CC:-cc} -O2 -Wall -Wextra -Werror -Iffi/include ffi/examples/eval_trilin.c $(LIB) -lpthread -ldl -lm -o $(OUT)/eval_trilin
+	$(OUT)/eval_trilin
+
+$(VENV)/.installed:
+	python3 -m venv $(VENV)
+	$(VENV)/bin/pip install -q $(PIP_PKGS)
+	touch $@
+
+# The Python module, built by maturin into the venv, and its tests: every
+# unit's vector sets reproduced by cube3.eval.
+python: build $(VENV)/.installed
+	cd python && VIRTUAL_ENV=$(abspath $(VENV)) PATH="$(abspath $(VENV))/bin:$$PATH" maturin develop --release -q
+	rm -rf $(OUT)/python
+	$(BIN) vectors --all --out $(OUT)/python/vectors
+	$(PY) python/tests/test_cube3.py $(OUT)/python/vectors
+
+# cocotb on Icarus: every unit at pipeline depths 0, 1 and 3; then a broken
+# DUT must fail.
+cocotb: python
+	rm -rf $(OUT)/cocotb $(OUT)/cocotb-broken
+	$(PY) python/tests/run_cocotb.py --cube3 $(BIN) --out $(OUT)/cocotb --junit $(OUT)/cocotb/junit.xml
+	$(PY) python/tests/run_cocotb.py --cube3 $(BIN) --out $(OUT)/cocotb-broken --units trilin --stages 1 --count 200 --break-param QZ=0 --expect-fail
+	$(PY) python/examples/test_trilin_ports.py
+
+python-bench: python
+	$(PY) python/bench_eval.py
 
 # What each bit costs in area (needs yosys): out/area.csv.
 hdl-area: build
@@ -66,4 +120,4 @@ bounds: build
 
 clean:
 	$(CARGO) clean
-	rm -rf $(OUT)
+	rm -rf $(OUT) $(VENV)

@@ -46,71 +46,11 @@ pub fn generic_testbench(
         ow - 1
     );
     t += &format!("    reg [{}:0] cur;\n", sw - 1);
-    for f in &m.expect.fields {
-        t += &format!("    wire [{}:0] o_{};\n", f.width - 1, f.name);
-    }
-    let outs: Vec<String> = m
-        .expect
-        .fields
-        .iter()
-        .map(|f| format!("o_{}", f.name))
-        .collect();
-    t += &format!("    wire [{}:0] got = {{{}}};\n", ow - 1, outs.join(", "));
-    for p in probes {
-        // An internal signal, by hierarchical reference into the module.
-        t += &format!("    assign o_{p} = dut.{p};\n");
-    }
-    for (port, width, names) in out_buses {
-        if names.is_empty() {
-            t += &format!("    /* verilator lint_off UNUSEDSIGNAL */\n    wire [{}:0] ob_{port};  // not checked by this set\n    /* verilator lint_on UNUSEDSIGNAL */\n", width - 1);
-        } else {
-            let parts: Vec<String> = names.iter().map(|n| format!("o_{n}")).collect();
-            t += &format!(
-                "    wire [{}:0] ob_{port};\n    assign {{{}}} = ob_{port};\n",
-                width - 1,
-                parts.join(", ")
-            );
-        }
-    }
+    let (wires, instance) = dut_instance(m, module, params, buses, out_buses, probes, "cur");
+    t += &wires;
     t += "    reg [8*1024-1:0] stim_file, exp_file, resp_file, vcd_file;\n    integer i, fails;\n";
-    let ps: Vec<String> = params.iter().map(|(k, v)| format!(".{k}({v})")).collect();
-    t += &format!("    {module} #({}) dut (\n", ps.join(", "));
-    let slice = |f: &crate::manifest::FieldSpec| format!("cur[{}:{}]", f.lsb + f.width - 1, f.lsb);
-    let in_bus = |name: &str| buses.iter().any(|(_, fs)| fs.iter().any(|f| f == name));
-    let mut conns: Vec<String> = m
-        .stim
-        .fields
-        .iter()
-        .filter(|f| !in_bus(&f.name))
-        .map(|f| format!("        .{}({})", f.name, slice(f)))
-        .collect();
-    for (port, names) in buses {
-        let parts: Vec<String> = names
-            .iter()
-            .filter_map(|n| m.stim.fields.iter().find(|f| &f.name == n))
-            .map(slice)
-            .collect();
-        conns.push(format!("        .{port}({{{}}})", parts.join(", ")));
-    }
-    let in_out_bus = |name: &str| {
-        out_buses
-            .iter()
-            .any(|(_, _, fs)| fs.iter().any(|f| f == name))
-    };
-    conns.extend(
-        m.expect
-            .fields
-            .iter()
-            .filter(|f| !in_out_bus(&f.name) && !probes.contains(&f.name.as_str()))
-            .map(|f| format!("        .{}(o_{})", f.name, f.name)),
-    );
-    conns.extend(
-        out_buses
-            .iter()
-            .map(|(port, _, _)| format!("        .{port}(ob_{port})")),
-    );
-    t += &conns.join(",\n");
-    t += "\n    );\n    initial begin\n";
+    t += &instance;
+    t += "    initial begin\n";
     t += &format!("        if (!$value$plusargs(\"STIM=%s\", stim_file)) $fatal(1, \"tb_{module}: +STIM=<file> is required\");\n");
     t += &format!("        if (!$value$plusargs(\"EXPECT=%s\", exp_file)) $fatal(1, \"tb_{module}: +EXPECT=<file> is required\");\n");
     t += &format!(
@@ -156,6 +96,93 @@ pub fn generic_testbench(
     t += &format!("        if (fails != 0) $fatal(1, \"tb_{module}: %0d of %0d vectors mismatch\", fails, DEPTH);\n");
     t += "        $finish;\n    end\nendmodule\n";
     t
+}
+
+/// The declarations and the instance of a unit's module driven from the
+/// packed stimulus word `cur` (a `reg` or `wire` the caller declares):
+/// `wire o_<field>` per expect field, their concatenation `got` (the packed
+/// response word), hierarchical probes, output buses; then the instance
+/// `dut` with `params`. Shared by the file-driven testbench, the pipelined
+/// wrapper and the live (DPI-C, cocotb) harnesses.
+#[allow(clippy::too_many_arguments)]
+pub fn dut_instance(
+    m: &Manifest,
+    module: &str,
+    params: &[(String, String)],
+    buses: &[(&str, Vec<String>)],
+    out_buses: &[(&str, u32, Vec<String>)],
+    probes: &[&str],
+    cur: &str,
+) -> (String, String) {
+    let ow = m.expect.word_bits;
+    let mut t = String::new();
+    for f in &m.expect.fields {
+        t += &format!("    wire [{}:0] o_{};\n", f.width - 1, f.name);
+    }
+    let outs: Vec<String> = m
+        .expect
+        .fields
+        .iter()
+        .map(|f| format!("o_{}", f.name))
+        .collect();
+    t += &format!("    wire [{}:0] got = {{{}}};\n", ow - 1, outs.join(", "));
+    for p in probes {
+        // An internal signal, by hierarchical reference into the module.
+        t += &format!("    assign o_{p} = dut.{p};\n");
+    }
+    for (port, width, names) in out_buses {
+        if names.is_empty() {
+            t += &format!("    /* verilator lint_off UNUSEDSIGNAL */\n    wire [{}:0] ob_{port};  // not checked by this set\n    /* verilator lint_on UNUSEDSIGNAL */\n", width - 1);
+        } else {
+            let parts: Vec<String> = names.iter().map(|n| format!("o_{n}")).collect();
+            t += &format!(
+                "    wire [{}:0] ob_{port};\n    assign {{{}}} = ob_{port};\n",
+                width - 1,
+                parts.join(", ")
+            );
+        }
+    }
+    let wires = std::mem::take(&mut t);
+    let ps: Vec<String> = params.iter().map(|(k, v)| format!(".{k}({v})")).collect();
+    t += &format!("    {module} #({}) dut (\n", ps.join(", "));
+    let slice =
+        |f: &crate::manifest::FieldSpec| format!("{cur}[{}:{}]", f.lsb + f.width - 1, f.lsb);
+    let in_bus = |name: &str| buses.iter().any(|(_, fs)| fs.iter().any(|f| f == name));
+    let mut conns: Vec<String> = m
+        .stim
+        .fields
+        .iter()
+        .filter(|f| !in_bus(&f.name))
+        .map(|f| format!("        .{}({})", f.name, slice(f)))
+        .collect();
+    for (port, names) in buses {
+        let parts: Vec<String> = names
+            .iter()
+            .filter_map(|n| m.stim.fields.iter().find(|f| &f.name == n))
+            .map(slice)
+            .collect();
+        conns.push(format!("        .{port}({{{}}})", parts.join(", ")));
+    }
+    let in_out_bus = |name: &str| {
+        out_buses
+            .iter()
+            .any(|(_, _, fs)| fs.iter().any(|f| f == name))
+    };
+    conns.extend(
+        m.expect
+            .fields
+            .iter()
+            .filter(|f| !in_out_bus(&f.name) && !probes.contains(&f.name.as_str()))
+            .map(|f| format!("        .{}(o_{})", f.name, f.name)),
+    );
+    conns.extend(
+        out_buses
+            .iter()
+            .map(|(port, _, _)| format!("        .{port}(ob_{port})")),
+    );
+    t += &conns.join(",\n");
+    t += "\n    );\n";
+    (wires, t)
 }
 
 /// Sources, top module and Verilog parameters of a manifest's unit: the

@@ -13,14 +13,22 @@
 //! | [`bounds`] | exhaustive worst-case search for TRILIN's error bound |
 //! | [`check`] | comparing an RTL response file with the expected values |
 //! | [`hdlsim`] | running the reference Verilog under Icarus and Verilator |
+//! | [`harness`] | pipelined wrappers and live (DPI-C) testbenches of every unit |
+//! | [`junit`] | JUnit XML reports of simulation runs |
+//! | [`live`] | a unit as a live reference model (C ABI, DPI-C, Python) |
+//! | [`hdlfmax`] | yosys and nextpnr: the clock each unit reaches on an iCE40 or ECP5 |
 //! | [`hdlarea`] | yosys synthesis of the reference modules: cells and LUTs per width |
 #![deny(missing_docs)]
 
 pub mod bounds;
 pub mod capture;
 pub mod check;
+pub mod harness;
 pub mod hdlarea;
+pub mod hdlfmax;
 pub mod hdlsim;
+pub mod junit;
+pub mod live;
 pub mod manifest;
 pub mod prp;
 pub mod registry;

@@ -45,6 +45,7 @@ pub(crate) fn cmd_hdl_sim(a: HdlSimArgs) -> Result<(), Fail> {
     let manifests = manifests_in(&a.vectors)?;
     let work = a.work.unwrap_or_else(|| a.vectors.join("hdl-build"));
     let mut rows = Vec::new();
+    let mut cases = Vec::new();
     let mut bad = 0;
     for sim in sims {
         if !sim.available() {
@@ -86,7 +87,27 @@ pub(crate) fn cmd_hdl_sim(a: HdlSimArgs) -> Result<(), Fail> {
                 std::fs::create_dir_all(parent)
                     .map_err(|e| Fail(2, format!("{}: {e}", parent.display())))?;
             }
+            let t0 = std::time::Instant::now();
             let o = hdlsim::run(m, sim, &work, vcd.as_deref())?;
+            cases.push(cube3_vectors::junit::Case {
+                class: format!("hdl-sim.{}", sim.name()),
+                name: o.name.clone(),
+                seconds: t0.elapsed().as_secs_f64(),
+                failure: (!o.ok()).then(|| {
+                    let mism: Vec<&str> = o
+                        .log
+                        .lines()
+                        .filter(|l| l.starts_with("MISMATCH"))
+                        .take(10)
+                        .collect();
+                    format!(
+                        "testbench {} failed, response check {} failed\n{}",
+                        o.failed,
+                        o.response_failed,
+                        mism.join("\n")
+                    )
+                }),
+            });
             for l in o.log.lines().filter(|l| l.starts_with("MISMATCH")) {
                 println!("{l}");
             }
@@ -111,6 +132,9 @@ pub(crate) fn cmd_hdl_sim(a: HdlSimArgs) -> Result<(), Fail> {
         println!("{s:<10} {n:<28} {r}");
     }
     let ran = rows.iter().filter(|r| r.2 != "skipped").count();
+    if let Some(j) = &a.junit {
+        cube3_vectors::junit::write(j, "cube3 hdl-sim", &cases)?;
+    }
     println!("hdl-sim: {} passed, {} failed", ran - bad, bad);
     if bad > 0 {
         return Err(Fail(1, format!("{bad} simulation(s) failed")));

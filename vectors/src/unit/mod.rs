@@ -103,6 +103,11 @@ pub trait UnitModel: Send + Sync {
     /// Evaluate on raw input bit patterns; raw output bit patterns (two's
     /// complement in the port width for signed ports).
     fn eval(&self, x: &[u64]) -> Vec<u64>;
+    /// [`UnitModel::eval`] into a buffer of the outputs' length (the live
+    /// model's batch path; a unit may override it to skip the allocation).
+    fn eval_into(&self, x: &[u64], out: &mut [u64]) {
+        out.copy_from_slice(&self.eval(x));
+    }
     /// Worst-case |output − f64 twin| per output, in LSBs.
     fn bound_lsb(&self) -> BTreeMap<String, f64>;
     /// The bound as a formula.

@@ -57,6 +57,16 @@ impl UnitModel for TrilinUnit {
         e.push(tr.sample as u64);
         e
     }
+    fn eval_into(&self, x: &[u64], out: &mut [u64]) {
+        let f: [u32; 11] = std::array::from_fn(|k| x[k] as u32);
+        let tr = self.t.eval_trace(&TrilinIn::from_fields(&f));
+        if self.internal {
+            for (o, &v) in out.iter_mut().zip(tr.z.iter().chain(tr.x.iter())) {
+                *o = v as u64;
+            }
+        }
+        out[out.len() - 1] = tr.sample as u64;
+    }
     fn bound_lsb(&self) -> BTreeMap<String, f64> {
         crate::trilin::bound_lsb(&self.t, self.internal)
     }
