@@ -30,6 +30,8 @@ struct Cli {
     cmd: Cmd,
 }
 
+// Parsed once per run: the size of the largest variant does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Cmd {
     /// Export test vectors for a unit, list units, or check an RTL response file.
@@ -80,6 +82,9 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// Small-width proofs with yosys-smtbmc: TRILIN's error interval holds for every input and
+    /// is attained; the pipelined wrappers equal the combinational units.
+    Formal(FormalArgs),
     /// What clock each unit reaches on a real FPGA: its pipelined wrapper between registers,
     /// yosys and nextpnr (iCE40 UP5K, ECP5); writes OUT/fmax.csv.
     HdlFmax(HdlFmaxArgs),
@@ -335,6 +340,10 @@ struct VectorsArgs {
     /// Seed of the random class.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Generate shard K of N (K/N): COUNT/N random vectors from a seed of its own; shard 0
+    /// also the other classes. `cube3 vectors merge` joins the shards.
+    #[arg(long)]
+    shard: Option<String>,
     /// Output directory.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -446,6 +455,17 @@ enum VectorsSub {
         #[arg(long, default_value_t = 10)]
         max: usize,
     },
+    /// Merge the sets of `vectors --shard K/N` runs: each input directory's sets (in it or its
+    /// subdirectories, as `--all` writes them) matched by relative path, concatenated in the
+    /// order given.
+    Merge {
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// The shards' output directories.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+    },
 }
 
 #[derive(Args)]
@@ -482,7 +502,7 @@ struct HdlSimArgs {
 #[derive(Args)]
 struct DpiArgs {
     /// Units, comma separated (default: every unit, at each of its regression sets' parameters,
-    /// the first at pipeline depths 0, 1 and 4, the others at 2).
+    /// the first at pipeline depths 0 and 3, the others at 2).
     #[arg(long, value_delimiter = ',')]
     units: Vec<String>,
     /// Parameters of the one unit in --units, a JSON object of its manifest `params` keys
@@ -514,6 +534,20 @@ struct DpiArgs {
     /// Write a JUnit XML report.
     #[arg(long)]
     junit: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct FormalArgs {
+    /// SMT solver for yosys-smtbmc: yices or z3 (default: the first found).
+    #[arg(long)]
+    solver: Option<String>,
+    /// Prove TRILIN's bound at these widths instead of the default three: V,W,G,MODE
+    /// (e.g. 3,3,1,half-even: about 7 minutes with yices; V <= 8, W <= 6).
+    #[arg(long)]
+    trilin: Option<String>,
+    /// Build directory.
+    #[arg(long, default_value = "out/formal")]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -617,6 +651,7 @@ fn main() -> ExitCode {
         Cmd::Dpi(a) => cmd_dpi(a),
         Cmd::Harness(a) => cmd_harness(a),
         Cmd::HdlFmax(a) => cmd_hdl_fmax(a),
+        Cmd::Formal(a) => cmd_formal(a),
         Cmd::Render(a) => cmd_render(a),
         Cmd::Diff(a) => cmd_diff(a),
         Cmd::Bench(a) => cmd_bench(a),

@@ -256,3 +256,109 @@ fn hdl_sim_writes_a_junit_report() {
     );
     assert!(x.contains("classname=\"hdl-sim.icarus\""), "{x}");
 }
+
+#[test]
+fn sharded_sets_merge_into_the_unsharded_counts() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |s: &str| d.path().join(s).display().to_string();
+    let whole = cube3(&[
+        "vectors",
+        "--unit",
+        "trilin",
+        "--count",
+        "300",
+        "--seed",
+        "4",
+        "--out",
+        &p("w"),
+    ]);
+    assert!(whole.status.success(), "{}", stderr(&whole));
+    for k in 0..3 {
+        let o = cube3(&[
+            "vectors",
+            "--unit",
+            "trilin",
+            "--count",
+            "300",
+            "--seed",
+            "4",
+            "--shard",
+            &format!("{k}/3"),
+            "--out",
+            &p(&format!("s{k}")),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    // Deterministic: the same shard again is byte-identical.
+    let again = cube3(&[
+        "vectors",
+        "--unit",
+        "trilin",
+        "--count",
+        "300",
+        "--seed",
+        "4",
+        "--shard",
+        "1/3",
+        "--out",
+        &p("again"),
+    ]);
+    assert!(again.status.success());
+    let read = |s: &str| std::fs::read(d.path().join(s)).unwrap();
+    assert_eq!(read("s1/trilin.stim.hex"), read("again/trilin.stim.hex"));
+    assert_ne!(read("s1/trilin.stim.hex"), read("s2/trilin.stim.hex"));
+    let o = cube3(&[
+        "vectors",
+        "merge",
+        "--out",
+        &p("m"),
+        &p("s0"),
+        &p("s1"),
+        &p("s2"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let count = |s: &str| -> u64 {
+        let v: serde_json::Value =
+            serde_json::from_slice(&read(&format!("{s}/trilin.manifest.json"))).unwrap();
+        v["count"].as_u64().unwrap()
+    };
+    assert_eq!(count("m"), count("w"));
+    // The merged set checks against its own expect file.
+    let o = cube3(&[
+        "vectors",
+        "check",
+        "--manifest",
+        &p("m/trilin.manifest.json"),
+        "--response",
+        &p("m/trilin.expect.hex"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Bad shards and merges are clear errors; nothing is written.
+    for (args, what) in [
+        (
+            vec![
+                "vectors",
+                "--unit",
+                "trilin",
+                "--shard",
+                "3/3",
+                "--out",
+                &p("x"),
+            ],
+            "K/N",
+        ),
+        (
+            vec!["vectors", "merge", "--out", &p("x"), &p("s1"), &p("s1")],
+            "twice",
+        ),
+        (
+            vec!["vectors", "merge", "--out", &p("x"), &p("s1"), &p("none")],
+            "none",
+        ),
+    ] {
+        let o = cube3(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains(what), "{args:?}: {}", stderr(&o));
+        assert!(!d.path().join("x").exists(), "{args:?}");
+    }
+}

@@ -30,7 +30,7 @@ def main():
     ap.add_argument("--cube3", default="target/release/cube3", help="the cube3 binary")
     ap.add_argument("--out", default="out/cocotb", help="build directory")
     ap.add_argument("--units", default="", help="comma separated (default: every unit)")
-    ap.add_argument("--stages", default="0,1,3", help="pipeline depths, comma separated")
+    ap.add_argument("--stages", default="0,3", help="pipeline depths, comma separated")
     ap.add_argument("--count", type=int, default=2000, help="random stimuli per run")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--params", default="", help="JSON params (with one unit)")

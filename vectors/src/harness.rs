@@ -389,7 +389,7 @@ pub fn run_tag(run: &LiveRun) -> Result<String, VectorError> {
 
 /// The live runs of the regression: every registered unit at each of its
 /// regression sets' parameters (not the scene captures), the first set at
-/// pipeline depths 0, 1 and 4, the others at 2.
+/// pipeline depths 0 and 3, the others at 2.
 pub fn regression_runs(count: usize, seed: u64) -> Result<Vec<LiveRun>, VectorError> {
     let mut runs = Vec::new();
     for info in crate::registry::UNITS {
@@ -397,7 +397,7 @@ pub fn regression_runs(count: usize, seed: u64) -> Result<Vec<LiveRun>, VectorEr
             let mut f = crate::registry::Flags::default();
             (r.flags)(&mut f);
             let params = (info.from_flags)(&f)?.params_json();
-            let depths: &[u32] = if k == 0 { &[0, 1, 4] } else { &[2] };
+            let depths: &[u32] = if k == 0 { &[0, 3] } else { &[2] };
             for &stages in depths {
                 runs.push(LiveRun {
                     unit: info.name.to_string(),

@@ -3,6 +3,7 @@
 //!
 //! | module | what |
 //! |---|---|
+//! | [`shard`] | sharded generation (`--shard K/N`) and merging shards back |
 //! | [`rng`] | SplitMix64, the seeded generator behind every random class |
 //! | [`word`] | packing port fields into one wide word; hex text |
 //! | [`manifest`] | manifest JSON, hex files, atomic writes, validated reads |
@@ -16,6 +17,7 @@
 //! | [`harness`] | pipelined wrappers and live (DPI-C) testbenches of every unit |
 //! | [`junit`] | JUnit XML reports of simulation runs |
 //! | [`live`] | a unit as a live reference model (C ABI, DPI-C, Python) |
+//! | [`formal`] | small-width proofs with yosys-smtbmc: TRILIN's bound, pipelined = combinational |
 //! | [`hdlfmax`] | yosys and nextpnr: the clock each unit reaches on an iCE40 or ECP5 |
 //! | [`hdlarea`] | yosys synthesis of the reference modules: cells and LUTs per width |
 #![deny(missing_docs)]
@@ -23,6 +25,7 @@
 pub mod bounds;
 pub mod capture;
 pub mod check;
+pub mod formal;
 pub mod harness;
 pub mod hdlarea;
 pub mod hdlfmax;
@@ -33,6 +36,7 @@ pub mod manifest;
 pub mod prp;
 pub mod registry;
 pub mod rng;
+pub mod shard;
 pub mod trilin;
 pub mod unit;
 pub mod word;

@@ -29,6 +29,22 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
             ))
         };
     }
+    if let Some(VectorsSub::Merge { out, inputs }) = &a.sub {
+        return merge_shards(out, inputs);
+    }
+    let shard = match &a.shard {
+        Some(s) => {
+            let sh = cube3_vectors::shard::Shard::parse(s)?;
+            if a.from_scene.is_some() && !a.all {
+                return Err(Fail(
+                    2,
+                    "--shard is for synthetic sets: a scene capture is one set".into(),
+                ));
+            }
+            sh
+        }
+        None => cube3_vectors::shard::Shard::ONE,
+    };
     if a.list {
         let ports = |fs: Vec<cube3_rtl::port::PortField>| {
             fs.iter()
@@ -49,7 +65,7 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
         return Ok(());
     }
     if a.all {
-        return regression(&a);
+        return regression(&a, shard);
     }
     let unit = a.unit.clone().ok_or_else(|| {
         Fail(
@@ -74,9 +90,12 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
                     let t = a.trilin.unit()?;
                     let set = cube3_vectors::registry::find("trilin")?.generate(
                         &a.flags(),
-                        a.count,
-                        a.seed,
+                        shard.share(a.count),
+                        shard.seed(a.seed),
                     )?;
+                    // TRILIN always has a random class: no shard is empty.
+                    let set = cube3_vectors::shard::shard_set(set, shard)
+                        .ok_or_else(|| Fail(2, "trilin: empty shard".into()))?;
                     (t, set)
                 }
             };
@@ -88,7 +107,7 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
                 "class", "first", "count"
             );
             for c in &m.classes {
-                let cov = &m.coverage[&c.name];
+                let cov = m.coverage.get(&c.name).cloned().unwrap_or_default();
                 let t = |s: &str| cov.get(s).map_or(0, |c| c.ties);
                 println!(
                     "  {:<12} {:>8} {:>8}   {}/{}/{}",
@@ -138,7 +157,21 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
                         u, &p, &vol, &cast, a.count, a.seed, a.leaves,
                     )?
                 }
-                None => cube3_vectors::registry::find(u)?.generate(&a.flags(), a.count, a.seed)?,
+                None => {
+                    let info = cube3_vectors::registry::find(u)?;
+                    let set =
+                        info.generate(&a.flags(), shard.share(a.count), shard.seed(a.seed))?;
+                    match cube3_vectors::shard::shard_set(set, shard) {
+                        Some(s) => s,
+                        None => {
+                            println!(
+                                "{u}: shard {}/{} holds no vectors (the set is exhaustive, in shard 0); nothing written",
+                                shard.index, shard.count
+                            );
+                            return Ok(());
+                        }
+                    }
+                }
             };
             let path = set.write(&out)?;
             let mf = &set.manifest;
@@ -155,7 +188,7 @@ pub(crate) fn cmd_vectors(a: VectorsArgs) -> Result<(), Fail> {
 /// `cube3 vectors --all --out DIR`: every unit's regression sets
 /// (`DIR/<set>`), then the traffic of the units the scene's frame runs
 /// (`DIR/scene_<unit>`), each with its own manifest; ends with a table.
-fn regression(a: &VectorsArgs) -> Result<(), Fail> {
+fn regression(a: &VectorsArgs, shard: cube3_vectors::shard::Shard) -> Result<(), Fail> {
     let out = a
         .out
         .clone()
@@ -177,7 +210,11 @@ fn regression(a: &VectorsArgs) -> Result<(), Fail> {
         for r in u.regression {
             let mut f = cube3_vectors::registry::Flags::default();
             (r.flags)(&mut f);
-            let set = u.generate(&f, r.count, r.seed)?;
+            let set = u.generate(&f, shard.share(r.count), shard.seed(r.seed))?;
+            let Some(set) = cube3_vectors::shard::shard_set(set, shard) else {
+                bar.inc(1);
+                continue;
+            };
             set.write(&out.join(r.dir))?;
             rows.push((
                 r.dir.to_string(),
@@ -187,7 +224,8 @@ fn regression(a: &VectorsArgs) -> Result<(), Fail> {
             bar.inc(1);
         }
     }
-    for u in units.iter().filter(|u| u.scene) {
+    // The scene captures are one set each: shard 0's.
+    for u in units.iter().filter(|u| u.scene && shard.index == 0) {
         let (count, seed) = (500, 1);
         let set = if u.name == "trilin" {
             cube3_vectors::capture::trilin_from_cast(&p, &vol, &cast, count, seed)?
@@ -204,7 +242,47 @@ fn regression(a: &VectorsArgs) -> Result<(), Fail> {
     for (d, n, c) in &rows {
         println!("{d:<20} {n:<32} {c:>7}");
     }
-    println!("{} sets -> {}", rows.len(), out.display());
+    if shard.count > 1 {
+        println!(
+            "{} sets -> {} (shard {}/{})",
+            rows.len(),
+            out.display(),
+            shard.index,
+            shard.count
+        );
+    } else {
+        println!("{} sets -> {}", rows.len(), out.display());
+    }
+    Ok(())
+}
+
+/// `cube3 vectors merge --out DIR IN...`: every input's sets, matched by
+/// their path relative to the input, merged (all read and checked before
+/// anything is written).
+fn merge_shards(out: &Path, inputs: &[PathBuf]) -> Result<(), Fail> {
+    use cube3_vectors::shard;
+    let mut groups: BTreeMap<PathBuf, Vec<PathBuf>> = BTreeMap::new();
+    for d in inputs {
+        for m in manifests_in(d)? {
+            let rel = m.strip_prefix(d).unwrap_or(&m).to_path_buf();
+            groups.entry(rel).or_default().push(m);
+        }
+    }
+    let mut merged = Vec::new();
+    for (rel, ms) in &groups {
+        let sets = ms
+            .iter()
+            .map(|m| shard::read_set(m))
+            .collect::<Result<Vec<_>, _>>()?;
+        merged.push((rel.clone(), ms.len(), shard::merge(sets)?));
+    }
+    println!("{:<48} {:>6} {:>8}", "set", "shards", "vectors");
+    for (rel, n, set) in &merged {
+        let dir = out.join(rel.parent().unwrap_or(Path::new("")));
+        set.write(&dir)?;
+        println!("{:<48} {n:>6} {:>8}", rel.display(), set.manifest.count);
+    }
+    println!("{} sets -> {}", merged.len(), out.display());
     Ok(())
 }
 

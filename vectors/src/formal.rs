@@ -1,0 +1,449 @@
+//! Formal proofs at small widths with yosys and `yosys-smtbmc` (an SMT
+//! solver: z3 or yices), `cube3 formal` (docs/testbench.md):
+//!
+//! - **TRILIN's bound**: for every input at the given widths, the reference
+//!   Verilog's sample lies within the stated error interval
+//!   `[lo, hi]` LSB of the exact Eq. 2 value (`Trilin::error_interval_lsb`).
+//!   The check module computes the exact value in integers,
+//!   `E = Σ p_ijk · ŵx · ŵy · ŵz` at scale `2^(3W)`, and asserts
+//!   `lo · 2^(3W) ≤ sample · 2^(3W) − E · 2^G ≤ hi · 2^(3W)`. The same
+//!   check with the interval narrowed by one unit of `2^(-3W)` LSB on the
+//!   side the bound is attained must fail (a counterexample): the proof is
+//!   not vacuous and the bound is tight.
+//! - **The pipelined wrapper equals the combinational unit**: a miter of
+//!   `U_pipe #(STAGES = K)` against `U_pipe #(STAGES = 0)` delayed by `K`
+//!   cycles in the check module, after a reset cycle, for `K + 4` steps of
+//!   bounded model checking: same `out_valid`, and the same `out_word`
+//!   whenever valid.
+
+use crate::harness::{pipe_wrapper, verilog_params, LiveRun};
+use crate::live::Live;
+use crate::VectorError;
+use cube3_rtl::trilin::Trilin;
+use std::path::Path;
+use std::process::Command;
+
+/// The outcome of one proof.
+#[derive(Debug, Clone)]
+pub struct Proof {
+    /// What was proved, e.g. `trilin bound v4_w3_g0_hu`.
+    pub name: String,
+    /// The solver found no counterexample.
+    pub holds: bool,
+    /// Whether it must hold (`None`: reported, not required; a narrowed
+    /// side of the interval holds where the bound is not attained).
+    pub expected: Option<bool>,
+    /// yosys-smtbmc's last lines.
+    pub log: String,
+}
+
+impl Proof {
+    /// The result is what it should be.
+    pub fn ok(&self) -> bool {
+        self.expected.is_none_or(|e| e == self.holds)
+    }
+}
+
+/// The solvers `yosys-smtbmc -s` takes that are found on PATH, in
+/// preference order.
+pub fn solvers() -> Vec<&'static str> {
+    [("yices", "yices-smt2"), ("z3", "z3")]
+        .into_iter()
+        .filter(|(_, bin)| Command::new(bin).arg("--version").output().is_ok())
+        .map(|(s, _)| s)
+        .collect()
+}
+
+/// The check module of TRILIN's error interval (module docs), widened by
+/// `slack_lo` and `slack_hi` units of `2^(-3W)` LSB on each side (negative:
+/// narrowed).
+pub fn trilin_bound_check(t: &Trilin, slack_lo: i64, slack_hi: i64) -> Result<String, VectorError> {
+    let p = t.params();
+    let (v, w, g) = (p.voxel_bits, p.weight_bits, p.guard_bits);
+    if v > 8 || w > 6 {
+        return Err(VectorError::Layout(format!(
+            "formal: V = {v}, W = {w}: small widths only (V <= 8, W <= 6)"
+        )));
+    }
+    let scale = (1u64 << (3 * w)) as f64;
+    let (lo, hi) = t.error_interval_lsb();
+    let (los, his) = (lo * scale, hi * scale);
+    if los.fract() != 0.0 || his.fract() != 0.0 {
+        return Err(VectorError::Layout(format!(
+            "formal: the interval [{lo}, {hi}] is not a multiple of 2^-{}",
+            3 * w
+        )));
+    }
+    let (los, his) = (los as i64 - slack_lo, his as i64 + slack_hi);
+    let vq: Vec<String> = [
+        ("V", v as i64),
+        ("W", w as i64),
+        ("G", g as i64),
+        ("QZ", p.z_quant.code() as i64),
+        ("QX", p.x_quant.code() as i64),
+        ("QY", p.y_quant.code() as i64),
+    ]
+    .iter()
+    .map(|(k, x)| format!(".{k}({x})"))
+    .collect();
+    // The exact value at scale 2^(3W), lerp by lerp, in the fewest bits:
+    // z (V + W bits + 1), x (V + 2W + 2), s (V + 3W + 3); every product and
+    // sum is exact.
+    let one = 1u64 << w;
+    let (zb, xb, sb) = (v + w + 1, v + 2 * w + 2, v + 3 * w + 3);
+    let nb = sb.max(v + g + 3 * w) + 2;
+    let lerp = |name: &str, bits: u32, a: &str, b: &str, wt: &str| {
+        format!(
+            "    wire [{m}:0] {name} = {a} * ({bits}'d{one} - {wt}) + {b} * {wt};\n",
+            m = bits - 1
+        )
+    };
+    let mut body = String::new();
+    for (ij, (a, b)) in [
+        ("00", ("p000", "p001")),
+        ("10", ("p100", "p101")),
+        ("01", ("p010", "p011")),
+        ("11", ("p110", "p111")),
+    ] {
+        body += &lerp(
+            &format!("ez{ij}"),
+            zb,
+            &format!("{{{}'d0, {a}}}", zb - v),
+            &format!("{{{}'d0, {b}}}", zb - v),
+            &format!("{{{}'d0, wz}}", zb - w),
+        );
+    }
+    for (j, (a, b)) in [("0", ("ez00", "ez10")), ("1", ("ez01", "ez11"))] {
+        body += &lerp(
+            &format!("ex{j}"),
+            xb,
+            &format!("{{{}'d0, {a}}}", xb - zb),
+            &format!("{{{}'d0, {b}}}", xb - zb),
+            &format!("{{{}'d0, wx}}", xb - w),
+        );
+    }
+    body += &lerp(
+        "exact",
+        sb,
+        &format!("{{{}'d0, ex0}}", sb - xb),
+        &format!("{{{}'d0, ex1}}", sb - xb),
+        &format!("{{{}'d0, wy}}", sb - w),
+    );
+    Ok(format!(
+        "// trilin_bound_check -- generated by cube3 formal: every input of trilin at
+// V={v} W={w} G={g} gives a sample within [{lo}, {hi}] LSB of the exact value
+// (slack {slack_lo}/{slack_hi} units of 2^-{w3}).
+module trilin_bound_check (
+    input wire [{vm}:0] p000, p100, p010, p110, p001, p101, p011, p111,
+    input wire [{wm}:0] wz, wx, wy
+);
+    wire [{sm}:0] sample;
+    trilin #({vq}) dut (
+        .p000(p000), .p100(p100), .p010(p010), .p110(p110),
+        .p001(p001), .p101(p101), .p011(p011), .p111(p111),
+        .wz(wz), .wx(wx), .wy(wy), .sample(sample)
+    );
+{body}    // err = sample * 2^3W - exact * 2^G, in {nb} signed bits.
+    wire signed [{nbm}:0] err = $signed({{{pad1}sample, {w3}'d0}}) - $signed({{{pad2}exact{gshift}}});
+    always @* begin
+        assert (err >= {lo_lit});
+        assert (err <= {hi_lit});
+    end
+endmodule
+",
+        vm = v - 1,
+        wm = w - 1,
+        sm = v + g - 1,
+        vq = vq.join(", "),
+        w3 = 3 * w,
+        lo_lit = lit(nb, los),
+        hi_lit = lit(nb, his),
+        nbm = nb - 1,
+        pad1 = zpad(nb - (v + g + 3 * w)),
+        pad2 = zpad(nb - (sb + g)),
+        gshift = if g > 0 { format!(", {g}'d0") } else { String::new() },
+    ))
+}
+
+/// `N'd0, ` for a zero-extension by `n` bits (nothing for 0).
+fn zpad(n: u32) -> String {
+    if n == 0 {
+        String::new()
+    } else {
+        format!("{n}'d0, ")
+    }
+}
+
+/// A signed Verilog literal of `bits` bits.
+fn lit(bits: u32, x: i64) -> String {
+    if x < 0 {
+        format!("-{bits}'sd{}", x.unsigned_abs())
+    } else {
+        format!("{bits}'sd{x}")
+    }
+}
+
+fn smtbmc(
+    dir: &Path,
+    top: &str,
+    files: &[String],
+    depth: u32,
+    solver: &str,
+) -> Result<(bool, String), VectorError> {
+    let smt2 = dir.join(format!("{top}.smt2"));
+    let script = format!(
+        "read_verilog -formal {}; prep -top {top}; async2sync; dffunmap; write_smt2 -wires {}",
+        files.join(" "),
+        smt2.display()
+    );
+    let out = Command::new("yosys")
+        .current_dir(dir)
+        .args(["-q", "-p", &script])
+        .output()
+        .map_err(|e| {
+            VectorError::Sim(format!("cannot run yosys: {e} (apt-get install -y yosys)"))
+        })?;
+    if !out.status.success() {
+        return Err(VectorError::Sim(format!(
+            "yosys failed on {top}:\n{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        )));
+    }
+    let out = Command::new("yosys-smtbmc")
+        .current_dir(dir)
+        .args(["-s", solver, "-t", &depth.to_string()])
+        .arg(&smt2)
+        .output()
+        .map_err(|e| VectorError::Sim(format!("cannot run yosys-smtbmc: {e}")))?;
+    let log = String::from_utf8_lossy(&out.stdout).into_owned();
+    std::fs::write(dir.join("smtbmc.log"), &log).map_err(|e| VectorError::io(dir, e))?;
+    let tail: Vec<&str> = log.lines().rev().take(4).collect();
+    let tail: String = tail.into_iter().rev().collect::<Vec<_>>().join("\n");
+    if log.contains("Status: PASSED") {
+        Ok((true, tail))
+    } else if log.contains("Status: FAILED") {
+        Ok((false, tail))
+    } else {
+        Err(VectorError::Sim(format!(
+            "yosys-smtbmc on {top} ended without a status:\n{log}{}",
+            String::from_utf8_lossy(&out.stderr)
+        )))
+    }
+}
+
+fn write_sources(dir: &Path, names: &[&str]) -> Result<Vec<String>, VectorError> {
+    let mut v = Vec::new();
+    for f in names {
+        let text = crate::registry::source(f)
+            .ok_or_else(|| VectorError::Sim(format!("missing HDL source {f}")))?;
+        let p = dir.join(f);
+        std::fs::write(&p, text).map_err(|e| VectorError::io(&p, e))?;
+        v.push(p.display().to_string());
+    }
+    Ok(v)
+}
+
+/// Prove TRILIN's interval at `t`'s widths; with `tight`, also that the
+/// interval narrowed on its attained side fails.
+pub fn prove_trilin_bound(
+    t: &Trilin,
+    solver: &str,
+    work: &Path,
+) -> Result<Vec<Proof>, VectorError> {
+    let p = t.params();
+    let tag = format!(
+        "v{}_w{}_g{}_{}",
+        p.voxel_bits,
+        p.weight_bits,
+        p.guard_bits,
+        p.z_quant.name()
+    );
+    let mut out = Vec::new();
+    for (what, lo, hi) in [
+        ("within the stated interval", 0, 0),
+        ("within it narrowed by 2^-3W on the low side", -1, 0),
+        ("within it narrowed by 2^-3W on the high side", 0, -1),
+    ] {
+        let dir = work.join(format!("trilin_{tag}_{}", out.len()));
+        std::fs::create_dir_all(&dir).map_err(|e| VectorError::io(&dir, e))?;
+        let dir = std::fs::canonicalize(&dir).map_err(|e| VectorError::io(&dir, e))?;
+        let mut files = write_sources(&dir, &["c3_round.v", "c3_lerp.v", "trilin.v"])?;
+        let chk = dir.join("trilin_bound_check.v");
+        std::fs::write(&chk, trilin_bound_check(t, lo, hi)?)
+            .map_err(|e| VectorError::io(&chk, e))?;
+        files.push(chk.display().to_string());
+        let (holds, log) = smtbmc(&dir, "trilin_bound_check", &files, 1, solver)?;
+        out.push(Proof {
+            name: format!("trilin {tag}: every input {what}"),
+            holds,
+            expected: (lo == 0 && hi == 0).then_some(true),
+            log,
+        });
+    }
+    // Tight: narrowed on at least one side, a counterexample exists.
+    let tight = !out[1].holds || !out[2].holds;
+    out.push(Proof {
+        name: format!("trilin {tag}: the bound is attained (a narrowed side fails)"),
+        holds: tight,
+        expected: Some(true),
+        log: String::new(),
+    });
+    Ok(out)
+}
+
+/// The miter of a unit's wrapper at `stages` against its combinational
+/// form (module docs).
+pub fn pipe_miter(sw: u32, ow: u32, unit: &str, stages: u32, delay: u32) -> String {
+    format!(
+        "// pipe_miter -- generated by cube3 formal: {unit}_pipe #({stages}) against
+// {unit}_pipe #(0) delayed {delay} cycles.
+module pipe_miter (
+    input wire clk,
+    input wire rst,
+    input wire in_valid,
+    input wire [{swm}:0] in_word
+);
+    wire ov, cv;
+    wire [{owm}:0] ow, cw;
+    {unit}_pipe #(.STAGES({stages})) dut (.clk(clk), .rst(rst), .in_valid(in_valid), .in_word(in_word), .out_valid(ov), .out_word(ow));
+    {unit}_pipe #(.STAGES(0)) ref0 (.clk(clk), .rst(rst), .in_valid(in_valid), .in_word(in_word), .out_valid(cv), .out_word(cw));
+    reg [{owm}:0] hw [0:{sm}];
+    reg hv [0:{sm}];
+    reg started = 1'b0;
+    integer k;
+    always @(posedge clk) begin
+        hw[0] <= cw;
+        hv[0] <= cv & ~rst;
+        for (k = 1; k < {delay}; k = k + 1) begin
+            hw[k] <= hw[k-1];
+            hv[k] <= hv[k-1] & ~rst;
+        end
+        started <= 1'b1;
+    end
+    // The first cycle is a reset cycle.
+    always @* if (!started) assume (rst);
+    reg [{stg}:0] age = 0;
+    always @(posedge clk) if (age != {delay}) age <= age + 1'b1;
+    always @* if (started && age == {delay}) begin
+        assert (ov == hv[{sm}]);
+        if (ov) assert (ow == hw[{sm}]);
+    end
+endmodule
+",
+        swm = sw - 1,
+        owm = ow - 1,
+        sm = delay - 1,
+        stg = 7,
+    )
+}
+
+/// Prove `run`'s wrapper (at `run.stages >= 1`) equals its combinational
+/// unit delayed `delay` cycles, for `stages + 4` cycles. With `delay !=
+/// stages` the property must fail (the check is not vacuous).
+pub fn prove_pipe(
+    run: &LiveRun,
+    delay: u32,
+    solver: &str,
+    work: &Path,
+) -> Result<Proof, VectorError> {
+    if run.stages == 0 || run.stages > 8 || delay == 0 || delay > 8 {
+        return Err(VectorError::Layout(format!(
+            "formal: stages = {}: allowed 1..=8",
+            run.stages
+        )));
+    }
+    let live = Live::new(&run.unit, &run.params)?;
+    let tag = format!("{}_s{}", live.model().tag(), run.stages);
+    let dir = work.join(format!("pipe_{tag}_d{delay}"));
+    std::fs::create_dir_all(&dir).map_err(|e| VectorError::io(&dir, e))?;
+    let dir = std::fs::canonicalize(&dir).map_err(|e| VectorError::io(&dir, e))?;
+    let set = live.empty_set()?;
+    set.write(&dir)?;
+    let m = &set.manifest;
+    let info = crate::registry::find(&run.unit)?;
+    let mut names: Vec<&str> = live.model().verilog_deps();
+    names.extend(info.verilog.iter().map(|(f, _)| *f));
+    let mut files = write_sources(&dir, &names)?;
+    let pipe = dir.join(format!("{}_pipe.v", live.unit()));
+    let vp = verilog_params(&live, &dir.display().to_string());
+    std::fs::write(&pipe, pipe_wrapper(m, &live, &vp)).map_err(|e| VectorError::io(&pipe, e))?;
+    files.push(pipe.display().to_string());
+    let miter = dir.join("pipe_miter.v");
+    std::fs::write(
+        &miter,
+        pipe_miter(
+            m.stim.word_bits,
+            m.expect.word_bits,
+            live.unit(),
+            run.stages,
+            delay,
+        ),
+    )
+    .map_err(|e| VectorError::io(&miter, e))?;
+    files.push(miter.display().to_string());
+    let (holds, log) = smtbmc(&dir, "pipe_miter", &files, run.stages + 4, solver)?;
+    let name = if delay == run.stages {
+        format!(
+            "{tag}: pipelined = combinational ({} steps)",
+            run.stages + 4
+        )
+    } else {
+        format!("{tag}: pipelined = combinational delayed {delay} (must fail)")
+    };
+    Ok(Proof {
+        name,
+        holds,
+        expected: Some(delay == run.stages),
+        log,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cube3_rtl::fx::Quant;
+    use cube3_rtl::trilin::Params;
+
+    fn t(v: u32, w: u32, g: u32, q: Quant) -> Trilin {
+        Trilin::new(Params {
+            voxel_bits: v,
+            weight_bits: w,
+            guard_bits: g,
+            z_quant: q,
+            x_quant: q,
+            y_quant: q,
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn bound_check_states_the_interval_at_scale_2_pow_3w() {
+        let tr = t(2, 2, 0, Quant::HalfUp);
+        let (lo, hi) = tr.error_interval_lsb();
+        let text = trilin_bound_check(&tr, 0, 0).unwrap();
+        let s = 64.0;
+        let n = |x: f64| format!("'sd{} ", x.abs() as i64).replace(' ', ")");
+        assert!(text.contains(&format!("err >= -13{}", n(lo * s))), "{text}");
+        assert!(text.contains(&format!("err <= 13{}", n(hi * s))), "{text}");
+        let narrowed = trilin_bound_check(&tr, -1, -1).unwrap();
+        assert!(
+            narrowed.contains(&format!("err >= -13{}", n(lo * s + 1.0))),
+            "{narrowed}"
+        );
+        assert!(
+            narrowed.contains(&format!("err <= 13{}", n(hi * s - 1.0))),
+            "{narrowed}"
+        );
+        assert!(trilin_bound_check(&t(12, 8, 4, Quant::HalfUp), 0, 0).is_err());
+        assert_eq!(lit(8, -3), "-8'sd3");
+        assert_eq!(zpad(0), "");
+    }
+
+    #[test]
+    fn miter_delays_by_the_given_cycles() {
+        let m = pipe_miter(10, 5, "trilin", 2, 1);
+        assert!(m.contains("trilin_pipe #(.STAGES(2)) dut"));
+        assert!(m.contains("assert (ov == hv[0])"));
+    }
+}
