@@ -67,6 +67,7 @@ else
 	rm -rf $(OUT)/hdl-sim
 	$(BIN) vectors --all --out $(OUT)/hdl-sim
 	$(BIN) hdl-sim --vectors $(OUT)/hdl-sim --sim $(SIMS) $(VCDFLAG) --junit $(OUT)/hdl-sim/junit.xml
+	$(BIN) hdl-sim --vectors $(OUT)/hdl-sim --sim icarus --stages 3 --work $(OUT)/hdl-sim-s3 --junit $(OUT)/hdl-sim-s3/junit.xml
 endif
 
 # The live model inside a Verilator testbench (DPI-C): every unit at each of

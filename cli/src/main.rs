@@ -497,6 +497,10 @@ struct HdlSimArgs {
     /// Write a JUnit XML report (one test case per set and simulator).
     #[arg(long)]
     junit: Option<PathBuf>,
+    /// Simulate through each unit's pipelined wrapper at this latency (cycles), streaming the
+    /// vectors with bubbles and comparing by valid (default: the combinational testbench).
+    #[arg(long)]
+    stages: Option<u32>,
 }
 
 #[derive(Args)]

@@ -192,6 +192,7 @@ pub fn dut_instance(
 fn sources_for(
     m: &Manifest,
     dir: &Path,
+    stages: Option<u32>,
 ) -> Result<(String, Vec<(String, String)>, Vec<(String, i64)>), VectorError> {
     let text = |f: &str| {
         crate::registry::source(f)
@@ -213,6 +214,40 @@ fn sources_for(
         vparams.push((
             format!("{}_FILE", t.name.to_uppercase()),
             format!("\"{}\"", abs.display()),
+        ));
+    }
+    if let Some(k) = stages {
+        // Through the pipelined wrapper, compared by valid.
+        if k > crate::harness::MAX_STAGES {
+            return Err(VectorError::Sim(format!(
+                "stages = {k}: allowed 0..={}",
+                crate::harness::MAX_STAGES
+            )));
+        }
+        let live = crate::live::Live::new(&m.unit, &m.params)?;
+        let mut srcs = vec![
+            (
+                format!("tb_pipe_{module}.v"),
+                crate::harness::pipe_testbench(m),
+            ),
+            (
+                format!("{module}_pipe.v"),
+                crate::harness::pipe_wrapper(m, &live, &vparams),
+            ),
+        ];
+        for (f, t) in info.verilog {
+            srcs.push((f.to_string(), t.to_string()));
+        }
+        for d in u.verilog_deps() {
+            srcs.push((d.to_string(), text(d)?));
+        }
+        return Ok((
+            format!("tb_pipe_{module}"),
+            srcs,
+            vec![
+                ("DEPTH".to_string(), m.count as i64),
+                ("STAGES".to_string(), k as i64),
+            ],
         ));
     }
     let mut srcs = vec![(
@@ -343,6 +378,18 @@ pub fn run(
     work: &Path,
     vcd: Option<&Path>,
 ) -> Result<SimOutcome, VectorError> {
+    run_with(manifest, sim, work, vcd, None)
+}
+
+/// [`run`], through the unit's pipelined wrapper at `stages` cycles of
+/// latency when given (`crate::harness::pipe_testbench`).
+pub fn run_with(
+    manifest: &Path,
+    sim: Sim,
+    work: &Path,
+    vcd: Option<&Path>,
+    stages: Option<u32>,
+) -> Result<SimOutcome, VectorError> {
     let m = Manifest::read(manifest)?;
     let dir = manifest.parent().unwrap_or(Path::new("."));
     let abs = |p: PathBuf| std::fs::canonicalize(&p).map_err(|e| VectorError::io(&p, e));
@@ -353,9 +400,12 @@ pub fn run(
     read_hex(&stim, &m.stim, m.count)?;
     read_hex(&expect, &m.expect, m.count)?;
 
-    let (top, files, params) = sources_for(&m, dir)?;
+    let (top, files, params) = sources_for(&m, dir, stages)?;
     let top = top.as_str();
-    let build = work.join(format!("{}_{}_n{}", sim.name(), m.name, m.count));
+    let build = match stages {
+        None => work.join(format!("{}_{}_n{}", sim.name(), m.name, m.count)),
+        Some(k) => work.join(format!("{}_{}_n{}_s{k}", sim.name(), m.name, m.count)),
+    };
     std::fs::create_dir_all(&build).map_err(|e| VectorError::io(&build, e))?;
     let build = abs(build)?;
     let mut srcs = Vec::new();

@@ -180,6 +180,11 @@ pub struct Manifest {
     /// same hex format, one entry a line, in address order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub tables: Vec<TableSpec>,
+    /// Clock cycles from a stimulus to its response, where the set is for
+    /// the pipelined wrapper `U_pipe #(STAGES = K)` (`cube3 harness
+    /// --stages K`: K); absent for the combinational reference (0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub latency: Option<u32>,
 }
 
 /// A table file of a vector set.

@@ -330,6 +330,7 @@ pub fn prp_set_cast(
         expect: spec("prp.expect.hex".into(), &["a", "r", "g", "b"].map(|n| (n.to_string(), a + 1, false, a))),
         coverage: Default::default(),
         tables: tables.iter().map(|t| t.0.clone()).collect(),
+        latency: None,
     };
     Ok(VectorSet {
         manifest,

@@ -361,6 +361,7 @@ pub fn build_set_with(
         expect: expect_spec,
         coverage,
         tables: Vec::new(),
+        latency: None,
     };
     Ok(VectorSet {
         manifest,

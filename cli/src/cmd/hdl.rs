@@ -88,7 +88,7 @@ pub(crate) fn cmd_hdl_sim(a: HdlSimArgs) -> Result<(), Fail> {
                     .map_err(|e| Fail(2, format!("{}: {e}", parent.display())))?;
             }
             let t0 = std::time::Instant::now();
-            let o = hdlsim::run(m, sim, &work, vcd.as_deref())?;
+            let o = hdlsim::run_with(m, sim, &work, vcd.as_deref(), a.stages)?;
             cases.push(cube3_vectors::junit::Case {
                 class: format!("hdl-sim.{}", sim.name()),
                 name: o.name.clone(),

@@ -351,6 +351,7 @@ pub fn build_classes(
             .filter(|(_, c)| !c.is_empty())
             .collect(),
         tables: tables.iter().map(|t| t.0.clone()).collect(),
+        latency: None,
     };
     Ok(VectorSet {
         manifest,
