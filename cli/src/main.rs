@@ -181,6 +181,14 @@ struct SweepArgs {
     /// Do not synthesize (no yosys area columns).
     #[arg(long)]
     no_area: bool,
+    /// A `cube3 hdl-fmax` CSV: also write OUT/sweep-hw.csv, each rtl row's modeled hardware
+    /// frame rate (cube3 hwtime, one pipeline per beam voxel) at the clock its widths reach:
+    /// TRILIN's Fmax at the row's V, W, G and the other units' best, the lowest of them.
+    #[arg(long)]
+    fmax: Option<PathBuf>,
+    /// The device of --fmax's rows (default: the first device in the file).
+    #[arg(long, requires = "fmax")]
+    fmax_device: Option<String>,
 }
 
 #[derive(Args)]

@@ -362,3 +362,56 @@ fn sharded_sets_merge_into_the_unsharded_counts() {
         assert!(!d.path().join("x").exists(), "{args:?}");
     }
 }
+
+#[test]
+fn sweep_writes_the_frame_rate_at_each_rows_measured_clock() {
+    let d = tempfile::tempdir().unwrap();
+    let csv = d.path().join("fmax.csv");
+    write(
+        &csv,
+        "unit,params,stages,device,luts,ffs,dsps,brams,fmax_mhz,status\n\
+         trilin,V=16 W=8 G=4 QZ=2 QX=2 QY=2,0,up5k,4023,174,0,0,5.10,ok\n\
+         trilin,V=12 W=8 G=4 QZ=2 QX=2 QY=2,2,up5k,3000,150,0,0,6.50,ok\n\
+         classify,S=16,0,up5k,150,60,0,0,4.00,ok\n",
+    );
+    let out = d.path().join("sw");
+    let o = cube3(&[
+        "sweep",
+        "--out",
+        out.to_str().unwrap(),
+        "--voxel-bits",
+        "12,16",
+        "--weight-bits",
+        "8",
+        "--guard-bits",
+        "4,2",
+        "--models",
+        "",
+        "--frames",
+        "1",
+        "--no-area",
+        "--fmax",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let hw = std::fs::read_to_string(out.join("sweep-hw.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = hw.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4, "{hw}");
+    // V=12 G=4: TRILIN reaches 6.5 MHz but CLASSIFY only 4: CLASSIFY limits.
+    let r = rows.iter().find(|r| r[1] == "12" && r[3] == "4").unwrap();
+    assert_eq!((r[6], r[7]), ("4.00", "classify"), "{hw}");
+    // G=2 has no TRILIN row: no clock, and it says so.
+    let r = rows.iter().find(|r| r[1] == "16" && r[3] == "2").unwrap();
+    assert_eq!((r[6], r[11]), ("", "trilin"), "{hw}");
+    // A malformed file is an error before anything runs.
+    write(&csv, "nope\n");
+    let o = cube3(&[
+        "sweep",
+        "--out",
+        d.path().join("x").to_str().unwrap(),
+        "--fmax",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!d.path().join("x").exists());
+}

@@ -296,28 +296,9 @@ pub(crate) fn cmd_hdl_fmax(a: HdlFmaxArgs) -> Result<(), Fail> {
     Ok(())
 }
 
-/// The clock a real part reaches for a scene's frame: per unit the frame
-/// runs, its best timed Fmax in an `hdl-fmax` CSV on `device`; the lowest
-/// of those. Prints where it came from.
-pub(crate) fn fmax_clock(
-    scene: &Option<PathBuf>,
-    csv: &Path,
-    device: Option<&str>,
-) -> Result<f64, Fail> {
+/// The units a scene's frame runs, as the registry names them.
+pub(crate) fn frame_units(sc: &Scene) -> Vec<&'static str> {
     use cube3_core::gradient::Method;
-    let rows = cube3_vectors::hdlfmax::read_csv(csv)?;
-    let sc = load_scene(scene)?;
-    let timed: Vec<_> = rows
-        .iter()
-        .filter(|r| r.status == "ok" && r.fmax_mhz.is_some())
-        .collect();
-    let dev = match device {
-        Some(d) => cube3_vectors::hdlfmax::Device::parse(d)?.name(),
-        None => timed
-            .first()
-            .map(|r| r.device.clone())
-            .ok_or_else(|| Fail(2, format!("{}: no timed rows (status ok)", csv.display())))?,
-    };
     let mut units = vec!["template", "trilin", "classify", "rpc_node", "cfb_addr"];
     if sc.needs_gradient() {
         units.push(match sc.gradient_method {
@@ -327,28 +308,68 @@ pub(crate) fn fmax_clock(
         });
         units.push("shade");
     }
-    let mut limit: Option<(f64, &str, u32)> = None;
-    let mut missing = Vec::new();
-    for u in &units {
-        let best = timed
+    units
+}
+
+/// The device of an `hdl-fmax` CSV's rows: `device`, or the first timed row's.
+pub(crate) fn fmax_device(
+    rows: &[cube3_vectors::hdlfmax::FmaxRow],
+    csv: &Path,
+    device: Option<&str>,
+) -> Result<String, Fail> {
+    match device {
+        Some(d) => Ok(cube3_vectors::hdlfmax::Device::parse(d)?.name()),
+        None => rows
             .iter()
-            .filter(|r| r.unit == *u && r.device == dev)
-            .max_by(|a, b| {
-                a.fmax_mhz
-                    .unwrap_or(0.0)
-                    .total_cmp(&b.fmax_mhz.unwrap_or(0.0))
-            });
+            .find(|r| r.status == "ok" && r.fmax_mhz.is_some())
+            .map(|r| r.device.clone())
+            .ok_or_else(|| Fail(2, format!("{}: no timed rows (status ok)", csv.display()))),
+    }
+}
+
+/// The lowest, over `units`, of each unit's best timed Fmax on `dev`
+/// (TRILIN's only among rows whose params start with `trilin_params` when
+/// given): `(MHz, limiting unit, its stages, units not measured)`.
+pub(crate) fn frame_clock(
+    rows: &[cube3_vectors::hdlfmax::FmaxRow],
+    dev: &str,
+    units: &[&'static str],
+    trilin_params: Option<&str>,
+) -> Option<(f64, &'static str, u32, Vec<&'static str>)> {
+    let mut limit: Option<(f64, &'static str, u32)> = None;
+    let mut missing = Vec::new();
+    for &u in units {
+        let best = rows
+            .iter()
+            .filter(|r| r.status == "ok" && r.unit == u && r.device == dev)
+            .filter(|r| u != "trilin" || trilin_params.is_none_or(|p| r.params.starts_with(p)))
+            .filter_map(|r| r.fmax_mhz.map(|f| (f, r.stages)))
+            .max_by(|a, b| a.0.total_cmp(&b.0));
         match best {
-            Some(r) => {
-                let f = r.fmax_mhz.unwrap_or(0.0);
+            Some((f, s)) => {
                 if limit.is_none_or(|(g, _, _)| f < g) {
-                    limit = Some((f, u, r.stages));
+                    limit = Some((f, u, s));
                 }
             }
-            None => missing.push(*u),
+            None => missing.push(u),
         }
     }
-    let (f, u, s) = limit.ok_or_else(|| {
+    limit.map(|(f, u, s)| (f, u, s, missing))
+}
+
+/// The clock a real part reaches for a scene's frame: per unit the frame
+/// runs, its best timed Fmax in an `hdl-fmax` CSV on `device`; the lowest
+/// of those. Prints where it came from (on stderr).
+pub(crate) fn fmax_clock(
+    scene: &Option<PathBuf>,
+    csv: &Path,
+    device: Option<&str>,
+) -> Result<f64, Fail> {
+    let rows = cube3_vectors::hdlfmax::read_csv(csv)?;
+    let sc = load_scene(scene)?;
+    let dev = fmax_device(&rows, csv, device)?;
+    let units = frame_units(&sc);
+    let (f, u, s, missing) = frame_clock(&rows, &dev, &units, None).ok_or_else(|| {
         Fail(
             2,
             format!(

@@ -63,6 +63,15 @@ pub(crate) fn cmd_sweep(a: SweepArgs) -> Result<(), Fail> {
             return Err(Fail(2, format!("--{name} needs at least one value")));
         }
     }
+    // Read before anything runs: a bad file is an error, not a late surprise.
+    let fmax = match &a.fmax {
+        Some(f) => {
+            let rows = cube3_vectors::hdlfmax::read_csv(f)?;
+            let dev = fmax_device(&rows, f, a.fmax_device.as_deref())?;
+            Some((rows, dev))
+        }
+        None => None,
+    };
     std::fs::create_dir_all(&a.out).map_err(|e| Fail(2, format!("{}: {e}", a.out.display())))?;
     let use_area = !a.no_area && cube3_vectors::hdlarea::yosys_available();
     let work = a.out.join("area-build");
@@ -216,6 +225,50 @@ pub(crate) fn cmd_sweep(a: SweepArgs) -> Result<(), Fail> {
             ),
             None => println!("no rtl configuration is within {t} % of Sheared3D-f64"),
         }
+    }
+    if let Some((frows, dev)) = &fmax {
+        let units = frame_units(&scene);
+        let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
+        let n = vol.dims.iter().copied().max().unwrap_or(1);
+        let mut csv = String::from("model,voxel_bits,weight_bits,guard_bits,gradient,device,clock_mhz,limited_by,stages,hw_ms_per_frame,hw_fps,not_measured\n");
+        println!("modeled hardware frame rate at measured Fmax ({dev}, {n} pipelines):");
+        println!(
+            "{:<12} {:>4} {:>4} {:>4} {:>4} {:>9} {:>12} {:>9} {:>8}",
+            "model", "V", "W", "G", "grad", "clock MHz", "limited by", "hw ms", "hw fps"
+        );
+        for r in rows.iter().filter(|r| r.model == "rtl") {
+            let (v, w, g) = (
+                r.voxel_bits.unwrap_or(0),
+                r.weight_bits.unwrap_or(0),
+                r.guard_bits.unwrap_or(0),
+            );
+            let tp = format!("V={v} W={w} G={g} ");
+            let grad = r.gradient.clone().unwrap_or_default();
+            match frame_clock(frows, dev, &units, Some(&tp)) {
+                Some((f, u, s, missing)) if !missing.contains(&"trilin") => {
+                    let h = cube3_sim::hwtime::model(&view, n, f, scene.needs_gradient())
+                        .map_err(|e| Fail(2, e))?;
+                    csv += &format!(
+                        "rtl,{v},{w},{g},{grad},{dev},{f:.2},{u},{s},{:.3},{:.2},{}\n",
+                        h.ms,
+                        h.fps,
+                        missing.join(" ")
+                    );
+                    println!(
+                        "{:<12} {v:>4} {w:>4} {g:>4} {:>4} {f:>9.1} {u:>12} {:>9.2} {:>8.1}",
+                        "rtl",
+                        if grad.is_empty() { "-" } else { &grad },
+                        h.ms,
+                        h.fps
+                    );
+                }
+                _ => {
+                    csv += &format!("rtl,{v},{w},{g},{grad},{dev},,,,,,trilin\n");
+                    println!("{:<12} {v:>4} {w:>4} {g:>4} {:>4} {:>9} (no TRILIN Fmax at these widths: cube3 hdl-fmax --units trilin --params ...)", "rtl", if grad.is_empty() { "-" } else { &grad }, "-");
+                }
+            }
+        }
+        cube3_core::write_atomic(&a.out.join("sweep-hw.csv"), csv.as_bytes())?;
     }
     println!(
         "wrote {}/sweep.csv, pareto.png{}",
