@@ -484,6 +484,9 @@ struct BoundsArgs {
     /// Print the table of a few width choices instead of one parameter set.
     #[arg(long)]
     table: bool,
+    /// SHADE: the seed of the table's random inputs.
+    #[arg(long, default_value_t = 1)]
+    shade_seed: u64,
     #[command(flatten)]
     trilin: TrilinArgs,
 }

@@ -29,14 +29,34 @@
 //!    unchanged. `ka, kd, ks` are `A`-fraction-bit coefficients.
 //!
 //! # Error bound (against the f64 twin `cube3_golden::shade`, per input)
-//! With `e_g = ½ + 2^-(F_T+1) · Σ_j |D_j| · 2^(G_g)` (g LSBs, `D_j` real),
-//! `δn = 2·√3·e_g / |g_raw|` (direction error of the rounded gradient),
-//! `δl = √3 · 2^-(F_L+1)` (light vector quantization),
-//! `ε = 2^-R + 2^-(P − R/2 + 1)` (rsqrt LUT, relative):
-//! - `Δdiff ≤ min(1, δn + δl + ε·(1 + δn + δl) + 2^-(A+1))`, `Δnh` likewise;
-//! - `Δspec ≤ min(1, n·Δnh + 2^-(A+1))`;
-//! - `Δc' ≤ c·(kd·Δdiff + 3·2^-(A+1)) + α·(ks·Δspec + 2·2^-(A+1)) + 2·2^-(A+1)`
-//!   (values in `[0, 1]`; [`Shade::bound_lsb`] gives it in output LSBs).
+//! Values in `[0, 1]`, `h = 2^-(A+1)`; [`Shade::bound_lsb`] gives it in
+//! output LSBs for one input, from the input's exact gradient and dot
+//! products and the view's quantized constants.
+//! - **Gradient.** Component `j` of the rounded gradient is off by at most
+//!   `e_j = ½ + Σ_i |t̃_ji − t_ji|·|D_i| · 2^G_g` g LSBs (rounding, and this
+//!   view's coefficient errors); `E = √(Σ e_j²)`. Its direction turns by an
+//!   angle `θ` with `sin θ ≤ s = E / |g_raw|`.
+//! - **Dot products.** For `x = |ĝ·L|` exact (`φ` its angle),
+//!   `|cos(φ ± θ) − cos φ| ≤ s·sin φ + s²·cos φ`, so
+//!   `Δdiff ≤ min(1, s·√(1 − x²) + s²·x + δl + ε·min(1 + δl, x + …) + h)`
+//!   with `δl = |L̃ − L|` (this view's quantized light) and `ε` the rsqrt
+//!   LUT's relative error over the `q = |g̃|²` this input can give
+//!   ([`Shade::rsqrt_eps`]; at most `2^-R + 2^-(P − R/2 + 1)` to first
+//!   order). `Δnh` likewise with `H` and `y = |ĝ·H|`. Near the highlight
+//!   (`y → 1`) the direction error enters only as `s²`.
+//! - **Specular.** `|a^n − b^n| ≤ n·max(a, b)^(n−1)·|a − b|`:
+//!   `Δspec ≤ min(1, n·min(1, y + Δnh)^(n−1)·Δnh + h)`.
+//! - **Colour.** With `δk` the coefficients' quantization errors:
+//!   `ΔI ≤ δka + δkd·x + h + (kd + δkd)·Δdiff`,
+//!   `ΔS ≤ δks·y^n + h + (ks + δks)·Δspec`, and
+//!   `Δc' ≤ c·ΔI + α·ΔS + 2h` (`min(α, ·)` only shrinks it).
+//!
+//! `cube3 bounds --unit shade` prints the largest of this bound and the
+//! largest measured error per gradient magnitude and range of `n·H`
+//! (random inputs, then a climb from the worst ones): stated/measured is
+//! between 1.2 and 2 at every row. The unit's manifest bound
+//! ([`Shade::bound_lsb_for`]) is the coarser range-wide form: `s` at its
+//! largest (`2·√3·½/|g_raw|`), `ε`, and `n·Δnh` for the specular term.
 //!
 //! The bound grows as `1/|g|`: a gradient of a few LSBs has no reliable
 //! direction, in hardware as in any fixed-point design.
@@ -104,6 +124,27 @@ pub struct Phong {
     pub specular: f64,
     /// Specular exponent, 1..=128.
     pub shininess: u32,
+}
+
+/// What the per-input bound ([`Shade::bound_lsb_at`]) depends on, besides
+/// the leaf: the exact gradient, the errors its rounding and the view's
+/// quantization leave, and the exact dot products.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundInput {
+    /// `|g_raw|`, the exact gradient's length in g LSBs.
+    pub g_norm: f64,
+    /// The length of the rounded gradient's error vector, g LSBs.
+    pub e_g: f64,
+    /// `|L_q − L|`, `|H_q − H|`: the quantized light and half-way vectors' errors.
+    pub dl: f64,
+    /// See `dl`.
+    pub dh: f64,
+    /// `|k_q − k|` of ambient, diffuse, specular.
+    pub dk: [f64; 3],
+    /// `|ĝ·L|`, exact.
+    pub diff: f64,
+    /// `|ĝ·H|`, exact.
+    pub nh: f64,
 }
 
 /// Per-view constants, computed on the host once per frame: the quantized
@@ -344,9 +385,13 @@ impl Shade {
             .collect()
     }
 
-    /// The colour bound of the module docs in output LSBs from its scalars:
-    /// `g_norm` = `|g_raw|` (exact), `e_g` the per-component gradient error
-    /// (g LSBs), `dl` the light-vector error, `c`, `alpha` in `[0, 1]`.
+    /// The range-wide colour bound in output LSBs (the manifest's): the
+    /// per-input bound's worst case over directions, with
+    /// `Δdiff ≤ min(1, δn + dl + ε·(1 + δn + dl) + h)`, `δn = 2·√3·e_g/|g_raw|`,
+    /// `Δspec ≤ min(1, n·Δdiff + h)` and
+    /// `c·(kd·Δdiff + 3h) + α·(ks·Δspec + 2h) + 2h`, from `g_norm = |g_raw|`,
+    /// `e_g` the per-component gradient error (g LSBs), `dl` the
+    /// light-vector error, `c`, `alpha` in `[0, 1]`.
     pub fn bound_lsb_for(
         &self,
         phong: &Phong,
@@ -613,24 +658,155 @@ impl Shade {
     }
 
     /// The stated error bound of each output colour channel against the f64
-    /// twin, in output LSBs, for differences `d` (raw) and leaf `leaf`
-    /// (formula in the module docs). Alpha is exact.
+    /// twin, in output LSBs, for differences `d` (raw) and leaf `leaf`: the
+    /// per-input formula of the module docs ([`Shade::bound_lsb_at`]), at the
+    /// exact `diff` and `nh` of this input. Alpha is exact.
     pub fn bound_lsb(&self, sv: &ShadeView, d: [i64; 3], leaf: Rgba) -> [f64; 3] {
         let p = &self.params;
         let a = (p.alpha_bits as f64).exp2();
         let din = d.map(|x| x as f64 / (p.in_frac as f64).exp2());
         let gs = (p.grad_frac as f64).exp2();
-        let e_g = 0.5
-            + (-(p.coef_frac as f64) - 1.0).exp2() * din.iter().map(|x| x.abs()).sum::<f64>() * gs;
-        let g: Vec<f64> = sv
+        // Each gradient component: ½ LSB of rounding plus what this view's
+        // quantized coefficients are off, times |D|.
+        let ft = (p.coef_frac as f64).exp2();
+        let e_g = (0..3)
+            .map(|j| {
+                let c: f64 = (0..3)
+                    .map(|i| (sv.t[j][i] as f64 / ft - sv.t_f64[j][i]).abs() * din[i].abs())
+                    .sum();
+                (0.5 + c * gs).powi(2)
+            })
+            .sum::<f64>()
+            .sqrt();
+        let g = sv
             .t_f64
+            .map(|r| r[0] * din[0] + r[1] * din[1] + r[2] * din[2]);
+        let n = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+        let gn = n * gs;
+        let cos = |v: [f64; 3]| {
+            if n > 0.0 {
+                ((g[0] * v[0] + g[1] * v[1] + g[2] * v[2]) / n)
+                    .abs()
+                    .min(1.0)
+            } else {
+                0.0
+            }
+        };
+        // This view's quantization errors: of L and H (vector lengths), and
+        // of the three coefficients (values).
+        let fl = (p.light_frac as f64).exp2();
+        let verr = |q: &[i64; 3], x: &[f64; 3]| {
+            (0..3)
+                .map(|k| (q[k] as f64 / fl - x[k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let dl = verr(&sv.l, &sv.l_f64);
+        let dh = verr(&sv.h, &sv.h_f64);
+        let ph = &sv.phong;
+        let dk = [ph.ambient, ph.diffuse, ph.specular]
             .iter()
-            .map(|r| r[0] * din[0] + r[1] * din[1] + r[2] * din[2])
-            .collect();
-        let gn = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt() * gs;
-        let dl = 3f64.sqrt() * (-(p.light_frac as f64) - 1.0).exp2();
+            .zip(&sv.k)
+            .map(|(x, &q)| (q as f64 / a - x).abs())
+            .collect::<Vec<_>>();
         let al = leaf[0] as f64 / a;
-        [1, 2, 3].map(|k| self.bound_lsb_for(&sv.phong, gn, e_g, dl, leaf[k] as f64 / a, al))
+        let (diff, nh) = (cos(sv.l_f64), cos(sv.h_f64));
+        let e = BoundInput {
+            g_norm: gn,
+            e_g,
+            dl,
+            dh,
+            dk: [dk[0], dk[1], dk[2]],
+            diff,
+            nh,
+        };
+        [1, 2, 3].map(|k| self.bound_lsb_at(ph, &e, leaf[k] as f64 / a, al))
+    }
+
+    /// The rsqrt LUT's relative error `|RSQ[m]·2^-(P+k/2)·√q − 1|` for any
+    /// `q` in `[q_lo, q_hi]` (`q_lo ≥ 1`): over the even shifts `k` the range
+    /// takes, the mantissa's rounding `m·2^k = q·(1 + δ)`, `|δ| ≤ 2^(k−1)/q`,
+    /// gives `(1 − |δ|)^-½ − 1`; the entry's `RSQ[m] = round(2^P/√m)` gives
+    /// `η ≤ ½√m / (2^P − ½√m)`; together `μ + η + μη`. To first order that
+    /// is the module docs' `ε = 2^-R + 2^-(P − R/2 + 1)` at its worst, and
+    /// well below it where `m` sits neither at the bottom of its range
+    /// (mantissa error) nor at the top (entry error).
+    pub fn rsqrt_eps(&self, q_lo: f64, q_hi: f64) -> f64 {
+        let p = &self.params;
+        let r = p.rsqrt_bits as i32;
+        let q_lo = q_lo.max(1.0);
+        let shift = |q: f64| {
+            let bits = q.log2().floor() as i32 + 1;
+            if bits <= r {
+                0
+            } else {
+                (bits - r + 1) & !1
+            }
+        };
+        let mut eps: f64 = 0.0;
+        let mut k = shift(q_lo);
+        while k <= shift(q_hi) {
+            let lo = if k > 0 {
+                q_lo.max(((r - 2 + k) as f64).exp2())
+            } else {
+                q_lo
+            };
+            let hi = q_hi.min(((r + k) as f64).exp2());
+            if lo <= hi {
+                // m·2^k = q·(1 + δ), |δ| ≤ d; RSQ[m] = 2^P/√m · (1 + η).
+                let d = if k > 0 {
+                    ((k - 1) as f64).exp2() / lo
+                } else {
+                    0.0
+                };
+                let mant = (1.0 - d).powf(-0.5) - 1.0;
+                let m = (hi / (k as f64).exp2() + 0.5).min((r as f64).exp2());
+                let half = 0.5 * m.sqrt();
+                let entry = half / ((p.rsqrt_frac as f64).exp2() - half);
+                eps = eps.max(mant + entry + mant * entry);
+            }
+            k += 2;
+        }
+        eps
+    }
+
+    /// The per-input colour bound of the module docs in output LSBs for
+    /// a leaf colour `c` and opacity `alpha` (in `[0, 1]`).
+    pub fn bound_lsb_at(&self, phong: &Phong, e: &BoundInput, c: f64, alpha: f64) -> f64 {
+        let p = &self.params;
+        let a = (p.alpha_bits as f64).exp2();
+        let h = 0.5 / a;
+        // sin of the largest angle between the rounded and the exact gradient.
+        let s = if e.g_norm > 0.0 {
+            e.e_g / e.g_norm
+        } else {
+            1.0
+        };
+        let eps = if s < 1.0 {
+            self.rsqrt_eps((e.g_norm - e.e_g).powi(2), (e.g_norm + e.e_g).powi(2))
+        } else {
+            let r = p.rsqrt_bits as f64;
+            (-r).exp2() + (-(p.rsqrt_frac as f64 - r / 2.0 + 1.0)).exp2()
+        };
+        let dot = |x: f64, dv: f64| {
+            // |cos(φ ± θ) − cos φ| ≤ sin θ · sin φ + (1 − cos θ) · cos φ.
+            let d1 = if s < 1.0 {
+                s * (1.0 - x * x).max(0.0).sqrt() + s * s * x
+            } else {
+                2.0
+            };
+            (d1 + dv + eps * (x + d1 + dv).min(1.0 + dv) + h).min(1.0)
+        };
+        let (ddiff, dnh) = (dot(e.diff, e.dl), dot(e.nh, e.dh));
+        let n = phong.shininess as f64;
+        let slope = n * (e.nh + dnh).min(1.0).powi(phong.shininess as i32 - 1);
+        let dspec = (slope * dnh + h).min(1.0);
+        let spec = e.nh.powi(phong.shininess as i32);
+        let [dka, dkd, dks] = e.dk;
+        // I = ka + round(kd·diff), S = round(ks·spec); c' = round(c·I) + round(α·S).
+        let di = dka + dkd * e.diff + h + (phong.diffuse + dkd) * ddiff;
+        let ds = dks * spec + h + (phong.specular + dks) * dspec;
+        (c * di + alpha * ds + 2.0 * h) * a
     }
 }
 
@@ -640,6 +816,34 @@ mod tests {
 
     fn unit() -> Shade {
         Shade::new(Params::new(21, 4, 12)).unwrap()
+    }
+
+    /// `rsqrt_eps(q, q)` bounds the LUT's actual relative error at every
+    /// `q` (all of them up to 2^18, then a stride to 2^40), exceeds the
+    /// docs' first-order `ε` by at most a factor `1 + 2^-(R-3)`, and is attained within 5 % somewhere (the two terms'
+    /// maxima at one `m` need not meet at one `q`).
+    #[test]
+    fn rsqrt_eps_bounds_the_lut_error() {
+        for (r, pf) in [(12, 18), (8, 10), (6, 12)] {
+            let mut p = Params::new(21, 4, 12);
+            (p.rsqrt_bits, p.rsqrt_frac) = (r, pf);
+            let s = Shade::new(p).unwrap();
+            let docs = (-(r as f64)).exp2() + (-(pf as f64 - r as f64 / 2.0 + 1.0)).exp2();
+            let (mut ratio, mut q) = (0.0f64, 1u128);
+            while q < 1 << 40 {
+                let (m, hs) = s.rsqrt_index(q);
+                let approx = s.rsqrt_table()[m as usize] as f64 / ((pf + hs) as f64).exp2();
+                let actual = (approx * (q as f64).sqrt() - 1.0).abs();
+                let eps = s.rsqrt_eps(q as f64, q as f64);
+                assert!(actual <= eps, "R {r} P {pf} q {q}: {actual} > {eps}");
+                // The docs' ε is first order: within 2^-(R-3) of it.
+                let first = docs * (1.0 + (3.0 - r as f64).exp2());
+                assert!(eps <= first, "q {q}: {eps} > {docs}");
+                ratio = ratio.max(actual / eps);
+                q += if q < 1 << 18 { 1 } else { 1 + (q >> 14) };
+            }
+            assert!(ratio > 0.95, "R {r} P {pf}: attained only {ratio}");
+        }
     }
 
     /// Where the widths allow it, steps 2–4 run in 64-bit integers; they

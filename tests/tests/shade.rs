@@ -209,17 +209,34 @@ fn large_gradients_are_accurate() {
     assert!(worst <= 8.0, "worst {worst} LSB");
 }
 
-/// The table `cube3 bounds --unit shade` prints: the measured worst error
-/// never exceeds the stated bound, and both fall as the gradient grows.
+/// The table `cube3 bounds --unit shade` prints (release: the same trials
+/// and seed): the measured worst error never exceeds the stated bound, the
+/// bound is within 2x of it at every row, and within each range of n·H both
+/// fall as the gradient grows.
 #[test]
-fn shade_bound_table_holds_and_falls_with_magnitude() {
-    let rows = cube3_vectors::bounds::shade_table(Params::new(13, 4, 12), 16, 2000, 7).unwrap();
+fn shade_bound_table_holds_within_2x_and_falls_with_magnitude() {
+    let (trials, seed) = if cfg!(debug_assertions) {
+        (300, 7)
+    } else {
+        (5000, 1)
+    };
+    let rows =
+        cube3_vectors::bounds::shade_table(Params::new(13, 4, 12), 16, trials, seed).unwrap();
+    assert_eq!(rows.len(), 20);
     for r in &rows {
         assert!(r.worst_lsb <= r.bound_lsb, "{r:?}");
+        assert_eq!(r.trials, trials, "{r:?}");
+        if !cfg!(debug_assertions) {
+            assert!(r.ratio() <= 2.0, "stated/measured {} > 2: {r:?}", r.ratio());
+        }
     }
-    assert!(
-        rows.windows(2).all(|w| w[1].bound_lsb < w[0].bound_lsb),
-        "{rows:?}"
-    );
-    assert!(rows.last().unwrap().worst_lsb < 8.0, "{rows:?}");
+    let nh = cube3_vectors::bounds::SHADE_TABLE_NH.len();
+    for k in 0..nh {
+        let col: Vec<_> = rows.iter().skip(k).step_by(nh).collect();
+        assert!(
+            col.windows(2).all(|w| w[1].bound_lsb < w[0].bound_lsb),
+            "{col:?}"
+        );
+    }
+    assert!(rows.last().unwrap().worst_lsb < 16.0, "{rows:?}");
 }

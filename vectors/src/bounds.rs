@@ -255,23 +255,51 @@ pub fn trilin_worst_case_with_progress(
 }
 
 /// One row of the SHADE bound table: at gradient magnitude `mag` (data
-/// units per voxel), the stated bound and the largest error measured
-/// against the f64 twin over random views, directions, lights and leaves.
+/// units per voxel) and `n·H` in `[nh_lo, nh_hi]`, the largest stated
+/// per-input bound and the largest error measured against the f64 twin over
+/// random views, gradient directions, lights and leaves.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ShadeBoundRow {
     /// `|g|`, data units per voxel.
     pub mag: f64,
+    /// The range of the exact `|ĝ·H|` the row's inputs have.
+    pub nh_lo: f64,
+    /// Its upper end.
+    pub nh_hi: f64,
     /// Largest stated per-input bound over the trials, output LSBs.
     pub bound_lsb: f64,
     /// Largest |rtl − twin| over the trials, output LSBs.
     pub worst_lsb: f64,
     /// Mean |rtl − twin|.
     pub mean_lsb: f64,
+    /// Inputs measured.
+    pub trials: usize,
 }
 
-/// Measure SHADE against its twin at a few gradient magnitudes (`trials`
-/// random inputs each, from `seed`): default widths for ABC differences of
-/// `in_bits`/`in_frac`, Phong 0.2/0.7/0.3, exponent `shininess`.
+impl ShadeBoundRow {
+    /// Stated over measured (∞ when nothing was measured off).
+    pub fn ratio(&self) -> f64 {
+        if self.worst_lsb > 0.0 {
+            self.bound_lsb / self.worst_lsb
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// The gradient magnitudes of [`shade_table`] (data units per voxel).
+pub const SHADE_TABLE_MAGS: [f64; 5] = [0.25, 1.0, 4.0, 16.0, 64.0];
+/// Its ranges of `n·H`: the specular term's slope `n·(n·H)^(n−1)` grows
+/// steeply towards the highlight, so the bound is stated per range.
+pub const SHADE_TABLE_NH: [(f64, f64); 4] = [(0.0, 0.7), (0.7, 0.9), (0.9, 0.97), (0.97, 1.0)];
+
+/// Measure SHADE against its twin per gradient magnitude and range of `n·H`
+/// (`trials` random inputs each, from `seed`): widths `p`, Phong
+/// 0.2/0.7/0.3, exponent `shininess`. Each trial draws a stencil (method and
+/// fractional offsets), a gradient of the row's magnitude in a random
+/// direction (its differences `D = M·g` rounded to ABC's LSB), a light, a
+/// leaf, and a half-way vector at an angle to the exact gradient whose
+/// cosine is uniform in the row's `n·H` range.
 pub fn shade_table(
     p: cube3_rtl::shade::Params,
     shininess: u32,
@@ -284,9 +312,16 @@ pub fn shade_table(
     let s = Shade::new(p)?;
     let mut r = crate::rng::SplitMix64::new(seed);
     let u = |r: &mut crate::rng::SplitMix64| r.bits(30) as f64 / (1u64 << 30) as f64;
+    let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     let unit = |v: [f64; 3]| {
-        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-12);
+        let n = norm(v).max(1e-12);
         v.map(|x| x / n)
+    };
+    let dir = |r: &mut crate::rng::SplitMix64| loop {
+        let v = [u(r) - 0.5, u(r) - 0.5, u(r) - 0.5];
+        if norm(v) > 0.05 {
+            break unit(v);
+        }
     };
     let ph = Phong {
         ambient: 0.2,
@@ -295,57 +330,140 @@ pub fn shade_table(
         shininess,
     };
     let a = (p.alpha_bits as f64).exp2();
-    let dmax = ((1i64 << (p.in_bits - 1)) - 1) as f64 / (p.in_frac as f64).exp2();
+    let fd = (p.in_frac as f64).exp2();
+    let dmax = ((1i64 << (p.in_bits - 1)) - 1) as f64 / fd;
+    // |rtl − twin| and the stated bound per colour channel, output LSBs.
+    let measure = |sv: &cube3_rtl::shade::ShadeView, d: [i64; 3], leaf: [u32; 4]| {
+        let out = s.eval(sv, d, leaf).out;
+        let din = d.map(|x| x as f64 / fd);
+        let want = golden::shade(
+            golden::transform(&sv.t_f64, din),
+            sv.l_f64,
+            sv.h_f64,
+            [ph.ambient, ph.diffuse, ph.specular],
+            shininess,
+            leaf.map(|x| x as f64 / a),
+        );
+        let e = [0, 1, 2].map(|k| (out[k + 1] as f64 - want[k + 1] * a).abs());
+        (e, s.bound_lsb(sv, d, leaf))
+    };
+    const CLIMB_STARTS: usize = 48;
+    const CLIMB_STEPS: usize = 3000;
     let mut rows = Vec::new();
-    for mag in [0.25, 1.0, 4.0, 16.0, 64.0] {
-        let (mut bound, mut worst, mut sum, mut n) = (0.0f64, 0.0f64, 0.0, 0usize);
-        for _ in 0..trials {
-            let m = Method::ALL[r.below(3) as usize];
-            let st = Stencil::new(m, u(&mut r), u(&mut r));
-            let t = [0, 1, 2].map(|k| st.m.inverse().row(k).to_array());
-            let dir = |r: &mut crate::rng::SplitMix64| unit([u(r) - 0.5, u(r) - 0.5, u(r) - 0.5]);
-            let sv = s.view(t, dir(&mut r), dir(&mut r), ph)?;
-            // A gradient of magnitude `mag` in a random direction: D = M·g.
-            let g = dir(&mut r).map(|x| x * mag);
-            let dreal = [0, 1, 2].map(|k| {
-                st.m.row(k)
-                    .to_array()
-                    .iter()
-                    .zip(&g)
-                    .map(|(a, b)| a * b)
-                    .sum::<f64>()
+    for mag in SHADE_TABLE_MAGS {
+        for (lo, hi) in SHADE_TABLE_NH {
+            let (mut bound, mut worst, mut sum, mut n, mut done) = (0.0f64, 0.0f64, 0.0, 0usize, 0);
+            let mut best: Vec<(f64, cube3_rtl::shade::ShadeView, [i64; 3], [u32; 4])> = Vec::new();
+            let mut tries = 0;
+            while done < trials && tries < 4 * trials {
+                tries += 1;
+                let m = Method::ALL[r.below(3) as usize];
+                let st = Stencil::new(m, u(&mut r), u(&mut r));
+                let t = [0, 1, 2].map(|k| st.m.inverse().row(k).to_array());
+                // A gradient of magnitude `mag` in a random direction: D = M·g.
+                let g = dir(&mut r).map(|x| x * mag);
+                let dreal = [0, 1, 2].map(|k| {
+                    st.m.row(k)
+                        .to_array()
+                        .iter()
+                        .zip(&g)
+                        .map(|(a, b)| a * b)
+                        .sum::<f64>()
+                });
+                if dreal.iter().any(|x| x.abs() > dmax) {
+                    continue;
+                }
+                let d = dreal.map(|x| (x * fd).round() as i64);
+                let din = d.map(|x| x as f64 / fd);
+                let ge = golden::transform(&t, din);
+                if norm(ge) == 0.0 {
+                    continue;
+                }
+                // H at cos = nh from the exact gradient, towards a random
+                // perpendicular.
+                let gh = unit(ge);
+                let w = dir(&mut r);
+                let wd = w[0] * gh[0] + w[1] * gh[1] + w[2] * gh[2];
+                let perp = [0, 1, 2].map(|k| w[k] - wd * gh[k]);
+                if norm(perp) < 1e-3 {
+                    continue;
+                }
+                let perp = unit(perp);
+                let c = lo + (hi - lo) * u(&mut r);
+                let sn = (1.0 - c * c).max(0.0).sqrt();
+                let sign = if r.below(2) == 0 { 1.0 } else { -1.0 };
+                let half = [0, 1, 2].map(|k| sign * (c * gh[k] + sn * perp[k]));
+                let sv = s.view(t, dir(&mut r), half, ph)?;
+                let al = r.below((1 << p.alpha_bits) + 1) as u32;
+                let leaf = [
+                    al,
+                    r.below(al as u64 + 1) as u32,
+                    al,
+                    r.below(al as u64 + 1) as u32,
+                ];
+                let (e, b) = measure(&sv, d, leaf);
+                for k in 0..3 {
+                    worst = worst.max(e[k]);
+                    bound = bound.max(b[k]);
+                    sum += e[k];
+                    n += 1;
+                }
+                let top = e.iter().cloned().fold(0.0, f64::max);
+                best.push((top, sv, d, leaf));
+                best.sort_by(|x, y| y.0.total_cmp(&x.0));
+                best.truncate(CLIMB_STARTS);
+                done += 1;
+            }
+            // Climb from the worst inputs found: nudge D by a few LSBs
+            // (keeping |g| within 2 % and n·H in the row's range) and keep
+            // what is worse. The gradient's rounding phases decide how the
+            // errors align; random draws rarely align them all.
+            for (mut top, sv, mut d, mut leaf) in std::mem::take(&mut best) {
+                for i in 0..CLIMB_STEPS {
+                    // Odd steps move the leaf (the colour roundings' phases).
+                    let mut nl = leaf;
+                    let mut nd = d;
+                    if i % 2 == 1 {
+                        let one = 1i64 << p.alpha_bits;
+                        nl[0] = (leaf[0] as i64 + r.below(9) as i64 - 4).clamp(0, one) as u32;
+                        for k in 1..4 {
+                            let c = leaf[k] as i64 + r.below(9) as i64 - 4;
+                            nl[k] = c.clamp(0, nl[0] as i64) as u32;
+                        }
+                    } else {
+                        let step = [0, 1, 2].map(|_| r.below(7) as i64 - 3);
+                        nd = [0, 1, 2].map(|k| d[k] + step[k]);
+                    }
+                    let din = nd.map(|x| x as f64 / fd);
+                    let ge = golden::transform(&sv.t_f64, din);
+                    let gm = norm(ge);
+                    if (gm - mag).abs() > 0.02 * mag || din.iter().any(|x| x.abs() > dmax) {
+                        continue;
+                    }
+                    let c = (ge[0] * sv.h_f64[0] + ge[1] * sv.h_f64[1] + ge[2] * sv.h_f64[2]).abs()
+                        / gm;
+                    if c < lo || c > hi {
+                        continue;
+                    }
+                    let (e, b) = measure(&sv, nd, nl);
+                    bound = b.iter().fold(bound, |x, &y| x.max(y));
+                    let t = e.iter().cloned().fold(0.0, f64::max);
+                    if t > top {
+                        (top, d, leaf) = (t, nd, nl);
+                        worst = worst.max(t);
+                    }
+                }
+            }
+            rows.push(ShadeBoundRow {
+                mag,
+                nh_lo: lo,
+                nh_hi: hi,
+                bound_lsb: bound,
+                worst_lsb: worst,
+                mean_lsb: sum / n.max(1) as f64,
+                trials: done,
             });
-            if dreal.iter().any(|x| x.abs() > dmax) {
-                continue;
-            }
-            let d = dreal.map(|x| (x * (p.in_frac as f64).exp2()).round() as i64);
-            let al = r.below((1 << p.alpha_bits) + 1) as u32;
-            let leaf = [al, r.below(al as u64 + 1) as u32, al, 0];
-            let out = s.eval(&sv, d, leaf).out;
-            let din = d.map(|x| x as f64 / (p.in_frac as f64).exp2());
-            let want = golden::shade(
-                golden::transform(&sv.t_f64, din),
-                sv.l_f64,
-                sv.h_f64,
-                [ph.ambient, ph.diffuse, ph.specular],
-                shininess,
-                leaf.map(|x| x as f64 / a),
-            );
-            let b = s.bound_lsb(&sv, d, leaf);
-            for k in 0..3 {
-                let e = (out[k + 1] as f64 - want[k + 1] * a).abs();
-                worst = worst.max(e);
-                bound = bound.max(b[k]);
-                sum += e;
-                n += 1;
-            }
         }
-        rows.push(ShadeBoundRow {
-            mag,
-            bound_lsb: bound,
-            worst_lsb: worst,
-            mean_lsb: sum / n.max(1) as f64,
-        });
     }
     Ok(rows)
 }

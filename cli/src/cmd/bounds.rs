@@ -36,18 +36,45 @@ pub(crate) fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
         // Default pipeline widths: 8-bit voxels, G = 4, 10-neighbourhood
         // differences (S + 1 = 13 bits, 4 fraction bits), A = 12.
         let p = cube3_rtl::shade::Params::new(13, 4, 12);
-        let rows = bounds::shade_table(p, 16, 20_000, 1).map_err(VectorError::from)?;
-        println!("SHADE |colour - f64 twin| in output LSBs (2^-12), 20000 random views/directions/lights/leaves per row,");
+        let trials = 5_000;
+        let rows = bounds::shade_table(p, 16, trials, a.shade_seed).map_err(VectorError::from)?;
+        println!("SHADE |colour - f64 twin| in output LSBs (2^-12), {trials} random views/gradient directions/lights/leaves per row (seed {}), then a climb from the worst,", a.shade_seed);
         println!("Phong 0.2/0.7/0.3, exponent 16, defaults: coef_frac 14, grad_frac 6, light_frac 14, R 12, P 18");
+        println!("stated: the largest per-input bound (cube3_rtl::shade::Shade::bound_lsb) over the row's inputs; measured: the largest error");
         println!(
-            "{:>10} {:>12} {:>12} {:>12}",
-            "|g| (du/vox)", "bound", "worst", "mean"
+            "{:>12} {:>12} {:>10} {:>10} {:>9} {:>15}  status",
+            "|g| (du/vox)", "n.H", "stated", "measured", "mean", "stated/measured"
         );
+        let mut bad = 0;
         for r in &rows {
+            let ratio = r.ratio();
+            let ok = r.worst_lsb <= r.bound_lsb && ratio <= 2.0;
+            bad += usize::from(!ok);
             println!(
-                "{:>10} {:>12.2} {:>12.2} {:>12.3}",
-                r.mag, r.bound_lsb, r.worst_lsb, r.mean_lsb
+                "{:>12} {:>12} {:>10.2} {:>10.2} {:>9.3} {:>15.2}  {}",
+                r.mag,
+                format!("{:.2}..{:.2}", r.nh_lo, r.nh_hi),
+                r.bound_lsb,
+                r.worst_lsb,
+                r.mean_lsb,
+                ratio,
+                if r.worst_lsb > r.bound_lsb {
+                    "EXCEEDED"
+                } else if ratio > 2.0 {
+                    "loose"
+                } else {
+                    "ok"
+                }
             );
+        }
+        if bad > 0 {
+            return Err(Fail(
+                1,
+                format!(
+                    "{bad} of {} rows exceed the bound or are looser than 2x",
+                    rows.len()
+                ),
+            ));
         }
         return Ok(());
     }
