@@ -478,7 +478,7 @@ enum VectorsSub {
 
 #[derive(Args)]
 struct BoundsArgs {
-    /// Unit.
+    /// Unit: trilin, shade, or rpc (compositing: tree and sequential against f64 Eq. 1).
     #[arg(long, default_value = "trilin")]
     unit: String,
     /// Print the table of a few width choices instead of one parameter set.

@@ -39,11 +39,15 @@
 //! |α_root − α_f64| ≤ (n − 1)·m          |C_root − C_f64| ≤ D·2^(D−1)·m     (LSB of 2^-A)
 //! ```
 //!
-//! A loose worst case (errors of independent roundings mostly cancel); the
-//! measured image error is reported by `cube3 render`/`demo`.
+//! The per-ray form of this bound (weighted by the subtrees'
+//! transparencies and colours), its closed forms for leaves of bounded
+//! colour, and sequential front-to-back compositing for comparison are in
+//! [`bound`] (`docs/compositing.md`, `cube3 bounds --unit rpc`).
 
 use crate::classify::Rgba;
 use crate::fx::{shift_round, Quant};
+
+pub mod bound;
 
 /// One Eq. 1 node (`A ≤ 15`, so `t · C_R ≤ 2^30` fits 32 bits).
 #[inline(always)]

@@ -21,7 +21,7 @@
 //! where that is possible.
 
 use cube3_golden::trilin::eval_exact_scaled;
-use cube3_rtl::fx::lerp_raw;
+use cube3_rtl::fx::{lerp_raw, Quant};
 use cube3_rtl::trilin::{Trilin, TrilinIn};
 
 /// Search cost below which vector generation includes the worst-case class.
@@ -466,4 +466,187 @@ pub fn shade_table(
         }
     }
     Ok(rows)
+}
+
+/// One row of the compositing search (`cube3 bounds --unit rpc`): over the
+/// rays of `leaves` samples searched, the largest error of the tree and of
+/// sequential compositing (output LSBs; `α` and the largest colour
+/// channel), the closed-form bounds for colours up to 1, and the largest
+/// error over per-ray bound of either (≤ 1: the per-ray bound held).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CompositeRow {
+    /// What was searched.
+    pub case: String,
+    /// Opacity/colour fraction bits `A`.
+    pub alpha_bits: u32,
+    /// The node's rounding.
+    pub quant: Quant,
+    /// Samples per ray.
+    pub leaves: usize,
+    /// Rays evaluated.
+    pub rays: u64,
+    /// Tree: largest `|δα|`, `|δC|`.
+    pub tree: [f64; 2],
+    /// Sequential: largest `|δα|`, `|δC|`.
+    pub seq: [f64; 2],
+    /// The tree's closed form `[α, C]` at the case's largest colour.
+    pub tree_closed: [f64; 2],
+    /// Sequential's closed form.
+    pub seq_closed: [f64; 2],
+    /// The largest of the tree's per-ray bound `[α, C]` over the rays.
+    pub tree_ray: [f64; 2],
+    /// The same for sequential compositing.
+    pub seq_ray: [f64; 2],
+    /// The largest error over per-ray bound, tree and sequential.
+    pub used: f64,
+}
+
+struct CompositeAcc {
+    tree: [f64; 2],
+    seq: [f64; 2],
+    tree_ray: [f64; 2],
+    seq_ray: [f64; 2],
+    used: f64,
+    rays: u64,
+    cmax: u32,
+}
+
+impl CompositeAcc {
+    fn new() -> CompositeAcc {
+        CompositeAcc {
+            tree: [0.0; 2],
+            seq: [0.0; 2],
+            tree_ray: [0.0; 2],
+            seq_ray: [0.0; 2],
+            used: 0.0,
+            rays: 0,
+            cmax: 0,
+        }
+    }
+
+    fn add(&mut self, ray: &[cube3_rtl::classify::Rgba], a: u32, q: Quant) {
+        use cube3_rtl::rpc::bound as rb;
+        let ex = rb::exact(ray, a);
+        let et = rb::error_lsb(rb::tree(ray, a, q), ex, a);
+        let es = rb::error_lsb(rb::sequential(ray, a, q), ex, a);
+        let bt = rb::tree_bound(ray, a, q);
+        let bs = rb::sequential_bound(ray, a, q);
+        let two = |e: [f64; 4]| [e[0], e[1].max(e[2]).max(e[3])];
+        let (t2, s2, b2, c2) = (two(et), two(es), two(bt), two(bs));
+        for k in 0..2 {
+            self.tree[k] = self.tree[k].max(t2[k]);
+            self.seq[k] = self.seq[k].max(s2[k]);
+            self.tree_ray[k] = self.tree_ray[k].max(b2[k]);
+            self.seq_ray[k] = self.seq_ray[k].max(c2[k]);
+        }
+        for k in 0..4 {
+            for (e, b) in [(et[k], bt[k]), (es[k], bs[k])] {
+                let u = if b > 0.0 {
+                    e / b
+                } else if e > 1e-9 {
+                    f64::INFINITY
+                } else {
+                    0.0
+                };
+                self.used = self.used.max(u);
+            }
+        }
+        self.cmax = self.cmax.max(
+            ray.iter()
+                .map(|x| x[1].max(x[2]).max(x[3]))
+                .max()
+                .unwrap_or(0),
+        );
+        self.rays += 1;
+    }
+
+    fn row(self, case: String, a: u32, q: Quant, leaves: usize) -> CompositeRow {
+        use cube3_rtl::rpc::bound as rb;
+        let c = self.cmax as f64 / (a as f64).exp2();
+        CompositeRow {
+            case,
+            alpha_bits: a,
+            quant: q,
+            leaves,
+            rays: self.rays,
+            tree: self.tree,
+            seq: self.seq,
+            tree_closed: rb::tree_bound_closed(leaves, c, a, q),
+            seq_closed: rb::sequential_bound_closed(leaves, c, a, q),
+            tree_ray: self.tree_ray,
+            seq_ray: self.seq_ray,
+            used: self.used,
+        }
+    }
+}
+
+/// Every ray of `n` samples at `A` fraction bits whose samples are
+/// `(α, c, 0, 0)` with `c ≤ α` (one colour channel): the exhaustive
+/// search at small widths. `((2^A + 1)(2^A + 2)/2)^n` rays.
+pub fn composite_exhaustive(a: u32, n: usize, q: Quant) -> CompositeRow {
+    let one = 1u32 << a;
+    let samples: Vec<cube3_rtl::classify::Rgba> = (0..=one)
+        .flat_map(|al| (0..=al).map(move |c| [al, c, 0, 0]))
+        .collect();
+    let mut acc = CompositeAcc::new();
+    let mut idx = vec![0usize; n];
+    let mut ray = vec![samples[0]; n];
+    loop {
+        for (r, &i) in ray.iter_mut().zip(&idx) {
+            *r = samples[i];
+        }
+        acc.add(&ray, a, q);
+        let mut k = 0;
+        loop {
+            if k == n {
+                return acc.row("exhaustive".into(), a, q, n);
+            }
+            idx[k] += 1;
+            if idx[k] < samples.len() {
+                break;
+            }
+            idx[k] = 0;
+            k += 1;
+        }
+    }
+}
+
+/// The long translucent ray of issue 17: `n` equal samples of opacity
+/// `alpha` LSBs, white (premultiplied colour = opacity).
+pub fn composite_slab(a: u32, n: usize, alpha: u32, q: Quant) -> CompositeRow {
+    let mut acc = CompositeAcc::new();
+    acc.add(&vec![[alpha, alpha, alpha, alpha]; n], a, q);
+    acc.row(format!("slab alpha={alpha}"), a, q, n)
+}
+
+/// `rays` random translucent rays of `n` samples: opacities drawn from
+/// `0..=amax` LSBs (a quarter of them 0), colours up to the opacity.
+pub fn composite_random(
+    a: u32,
+    n: usize,
+    amax: u32,
+    rays: u64,
+    seed: u64,
+    q: Quant,
+) -> CompositeRow {
+    let mut r = crate::rng::SplitMix64::new(seed);
+    let mut acc = CompositeAcc::new();
+    let mut ray = vec![[0u32; 4]; n];
+    for _ in 0..rays {
+        for x in ray.iter_mut() {
+            let al = if r.below(4) == 0 {
+                0
+            } else {
+                r.below(amax as u64 + 1) as u32
+            };
+            *x = [
+                al,
+                r.below(al as u64 + 1) as u32,
+                r.below(al as u64 + 1) as u32,
+                r.below(al as u64 + 1) as u32,
+            ];
+        }
+        acc.add(&ray, a, q);
+    }
+    acc.row(format!("random alpha<={amax}"), a, q, n)
 }

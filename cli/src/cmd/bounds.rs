@@ -78,11 +78,14 @@ pub(crate) fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
         }
         return Ok(());
     }
+    if a.unit == "rpc" {
+        return rpc_table();
+    }
     if a.unit != "trilin" {
         return Err(Fail(
             2,
             format!(
-                "unknown unit {:?}: known units are {}",
+                "bounds --unit {:?}: the units with a bound table are trilin, shade and rpc (every unit: {})",
                 a.unit,
                 known_units()
             ),
@@ -195,6 +198,105 @@ pub(crate) fn cmd_bounds(a: BoundsArgs) -> Result<(), Fail> {
             if cost == u128::MAX { "more than 2^120".to_string() } else { cost.to_string() },
             bounds::MAX_SEARCH.trailing_zeros()
         ),
+    }
+    Ok(())
+}
+
+/// `cube3 bounds --unit rpc`: the compositing bound against the tree and
+/// sequential compositing (docs/compositing.md).
+fn rpc_table() -> Result<(), Fail> {
+    use cube3_rtl::fx::Quant;
+    let mut jobs: Vec<(String, Box<dyn Fn() -> bounds::CompositeRow + Send + Sync>)> = Vec::new();
+    for q in [Quant::HalfUp, Quant::Trunc] {
+        for (a, n) in [
+            (2u32, 2usize),
+            (2, 4),
+            (3, 2),
+            (3, 4),
+            (4, 2),
+            (4, 3),
+            (6, 2),
+        ] {
+            jobs.push((
+                format!("exhaustive A={a} n={n}"),
+                Box::new(move || bounds::composite_exhaustive(a, n, q)),
+            ));
+        }
+    }
+    for n in [64usize, 256, 512, 1024] {
+        for al in [1u32, 2, 3, 41] {
+            jobs.push((
+                format!("slab n={n}"),
+                Box::new(move || bounds::composite_slab(12, n, al, Quant::HalfUp)),
+            ));
+        }
+    }
+    for n in [64usize, 1024] {
+        for amax in [4u32, 64, 4096] {
+            jobs.push((
+                format!("random n={n}"),
+                Box::new(move || bounds::composite_random(12, n, amax, 2000, 1, Quant::HalfUp)),
+            ));
+        }
+    }
+    let pb = progress_bar(jobs.len() as u64, "compositing");
+    let rows: Vec<bounds::CompositeRow> = {
+        use rayon::prelude::*;
+        jobs.par_iter()
+            .map(|(_, f)| {
+                let r = f();
+                pb.inc(1);
+                r
+            })
+            .collect()
+    };
+    pb.finish_and_clear();
+    println!("Compositing |fixed - f64 Eq. 1| on the same leaves, output LSBs (2^-A): alpha and the largest colour channel");
+    println!("tree: the RPC tree (the paper's order); seq: front-to-back with the same node; ray: the largest per-ray bound");
+    println!("(cube3_rtl::rpc::bound); closed: the closed forms at the case's largest colour; used: the largest error / per-ray bound (<= 1 holds)");
+    println!(
+        "{:<18} {:>2} {:>7} {:>4} {:>7}  {:>13} {:>15} {:>13} {:>15} {:>17} {:>17} {:>5}",
+        "case",
+        "A",
+        "quant",
+        "n",
+        "rays",
+        "tree a / C",
+        "seq a / C",
+        "tree ray",
+        "seq ray",
+        "tree closed",
+        "seq closed",
+        "used"
+    );
+    let mut bad = 0;
+    for r in &rows {
+        let f = |x: [f64; 2]| format!("{:.2} / {:.2}", x[0], x[1]);
+        let held = r.used <= 1.0 + 1e-9
+            && r.tree[0] <= r.tree_closed[0] + 1e-9
+            && r.tree[1] <= r.tree_closed[1] + 1e-9
+            && r.seq[0] <= r.seq_closed[0] + 1e-9
+            && r.seq[1] <= r.seq_closed[1] + 1e-9;
+        bad += usize::from(!held);
+        println!(
+            "{:<18} {:>2} {:>7} {:>4} {:>7}  {:>13} {:>15} {:>13} {:>15} {:>17} {:>17} {:>5.2}{}",
+            r.case,
+            r.alpha_bits,
+            r.quant.name(),
+            r.leaves,
+            r.rays,
+            f(r.tree),
+            f(r.seq),
+            f(r.tree_ray),
+            f(r.seq_ray),
+            f(r.tree_closed),
+            f(r.seq_closed),
+            r.used,
+            if held { "" } else { "  EXCEEDED" }
+        );
+    }
+    if bad > 0 {
+        return Err(Fail(1, format!("{bad} rows exceed a bound")));
     }
     Ok(())
 }
