@@ -711,6 +711,44 @@ fn main() -> ExitCode {
     }
 }
 
+/// Check, before a frame's buffers are allocated, that `images` frames of
+/// the scene's image size (times the perspective passes' `k²` base-plane
+/// samples) and the volume's working copies fit half the memory available:
+/// about 48 bytes a pixel and 16 a voxel (measured: 28–38 bytes a pixel at
+/// 8192², docs/render.md). The error names the size.
+fn check_frame_memory(
+    scene: &Scene,
+    vol: &cube3_core::volume::Volume,
+    images: usize,
+) -> Result<(), Fail> {
+    let [w, h] = scene.size;
+    let k = scene.passes as u64;
+    let px = (w as u64) * (h as u64) * k * k;
+    let voxels: u64 = vol.dims.iter().map(|&d| d as u64).product();
+    let need = px
+        .saturating_mul(48)
+        .saturating_mul(images.max(1) as u64)
+        .saturating_add(voxels.saturating_mul(16));
+    let budget = cube3_vectors::memory_budget();
+    if need > budget {
+        let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+        return Err(Fail(
+            2,
+            format!(
+                "image.size = [{w}, {h}]{}{}: about {:.1} GiB for a {}x{}x{} volume, more than half of the memory available ({:.1} GiB); use a smaller image.size",
+                if k > 1 { format!(" with {k}x{k} passes") } else { String::new() },
+                if images > 1 { format!(", {images} images held") } else { String::new() },
+                gib(need),
+                vol.dims[0],
+                vol.dims[1],
+                vol.dims[2],
+                gib(2 * budget)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Print, on stderr, the transfer-function values the scene's rtl widths
 /// lose (`cube3_sim::precision`).
 fn warn_precision(scene: &Scene, vol: &cube3_core::volume::Volume) -> Result<(), Fail> {

@@ -668,3 +668,72 @@ fn cli_render_warns_of_opacity_lost_to_the_widths() {
     let r: serde_json::Value = serde_json::from_str(&fs::read_to_string(&rep).unwrap()).unwrap();
     assert!(r.get("warnings").is_none(), "{r}");
 }
+
+/// Sizes are checked against memory before anything is allocated: on a
+/// machine with 64 MiB available (CUBE3_MEMORY_AVAILABLE), a 2048² render,
+/// a sweep and a vector count each fail naming what is too large, exit 2,
+/// and write no output directory; the 64² default still renders.
+#[test]
+fn cli_sizes_are_checked_against_memory_and_write_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = d.path().join("big.toml");
+    std::fs::write(
+        &scene,
+        "[volume]\nsource = \"phantom\"\ndims = [32, 32, 32]\nbits = 8\n[image]\nsize = [2048, 2048]\n",
+    )
+    .unwrap();
+    let small = d.path().join("small.toml");
+    std::fs::write(
+        &small,
+        "[volume]\nsource = \"phantom\"\ndims = [32, 32, 32]\nbits = 8\n[image]\nsize = [64, 64]\n",
+    )
+    .unwrap();
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_cube3"))
+            .args(args)
+            .env("CUBE3_MEMORY_AVAILABLE", "64M")
+            .output()
+            .expect("run cube3")
+    };
+    let out = d.path().join("out");
+    let o_img = out.join("x.png");
+    let (s, img, sw) = (
+        scene.to_str().unwrap(),
+        o_img.to_str().unwrap(),
+        out.join("sw"),
+    );
+    for (args, words) in [
+        (
+            vec!["render", "--scene", s, "--out", img],
+            "image.size = [2048, 2048]",
+        ),
+        (
+            vec!["sweep", "--scene", s, "--out", sw.to_str().unwrap()],
+            "6 images held",
+        ),
+        (
+            vec![
+                "vectors",
+                "--unit",
+                "trilin",
+                "--count",
+                "10000000",
+                "--out",
+                sw.to_str().unwrap(),
+            ],
+            "count = 10000000",
+        ),
+    ] {
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains(words) && e.contains("memory available (0.1 GiB)"),
+            "{e}"
+        );
+        assert!(!out.exists(), "{args:?} created {out:?}");
+    }
+    let o = run(&["render", "--scene", small.to_str().unwrap(), "--out", img]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o_img.exists());
+}

@@ -95,8 +95,22 @@ pub fn readable(f: &std::fs::File) -> std::io::Result<()> {
 }
 
 /// Bytes of memory the system can give this process now (`MemAvailable` of
-/// `/proc/meminfo`), or `None` where that is not known.
+/// `/proc/meminfo`), or `None` where that is not known. The environment
+/// variable `CUBE3_MEMORY_AVAILABLE` (bytes, or with a `K`, `M` or `G`
+/// suffix) overrides it: to plan for a smaller machine, and for tests.
 pub fn available_memory() -> Option<u64> {
+    if let Ok(v) = std::env::var("CUBE3_MEMORY_AVAILABLE") {
+        let v = v.trim();
+        let (num, mul) = match v.chars().last() {
+            Some('K' | 'k') => (&v[..v.len() - 1], 1u64 << 10),
+            Some('M' | 'm') => (&v[..v.len() - 1], 1 << 20),
+            Some('G' | 'g') => (&v[..v.len() - 1], 1 << 30),
+            _ => (v, 1),
+        };
+        if let Ok(n) = num.trim().parse::<u64>() {
+            return Some(n.saturating_mul(mul));
+        }
+    }
     let text = std::fs::read_to_string("/proc/meminfo").ok()?;
     text.lines()
         .find_map(|l| l.strip_prefix("MemAvailable:"))

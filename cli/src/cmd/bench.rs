@@ -100,6 +100,7 @@ pub(crate) fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
         Some(v) => v.clone(),
         None => scene.volume_at(0)?,
     };
+    check_frame_memory(&scene, &first, 1)?;
     let dims = first.dims;
     let runs = cube3_sim::bench::runs(&scene, &a.models, dims)?;
     if runs.iter().any(|r| r.model == Model::Rtl) {

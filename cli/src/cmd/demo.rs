@@ -5,6 +5,7 @@ use crate::*;
 pub(crate) fn cmd_demo(a: DemoArgs) -> Result<(), Fail> {
     let scene = load_scene(&a.scene)?;
     let vol = scene.volume.load()?;
+    check_frame_memory(&scene, &vol, 1)?;
     std::fs::create_dir_all(&a.out).map_err(|e| Fail(2, format!("{}: {e}", a.out.display())))?;
     println!(
         "scene {}: {:?} {}-bit volume, rotate {:?}, {}x{} image, {}",

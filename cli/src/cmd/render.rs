@@ -56,6 +56,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<(), Fail> {
         return render_series(&scene, n, model, &pool, &a);
     }
     let vol = scene.volume.load()?;
+    check_frame_memory(&scene, &vol, 1)?;
     if model == Model::Rtl {
         warn_precision(&scene, &vol)?;
     }
@@ -100,6 +101,7 @@ pub(crate) fn render_series(
     for t in 0..n {
         let t0 = std::time::Instant::now();
         let vol = scene.volume_at(t)?;
+        check_frame_memory(scene, &vol, 1)?;
         let arrival = t0.elapsed().as_secs_f64();
         if t == 0 && model == Model::Rtl {
             pb.suspend(|| warn_precision(scene, &vol))?;

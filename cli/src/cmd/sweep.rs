@@ -14,6 +14,9 @@ pub(crate) fn cmd_sweep(a: SweepArgs) -> Result<(), Fail> {
         }
     }
     let vol = scene.volume_at(0)?;
+    // The sweep holds VolRen's image, Sheared3D-f64's per gradient method
+    // (up to three and the scene's), and the row's own.
+    check_frame_memory(&scene, &vol, 6)?;
     warn_precision(&scene, &vol)?;
     let gradients = match &a.gradient {
         None => vec![scene.gradient_method],

@@ -301,6 +301,7 @@ fn scene_frame(
 > {
     let scene = Scene::load(path)?;
     let vol = scene.volume.load()?;
+    check_frame_memory(&scene, &vol, 1)?;
     warn_precision(&scene, &vol)?;
     let p = cube3_sim::pipeline(&scene, &vol, FrameOptions::default())?;
     let cast = match scene.eye_distance {
