@@ -38,6 +38,8 @@ enum Cmd {
     Vectors(VectorsArgs),
     /// Print a unit's error bound and, where the input space allows, the exhaustive worst case.
     Bounds(BoundsArgs),
+    /// The hard-case suite: each case against its f64 golden model and a stated bound (docs/hardcases.md).
+    Hardcases(HardcasesArgs),
     /// Run every vector set in a directory through the reference Verilog (Icarus, Verilator).
     HdlSim(HdlSimArgs),
     /// The live model in a Verilator testbench through DPI-C: random stimulus into each unit's
@@ -492,6 +494,17 @@ struct BoundsArgs {
 }
 
 #[derive(Args)]
+struct HardcasesArgs {
+    /// Cases to run, comma separated (default: all): slab, long-rays, 45-degrees, saturating,
+    /// extreme-values, step-16bit, thin.
+    #[arg(long, value_delimiter = ',')]
+    cases: Vec<String>,
+    /// Also write DIR/hardcases.csv and DIR/hardcases.json.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Args)]
 struct HdlSimArgs {
     /// Directory with `<unit>.manifest.json` sets, in it or in its immediate subdirectories.
     #[arg(long)]
@@ -662,6 +675,7 @@ fn main() -> ExitCode {
     let r = match cli.cmd {
         Cmd::Vectors(a) => cmd_vectors(a),
         Cmd::Bounds(a) => cmd_bounds(a),
+        Cmd::Hardcases(a) => cmd_hardcases(a),
         Cmd::HdlSim(a) => cmd_hdl_sim(a),
         Cmd::Dpi(a) => cmd_dpi(a),
         Cmd::Harness(a) => cmd_harness(a),

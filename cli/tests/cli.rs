@@ -737,3 +737,41 @@ fn cli_sizes_are_checked_against_memory_and_write_nothing() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(o_img.exists());
 }
+
+/// `cube3 hardcases`: a table and CSV/JSON for the cases asked for; an
+/// unknown case is an argument error that writes nothing.
+#[test]
+fn cli_hardcases_prints_a_table_and_refuses_unknown_cases() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("hc");
+    let o = cube3(&[
+        "hardcases",
+        "--cases",
+        "45-degrees,saturating",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        t.contains("Sheared3D-f64 / True3D") && t.contains("6 of 6 rows hold"),
+        "{t}"
+    );
+    let csv = std::fs::read_to_string(out.join("hardcases.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 7, "{csv}");
+    let bad = d.path().join("bad");
+    let o = cube3(&[
+        "hardcases",
+        "--cases",
+        "nope",
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("known cases are slab, long-rays"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!bad.exists());
+}

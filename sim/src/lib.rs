@@ -15,6 +15,7 @@
 
 pub mod bench;
 pub mod experiment;
+pub mod hardcases;
 pub mod hwtime;
 pub mod plot;
 pub mod precision;

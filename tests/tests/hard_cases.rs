@@ -222,3 +222,24 @@ fn slab_warning_and_the_width_it_suggests() {
         }
     }
 }
+
+/// The whole suite `cube3 hardcases` prints: every row within its bound.
+#[test]
+fn hardcases_suite_holds() {
+    let rows = cube3_sim::hardcases::run(&[], &mut |_| {}).unwrap();
+    assert!(rows.len() >= 31, "{}", rows.len());
+    for r in &rows {
+        assert!(r.holds(), "{r:?}");
+    }
+    // The slab of issue 17 is warned of at the default widths and within
+    // one grey level at the width the warning suggests.
+    let slab = rows
+        .iter()
+        .find(|r| r.case.contains("x=0.00015") && r.case.contains("as warned"))
+        .unwrap();
+    assert!(
+        slab.case.contains("A=15") && slab.measured <= 1.0,
+        "{slab:?}"
+    );
+    assert!(cube3_sim::hardcases::run(&["nope".into()], &mut |_| {}).is_err());
+}
