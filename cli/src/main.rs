@@ -167,6 +167,19 @@ struct SweepArgs {
     /// Gradient methods 6, 26, 10 (default: the scene's; only for scenes that read a gradient).
     #[arg(long, value_delimiter = ',')]
     gradient: Option<Vec<String>>,
+    /// CLASSIFY opacity / colour fraction bits (default: the scene's).
+    #[arg(long, value_delimiter = ',')]
+    alpha_bits: Option<Vec<u32>>,
+    /// Compositing tree fraction bits, each at least its row's alpha bits (default: the
+    /// scene's); adds one RPC node's area.
+    #[arg(long, value_delimiter = ',')]
+    tree_bits: Option<Vec<u32>>,
+    /// SHADE rsqrt table index bits (default: the scene's; lit scenes).
+    #[arg(long, value_delimiter = ',')]
+    rsqrt_bits: Option<Vec<u32>>,
+    /// SHADE coefficient fraction bits (default: the scene's; lit scenes).
+    #[arg(long, value_delimiter = ',')]
+    coef_frac: Option<Vec<u32>>,
     /// Golden models as rows of the same table.
     #[arg(
         long,
@@ -388,7 +401,8 @@ struct VectorsArgs {
     /// ABC units: sample fraction bits G.
     #[arg(long, default_value_t = 4)]
     sample_frac: u32,
-    /// rpc_node, rpc_tree: fraction bits A of opacity and colour (1.0 = 2^A).
+    /// rpc_node, rpc_tree: fraction bits A of opacity and colour (1.0 = 2^A);
+    /// the nodes' width, 1..=24 (CLASSIFY: up to 15).
     #[arg(long, default_value_t = cube3_rtl::classify::DEFAULT_ALPHA_BITS)]
     alpha_bits: u32,
     /// classify: LUT index bits L.
@@ -397,6 +411,10 @@ struct VectorsArgs {
     /// rpc_tree: leaves (a power of two, 2..=32).
     #[arg(long, default_value_t = 8)]
     leaves: u32,
+    /// rpc_tree: the leaves' fraction bits, at most --alpha-bits (the
+    /// nodes'); leaves are shifted up on entry (default: --alpha-bits).
+    #[arg(long)]
+    leaf_bits: Option<u32>,
     /// template: shear fraction bits S.
     #[arg(long, default_value_t = cube3_rtl::template::DEFAULT_SHEAR_BITS)]
     shear_bits: u32,
@@ -440,6 +458,7 @@ impl VectorsArgs {
             alpha_bits: self.alpha_bits,
             lut_bits: self.lut_bits,
             leaves: self.leaves,
+            leaf_bits: self.leaf_bits,
             shear_bits: self.shear_bits,
             slice_bits: self.slice_bits,
             op: self.op.clone(),

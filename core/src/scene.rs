@@ -174,6 +174,11 @@ pub struct Widths {
     pub shear_bits: Option<u32>,
     /// Opacity / colour fraction bits (1.0 = 2^alpha_bits).
     pub alpha_bits: Option<u32>,
+    /// Fraction bits of the compositing tree's nodes (default
+    /// `alpha_bits`; `alpha_bits..=24`): leaves are CLASSIFY's (or SHADE's)
+    /// `alpha_bits` words shifted up exactly, each Eq. 1 node rounds at
+    /// `2^-tree_bits`.
+    pub tree_bits: Option<u32>,
     /// Classification LUT index bits.
     pub lut_bits: Option<u32>,
     /// Rounding of every unit: trunc, toward-zero, half-up, half-even.

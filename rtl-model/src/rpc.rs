@@ -49,9 +49,25 @@ use crate::fx::{shift_round, Quant};
 
 pub mod bound;
 
-/// One Eq. 1 node (`A ≤ 15`, so `t · C_R ≤ 2^30` fits 32 bits).
+/// The widest node this model evaluates: `A ≤ 24` fraction bits (products
+/// `t · C_R ≤ 2^48` in 64 bits). CLASSIFY's tables stop at 15; a wider
+/// tree (`widths.tree_bits`) takes leaves of fewer bits, shifted up exactly.
+pub const MAX_NODE_BITS: u32 = 24;
+
+/// One Eq. 1 node, `1 ≤ A ≤ MAX_NODE_BITS` (32-bit products up to `A = 15`,
+/// 64-bit above).
 #[inline(always)]
 pub fn composite_node(l: Rgba, r: Rgba, a_bits: u32, q: Quant) -> Rgba {
+    if a_bits <= 15 {
+        composite_node_narrow(l, r, a_bits, q)
+    } else {
+        composite_node_wide(l, r, a_bits, q)
+    }
+}
+
+/// [`composite_node`] for `A ≤ 15` (so `t · C_R ≤ 2^30` fits 32 bits).
+#[inline(always)]
+pub fn composite_node_narrow(l: Rgba, r: Rgba, a_bits: u32, q: Quant) -> Rgba {
     let t = (1u32 << a_bits) - l[0];
     let half = 1u32 << (a_bits - 1);
     let mask = (1u32 << a_bits) - 1;
@@ -69,6 +85,31 @@ pub fn composite_node(l: Rgba, r: Rgba, a_bits: u32, q: Quant) -> Rgba {
         l[1] + round(t * r[1]),
         l[2] + round(t * r[2]),
         l[3] + round(t * r[3]),
+    ]
+}
+
+/// [`composite_node`] in 64-bit products, for `16 ≤ A ≤ MAX_NODE_BITS`
+/// (the same function at any `A`; tested against the reference).
+#[inline(always)]
+pub fn composite_node_wide(l: Rgba, r: Rgba, a_bits: u32, q: Quant) -> Rgba {
+    let t = (1u64 << a_bits) - l[0] as u64;
+    let half = 1u64 << (a_bits - 1);
+    let mask = (1u64 << a_bits) - 1;
+    let round = |p: u64| -> u32 {
+        (match q {
+            Quant::Trunc | Quant::TowardZero => p >> a_bits,
+            Quant::HalfUp => (p + half) >> a_bits,
+            Quant::HalfEven => {
+                let (tq, rem) = (p >> a_bits, p & mask);
+                tq + (rem > half || (rem == half && tq & 1 == 1)) as u64
+            }
+        }) as u32
+    };
+    [
+        l[0] + round(t * r[0] as u64),
+        l[1] + round(t * r[1] as u64),
+        l[2] + round(t * r[2] as u64),
+        l[3] + round(t * r[3] as u64),
     ]
 }
 
@@ -235,7 +276,7 @@ mod tests {
     #[test]
     fn rpc_fast_node_matches_reference() {
         let mut r = 7u64;
-        for a in [1u32, 8, 12, 15] {
+        for a in [1u32, 8, 12, 15, 16, 20, 24] {
             let one = 1u32 << a;
             for _ in 0..20000 {
                 let mut v = || {
@@ -248,11 +289,9 @@ mod tests {
                 let l = [la, v().min(la), v().min(la), v().min(la)];
                 let rr = [ra, v().min(ra), v().min(ra), v().min(ra)];
                 for q in Quant::ALL {
-                    assert_eq!(
-                        composite_node(l, rr, a, q),
-                        composite_node_reference(l, rr, a, q),
-                        "A={a} {q}"
-                    );
+                    let want = composite_node_reference(l, rr, a, q);
+                    assert_eq!(composite_node(l, rr, a, q), want, "A={a} {q}");
+                    assert_eq!(composite_node_wide(l, rr, a, q), want, "wide A={a} {q}");
                 }
             }
         }

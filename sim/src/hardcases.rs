@@ -7,6 +7,7 @@
 //! | translucent slab (64×64×n, one opacity) at the default widths | a loss beyond the bound / a precision warning | no silent loss |
 //! | the same slab at the width the precision warning asks for | rtl / exact `1 − (1 − x)^n` | one grey level for the leaf (the warning's rule) + the tree's per-ray bound |
 //! | long translucent rays (1024 equal samples of 1–3 LSB) | RPC tree / f64 Eq. 1 | the tree's per-ray bound (`cube3_rtl::rpc::bound`) |
+//! | the same rays and a 512-slice slab through a tree wider than its leaves (`tree_bits` 12–20 over `alpha_bits` 12) | RPC tree, rtl frame / f64 Eq. 1 on the same leaves | the tree's per-ray bound at `tree_bits` |
 //! | exactly 45° | Sheared3D-f64 / True3D | 10⁻⁹ (the paper's zero error) |
 //! | saturating opacity | rtl roots / the first sample | exact |
 //! | largest voxel values, 8 and 16 bits | rtl MIP / the maximum | exact |
@@ -51,9 +52,10 @@ impl CaseRow {
 pub type Case = (&'static str, fn() -> Result<Vec<CaseRow>, SimError>);
 
 /// Every case, fast ones (a few seconds in release together).
-pub const CASES: [Case; 7] = [
+pub const CASES: [Case; 8] = [
     ("slab", slab),
     ("long-rays", long_rays),
+    ("wide-tree", wide_tree),
     ("45-degrees", forty_five),
     ("saturating", saturating),
     ("extreme-values", extreme_values),
@@ -173,6 +175,106 @@ fn long_rays() -> Result<Vec<CaseRow>, SimError> {
             )
         })
         .collect())
+}
+
+/// A tree wider than its leaves (`tree_bits = T` over CLASSIFY's 12
+/// bits): the long rays above through the RPC tree at `T`, and a slab
+/// frame (64×64×512, opacity 0.002) rendered at `widths.tree_bits = T`,
+/// each against f64 Eq. 1 on the same (12-bit) leaves, within the tree's
+/// per-ray bound at `T`. Errors and bounds are in LSBs of `2^-12` (the
+/// leaves'), so the rows show what the wider nodes buy.
+fn wide_tree() -> Result<Vec<CaseRow>, SimError> {
+    let a = cube3_rtl::classify::DEFAULT_ALPHA_BITS;
+    let mut out = Vec::new();
+    for t in [12u32, 14, 16, 20] {
+        let up = (t - a) as f64;
+        for al in [1u32, 3] {
+            let ray = vec![[al << (t - a); 4]; 1024];
+            let e = rb::error_lsb(rb::tree(&ray, t, Quant::HalfUp), rb::exact(&ray, t), t);
+            let b = rb::tree_bound(&ray, t, Quant::HalfUp);
+            out.push(row(
+                format!("ray 1024 x {al} LSB, tree_bits {t}"),
+                "RPC tree / f64 Eq. 1",
+                e[0].max(e[1]) / up.exp2(),
+                b[0].max(b[1]) / up.exp2(),
+                "LSB (2^-12)",
+            ));
+        }
+    }
+    let (x, n) = (0.002, 512usize);
+    let vol = Volume {
+        dims: [64, 64, n],
+        bits: 8,
+        data: vec![100; 64 * 64 * n],
+    };
+    let mut s = small_scene(&vol, [0.0, 0.0, 0.0], Projection::Composite);
+    s.size = [64, 64];
+    s.zoom = 4.0;
+    s.transfer = Transfer {
+        opacity: vec![[0.0, x], [255.0, x]],
+        color: vec![[0.0, 1.0, 1.0, 1.0]],
+    };
+    let q = (x * (a as f64).exp2()).round() as u32;
+    let exact = 1.0 - (1.0 - q as f64 / (a as f64).exp2()).powi(n as i32);
+    for t in [12u32, 16] {
+        s.widths.tree_bits = Some(t);
+        let r = render(&s, &vol, Model::Rtl, &RenderOptions::default())?;
+        let [w, h] = s.size;
+        let px = r.image.data[w / 2 + w * (h / 2)][0];
+        let b =
+            rb::tree_bound(&vec![[q << (t - a); 4]; n], t, Quant::HalfUp)[1] / (t as f64).exp2();
+        out.push(row(
+            format!("slab x={x} n={n} tree_bits {t}"),
+            "rtl frame / f64 Eq. 1 on the 12-bit leaves",
+            (px - exact).abs() * (a as f64).exp2(),
+            b * (a as f64).exp2(),
+            "LSB (2^-12)",
+        ));
+    }
+    // A whole translucent frame (scenes/translucent.toml's transfer on a
+    // 128³ phantom): each width against the 24-bit tree on the same
+    // leaves, within the two trees' closed-form bounds for the longest ray.
+    let vol = builtin::phantom([128, 128, 112], 8)?;
+    let mut s = small_scene(&vol, [70.0, 45.0, 0.0], Projection::Composite);
+    s.size = [128, 128];
+    s.transfer = Transfer {
+        opacity: vec![
+            [0.0, 0.0],
+            [20.0, 0.0],
+            [40.0, 0.0005],
+            [100.0, 0.008],
+            [255.0, 0.02],
+        ],
+        color: vec![[0.0, 1.0, 1.0, 1.0]],
+    };
+    let frame = |t: u32| -> Result<Vec<[f64; 3]>, SimError> {
+        let mut s = s.clone();
+        s.widths.tree_bits = Some(t);
+        Ok(render(&s, &vol, Model::Rtl, &RenderOptions::default())?
+            .image
+            .data)
+    };
+    let top = cube3_rtl::rpc::MAX_NODE_BITS;
+    let reference = frame(top)?;
+    let n = vol.dims.iter().sum::<usize>();
+    let closed =
+        |t: u32| rb::tree_bound_closed(n, 1.0, t, Quant::HalfUp)[1] / ((t - a) as f64).exp2();
+    for t in [12u32, 16, 20] {
+        let img = frame(t)?;
+        let worst = img
+            .iter()
+            .zip(&reference)
+            .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs()))
+            .fold(0.0, f64::max);
+        out.push(row(
+            format!("translucent phantom 128^3, tree_bits {t}"),
+            "rtl frame / the 24-bit tree",
+            worst * (a as f64).exp2(),
+            closed(t) + closed(top),
+            "LSB (2^-12)",
+        ));
+    }
+    Ok(out)
 }
 
 /// At exactly 45° the shear is 1, Eq. 3 forces `o = 0` and sheared

@@ -206,10 +206,18 @@ pub fn pipeline(scene: &Scene, vol: &Volume, options: FrameOptions) -> Result<Pi
                 }
                 _ => Classify::new(params, move |d| t.alpha(d), move |d| t2.rgb(d))?,
             };
+            let tree_bits = w.tree_bits.unwrap_or(alpha_bits);
+            if !(alpha_bits..=cube3_rtl::rpc::MAX_NODE_BITS).contains(&tree_bits) {
+                return Err(SimError::Other(format!(
+                    "widths.tree_bits = {tree_bits} is out of range: allowed {alpha_bits}..={} (from widths.alpha_bits, the leaves' width, to the widest node the model evaluates)",
+                    cube3_rtl::rpc::MAX_NODE_BITS
+                )));
+            }
             RtlProjection::Composite {
                 classify,
                 quant,
                 gradient: gradient.take().map(Box::new),
+                tree_bits,
             }
         }
         Projection::Mip => RtlProjection::Mip,

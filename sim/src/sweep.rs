@@ -2,7 +2,10 @@
 //! every combination of widths and gradient methods, and the golden models,
 //! as rows of one table — image error against Sheared3D-f64 and VolRen,
 //! time per frame, and (through a callback, yosys) the size of the TRILIN
-//! and ABC modules at those widths.
+//! and ABC modules at those widths. Beside TRILIN's widths it sweeps
+//! CLASSIFY's (`alpha_bits`), the compositing tree's (`tree_bits`, with one
+//! RPC node's area) and SHADE's (`rsqrt_bits`, `coef_frac`); an empty list
+//! keeps the scene's width.
 
 use crate::RenderOptions;
 use crate::{render, Model, SimError};
@@ -24,6 +27,15 @@ pub struct SweepSpec {
     pub guard_bits: Vec<u32>,
     /// Gradient methods (only when the scene reads a gradient).
     pub gradients: Vec<Method>,
+    /// CLASSIFY opacity / colour fraction bits (empty: the scene's).
+    pub alpha_bits: Vec<u32>,
+    /// Compositing tree fraction bits (empty: the scene's); combinations
+    /// with `tree_bits < alpha_bits` are not rows.
+    pub tree_bits: Vec<u32>,
+    /// SHADE rsqrt table index bits (empty: the scene's; lit scenes).
+    pub rsqrt_bits: Vec<u32>,
+    /// SHADE coefficient fraction bits (empty: the scene's; lit scenes).
+    pub coef_frac: Vec<u32>,
     /// Golden models to add as rows.
     pub golden: Vec<Model>,
     /// Frames per configuration (the median time is reported).
@@ -43,6 +55,14 @@ pub struct SweepRow {
     pub guard_bits: Option<u32>,
     /// Gradient method (`6`, `26`, `10`), when the scene reads one.
     pub gradient: Option<String>,
+    /// CLASSIFY's `alpha_bits` (rtl rows).
+    pub alpha_bits: Option<u32>,
+    /// The compositing tree's `tree_bits` (rtl rows).
+    pub tree_bits: Option<u32>,
+    /// SHADE's `rsqrt_bits` (rtl rows of a lit scene).
+    pub rsqrt_bits: Option<u32>,
+    /// SHADE's `coef_frac` (rtl rows of a lit scene).
+    pub coef_frac: Option<u32>,
     /// Median milliseconds per frame.
     pub ms_per_frame: f64,
     /// Ray samples per second.
@@ -63,6 +83,9 @@ pub struct SweepRow {
     pub trilin_area: Option<(u64, u64)>,
     /// Synthesized cells / LUTs of the ABC unit.
     pub abc_area: Option<(u64, u64)>,
+    /// Synthesized cells / LUTs of one RPC node at `tree_bits` (when the
+    /// sweep varies `alpha_bits` or `tree_bits`).
+    pub rpc_area: Option<(u64, u64)>,
     /// On the error-against-time Pareto front.
     pub pareto_time: bool,
     /// On the error-against-cells Pareto front (rtl rows with an area).
@@ -70,25 +93,36 @@ pub struct SweepRow {
 }
 
 impl SweepRow {
-    /// TRILIN + ABC cells, when known.
+    /// TRILIN + ABC (+ one RPC node, when measured) cells, when known.
     pub fn cells(&self) -> Option<u64> {
-        match (self.trilin_area, self.abc_area) {
-            (Some(t), Some(a)) => Some(t.0 + a.0),
-            (Some(t), None) => Some(t.0),
-            _ => None,
-        }
+        let t = self.trilin_area?.0;
+        Some(t + self.abc_area.map_or(0, |a| a.0) + self.rpc_area.map_or(0, |a| a.0))
     }
 
-    /// A short label: `v8 w6 g2 n10` or the model name.
+    /// A short label: `v8 w6 g2 n10` or the model name; a sweep of the
+    /// other widths adds them (`a12 t16 r8 c14`).
     pub fn label(&self) -> String {
         match (self.voxel_bits, self.weight_bits, self.guard_bits) {
-            (Some(v), Some(w), Some(g)) => format!(
-                "v{v} w{w} g{g}{}",
-                self.gradient
-                    .as_ref()
-                    .map(|m| format!(" n{m}"))
-                    .unwrap_or_default()
-            ),
+            (Some(v), Some(w), Some(g)) => {
+                let mut l = format!(
+                    "v{v} w{w} g{g}{}",
+                    self.gradient
+                        .as_ref()
+                        .map(|m| format!(" n{m}"))
+                        .unwrap_or_default()
+                );
+                for (k, x) in [
+                    ("a", self.alpha_bits),
+                    ("t", self.tree_bits),
+                    ("r", self.rsqrt_bits),
+                    ("c", self.coef_frac),
+                ] {
+                    if let Some(x) = x {
+                        l += &format!(" {k}{x}");
+                    }
+                }
+                l
+            }
             _ => self.model.clone(),
         }
     }
@@ -148,16 +182,59 @@ pub fn run(
     } else {
         vec![None]
     };
-    let mut configs: Vec<(u32, u32, u32, Option<Method>)> = Vec::new();
+    let lit = scene.lighting.is_some();
+    if !lit && (!spec.rsqrt_bits.is_empty() || !spec.coef_frac.is_empty()) {
+        return Err(SimError::Other(
+            "rsqrt_bits / coef_frac lists: the scene is not lit (SHADE does not run); add [lighting]".into(),
+        ));
+    }
+    let opt = |l: &[u32]| -> Vec<Option<u32>> {
+        if l.is_empty() {
+            vec![None]
+        } else {
+            l.iter().map(|&x| Some(x)).collect()
+        }
+    };
+    let mut configs: Vec<Config> = Vec::new();
     for &v in &spec.voxel_bits {
         for &w in &spec.weight_bits {
             for &g in &spec.guard_bits {
                 for &m in &methods {
-                    configs.push((v, w, g, m));
+                    for &alpha in &opt(&spec.alpha_bits) {
+                        for &tree in &opt(&spec.tree_bits) {
+                            for &rsqrt in &opt(&spec.rsqrt_bits) {
+                                for &coef in &opt(&spec.coef_frac) {
+                                    configs.push(Config {
+                                        v,
+                                        w,
+                                        g,
+                                        m,
+                                        alpha,
+                                        tree,
+                                        rsqrt,
+                                        coef,
+                                    });
+                                }
+                            }
+                        }
+                    }
                 }
             }
         }
     }
+    // A tree narrower than its leaves is not a configuration.
+    let leaf = |c: &Config| {
+        c.alpha
+            .or(scene.widths.alpha_bits)
+            .unwrap_or(cube3_rtl::classify::DEFAULT_ALPHA_BITS)
+    };
+    configs.retain(|c| c.tree.is_none_or(|t| t >= leaf(c)));
+    if configs.is_empty() {
+        return Err(SimError::Other(
+            "no configuration: every tree_bits is below its alpha_bits".into(),
+        ));
+    }
+    let rpc_swept = !(spec.alpha_bits.is_empty() && spec.tree_bits.is_empty());
     let total = configs.len() + spec.golden.len();
     let timed = |s: &Scene, m: Model| -> Result<(Rgb, f64, f64), SimError> {
         let mut times = Vec::new();
@@ -181,7 +258,7 @@ pub fn run(
     // References: Sheared3D-f64 per gradient method, VolRen once.
     let volren = render(scene, vol, Model::VolRen, &RenderOptions::default())?.image;
     let mut sheared: BTreeMap<Option<&'static str>, Rgb> = BTreeMap::new();
-    for m in configs.iter().map(|c| c.3).chain([None]) {
+    for m in configs.iter().map(|c| c.m).chain([None]) {
         let key = m.map(|m| m.name());
         if let std::collections::btree_map::Entry::Vacant(e) = sheared.entry(key) {
             e.insert(
@@ -207,11 +284,22 @@ pub fn run(
         ])
     };
     let mut rows = Vec::new();
-    for (k, &(v, w, g, m)) in configs.iter().enumerate() {
+    for (k, c) in configs.iter().enumerate() {
+        let Config { v, w, g, m, .. } = *c;
         let mut s = with_method(m);
         s.widths.voxel_bits = Some(v);
         s.widths.weight_bits = Some(w);
         s.widths.guard_bits = Some(g);
+        for (dst, x) in [
+            (&mut s.widths.alpha_bits, c.alpha),
+            (&mut s.widths.tree_bits, c.tree),
+            (&mut s.widths.rsqrt_bits, c.rsqrt),
+            (&mut s.widths.coef_frac, c.coef),
+        ] {
+            if x.is_some() {
+                *dst = x;
+            }
+        }
         let (img, ms, sps) = timed(&s, Model::Rtl)?;
         let e = compare(&img, m)?;
         let trilin_area = area(
@@ -226,14 +314,26 @@ pub fn run(
                 Method::N10 => area("abc10", &[("S", sb), ("W", 8)]),
             }
         });
-        rows.push(row(
+        let rpc_area = if rpc_swept {
+            let t = c.tree.or(scene.widths.tree_bits).unwrap_or(leaf(c));
+            area("rpc_node", &[("A", t as i64)])
+        } else {
+            None
+        };
+        let mut r = row(
             "rtl",
             Some((v, w, g)),
             m,
             (ms, sps),
             e,
             (trilin_area, abc_area),
-        ));
+        );
+        r.alpha_bits = c.alpha;
+        r.tree_bits = c.tree;
+        r.rsqrt_bits = c.rsqrt;
+        r.coef_frac = c.coef;
+        r.rpc_area = rpc_area;
+        rows.push(r);
         progress(k + 1, total);
     }
     let gm = if reads_gradient {
@@ -254,6 +354,37 @@ pub fn run(
 /// Cells and LUTs of a synthesized module, when known.
 type Area = Option<(u64, u64)>;
 
+/// One rtl configuration of the sweep (`None`: the scene's width).
+#[derive(Debug, Clone, Copy)]
+struct Config {
+    v: u32,
+    w: u32,
+    g: u32,
+    m: Option<Method>,
+    alpha: Option<u32>,
+    tree: Option<u32>,
+    rsqrt: Option<u32>,
+    coef: Option<u32>,
+}
+
+/// Rtl configurations a spec makes before those with `tree_bits <
+/// alpha_bits` are dropped (the progress bar's upper bound).
+pub fn config_count(spec: &SweepSpec, reads_gradient: bool) -> usize {
+    let n = |l: &[u32]| l.len().max(1);
+    spec.voxel_bits.len()
+        * spec.weight_bits.len()
+        * spec.guard_bits.len()
+        * if reads_gradient {
+            spec.gradients.len()
+        } else {
+            1
+        }
+        * n(&spec.alpha_bits)
+        * n(&spec.tree_bits)
+        * n(&spec.rsqrt_bits)
+        * n(&spec.coef_frac)
+}
+
 /// A row from its parts (`e`: the six error columns in table order).
 fn row(
     model: &str,
@@ -269,6 +400,10 @@ fn row(
         weight_bits: widths.map(|w| w.1),
         guard_bits: widths.map(|w| w.2),
         gradient: gradient.map(|m| m.name().to_string()),
+        alpha_bits: None,
+        tree_bits: None,
+        rsqrt_bits: None,
+        coef_frac: None,
         ms_per_frame: ms,
         samples_per_s: sps,
         err_vs_sheared_pct: e[0],
@@ -279,6 +414,7 @@ fn row(
         maxabs_vs_volren_lsb: e[5],
         trilin_area,
         abc_area,
+        rpc_area: None,
         pareto_time: false,
         pareto_area: false,
     }
@@ -322,7 +458,7 @@ pub fn cheapest(rows: &[SweepRow], target: f64) -> Option<&SweepRow> {
 
 /// The CSV of the table (columns in `docs/sweep.md`).
 pub fn to_csv(rows: &[SweepRow]) -> String {
-    let mut s = String::from("model,voxel_bits,weight_bits,guard_bits,gradient,ms_per_frame,samples_per_s,err_vs_sheared_pct,psnr_vs_sheared_db,maxabs_vs_sheared_lsb,err_vs_volren_pct,psnr_vs_volren_db,maxabs_vs_volren_lsb,trilin_cells,trilin_luts,abc_cells,abc_luts,pareto_time,pareto_area\n");
+    let mut s = String::from("model,voxel_bits,weight_bits,guard_bits,gradient,ms_per_frame,samples_per_s,err_vs_sheared_pct,psnr_vs_sheared_db,maxabs_vs_sheared_lsb,err_vs_volren_pct,psnr_vs_volren_db,maxabs_vs_volren_lsb,trilin_cells,trilin_luts,abc_cells,abc_luts,pareto_time,pareto_area,alpha_bits,tree_bits,rsqrt_bits,coef_frac,rpc_cells,rpc_luts\n");
     let o = |x: Option<u32>| x.map(|v| v.to_string()).unwrap_or_default();
     let a = |x: Option<(u64, u64)>, k: usize| {
         x.map(|v| if k == 0 { v.0 } else { v.1 }.to_string())
@@ -330,7 +466,7 @@ pub fn to_csv(rows: &[SweepRow]) -> String {
     };
     for r in rows {
         s += &format!(
-            "{},{},{},{},{},{:.3},{:.0},{:.5},{:.2},{:.1},{:.5},{:.2},{:.1},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{:.3},{:.0},{:.5},{:.2},{:.1},{:.5},{:.2},{:.1},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.model,
             o(r.voxel_bits),
             o(r.weight_bits),
@@ -349,7 +485,13 @@ pub fn to_csv(rows: &[SweepRow]) -> String {
             a(r.abc_area, 0),
             a(r.abc_area, 1),
             r.pareto_time,
-            r.pareto_area
+            r.pareto_area,
+            o(r.alpha_bits),
+            o(r.tree_bits),
+            o(r.rsqrt_bits),
+            o(r.coef_frac),
+            a(r.rpc_area, 0),
+            a(r.rpc_area, 1)
         );
     }
     s
@@ -387,6 +529,10 @@ mod tests {
             weight_bits: vec![3, 8],
             guard_bits: vec![0, 4],
             gradients: vec![Method::N6, Method::N10],
+            alpha_bits: vec![],
+            tree_bits: vec![],
+            rsqrt_bits: vec![],
+            coef_frac: vec![],
             golden: vec![Model::ShearedF64, Model::VolRen],
             frames: 1,
         };

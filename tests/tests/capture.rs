@@ -153,6 +153,15 @@ fn prp_set_reference_from_files_reproduces_the_frame() {
     let mut modulated = lit(Method::N6);
     modulated.gradient_opacity = Some([2.0, 30.0]);
     cases.push(modulated);
+    // A tree wider than its leaves (widths.tree_bits), unlit and lit.
+    for (t, lighting) in [(16, false), (20, true)] {
+        let mut w = lit(Method::N10);
+        w.widths.tree_bits = Some(t);
+        if !lighting {
+            w.lighting = None;
+        }
+        cases.push(w);
+    }
     for (k, s) in cases.iter().enumerate() {
         let vol = s.volume.load().unwrap();
         let view = View::new(s.rotate, vol.dims).unwrap();

@@ -385,7 +385,9 @@ pub fn from_cast(
                 composite,
                 "the RPC compositing tree sees no traffic: the scene's projection is not composite",
             )?;
-            let a = c.params().alpha_bits;
+            // Leaves of CLASSIFY's (SHADE's) `alpha_bits`, nodes of the
+            // tree's `tree_bits` (the same unless the scene widens the tree).
+            let (a, t) = (c.params().alpha_bits, p.tree_bits());
             let npad = nw.next_power_of_two();
             let tree_leaves = if unit == "rpc_tree" {
                 if !leaves.is_power_of_two() || !(2..=32).contains(&leaves) {
@@ -438,6 +440,10 @@ pub fn from_cast(
                     stim.push(g.iter().flat_map(|l| l.iter().map(|&x| x as u64)).collect());
                     continue;
                 }
+                // A node's inputs are the tree's words.
+                for l in level.iter_mut() {
+                    *l = l.map(|x| x << (t - a));
+                }
                 // Node `node` in level order: level 0 has npad/2 nodes, ...
                 let (mut k, mut width) = (node, npad / 2);
                 loop {
@@ -448,14 +454,14 @@ pub fn from_cast(
                     }
                     k -= width;
                     level = (0..width)
-                        .map(|i| composite_node(level[2 * i], level[2 * i + 1], a, quant))
+                        .map(|i| composite_node(level[2 * i], level[2 * i + 1], t, quant))
                         .collect();
                     width /= 2;
                 }
             }
-            let node_unit = RpcNodeUnit::new(a, quant)?;
+            let node_unit = RpcNodeUnit::new(t, quant)?;
             let u: Box<dyn UnitModel> = if unit == "rpc_tree" {
-                Box::new(RpcTreeUnit::new(a, quant, tree_leaves as u32)?)
+                Box::new(RpcTreeUnit::new(t, quant, tree_leaves as u32)?.with_leaf_bits(a)?)
             } else {
                 Box::new(node_unit)
             };

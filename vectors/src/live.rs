@@ -47,6 +47,8 @@ impl Live {
     /// `unit` at `params` (an object of manifest `params` keys; missing keys
     /// take [`Live::default_params`], an unknown key is an error).
     pub fn new(unit: &str, params: &serde_json::Value) -> Result<Live, VectorError> {
+        let info = crate::registry::find(unit)?;
+        let optional = (info.from_flags)(&crate::registry::Flags::default())?.optional_params();
         let mut full = Live::default_params(unit)?;
         let obj = full
             .as_object_mut()
@@ -55,8 +57,12 @@ impl Live {
             serde_json::Value::Null => {}
             serde_json::Value::Object(m) => {
                 for (k, v) in m {
-                    if !obj.contains_key(k) {
-                        let known: Vec<&str> = obj.keys().map(String::as_str).collect();
+                    if !obj.contains_key(k) && !optional.contains(&k.as_str()) {
+                        let known: Vec<&str> = obj
+                            .keys()
+                            .map(String::as_str)
+                            .chain(optional.iter().copied())
+                            .collect();
                         return Err(VectorError::Layout(format!(
                             "{unit}: unknown parameter {k:?}; its parameters are {}",
                             known.join(", ")

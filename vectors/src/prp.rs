@@ -218,6 +218,8 @@ pub fn prp_set_cast(
     };
     let cp = *classify.params();
     let a = cp.alpha_bits;
+    // The roots carry the tree's width (`tree_bits`, default `alpha_bits`).
+    let t = p.tree_bits();
     let lut: Vec<Vec<u64>> = classify
         .table()
         .iter()
@@ -303,6 +305,11 @@ pub fn prp_set_cast(
         "gradient": gradient,
         "view": {"rotate_deg": view.rotate_deg, "dx": view.dx, "dy": view.dy, "offset": view.offset},
     });
+    // A tree wider than the leaves says so; sets at the default width keep
+    // their params as they were.
+    if t != a {
+        params["tree_bits"] = json!(t);
+    }
     // Perspective sets say so (and which region); parallel sets keep
     // their params as they were.
     if frame.persp.is_some() {
@@ -327,7 +334,7 @@ pub fn prp_set_cast(
             count: wb,
         }],
         stim: spec("prp.stim.hex".into(), &[("ray".into(), bits_for(wb), false, 0)]),
-        expect: spec("prp.expect.hex".into(), &["a", "r", "g", "b"].map(|n| (n.to_string(), a + 1, false, a))),
+        expect: spec("prp.expect.hex".into(), &["a", "r", "g", "b"].map(|n| (n.to_string(), t + 1, false, t))),
         coverage: Default::default(),
         tables: tables.iter().map(|t| t.0.clone()).collect(),
         latency: None,
@@ -398,6 +405,17 @@ pub fn reference(dir: &Path, m: &Manifest) -> Result<Vec<Rgba>, VectorError> {
     })?;
     let g = int(p, "guard_bits")? as u32;
     let a = int(p, "alpha_bits")? as u32;
+    let tree_bits = match p.get("tree_bits") {
+        None => a,
+        Some(_) => int(p, "tree_bits")? as u32,
+    };
+    if !(a..=cube3_rtl::rpc::MAX_NODE_BITS).contains(&tree_bits) {
+        return Err(VectorError::Layout(format!(
+            "prp manifest: tree_bits = {tree_bits} is out of range {a}..={}",
+            cube3_rtl::rpc::MAX_NODE_BITS
+        )));
+    }
+    let widen = tree_bits - a;
     let beams = table_fields(dir, m, "beams")?;
     let persp = p
         .get("perspective")
@@ -628,11 +646,12 @@ pub fn reference(dir: &Path, m: &Manifest) -> Result<Vec<Rgba>, VectorError> {
                         }
                     }
                 }
+                .map(|c| c << widen)
             })
             .collect();
         out.push(composite_tree(
             &mut level,
-            a,
+            tree_bits,
             node_quant,
             false,
             &mut TreeOps::default(),

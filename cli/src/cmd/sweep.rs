@@ -49,14 +49,55 @@ pub(crate) fn cmd_sweep(a: SweepArgs) -> Result<(), Fail> {
             g => Ok(g),
         })
         .collect::<Result<Vec<_>, _>>()?;
+    if scene.lighting.is_none() && (a.rsqrt_bits.is_some() || a.coef_frac.is_some()) {
+        return Err(Fail(
+            2,
+            "--rsqrt-bits / --coef-frac: the scene is not lit, SHADE does not run (add [lighting])"
+                .into(),
+        ));
+    }
     let spec = SweepSpec {
         voxel_bits: a.voxel_bits.clone().unwrap_or(vec![vol.bits]),
         weight_bits: a.weight_bits.clone(),
         guard_bits: a.guard_bits.clone(),
         gradients,
+        alpha_bits: a.alpha_bits.clone().unwrap_or_default(),
+        tree_bits: a.tree_bits.clone().unwrap_or_default(),
+        rsqrt_bits: a.rsqrt_bits.clone().unwrap_or_default(),
+        coef_frac: a.coef_frac.clone().unwrap_or_default(),
         golden,
         frames: a.frames,
     };
+    // Every width before anything runs: a bad value is an error naming it.
+    for (k, list) in [
+        ("alpha_bits", &spec.alpha_bits),
+        ("tree_bits", &spec.tree_bits),
+        ("rsqrt_bits", &spec.rsqrt_bits),
+        ("coef_frac", &spec.coef_frac),
+    ] {
+        for &x in list.iter() {
+            let mut s = scene.clone();
+            match k {
+                "alpha_bits" => s.widths.alpha_bits = Some(x),
+                "tree_bits" => {
+                    // Checked against its rows' alpha_bits when they run
+                    // (narrower combinations are not rows).
+                    let max = cube3_rtl::rpc::MAX_NODE_BITS;
+                    if !(1..=max).contains(&x) {
+                        return Err(Fail(
+                            2,
+                            format!("--tree-bits {x}: allowed 1..={max} (and at least the row's alpha bits)"),
+                        ));
+                    }
+                    continue;
+                }
+                "rsqrt_bits" => s.widths.rsqrt_bits = Some(x),
+                _ => s.widths.coef_frac = Some(x),
+            }
+            cube3_sim::pipeline(&s, &vol, Default::default())
+                .map_err(|e| Fail(2, format!("--{}: {e}", k.replace('_', "-"))))?;
+        }
+    }
     for (name, list) in [
         ("voxel-bits", &spec.voxel_bits),
         ("weight-bits", &spec.weight_bits),
@@ -91,6 +132,7 @@ pub(crate) fn cmd_sweep(a: SweepArgs) -> Result<(), Fail> {
             "trilin" => &["trilin.v", "c3_lerp.v", "c3_round.v"],
             "abc10" => &["abc10.v", "c3_lerp.v", "c3_round.v"],
             "abc6" => &["abc6.v"],
+            "rpc_node" => &["rpc_node.v", "c3_round.v"],
             _ => &["abc26.v"],
         };
         let dir = work.join(key.replace([' ', '[', ']', '(', ')', ',', '"'], "_"));
@@ -100,15 +142,7 @@ pub(crate) fn cmd_sweep(a: SweepArgs) -> Result<(), Fail> {
         cache.insert(key, v);
         v
     };
-    let configs = spec.voxel_bits.len()
-        * spec.weight_bits.len()
-        * spec.guard_bits.len()
-        * if scene.needs_gradient() {
-            spec.gradients.len()
-        } else {
-            1
-        }
-        + spec.golden.len();
+    let configs = sweep::config_count(&spec, scene.needs_gradient()) + spec.golden.len();
     let pb = progress_bar(configs as u64, "configurations");
     let rows = sweep::run(&scene, &vol, &spec, &mut area, &mut |d, _| {
         pb.set_position(d as u64)
@@ -166,12 +200,26 @@ pub(crate) fn cmd_sweep(a: SweepArgs) -> Result<(), Fail> {
         "TRILIN",
         "ABC",
         "front",
-        ""
+        "",
     );
+    // The other widths, when the sweep varies them.
+    let other = |r: &cube3_sim::sweep::SweepRow| {
+        [
+            ("a", r.alpha_bits),
+            ("t", r.tree_bits),
+            ("r", r.rsqrt_bits),
+            ("c", r.coef_frac),
+        ]
+        .iter()
+        .filter_map(|(k, x)| x.map(|x| format!("{k}{x}")))
+        .chain(r.rpc_area.map(|x| format!("RPC node {} cells", x.0)))
+        .collect::<Vec<_>>()
+        .join(" ")
+    };
     let o = |x: Option<u32>| x.map(|v| v.to_string()).unwrap_or("-".into());
     for r in &rows {
         println!(
-            "{:<12} {:>4} {:>4} {:>4} {:>4} {:>9.1} {:>10.4} {:>9.1} {:>8.0} {:>8.3} {:>10} {:>8} {:>8} {:>6}",
+            "{:<12} {:>4} {:>4} {:>4} {:>4} {:>9.1} {:>10.4} {:>9.1} {:>8.0} {:>8.3} {:>10} {:>8} {:>8} {:>6} {}",
             r.model,
             o(r.voxel_bits),
             o(r.weight_bits),
@@ -185,7 +233,8 @@ pub(crate) fn cmd_sweep(a: SweepArgs) -> Result<(), Fail> {
             r.trilin_area.map(|x| x.0.to_string()).unwrap_or("-".into()),
             r.abc_area.map(|x| x.0.to_string()).unwrap_or("-".into()),
             if r.pareto_time { "time" } else { "" },
-            if r.pareto_area { "area" } else { "" }
+            if r.pareto_area { "area" } else { "" },
+            other(r)
         );
     }
     println!(

@@ -79,6 +79,12 @@ pub enum RtlProjection {
         /// gradient-modulated opacity); only compositing has one, so a
         /// gradient stage for another projection cannot be built.
         gradient: Option<Box<GradientStage>>,
+        /// Fraction bits of the tree's nodes (1.0 = `2^tree_bits`), from
+        /// CLASSIFY's `alpha_bits` to [`rpc::MAX_NODE_BITS`]: leaves enter
+        /// shifted up by `tree_bits − alpha_bits` (exact), so a wider tree
+        /// rounds each node at a finer LSB while CLASSIFY's and SHADE's
+        /// tables keep their width. Roots carry `tree_bits`.
+        tree_bits: u32,
     },
     /// Maximum sample.
     Mip,
@@ -108,6 +114,15 @@ pub struct Pipeline {
 }
 
 impl Pipeline {
+    /// The compositing tree's fraction bits (`tree_bits`; 0 for the other
+    /// projections, whose nodes carry sample values).
+    pub fn tree_bits(&self) -> u32 {
+        match &self.projection {
+            RtlProjection::Composite { tree_bits, .. } => *tree_bits,
+            _ => 0,
+        }
+    }
+
     /// The gradient stage, when the projection composites and something
     /// reads a gradient.
     pub fn gradient(&self) -> Option<&GradientStage> {

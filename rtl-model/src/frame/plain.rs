@@ -218,9 +218,15 @@ impl Pipeline {
         let mut tree = TreeOps::default();
         match &self.projection {
             RtlProjection::Composite {
-                classify, quant, ..
+                classify,
+                quant,
+                tree_bits,
+                ..
             } => {
-                let a = classify.params().alpha_bits;
+                // The tree's nodes work at `tree_bits`; CLASSIFY's leaves
+                // (`alpha_bits`) are shifted up on entry, exactly.
+                let a = *tree_bits;
+                let widen = a - classify.params().alpha_bits;
                 let one = 1u32 << a;
                 let skip = self.options.skip;
                 let skip_zero = skip && classify.zero_is_transparent();
@@ -273,7 +279,7 @@ impl Pipeline {
                                     [0; 4]
                                 } else {
                                     lookups += 1;
-                                    classify.eval(x)
+                                    classify.eval(x).map(|c| c << widen)
                                 };
                                 any |= (v[0] | v[1] | v[2] | v[3]) != 0;
                                 *d = v;

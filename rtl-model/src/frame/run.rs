@@ -188,6 +188,7 @@ impl Pipeline {
             classify,
             quant,
             gradient: Some(gs),
+            ..
         } = &self.projection
         {
             let quant = *quant;
@@ -467,9 +468,7 @@ impl Pipeline {
         // `None`: compositing, colour channels over the fixed-point 1.0;
         // otherwise the value over its full scale.
         let (one, scale) = match &self.projection {
-            RtlProjection::Composite { classify, .. } => {
-                (Some((classify.params().alpha_bits as f64).exp2()), 0.0)
-            }
+            RtlProjection::Composite { tree_bits, .. } => (Some((*tree_bits as f64).exp2()), 0.0),
             RtlProjection::Xray => (None, nw as f64 * full),
             _ => (None, full),
         };

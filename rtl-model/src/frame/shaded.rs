@@ -160,7 +160,9 @@ impl Pipeline {
             |p: usize, s: i64, r: i64| -> u32 { planes[p][s as usize * wb + r as usize] };
         let (store, level, bmax) = (&mut sc.store, &mut sc.leaves, &sc.mid_bmax);
         let (vmask, words) = (&sc.mid_vmask, nw.div_ceil(64));
-        let a = classify.params().alpha_bits;
+        // Nodes at `tree_bits`; leaves (`alpha_bits`) shifted up, exactly.
+        let a = self.tree_bits();
+        let widen = a - classify.params().alpha_bits;
         let one = 1u32 << a;
         let skip = self.options.skip;
         let first_visible = classify.first_visible_sample();
@@ -252,7 +254,7 @@ impl Pipeline {
                         leaf
                     };
                     any |= (v[0] | v[1] | v[2] | v[3]) != 0;
-                    dst[k] = v;
+                    dst[k] = v.map(|c| c << widen);
                 }
                 add_row(skip, any, s, level, &mut stream, store, na, &mut tree);
             }

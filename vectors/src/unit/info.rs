@@ -53,6 +53,9 @@ pub struct Flags {
     pub lut_bits: u32,
     /// RPC tree: leaves.
     pub leaves: u32,
+    /// RPC tree: the leaves' fraction bits (≤ `alpha_bits`, shifted up on
+    /// entry; `None`: `alpha_bits`).
+    pub leaf_bits: Option<u32>,
     /// TEMPLATE: shear fraction bits S.
     pub shear_bits: u32,
     /// TEMPLATE: slice index bits N.
@@ -86,6 +89,7 @@ impl Default for Flags {
             alpha_bits: classify::DEFAULT_ALPHA_BITS,
             lut_bits: classify::DEFAULT_LUT_BITS,
             leaves: 8,
+            leaf_bits: None,
             shear_bits: template::DEFAULT_SHEAR_BITS,
             slice_bits: 9,
             op: "max".into(),

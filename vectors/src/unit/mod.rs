@@ -92,6 +92,12 @@ pub trait UnitModel: Send + Sync {
     fn tag(&self) -> String;
     /// Parameters for the manifest.
     fn params_json(&self) -> serde_json::Value;
+    /// Manifest parameters that [`UnitModel::params_json`] writes only away
+    /// from their default (so sets at the defaults keep their manifests);
+    /// the live model accepts them too.
+    fn optional_params(&self) -> &'static [&'static str] {
+        &[]
+    }
     /// Verilog parameter overrides (name, value).
     fn verilog_params(&self) -> Vec<(String, i64)>;
     /// Extra Verilog files the module instantiates.

@@ -5,7 +5,7 @@ use super::*;
 /// One Eq. 1 compositing node of the RPC.
 #[derive(Debug, Clone, Copy)]
 pub struct RpcNodeUnit {
-    /// A: fraction bits (1.0 = 2^A), 1..=15.
+    /// A: fraction bits (1.0 = 2^A), 1..=[`cube3_rtl::rpc::MAX_NODE_BITS`] (24).
     pub alpha_bits: u32,
     /// Rounding of the node.
     pub quant: Quant,
@@ -14,7 +14,12 @@ pub struct RpcNodeUnit {
 impl RpcNodeUnit {
     /// Build the unit.
     pub fn new(alpha_bits: u32, quant: Quant) -> Result<RpcNodeUnit, ParamError> {
-        ParamError::check("alpha_bits", alpha_bits as i64, 1, 15)?;
+        ParamError::check(
+            "alpha_bits",
+            alpha_bits as i64,
+            1,
+            cube3_rtl::rpc::MAX_NODE_BITS as i64,
+        )?;
         Ok(RpcNodeUnit { alpha_bits, quant })
     }
     fn sample(&self, r: &mut SplitMix64) -> [u64; 4] {
@@ -154,7 +159,15 @@ pub static RPC_NODE: UnitInfo = UnitInfo {
             param_quant(p, "quant")?,
         )?))
     },
-    area: || vec![vec![("A", 8)], vec![("A", 12)]],
+    // 12: CLASSIFY's default; 16 and 20: a tree wider than its leaves.
+    area: || {
+        vec![
+            vec![("A", 8)],
+            vec![("A", 12)],
+            vec![("A", 16)],
+            vec![("A", 20)],
+        ]
+    },
     area_model: None,
     test_models: || {
         // A = 1: 16 input bits, exhaustive.
@@ -162,6 +175,7 @@ pub static RPC_NODE: UnitInfo = UnitInfo {
             (12, Quant::HalfUp),
             (1, Quant::HalfEven),
             (15, Quant::Trunc),
+            (24, Quant::HalfEven),
         ]
         .into_iter()
         .map(|(a, q)| {

@@ -9,6 +9,11 @@ pub struct RpcTreeUnit {
     pub node: RpcNodeUnit,
     /// Leaves, a power of two 2..=32.
     pub leaves: u32,
+    /// The leaves' fraction bits `L ≤ A` (the node's `alpha_bits`): each
+    /// leaf port is `L + 1` bits and enters the tree shifted up by `A − L`
+    /// (exact), the tree of a frame whose `tree_bits` exceed CLASSIFY's
+    /// `alpha_bits`. `L = A` is the plain tree.
+    pub leaf_bits: u32,
     /// Add every internal node (tree levels 1 .. log2(n) − 1) as expect
     /// fields `v{level}_{node}{a,r,g,b}`, driven by the module's `levels`
     /// port: a mismatch names the level that went wrong.
@@ -78,8 +83,30 @@ impl RpcTreeUnit {
         Ok(RpcTreeUnit {
             node: RpcNodeUnit::new(alpha_bits, quant)?,
             leaves,
+            leaf_bits: alpha_bits,
             internal: false,
         })
+    }
+
+    /// The same unit with leaves of `leaf_bits` fraction bits, `1..=A`.
+    pub fn with_leaf_bits(mut self, leaf_bits: u32) -> Result<RpcTreeUnit, ParamError> {
+        ParamError::check(
+            "leaf_bits",
+            leaf_bits as i64,
+            1,
+            self.node.alpha_bits as i64,
+        )?;
+        self.leaf_bits = leaf_bits;
+        Ok(self)
+    }
+
+    /// The leaves of stimulus `x` as the nodes see them (shifted up by
+    /// `A − L`).
+    fn leaf_words(&self, x: &[u64]) -> Vec<[u32; 4]> {
+        let k = self.node.alpha_bits - self.leaf_bits;
+        x.chunks_exact(4)
+            .map(|c| [c[0], c[1], c[2], c[3]].map(|v| (v as u32) << k))
+            .collect()
     }
 
     /// The same unit with its internal nodes as expect fields.
@@ -95,10 +122,7 @@ impl RpcTreeUnit {
 
     /// Every level of the tree, leaves first, root last.
     fn levels(&self, x: &[u64]) -> Vec<Vec<[u32; 4]>> {
-        let mut lv = vec![x
-            .chunks_exact(4)
-            .map(|c| [c[0] as u32, c[1] as u32, c[2] as u32, c[3] as u32])
-            .collect::<Vec<_>>()];
+        let mut lv = vec![self.leaf_words(x)];
         while lv.last().map(|l| l.len()).unwrap_or(0) > 1 {
             let prev = lv.last().expect("non-empty");
             let next = prev
@@ -117,15 +141,25 @@ impl UnitModel for RpcTreeUnit {
     }
     fn tag(&self) -> String {
         format!(
-            "rpc_tree_n{}_a{}_{}{}",
+            "rpc_tree_n{}_a{}{}_{}{}",
             self.leaves,
             self.node.alpha_bits,
+            if self.leaf_bits == self.node.alpha_bits {
+                String::new()
+            } else {
+                format!("_l{}", self.leaf_bits)
+            },
             self.node.quant.name().replace('-', ""),
             if self.internal { "_int" } else { "" }
         )
     }
     fn params_json(&self) -> serde_json::Value {
-        serde_json::json!({"alpha_bits": self.node.alpha_bits, "quant": self.node.quant.name(), "leaves": self.leaves, "internal": self.internal})
+        let mut p = serde_json::json!({"alpha_bits": self.node.alpha_bits, "quant": self.node.quant.name(), "leaves": self.leaves, "internal": self.internal});
+        // Plain trees keep their params as they were.
+        if self.leaf_bits != self.node.alpha_bits {
+            p["leaf_bits"] = self.leaf_bits.into();
+        }
+        p
     }
     fn out_bus_ports(&self) -> Vec<(&'static str, u32, Vec<String>)> {
         let e = self.node.alpha_bits + 1;
@@ -145,16 +179,22 @@ impl UnitModel for RpcTreeUnit {
         };
         vec![("levels", width, fields)]
     }
+    fn optional_params(&self) -> &'static [&'static str] {
+        &["leaf_bits"]
+    }
     fn verilog_params(&self) -> Vec<(String, i64)> {
         let mut v = self.node.verilog_params();
         v.push(("N".into(), self.leaves as i64));
+        if self.leaf_bits != self.node.alpha_bits {
+            v.push(("L".into(), self.leaf_bits as i64));
+        }
         v
     }
     fn verilog_deps(&self) -> Vec<&'static str> {
         vec!["rpc_node.v", "c3_round.v"]
     }
     fn inputs(&self) -> Vec<PortField> {
-        let w = self.node.alpha_bits + 1;
+        let w = self.leaf_bits + 1;
         (0..self.leaves as usize)
             .flat_map(|i| {
                 LEAF_FIELDS[i].map(|name| PortField {
@@ -197,10 +237,7 @@ impl UnitModel for RpcTreeUnit {
             }
             return out;
         }
-        let mut leaves: Vec<[u32; 4]> = x
-            .chunks_exact(4)
-            .map(|c| [c[0] as u32, c[1] as u32, c[2] as u32, c[3] as u32])
-            .collect();
+        let mut leaves = self.leaf_words(x);
         let mut ops = cube3_rtl::rpc::TreeOps::default();
         let root = cube3_rtl::rpc::composite_tree(
             &mut leaves,
@@ -241,10 +278,7 @@ impl UnitModel for RpcTreeUnit {
     fn rounding_events(&self, x: &[u64]) -> Vec<(&'static str, QuantEvent)> {
         // Every node's four roundings, staged by tree level (level 1 combines leaves).
         const LEVELS: [&str; 5] = ["level1", "level2", "level3", "level4", "level5"];
-        let mut level: Vec<[u32; 4]> = x
-            .chunks_exact(4)
-            .map(|c| [c[0] as u32, c[1] as u32, c[2] as u32, c[3] as u32])
-            .collect();
+        let mut level = self.leaf_words(x);
         let mut out = Vec::new();
         let mut d = 0;
         while level.len() > 1 {
@@ -270,10 +304,14 @@ impl UnitModel for RpcTreeUnit {
         out
     }
     fn valid(&self, x: &[u64]) -> bool {
-        x.len().is_multiple_of(8) && x.chunks_exact(8).all(|c| self.node.valid(c))
+        let k = self.node.alpha_bits - self.leaf_bits;
+        let up: Vec<u64> = x.iter().map(|&v| v << k).collect();
+        x.len().is_multiple_of(8)
+            && x.iter().all(|&v| v <= 1 << self.leaf_bits)
+            && up.chunks_exact(8).all(|c| self.node.valid(c))
     }
     fn corner(&self) -> Vec<Vec<u64>> {
-        let one = 1u64 << self.node.alpha_bits;
+        let one = 1u64 << self.leaf_bits;
         let n = self.leaves as usize;
         let transparent = [0, 0, 0, 0];
         let opaque = [one, one, 0, one / 2];
@@ -298,8 +336,24 @@ impl UnitModel for RpcTreeUnit {
             .flat_map(|_| {
                 if r.chance(1, 3) {
                     vec![0, 0, 0, 0]
-                } else {
+                } else if self.leaf_bits == self.node.alpha_bits {
                     self.node.random(r)[..4].to_vec()
+                } else {
+                    // A leaf of L bits: alpha, then colours up to it.
+                    let one = 1u64 << self.leaf_bits;
+                    let a = if r.chance(1, 4) {
+                        r.pick(&[0, 1, one - 1, one])
+                    } else {
+                        r.below(one + 1)
+                    };
+                    let mut c = || {
+                        if r.chance(1, 4) {
+                            r.pick(&[0, a])
+                        } else {
+                            r.below(a + 1)
+                        }
+                    };
+                    vec![a, c(), c(), c()]
                 }
             })
             .collect()
@@ -316,21 +370,25 @@ impl UnitModel for RpcTreeUnit {
 pub static RPC_TREE: UnitInfo = UnitInfo {
     name: "rpc_tree",
     description: "an RPC compositing tree of n leaves",
-    flags: "--alpha-bits --quant --leaves --internal",
+    flags: "--alpha-bits --leaf-bits --quant --leaves --internal",
     verilog: &[("rpc_tree.v", include_str!("../../hdl/rpc_tree.v"))],
     from_flags: |f| {
         Ok(Box::new(
-            RpcTreeUnit::new(f.alpha_bits, f.quant()?, f.leaves)?.with_internal(f.internal),
+            RpcTreeUnit::new(f.alpha_bits, f.quant()?, f.leaves)?
+                .with_leaf_bits(f.leaf_bits.unwrap_or(f.alpha_bits))?
+                .with_internal(f.internal),
         ))
     },
     from_params: |p| {
+        let a = param_u32(p, "alpha_bits")?;
+        let l = match p.get("leaf_bits") {
+            None => a,
+            Some(_) => param_u32(p, "leaf_bits")?,
+        };
         Ok(Box::new(
-            RpcTreeUnit::new(
-                param_u32(p, "alpha_bits")?,
-                param_quant(p, "quant")?,
-                param_u32(p, "leaves")?,
-            )?
-            .with_internal(p.get("internal").and_then(|v| v.as_bool()).unwrap_or(false)),
+            RpcTreeUnit::new(a, param_quant(p, "quant")?, param_u32(p, "leaves")?)?
+                .with_leaf_bits(l)?
+                .with_internal(p.get("internal").and_then(|v| v.as_bool()).unwrap_or(false)),
         ))
     },
     // Synthesized as part of rpc_node's area; no configuration of its own.
@@ -338,16 +396,20 @@ pub static RPC_TREE: UnitInfo = UnitInfo {
     area_model: None,
     test_models: || {
         [
-            (12, Quant::HalfUp, 8, false),
-            (4, Quant::HalfEven, 2, false),
-            (10, Quant::Trunc, 32, false),
-            (12, Quant::HalfUp, 8, true),
-            (6, Quant::HalfEven, 32, true),
+            (12, 12, Quant::HalfUp, 8, false),
+            (4, 4, Quant::HalfEven, 2, false),
+            (10, 10, Quant::Trunc, 32, false),
+            (12, 12, Quant::HalfUp, 8, true),
+            (6, 6, Quant::HalfEven, 32, true),
+            // A tree wider than its leaves.
+            (16, 12, Quant::HalfUp, 16, true),
+            (20, 8, Quant::Trunc, 32, false),
         ]
         .into_iter()
-        .map(|(a, q, n, i)| {
+        .map(|(a, l, q, n, i)| {
             Box::new(
                 RpcTreeUnit::new(a, q, n)
+                    .and_then(|u| u.with_leaf_bits(l))
                     .expect("valid test parameters")
                     .with_internal(i),
             ) as Box<dyn UnitModel>
@@ -367,6 +429,17 @@ pub static RPC_TREE: UnitInfo = UnitInfo {
             seed: 4,
             flags: |f| {
                 f.internal = true;
+                f.leaves = 16;
+            },
+        },
+        // The tree of a frame with widths.tree_bits = 16 over CLASSIFY's 12.
+        Regression {
+            dir: "rpc_tree_wide",
+            count: 500,
+            seed: 5,
+            flags: |f| {
+                f.alpha_bits = 16;
+                f.leaf_bits = Some(12);
                 f.leaves = 16;
             },
         },
