@@ -63,27 +63,6 @@ pub(super) fn merge_rows(
     let NodeArgs { bw, one, a, quant } = n;
     let (lo, hi) = store.split_at_mut(r * BLOCK);
     let (lrow, rrow) = (&mut lo[l * BLOCK..l * BLOCK + bw], &hi[..bw]);
-    // The node's width is fixed for the frame: one loop per product width.
-    if a <= 15 {
-        merge_row(lrow, rrow, one, skip, tree, |x, y| {
-            rpc::composite_node_narrow(x, y, a, quant)
-        });
-    } else {
-        merge_row(lrow, rrow, one, skip, tree, |x, y| {
-            rpc::composite_node_wide(x, y, a, quant)
-        });
-    }
-}
-
-#[inline(always)]
-fn merge_row(
-    lrow: &mut [[u32; 4]],
-    rrow: &[[u32; 4]],
-    one: u32,
-    skip: bool,
-    tree: &mut TreeOps,
-    node: impl Fn([u32; 4], [u32; 4]) -> [u32; 4],
-) {
     for (x, &y) in lrow.iter_mut().zip(rrow) {
         if skip && (x[0] == one || y == [0; 4]) {
             tree.skipped += 1;
@@ -92,7 +71,7 @@ fn merge_row(
             *x = y;
         } else {
             tree.nodes += 1;
-            *x = node(*x, y);
+            *x = rpc::composite_node(*x, y, a, quant);
         }
     }
 }
