@@ -514,10 +514,14 @@ struct BoundsArgs {
 
 #[derive(Args)]
 struct HardcasesArgs {
-    /// Cases to run, comma separated (default: all): slab, long-rays, 45-degrees, saturating,
-    /// extreme-values, step-16bit, thin.
+    /// Cases to run, comma separated (default: every fast case): slab, long-rays, wide-tree,
+    /// shear-ends, checkerboard, marschner-lobb-256, 45-degrees, saturating, extreme-values,
+    /// step-16bit, thin; slow: big-16bit.
     #[arg(long, value_delimiter = ',')]
     cases: Vec<String>,
+    /// Also run the slow cases (512^3 16-bit; a minute or more).
+    #[arg(long)]
+    slow: bool,
     /// Also write DIR/hardcases.csv and DIR/hardcases.json.
     #[arg(long)]
     out: Option<PathBuf>,

@@ -13,6 +13,10 @@
 //! | largest voxel values, 8 and 16 bits | rtl MIP / the maximum | exact |
 //! | a full-range 16-bit step | rtl MIP / the maximum; rtl composite in `[0, 1]` | exact |
 //! | one-voxel-thin volumes, every model and projection | finite, in `[0, 1]` | — |
+//! | shears within 1e-9 of 0 and 1 (kept, not snapped) | View / `tan θ`; rtl MIP / Sheared3D-f64 MIP | 1e-15; the per-sample bound ([`mip`]) |
+//! | a Nyquist checkerboard 32³ at axis, oblique and ±0.01° from 45° views | rtl MIP / Sheared3D-f64 MIP | the per-sample bound |
+//! | Marschner–Lobb 256³ | rtl MIP / Sheared3D-f64 MIP | the per-sample bound |
+//! | (slow) the phantom at 512³, 16 bits | rtl MIP / Sheared3D-f64 MIP | the per-sample bound |
 //!
 //! Each case returns rows of [`CaseRow`]; a row holds when its measured
 //! value is within its bound.
@@ -51,17 +55,25 @@ impl CaseRow {
 /// A case of the suite: its name and the function that measures it.
 pub type Case = (&'static str, fn() -> Result<Vec<CaseRow>, SimError>);
 
+mod mip;
+
 /// Every case, fast ones (a few seconds in release together).
-pub const CASES: [Case; 8] = [
+pub const CASES: [Case; 11] = [
     ("slab", slab),
     ("long-rays", long_rays),
     ("wide-tree", wide_tree),
+    ("shear-ends", mip::shear_ends),
+    ("checkerboard", mip::checkerboard),
+    ("marschner-lobb-256", mip::marschner_lobb_256),
     ("45-degrees", forty_five),
     ("saturating", saturating),
     ("extreme-values", extreme_values),
     ("step-16bit", step_16bit),
     ("thin", thin),
 ];
+
+/// Slow cases (a minute or more): `cube3 hardcases --slow`, not `make test`.
+pub const SLOW_CASES: [Case; 1] = [("big-16bit", mip::big_16bit)];
 
 fn row(case: String, pair: &str, measured: f64, bound: f64, unit: &str) -> CaseRow {
     CaseRow {
@@ -468,19 +480,30 @@ fn thin() -> Result<Vec<CaseRow>, SimError> {
     Ok(out)
 }
 
-/// Run every case whose name is in `only` (all when empty), in order.
-pub fn run(only: &[String], progress: &mut dyn FnMut(&str)) -> Result<Vec<CaseRow>, SimError> {
+/// Run every case whose name is in `only` (all fast cases when empty, and
+/// the slow ones too with `slow`), in order.
+pub fn run(
+    only: &[String],
+    slow: bool,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Vec<CaseRow>, SimError> {
+    let all = || CASES.iter().chain(&SLOW_CASES);
     for o in only {
-        if !CASES.iter().any(|(n, _)| n == o) {
+        if !all().any(|(n, _)| n == o) {
             return Err(SimError::Other(format!(
                 "hard case {o:?}: known cases are {}",
-                CASES.map(|c| c.0).join(", ")
+                all().map(|c| c.0).collect::<Vec<_>>().join(", ")
             )));
         }
     }
     let mut rows = Vec::new();
-    for (name, f) in CASES {
-        if only.is_empty() || only.iter().any(|o| o == name) {
+    for (k, &(name, f)) in all().enumerate() {
+        let chosen = if only.is_empty() {
+            k < CASES.len() || slow
+        } else {
+            only.iter().any(|o| o == name)
+        };
+        if chosen {
             progress(name);
             rows.extend(f()?.into_iter().map(|mut r| {
                 r.case = format!("{name}: {}", r.case);

@@ -516,6 +516,64 @@ mod tests {
     }
 
     #[test]
+    fn sweep_compositing_and_shade_width_lists() {
+        let mut s = Scene::builtin_default();
+        s.volume = cube3_core::scene::VolumeSource::Phantom {
+            dims: [20, 20, 18],
+            bits: 8,
+        };
+        s.size = [24, 24];
+        let vol = s.volume.load().unwrap();
+        let mut spec = SweepSpec {
+            voxel_bits: vec![8],
+            weight_bits: vec![8],
+            guard_bits: vec![4],
+            gradients: vec![Method::N10],
+            alpha_bits: vec![10, 14],
+            tree_bits: vec![12, 16],
+            rsqrt_bits: vec![],
+            coef_frac: vec![],
+            golden: vec![],
+            frames: 1,
+        };
+        let mut area = |m: &str, p: &[(&str, i64)]| {
+            (m == "rpc_node")
+                .then(|| (p[0].1 as u64 * 10, 1))
+                .or(Some((1000, 1)))
+        };
+        let rows = run(&s, &vol, &spec, &mut area, &mut |_, _| {}).unwrap();
+        // (14, 12) is not a row: the tree is narrower than its leaves.
+        let got: Vec<_> = rows.iter().map(|r| (r.alpha_bits, r.tree_bits)).collect();
+        assert_eq!(
+            got,
+            [
+                (Some(10), Some(12)),
+                (Some(10), Some(16)),
+                (Some(14), Some(16))
+            ]
+        );
+        assert_eq!(rows[1].rpc_area, Some((160, 1)));
+        assert_eq!(rows[1].cells(), Some(1000 + 1000 + 160));
+        assert_eq!(rows[2].label(), "v8 w8 g4 n10 a14 t16");
+        // Fewer CLASSIFY bits cost accuracy.
+        assert!(rows[0].err_vs_sheared_pct > rows[2].err_vs_sheared_pct);
+        // SHADE's widths on a lit scene; refused on an unlit one.
+        spec.alpha_bits.clear();
+        spec.tree_bits.clear();
+        spec.rsqrt_bits = vec![4, 12];
+        spec.coef_frac = vec![14];
+        let rows = run(&s, &vol, &spec, &mut area, &mut |_, _| {}).unwrap();
+        assert_eq!(rows.len(), 2);
+        assert!(rows
+            .iter()
+            .all(|r| r.rpc_area.is_none() && r.coef_frac == Some(14)));
+        assert!(rows[0].err_vs_sheared_pct > rows[1].err_vs_sheared_pct);
+        s.lighting = None;
+        assert!(run(&s, &vol, &spec, &mut area, &mut |_, _| {}).is_err());
+        assert_eq!(config_count(&spec, false), 2);
+    }
+
+    #[test]
     fn sweep_small_scene_rows_fronts_and_cheapest() {
         let mut s = Scene::builtin_default();
         s.volume = cube3_core::scene::VolumeSource::Phantom {

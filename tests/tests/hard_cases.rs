@@ -226,7 +226,7 @@ fn slab_warning_and_the_width_it_suggests() {
 /// The whole suite `cube3 hardcases` prints: every row within its bound.
 #[test]
 fn hardcases_suite_holds() {
-    let rows = cube3_sim::hardcases::run(&[], &mut |_| {}).unwrap();
+    let rows = cube3_sim::hardcases::run(&[], false, &mut |_| {}).unwrap();
     assert!(rows.len() >= 31, "{}", rows.len());
     for r in &rows {
         assert!(r.holds(), "{r:?}");
@@ -241,5 +241,5 @@ fn hardcases_suite_holds() {
         slab.case.contains("A=15") && slab.measured <= 1.0,
         "{slab:?}"
     );
-    assert!(cube3_sim::hardcases::run(&["nope".into()], &mut |_| {}).is_err());
+    assert!(cube3_sim::hardcases::run(&["nope".into()], false, &mut |_| {}).is_err());
 }

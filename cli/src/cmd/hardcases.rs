@@ -5,24 +5,30 @@ use crate::*;
 
 pub(crate) fn cmd_hardcases(a: HardcasesArgs) -> Result<(), Fail> {
     use cube3_sim::hardcases;
+    let all = || hardcases::CASES.iter().chain(&hardcases::SLOW_CASES);
     for c in &a.cases {
-        if !hardcases::CASES.iter().any(|(n, _)| n == c) {
+        if !all().any(|(n, _)| n == c) {
             return Err(Fail(
                 2,
                 format!(
                     "--cases {c:?}: known cases are {}",
-                    hardcases::CASES.map(|c| c.0).join(", ")
+                    all().map(|c| c.0).collect::<Vec<_>>().join(", ")
                 ),
             ));
         }
     }
     let n = if a.cases.is_empty() {
         hardcases::CASES.len()
+            + if a.slow {
+                hardcases::SLOW_CASES.len()
+            } else {
+                0
+            }
     } else {
         a.cases.len()
     };
     let pb = progress_bar(n as u64, "hard cases");
-    let rows = hardcases::run(&a.cases, &mut |name| {
+    let rows = hardcases::run(&a.cases, a.slow, &mut |name| {
         pb.set_message(name.to_string());
         pb.inc(1);
     })?;
