@@ -789,6 +789,9 @@ fn check_frame_memory(
 /// Print, on stderr, the transfer-function values the scene's rtl widths
 /// lose (`cube3_sim::precision`).
 fn warn_precision(scene: &Scene, vol: &cube3_core::volume::Volume) -> Result<(), Fail> {
+    if !vol.map.is_identity() {
+        eprintln!("cube3: volume: {}", vol.map.describe());
+    }
     for w in cube3_sim::precision_warnings(scene, vol)? {
         eprintln!("cube3: warning: {}", w.message);
     }

@@ -10,7 +10,7 @@
 //! the header says, is an error). Unsigned 8- and 16-bit voxels load as
 //! they are; signed 16-bit loads when no voxel is negative (as for NIfTI).
 
-use crate::volume::{check_dims, Volume};
+use crate::volume::{check_dims, ValueMap, Volume};
 use crate::CoreError;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -151,21 +151,22 @@ fn read_payload(path: &Path, p: &Payload, dims: [usize; 3], e: Elem) -> Result<V
     let (data, bits) = match e {
         Elem::U8 => (bytes.iter().map(|&b| b as u16).collect(), 8),
         Elem::U16 => (bytes.chunks_exact(2).map(word).collect(), 16),
-        Elem::I16 => {
-            let d: Vec<u16> = bytes.chunks_exact(2).map(word).collect();
-            if let Some(&v) = d.iter().find(|&&v| (v as i16) < 0) {
-                return Err(err(
-                    path,
-                    format!(
-                        "signed 16-bit data with a negative voxel ({}): not supported yet",
-                        v as i16
-                    ),
-                ));
-            }
-            (d, 16)
-        }
+        // int16: word = stored + 32768 (ValueMap).
+        Elem::I16 => (
+            bytes.chunks_exact(2).map(|c| word(c) ^ 0x8000).collect(),
+            16,
+        ),
     };
-    Ok(Volume { dims, bits, data })
+    let map = ValueMap {
+        offset: if e == Elem::I16 { 32768 } else { 0 },
+        ..ValueMap::IDENTITY
+    };
+    Ok(Volume {
+        dims,
+        bits,
+        data,
+        map,
+    })
 }
 
 /// A header's lines up to the end of the header: `(lines, bytes of the
@@ -512,9 +513,30 @@ pub fn load_metaimage(path: &Path) -> Result<Volume, CoreError> {
     )
 }
 
+/// The element type a volume is written as: int16 for signed data. NRRD
+/// and MetaImage carry no rescaling, so a scaled volume is refused.
+fn elem_of(v: &Volume) -> Result<Elem, CoreError> {
+    if v.map.slope != 1.0 || v.map.inter != 0.0 {
+        return Err(CoreError::Volume(format!(
+            "NRRD and MetaImage carry no rescale slope / intercept ({}, {}): write NIfTI",
+            v.map.slope, v.map.inter
+        )));
+    }
+    match (v.bits, v.map.offset) {
+        (8, 0) => Ok(Elem::U8),
+        (16, 0) => Ok(Elem::U16),
+        (16, 32768) => Ok(Elem::I16),
+        (b, o) => Err(CoreError::Volume(format!(
+            "no element type holds {b}-bit data with a word offset of {o}"
+        ))),
+    }
+}
+
 fn voxel_bytes(v: &Volume, big: bool) -> Vec<u8> {
     let mut out = Vec::with_capacity(v.data.len() * 2);
-    for &x in &v.data {
+    // Signed data (word = stored + 32768) is written as the stored int16.
+    let flip = if v.map.offset == 32768 { 0x8000 } else { 0 };
+    for x in v.data.iter().map(|&x| x ^ flip) {
         if v.bits == 8 {
             out.push(x as u8);
         } else if big {
@@ -544,7 +566,11 @@ fn compress(b: &[u8], gzip: bool) -> Result<Vec<u8>, CoreError> {
 /// with `detached`, a header at `path` (`.nhdr`) and the data beside it
 /// (`path` with `.raw` or `.raw.gz`). Files are written atomically.
 pub fn write_nrrd(path: &Path, v: &Volume, gzip: bool, detached: bool) -> Result<(), CoreError> {
-    let t = if v.bits == 8 { "uchar" } else { "ushort" };
+    let t = match elem_of(v)? {
+        Elem::U8 => "uchar",
+        Elem::U16 => "ushort",
+        Elem::I16 => "short",
+    };
     let [nx, ny, nz] = v.dims;
     let data = voxel_bytes(v, false);
     let data = if gzip { compress(&data, true)? } else { data };
@@ -596,10 +622,10 @@ pub fn write_metaimage(
     compressed: bool,
     detached: bool,
 ) -> Result<(), CoreError> {
-    let t = if v.bits == 8 {
-        "MET_UCHAR"
-    } else {
-        "MET_USHORT"
+    let t = match elem_of(v)? {
+        Elem::U8 => "MET_UCHAR",
+        Elem::U16 => "MET_USHORT",
+        Elem::I16 => "MET_SHORT",
     };
     let [nx, ny, nz] = v.dims;
     let data = voxel_bytes(v, false);
@@ -671,7 +697,11 @@ mod tests {
         let mut b = b"NRRD0005\n# Complete NRRD file format specification at:\ntype: short\ndimension: 3\nspace: left-posterior-superior\nsizes: 6 5 4\nspace directions: (0.5,0,0) (0,0.5,0) (0,0,0.5)\nkinds: domain domain domain\nendian: big\nencoding: raw\nspace origin: (0,0,0)\nmodality:=CT\n\n".to_vec();
         b.extend_from_slice(&be);
         std::fs::write(&p, &b).unwrap();
-        assert_eq!(load_nrrd(&p).unwrap(), v);
+        // Signed: words are stored + 32768, and the map says so.
+        let mut signed = v.clone();
+        signed.data.iter_mut().for_each(|x| *x += 32768);
+        signed.map.offset = 32768;
+        assert_eq!(load_nrrd(&p).unwrap(), signed);
         // Detached with a byte skip.
         std::fs::write(d.path().join("b.raw"), [vec![0u8; 7], be.clone()].concat()).unwrap();
         let p = d.path().join("b.nhdr");
@@ -680,7 +710,7 @@ mod tests {
         let p = d.path().join("c.mhd");
         std::fs::write(d.path().join("c.raw"), &be).unwrap();
         std::fs::write(&p, "ObjectType = Image\nNDims = 3\nDimSize = 6 5 4\nElementSpacing = 0.7 0.7 0.7\nElementType = MET_SHORT\nElementByteOrderMSB = True\nElementDataFile = c.raw\n").unwrap();
-        assert_eq!(load_metaimage(&p).unwrap(), v);
+        assert_eq!(load_metaimage(&p).unwrap(), signed);
     }
 
     #[test]
@@ -740,7 +770,7 @@ mod tests {
             let e = mha(head, body);
             assert!(e.contains(want), "{head:?}: {e}");
         }
-        // Signed data with a negative voxel is refused (not yet supported).
+        // Signed data with a negative voxel: words are stored + 32768.
         let p = d.path().join("neg.mha");
         let mut b =
             b"NDims = 3\nDimSize = 1 1 2\nElementType = MET_SHORT\nElementDataFile = LOCAL\n"
@@ -748,9 +778,8 @@ mod tests {
         b.extend_from_slice(&(-5i16).to_le_bytes());
         b.extend_from_slice(&7i16.to_le_bytes());
         std::fs::write(&p, &b).unwrap();
-        assert!(load_metaimage(&p)
-            .unwrap_err()
-            .to_string()
-            .contains("negative"));
+        let v = load_metaimage(&p).unwrap();
+        assert_eq!((v.data, v.map.offset), (vec![32763, 32775], 32768));
+        assert_eq!(v.map.value(32763.0), -5.0);
     }
 }

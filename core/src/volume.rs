@@ -23,6 +23,105 @@ pub struct Volume {
     pub bits: u32,
     /// Voxels, x fastest.
     pub data: Vec<u16>,
+    /// How the unsigned voxel words the hardware sees relate to the file's
+    /// values (identity for unsigned data without scaling).
+    pub map: ValueMap,
+}
+
+/// The file's values from the voxel words: `value = slope · (word −
+/// offset) + inter`. Signed 16-bit data is stored as `word = stored +
+/// 32768` (lossless: every int16 has a word, 12-bit CT among them) and its
+/// `value` is `slope · stored + inter` (NIfTI `scl_slope` / `scl_inter`,
+/// DICOM `RescaleSlope` / `RescaleIntercept`; e.g. Hounsfield units).
+/// A scene's transfer function is written in `value`s; it is mapped to
+/// words once ([`ValueMap::transfer_to_words`]) before anything runs, so
+/// every model classifies the same words.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ValueMap {
+    /// Added to the stored integer to make the word (32768 for int16).
+    pub offset: u32,
+    /// Scale of the stored integer (non-zero, finite).
+    pub slope: f64,
+    /// Added after scaling.
+    pub inter: f64,
+}
+
+impl Default for ValueMap {
+    fn default() -> ValueMap {
+        ValueMap::IDENTITY
+    }
+}
+
+impl ValueMap {
+    /// Words are values.
+    pub const IDENTITY: ValueMap = ValueMap {
+        offset: 0,
+        slope: 1.0,
+        inter: 0.0,
+    };
+
+    /// Whether words are values.
+    pub fn is_identity(&self) -> bool {
+        *self == ValueMap::IDENTITY
+    }
+
+    /// The value of word `w`.
+    pub fn value(&self, w: f64) -> f64 {
+        self.slope * (w - self.offset as f64) + self.inter
+    }
+
+    /// The word (real-valued) of value `x`.
+    pub fn word(&self, x: f64) -> f64 {
+        (x - self.inter) / self.slope + self.offset as f64
+    }
+
+    /// A map from a file's scaling: `slope` 0 or not finite means none
+    /// (the NIfTI convention); an infinite intercept is an error.
+    pub fn scaled(offset: u32, slope: f64, inter: f64) -> Result<ValueMap, String> {
+        if slope == 0.0 || !slope.is_finite() {
+            return Ok(ValueMap {
+                offset,
+                ..ValueMap::IDENTITY
+            });
+        }
+        let inter = if inter.is_nan() { 0.0 } else { inter };
+        if !inter.is_finite() {
+            return Err(format!("scaling intercept {inter} is not finite"));
+        }
+        Ok(ValueMap {
+            offset,
+            slope,
+            inter,
+        })
+    }
+
+    /// `transfer`'s points moved from values to words (in increasing word
+    /// order: a negative slope reverses them).
+    pub fn transfer_to_words(&self, t: &crate::scene::Transfer) -> crate::scene::Transfer {
+        if self.is_identity() {
+            return t.clone();
+        }
+        let mut opacity: Vec<[f64; 2]> =
+            t.opacity.iter().map(|p| [self.word(p[0]), p[1]]).collect();
+        let mut color: Vec<[f64; 4]> = t
+            .color
+            .iter()
+            .map(|p| [self.word(p[0]), p[1], p[2], p[3]])
+            .collect();
+        if self.slope < 0.0 {
+            opacity.reverse();
+            color.reverse();
+        }
+        crate::scene::Transfer { opacity, color }
+    }
+
+    /// One line for a report: how words and values relate.
+    pub fn describe(&self) -> String {
+        format!(
+            "voxel words = stored + {}; value = {} * stored + {} (the transfer function is in values)",
+            self.offset, self.slope, self.inter
+        )
+    }
 }
 
 /// Check a volume's dims before anything is allocated.
@@ -54,6 +153,7 @@ impl Volume {
             dims,
             bits,
             data: vec![0; dims[0] * dims[1] * dims[2]],
+            map: ValueMap::IDENTITY,
         })
     }
 
@@ -281,6 +381,7 @@ pub fn load_raw(path: &Path, dims: [usize; 3], t: RawType) -> Result<Volume, Cor
         dims,
         bits: if t == RawType::U8 { 8 } else { 16 },
         data: decode(&bytes, t),
+        map: ValueMap::IDENTITY,
     })
 }
 
@@ -417,6 +518,7 @@ fn nifti_frame(path: &Path, t: usize) -> Result<(Volume, usize), CoreError> {
         (512, true) => decode(body, RawType::U16Le),
         (512, false) => decode(body, RawType::U16Be),
         (4, little) => {
+            // int16: word = stored + 32768 (flip the sign bit).
             let v = decode(
                 body,
                 if little {
@@ -425,21 +527,19 @@ fn nifti_frame(path: &Path, t: usize) -> Result<(Volume, usize), CoreError> {
                     RawType::U16Be
                 },
             );
-            if v.iter().any(|&x| x & 0x8000 != 0) {
-                return Err(CoreError::Volume(format!(
-                    "{name}: signed 16-bit data with negative voxels is not supported"
-                )));
-            }
-            v
+            v.into_iter().map(|x| x ^ 0x8000).collect()
         }
         _ => unreachable!("datatype checked in nifti_header"),
     };
-    // Apply scl_slope / scl_inter only when they are the identity.
+    let offset = if h.datatype == 4 { 32768 } else { 0 };
+    let map = ValueMap::scaled(offset, h.slope, h.inter)
+        .map_err(|e| CoreError::Volume(format!("{name}: {e}")))?;
     Ok((
         Volume {
             dims: h.dims,
             bits: if h.bytes == 1 { 8 } else { 16 },
             data,
+            map,
         },
         h.frames,
     ))
@@ -464,6 +564,9 @@ struct NiftiHead {
     little: bool,
     /// Time steps (`dim[4]` of a 4D file; 1 for 3D).
     frames: usize,
+    /// `scl_slope`, `scl_inter`.
+    slope: f64,
+    inter: f64,
 }
 
 /// Parse the fields of a NIfTI-1 header this reader needs, validating them.
@@ -517,6 +620,8 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
         vox_offset: vox,
         little,
         frames: frames as usize,
+        slope,
+        inter,
     })
 }
 
@@ -546,12 +651,27 @@ pub const MAX_FRAMES: i64 = 100_000;
 
 /// Append the voxels of `v`, little endian (8 or 16 bits).
 fn push_voxels(h: &mut Vec<u8>, v: &Volume) {
+    // Signed data (word = stored + 32768) is written as the stored int16.
+    let flip = if v.map.offset == 32768 { 0x8000 } else { 0 };
     for &x in &v.data {
         if v.bits == 8 {
             h.push(x as u8);
         } else {
-            h.extend_from_slice(&x.to_le_bytes());
+            h.extend_from_slice(&(x ^ flip).to_le_bytes());
         }
+    }
+}
+
+/// The NIfTI datatype and bitpix of a volume: int16 when its words are
+/// offset by 32768 (signed data), else uint8 or uint16.
+fn nifti_type(v: &Volume) -> Result<(i16, i16), CoreError> {
+    match (v.bits, v.map.offset) {
+        (8, 0) => Ok((2, 8)),
+        (16, 0) => Ok((512, 16)),
+        (16, 32768) => Ok((4, 16)),
+        (b, o) => Err(CoreError::Volume(format!(
+            "a NIfTI file holds no {b}-bit data with a word offset of {o}"
+        ))),
     }
 }
 
@@ -591,11 +711,7 @@ fn nifti_checks(
     if !vox.is_finite() || vox < 0.0 || vox > u32::MAX as f64 {
         return Err(format!("vox_offset {vox} is invalid"));
     }
-    if !(slope == 0.0 || slope == 1.0) || inter != 0.0 {
-        return Err(format!(
-            "scl_slope {slope} / scl_inter {inter}: scaled data is not supported"
-        ));
-    }
+    ValueMap::scaled(0, slope, inter).map_err(|e| format!("scl_inter: {e}"))?;
     Ok((bytes, vox as u64))
 }
 
@@ -659,6 +775,8 @@ fn nifti2_header(h: &[u8]) -> Result<NiftiHead, String> {
         vox_offset: vox,
         little,
         frames: frames as usize,
+        slope: f64at(176),
+        inter: f64at(184),
     })
 }
 
@@ -667,7 +785,7 @@ pub fn write_nifti2(path: &Path, v: &Volume) -> Result<(), CoreError> {
     let mut h = vec![0u8; 544];
     h[0..4].copy_from_slice(&540i32.to_le_bytes());
     h[4..12].copy_from_slice(b"n+2\0\r\n\x1a\n");
-    let (dt, bp): (i16, i16) = if v.bits == 8 { (2, 8) } else { (512, 16) };
+    let (dt, bp) = nifti_type(v)?;
     h[12..14].copy_from_slice(&dt.to_le_bytes());
     h[14..16].copy_from_slice(&bp.to_le_bytes());
     let dims = [
@@ -687,7 +805,8 @@ pub fn write_nifti2(path: &Path, v: &Volume) -> Result<(), CoreError> {
         h[104 + 8 * k..112 + 8 * k].copy_from_slice(&1.0f64.to_le_bytes());
     }
     h[168..176].copy_from_slice(&544i64.to_le_bytes());
-    h[176..184].copy_from_slice(&1.0f64.to_le_bytes());
+    h[176..184].copy_from_slice(&v.map.slope.to_le_bytes());
+    h[184..192].copy_from_slice(&v.map.inter.to_le_bytes());
     push_voxels(&mut h, v);
     crate::write_atomic(path, &h)
 }
@@ -704,9 +823,12 @@ pub fn write_nifti_series(path: &Path, vols: &[Volume]) -> Result<(), CoreError>
     let v = vols
         .first()
         .ok_or_else(|| CoreError::Volume("a NIfTI file needs at least one volume".into()))?;
-    if vols.iter().any(|w| w.dims != v.dims || w.bits != v.bits) {
+    if vols
+        .iter()
+        .any(|w| w.dims != v.dims || w.bits != v.bits || w.map != v.map)
+    {
         return Err(CoreError::Volume(
-            "the volumes of a time series must share dims and bits".into(),
+            "the volumes of a time series must share dims, bits and value map".into(),
         ));
     }
     let mut h = vec![0u8; 352];
@@ -718,14 +840,15 @@ pub fn write_nifti_series(path: &Path, vols: &[Volume]) -> Result<(), CoreError>
         put16(&mut h, 42 + 2 * k, v.dims[k] as i16);
     }
     put16(&mut h, 48, vols.len() as i16);
-    let (dt, bp) = if v.bits == 8 { (2, 8) } else { (512, 16) };
+    let (dt, bp) = nifti_type(v)?;
     put16(&mut h, 70, dt);
     put16(&mut h, 72, bp);
     for k in 0..4 {
         put32f(&mut h, 76 + 4 * k, 1.0);
     }
     put32f(&mut h, 108, 352.0);
-    put32f(&mut h, 112, 1.0);
+    put32f(&mut h, 112, v.map.slope as f32);
+    put32f(&mut h, 116, v.map.inter as f32);
     h[344..348].copy_from_slice(b"n+1\0");
     for w in vols {
         push_voxels(&mut h, w);
@@ -851,9 +974,64 @@ mod tests {
         let mut b = bytes.clone();
         b[12..14].copy_from_slice(&16i16.to_le_bytes());
         assert!(err(&b).contains("not supported"));
+        // Scaling is kept in the value map; an infinite intercept is refused.
+        let mut b = bytes.clone();
+        b[176..184].copy_from_slice(&2.0f64.to_le_bytes());
+        b[184..192].copy_from_slice(&(-1024.0f64).to_le_bytes());
+        std::fs::write(&p2, &b).unwrap();
+        let m = load_nifti(&p2).unwrap().map;
+        assert_eq!((m.offset, m.slope, m.inter), (0, 2.0, -1024.0));
         let mut b = bytes;
         b[176..184].copy_from_slice(&2.0f64.to_le_bytes());
-        assert!(err(&b).contains("scaled data"));
+        b[184..192].copy_from_slice(&f64::INFINITY.to_le_bytes());
+        assert!(err(&b).contains("not finite"), "{}", err(&b));
+    }
+
+    /// Signed CT-like data: int16 with negative voxels and a rescale, written
+    /// as NIfTI-1, NIfTI-2, NRRD and MetaImage (no rescale there) and read
+    /// back to the same words and map; values are `slope · stored + inter`.
+    #[test]
+    fn signed_rescaled_data_round_trips() {
+        let d = tempfile::tempdir().unwrap();
+        let mut v = builtin::sphere([9, 8, 7], 16).unwrap();
+        // Stored −1024 (air) .. about +1000, as a CT scanner writes it.
+        for x in v.data.iter_mut() {
+            let stored = (*x as i32 * 2000 / 65535) - 1024;
+            *x = (stored + 32768) as u16;
+        }
+        v.map = ValueMap {
+            offset: 32768,
+            slope: 1.0,
+            inter: -1024.0,
+        };
+        for (name, f) in [
+            (
+                "a.nii",
+                write_nifti as fn(&Path, &Volume) -> Result<(), CoreError>,
+            ),
+            ("b.nii", write_nifti2),
+        ] {
+            let p = d.path().join(name);
+            f(&p, &v).unwrap();
+            assert_eq!(load_nifti(&p).unwrap(), v, "{name}");
+        }
+        assert_eq!(v.map.value(32768.0 - 1024.0), -2048.0);
+        assert_eq!(v.map.word(-2048.0), 32768.0 - 1024.0);
+        // NRRD and MetaImage carry no rescale: refused with the map, and
+        // exact without it.
+        let p = d.path().join("c.nrrd");
+        assert!(crate::formats::write_nrrd(&p, &v, false, false)
+            .unwrap_err()
+            .to_string()
+            .contains("write NIfTI"));
+        let mut plain = v.clone();
+        plain.map.inter = 0.0;
+        crate::formats::write_nrrd(&p, &plain, true, false).unwrap();
+        assert_eq!(crate::formats::load_nrrd(&p).unwrap(), plain);
+        let p = d.path().join("c.mha");
+        crate::formats::write_metaimage(&p, &plain, true, false).unwrap();
+        assert_eq!(crate::formats::load_metaimage(&p).unwrap(), plain);
+        assert!(!p.with_extension("tmp").exists());
     }
 
     #[test]

@@ -17,6 +17,7 @@
 //! | a Nyquist checkerboard 32³ at axis, oblique and ±0.01° from 45° views | rtl MIP / Sheared3D-f64 MIP | the per-sample bound |
 //! | Marschner–Lobb 256³ | rtl MIP / Sheared3D-f64 MIP | the per-sample bound |
 //! | (slow) the phantom at 512³, 16 bits | rtl MIP / Sheared3D-f64 MIP | the per-sample bound |
+//! | SHADE at zero, one-LSB and full-scale gradients (the rsqrt table's ends), every stencil | SHADE / f64 twin | SHADE's per-input bound |
 //!
 //! Each case returns rows of [`CaseRow`]; a row holds when its measured
 //! value is within its bound.
@@ -55,16 +56,18 @@ impl CaseRow {
 /// A case of the suite: its name and the function that measures it.
 pub type Case = (&'static str, fn() -> Result<Vec<CaseRow>, SimError>);
 
-mod mip;
+pub mod mip;
+mod shade;
 
 /// Every case, fast ones (a few seconds in release together).
-pub const CASES: [Case; 11] = [
+pub const CASES: [Case; 12] = [
     ("slab", slab),
     ("long-rays", long_rays),
     ("wide-tree", wide_tree),
     ("shear-ends", mip::shear_ends),
     ("checkerboard", mip::checkerboard),
     ("marschner-lobb-256", mip::marschner_lobb_256),
+    ("shade-ends", shade::shade_ends),
     ("45-degrees", forty_five),
     ("saturating", saturating),
     ("extreme-values", extreme_values),
@@ -115,6 +118,7 @@ fn slab() -> Result<Vec<CaseRow>, SimError> {
             dims: [64, 64, n],
             bits: 8,
             data: vec![100; 64 * 64 * n],
+            map: Default::default(),
         };
         let mut s = small_scene(&vol, [0.0, 0.0, 0.0], Projection::Composite);
         s.size = [64, 64];
@@ -218,6 +222,7 @@ fn wide_tree() -> Result<Vec<CaseRow>, SimError> {
         dims: [64, 64, n],
         bits: 8,
         data: vec![100; 64 * 64 * n],
+        map: Default::default(),
     };
     let mut s = small_scene(&vol, [0.0, 0.0, 0.0], Projection::Composite);
     s.size = [64, 64];

@@ -185,8 +185,9 @@ pub fn pipeline(scene: &Scene, vol: &Volume, options: FrameOptions) -> Result<Pi
                     .unwrap_or(classify::DEFAULT_LUT_BITS.min(sample_bits)),
                 alpha_bits,
             };
-            let t = scene.transfer.clone();
-            let t2 = scene.transfer.clone();
+            // In voxel words (the scene writes it in the file's values).
+            let t = vol.map.transfer_to_words(&scene.transfer);
+            let t2 = t.clone();
             let classify = match (&gradient, scene.gradient_opacity) {
                 (
                     Some(GradientStage {
@@ -371,8 +372,11 @@ pub fn render(
     }
     let view = View::new(scene.rotate, vol.dims)?;
     let t0 = Instant::now();
+    // The transfer function is in the file's values; the models classify
+    // voxel words.
+    let transfer = vol.map.transfer_to_words(&scene.transfer);
     let sh = Shading {
-        transfer: &scene.transfer,
+        transfer: &transfer,
         projection: scene.projection,
         max: vol.max_value() as f64,
         gradient: golden_gradient(scene, &view),
@@ -506,8 +510,9 @@ fn render_perspective(
 ) -> Result<Rendered, SimError> {
     let p = Perspective::new(scene.rotate, vol.dims, l)?;
     let t0 = Instant::now();
+    let transfer = vol.map.transfer_to_words(&scene.transfer);
     let sh = Shading {
-        transfer: &scene.transfer,
+        transfer: &transfer,
         projection: scene.projection,
         max: vol.max_value() as f64,
         gradient: golden_gradient(scene, &p.view),

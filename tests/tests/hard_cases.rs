@@ -176,6 +176,7 @@ fn slab_warning_and_the_width_it_suggests() {
         dims: [64, 64, 512],
         bits: 8,
         data: vec![100; 64 * 64 * 512],
+        map: Default::default(),
     };
     let centre = |s: &Scene, m: Model| {
         let r = render(s, &vol, m, &RenderOptions::default()).unwrap();

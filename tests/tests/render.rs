@@ -268,6 +268,7 @@ fn render_two_cubed_every_projection_by_hand() {
         dims: [2, 2, 2],
         bits: 8,
         data: vals.to_vec(),
+        map: Default::default(),
     };
     let view = View::new([0.0; 3], [2, 2, 2]).unwrap();
     let oq = (view.offset * 256.0).floor() as i64;

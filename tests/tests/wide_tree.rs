@@ -73,6 +73,7 @@ fn wide_tree_is_closer_to_exact_on_a_translucent_slab() {
         dims: [32, 32, n],
         bits: 8,
         data: vec![100; 32 * 32 * n],
+        map: Default::default(),
     };
     let mut s = phantom();
     s.volume = VolumeSource::Phantom {

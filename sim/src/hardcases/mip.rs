@@ -37,7 +37,7 @@ fn max_step(v: &Volume) -> f64 {
 
 /// rtl MIP against Sheared3D-f64 MIP at `rot`: `(worst, bound)` in voxel
 /// value units, and the templates' largest position difference (voxels).
-pub(super) fn mip_vs_f64(v: &Volume, rot: [f64; 3]) -> Result<(f64, f64, f64), SimError> {
+pub fn mip_vs_f64(v: &Volume, rot: [f64; 3]) -> Result<(f64, f64, f64), SimError> {
     let s = small_scene(v, rot, Projection::Mip);
     let view = View::new(rot, v.dims)?;
     let p = pipeline(&s, v, FrameOptions::default())?;
@@ -159,7 +159,7 @@ pub(super) fn checkerboard() -> Result<Vec<CaseRow>, SimError> {
 /// models differ at the last voxel of a row by up to about one voxel unit
 /// — their conventions for a sample between the last voxel and the
 /// outside differ; docs/hardcases.md.)
-fn zero_faces(mut v: Volume) -> Volume {
+pub fn zero_faces(mut v: Volume) -> Volume {
     let [nx, ny, nz] = v.dims;
     for z in 0..nz {
         for y in 0..ny {

@@ -1,0 +1,42 @@
+"""Real scans for the tests (issue 17, 18): the MRI volume nibabel ships as
+test data (anatomical.nii: 33 x 41 x 25, big-endian int16 with negative
+voxels, 2 mm isotropic), copied into OUT with nibabel's own decoding of it
+(OUT/anatomical.i16: little-endian int16, x fastest) so the Rust test can
+check cube3's reader against nibabel's, voxel for voxel.
+
+    python real_scans.py OUT
+"""
+import json
+import pathlib
+import shutil
+import sys
+
+import nibabel
+import numpy as np
+
+
+def main() -> int:
+    out = pathlib.Path(sys.argv[1])
+    out.mkdir(parents=True, exist_ok=True)
+    data = pathlib.Path(nibabel.__file__).parent / "tests" / "data"
+    src = data / "anatomical.nii"
+    shutil.copyfile(src, out / "anatomical.nii")
+    img = nibabel.load(str(src))
+    a = np.asarray(img.dataobj)
+    # x fastest: Fortran order of the (x, y, z) array.
+    a.astype("<i2").ravel(order="F").tofile(out / "anatomical.i16")
+    meta = {
+        "file": "anatomical.nii",
+        "shape": list(a.shape),
+        "zooms": [float(z) for z in img.header.get_zooms()],
+        "min": int(a.min()),
+        "max": int(a.max()),
+        "nibabel": nibabel.__version__,
+    }
+    (out / "anatomical.json").write_text(json.dumps(meta, indent=1))
+    print(f"real scans: {src} {a.shape} int16 {a.min()}..{a.max()} -> {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,72 @@
+//! A real scan (nibabel's anatomical.nii, an MRI volume stored as
+//! big-endian int16 with negative voxels), brought in by `make real-scans`
+//! (`python/tests/real_scans.py` writes it and nibabel's decoding of it into
+//! `$CUBE3_REAL_SCANS`). Ignored by a plain `cargo test`; `make test` runs
+//! it with the directory set, and then a missing file is a failure.
+//!
+//! - cube3's NIfTI reader gives nibabel's voxels, as words `stored + 32768`.
+//! - Random views (proptest) of it: rtl MIP within the per-sample bound of
+//!   Sheared3D-f64 MIP (`cube3_sim::hardcases::mip`) with the scan's faces
+//!   zeroed (at non-zero faces the two models' conventions differ by more:
+//!   docs/hardcases.md; the unmodified scan measured 249 against a bound
+//!   of 220 words at rotate [-135.76, 23.59, 0]), and every model's
+//!   composite image of the unmodified scan finite and in [0, 1].
+
+use cube3_core::scene::{Projection, Scene, VolumeSource};
+use cube3_core::volume::{load_nifti, Volume};
+use cube3_sim::{render, Model, RenderOptions};
+use proptest::prelude::*;
+use std::path::PathBuf;
+
+fn dir() -> PathBuf {
+    PathBuf::from(std::env::var("CUBE3_REAL_SCANS").expect(
+        "CUBE3_REAL_SCANS is not set: run `make real-scans` (it fetches nibabel into the venv)",
+    ))
+}
+
+fn scan() -> Volume {
+    load_nifti(&dir().join("anatomical.nii")).expect("anatomical.nii from make real-scans")
+}
+
+#[test]
+#[ignore = "needs make real-scans (nibabel's test data)"]
+fn real_scan_reads_as_nibabel_does() {
+    let v = scan();
+    let raw = std::fs::read(dir().join("anatomical.i16")).unwrap();
+    let want: Vec<u16> = raw
+        .chunks_exact(2)
+        .map(|c| (i16::from_le_bytes([c[0], c[1]]) as i32 + 32768) as u16)
+        .collect();
+    assert_eq!(v.dims, [33, 41, 25]);
+    assert_eq!(v.data, want);
+    assert_eq!(v.map.offset, 32768);
+    assert!(
+        v.data.iter().any(|&w| w < 32768),
+        "the scan has negative voxels"
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    #[ignore = "needs make real-scans (nibabel's test data)"]
+    fn real_scan_random_views_hold(a in -180.0f64..180.0, b in -90.0f64..90.0, c in -180.0f64..180.0) {
+        let v = scan();
+        let rot = [a, b, c];
+        let inner = cube3_sim::hardcases::mip::zero_faces(v.clone());
+        let (worst, bound, _) = cube3_sim::hardcases::mip::mip_vs_f64(&inner, rot).unwrap();
+        prop_assert!(worst <= bound, "rotate {rot:?}: rtl MIP {worst} from Sheared3D-f64 > bound {bound}");
+        let mut s = Scene::builtin_default();
+        s.volume = VolumeSource::Nifti { path: dir().join("anatomical.nii") };
+        s.rotate = rot;
+        s.size = [48, 48];
+        s.projection = Projection::Composite;
+        // An MRI ramp in the scan's values.
+        s.transfer.opacity = vec![[0.0, 0.0], [8000.0, 0.0], [12000.0, 0.5], [40000.0, 0.5]];
+        for m in Model::ALL {
+            let r = render(&s, &v, m, &RenderOptions::default()).unwrap();
+            prop_assert!(r.image.data.iter().all(|p| p.iter().all(|x| x.is_finite() && (0.0..=1.0).contains(x))), "{m:?} {rot:?}");
+        }
+    }
+}
