@@ -58,7 +58,7 @@ fn err(path: &Path, msg: impl std::fmt::Display) -> CoreError {
 }
 
 /// Check spacing: positive, finite, isotropic within 1 %.
-fn check_spacing(path: &Path, sp: [f64; 3]) -> Result<(), CoreError> {
+pub(crate) fn check_spacing(path: &Path, sp: [f64; 3]) -> Result<(), CoreError> {
     if sp.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
         return Err(err(
             path,

@@ -11,6 +11,7 @@
 //! | [`image`] | RGB images, PNG output, the paper's error measure |
 #![deny(missing_docs)]
 
+pub mod dicom;
 pub mod formats;
 pub mod gradient;
 pub mod image;

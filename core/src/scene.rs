@@ -241,16 +241,24 @@ pub enum VolumeSource {
         /// The file.
         path: PathBuf,
     },
+    /// A directory holding one DICOM series (`cube3_core::dicom`).
+    Dicom {
+        /// The directory.
+        path: PathBuf,
+    },
 }
 
 impl VolumeSource {
     /// The source for a path given on the command line, by its extension:
     /// `.nii`/`.nii.gz` NIfTI, `.nrrd`/`.nhdr` NRRD, `.mha`/`.mhd`
-    /// MetaImage; anything else needs dims and type (raw).
+    /// MetaImage, a directory a DICOM series; anything else needs dims and
+    /// type (raw).
     pub fn from_path(path: &Path) -> Result<VolumeSource, CoreError> {
         let s = path.to_string_lossy().to_ascii_lowercase();
         let path = path.to_path_buf();
-        if s.ends_with(".nii") || s.ends_with(".nii.gz") {
+        if path.is_dir() {
+            Ok(VolumeSource::Dicom { path })
+        } else if s.ends_with(".nii") || s.ends_with(".nii.gz") {
             Ok(VolumeSource::Nifti { path })
         } else if s.ends_with(".nrrd") || s.ends_with(".nhdr") {
             Ok(VolumeSource::Nrrd { path })
@@ -258,7 +266,7 @@ impl VolumeSource {
             Ok(VolumeSource::MetaImage { path })
         } else {
             Err(CoreError::Volume(format!(
-                "{}: only NIfTI (.nii, .nii.gz), NRRD (.nrrd, .nhdr) and MetaImage (.mha, .mhd) files can be given without dims; for raw data set [volume] source = \"raw\", path, dims, voxel_type in the scene",
+                "{}: only NIfTI (.nii, .nii.gz), NRRD (.nrrd, .nhdr) and MetaImage (.mha, .mhd) files and DICOM series directories can be given without dims; for raw data set [volume] source = \"raw\", path, dims, voxel_type in the scene",
                 path.display()
             )))
         }
@@ -303,6 +311,7 @@ impl VolumeSource {
             VolumeSource::Nifti { path } => volume::load_nifti(&numbered(path)?),
             VolumeSource::Nrrd { path } => crate::formats::load_nrrd(&numbered(path)?),
             VolumeSource::MetaImage { path } => crate::formats::load_metaimage(&numbered(path)?),
+            VolumeSource::Dicom { path } => crate::dicom::load_dicom_series(&numbered(path)?),
         }
     }
 
@@ -322,6 +331,7 @@ impl VolumeSource {
             VolumeSource::Nifti { path } => volume::load_nifti(path),
             VolumeSource::Nrrd { path } => crate::formats::load_nrrd(path),
             VolumeSource::MetaImage { path } => crate::formats::load_metaimage(path),
+            VolumeSource::Dicom { path } => crate::dicom::load_dicom_series(path),
         }
     }
 }
@@ -537,9 +547,10 @@ impl Scene {
             "nifti" => VolumeSource::Nifti { path: needs_path("nifti")? },
             "nrrd" => VolumeSource::Nrrd { path: needs_path("nrrd")? },
             "metaimage" => VolumeSource::MetaImage { path: needs_path("metaimage")? },
+            "dicom" => VolumeSource::Dicom { path: needs_path("dicom")? },
             s => {
                 return Err(err(format!(
-                    "volume.source = {s:?} is not known: allowed sphere, marschner-lobb, phantom, raw, nifti, nrrd, metaimage"
+                    "volume.source = {s:?} is not known: allowed sphere, marschner-lobb, phantom, raw, nifti, nrrd, metaimage, dicom"
                 )))
             }
         };
@@ -698,6 +709,7 @@ impl Scene {
                 VolumeSource::Raw { .. }
                     | VolumeSource::Nrrd { .. }
                     | VolumeSource::MetaImage { .. }
+                    | VolumeSource::Dicom { .. }
             ) && !v.path.as_deref().unwrap_or("").contains('#')
             {
                 return Err(err("volume.path needs a run of # for the frame number when volume.frames is set (e.g. \"scan_###.nii\"; a 4D NIfTI file needs none)".into()));

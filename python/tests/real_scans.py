@@ -2,7 +2,8 @@
 test data (anatomical.nii: 33 x 41 x 25, big-endian int16 with negative
 voxels, 2 mm isotropic), copied into OUT with nibabel's own decoding of it
 (OUT/anatomical.i16: little-endian int16, x fastest) so the Rust test can
-check cube3's reader against nibabel's, voxel for voxel.
+check cube3's reader against nibabel's, voxel for voxel; and nibabel's
+two-slice MR DICOM series (OUT/dicom-mr).
 
     python real_scans.py OUT
 """
@@ -34,6 +35,11 @@ def main() -> int:
         "nibabel": nibabel.__version__,
     }
     (out / "anatomical.json").write_text(json.dumps(meta, indent=1))
+    # A two-slice Siemens MR series (1.797 mm pixels, slices 3 mm apart).
+    dcm = out / "dicom-mr"
+    dcm.mkdir()
+    for f in ("0.dcm", "1.dcm"):
+        shutil.copyfile(data / f, dcm / f)
     print(f"real scans: {src} {a.shape} int16 {a.min()}..{a.max()} -> {out}")
     return 0
 

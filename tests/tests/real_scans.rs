@@ -46,6 +46,21 @@ fn real_scan_reads_as_nibabel_does() {
     );
 }
 
+/// nibabel's two-slice MR series: read as DICOM (sorted along the normal,
+/// spacing from ImagePositionPatient: 3 mm between slices of 1.797 mm
+/// pixels), and refused as anisotropic, naming the spacing it found.
+#[test]
+#[ignore = "needs make real-scans (nibabel's test data)"]
+fn real_dicom_series_is_read_and_its_spacing_named() {
+    let e = cube3_core::dicom::load_dicom_series(&dir().join("dicom-mr"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("anisotropic spacing [1.796875, 1.796875, 2.99"),
+        "{e}"
+    );
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 

@@ -1,5 +1,6 @@
 //! Volume files: the same volume written in every format the readers
-//! take renders to identical pixels.
+//! take renders to identical pixels; signed CT as a DICOM series; a
+//! malformed or mixed series is a clear error.
 
 use cube3_core::scene::{Scene, VolumeSource};
 use cube3_core::volume::builtin;
@@ -35,6 +36,17 @@ fn every_format_renders_identical_pixels() {
             files.push(p);
         }
     }
+    // A DICOM series: one file a slice, written in reverse order of
+    // position so the reader must sort them.
+    let series = d.path().join("dicom");
+    cube3_core::dicom::write_dicom_series(&series, &v, 0.8, "1.2.826.0.1.3680043.9.7777.1")
+        .unwrap();
+    let n = v.dims[2];
+    for z in 0..n {
+        let a = series.join(format!("slice{z:04}.dcm"));
+        std::fs::rename(&a, series.join(format!("img{:04}.dcm", n - 1 - z))).unwrap();
+    }
+    files.push(series);
     let mut s = Scene::builtin_default();
     s.size = [48, 48];
     s.rotate = [70.0, 30.0, 0.0];
@@ -47,5 +59,60 @@ fn every_format_renders_identical_pixels() {
         assert!(r.raw == want.raw, "{}", f.display());
         assert_eq!(r.image.data, want.image.data, "{}", f.display());
     }
-    assert_eq!(files.len(), 10);
+    assert_eq!(files.len(), 11);
+}
+
+/// A signed CT-like volume with a rescale as a DICOM series reads back to
+/// the same words and map; mixed, truncated and duplicated series are
+/// errors naming the file and the problem.
+#[test]
+fn dicom_series_signed_and_malformed() {
+    use cube3_core::volume::ValueMap;
+    let d = tempfile::tempdir().unwrap();
+    let mut v = builtin::sphere([20, 18, 12], 16).unwrap();
+    for x in v.data.iter_mut() {
+        let stored = (*x as i32 * 2000 / 65535) - 1024;
+        *x = (stored + 32768) as u16;
+    }
+    v.map = ValueMap {
+        offset: 32768,
+        slope: 1.0,
+        inter: -1024.0,
+    };
+    let dir = d.path().join("ct");
+    cube3_core::dicom::write_dicom_series(&dir, &v, 0.6, "1.2.826.0.1.3680043.9.7777.2").unwrap();
+    // A file that is not DICOM is skipped.
+    std::fs::write(dir.join("README.txt"), "not a slice").unwrap();
+    let got = cube3_core::dicom::load_dicom_series(&dir).unwrap();
+    assert_eq!(got, v);
+    let load = |p: &std::path::Path| {
+        cube3_core::dicom::load_dicom_series(p)
+            .unwrap_err()
+            .to_string()
+    };
+    // Another series' slice in the directory.
+    let other = d.path().join("other");
+    cube3_core::dicom::write_dicom_series(&other, &v, 0.6, "1.2.826.0.1.3680043.9.7777.3").unwrap();
+    std::fs::copy(other.join("slice0003.dcm"), dir.join("zz.dcm")).unwrap();
+    let e = load(&dir);
+    assert!(e.contains("mixed series") && e.contains("zz.dcm"), "{e}");
+    std::fs::remove_file(dir.join("zz.dcm")).unwrap();
+    // Two slices at one position.
+    std::fs::copy(dir.join("slice0003.dcm"), dir.join("dup.dcm")).unwrap();
+    let e = load(&dir);
+    assert!(e.contains("same ImagePositionPatient"), "{e}");
+    std::fs::remove_file(dir.join("dup.dcm")).unwrap();
+    // A missing slice: the spacing is not uniform.
+    std::fs::remove_file(dir.join("slice0005.dcm")).unwrap();
+    let e = load(&dir);
+    assert!(e.contains("not uniform"), "{e}");
+    // A truncated slice.
+    let b = std::fs::read(dir.join("slice0004.dcm")).unwrap();
+    std::fs::write(dir.join("slice0004.dcm"), &b[..b.len() - 100]).unwrap();
+    let e = load(&dir);
+    assert!(e.contains("slice0004.dcm"), "{e}");
+    // An empty directory.
+    let empty = d.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    assert!(load(&empty).contains("no DICOM files"));
 }
