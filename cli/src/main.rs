@@ -792,6 +792,13 @@ fn warn_precision(scene: &Scene, vol: &cube3_core::volume::Volume) -> Result<(),
     if !vol.map.is_identity() {
         eprintln!("cube3: volume: {}", vol.map.describe());
     }
+    if let cube3_core::scene::VolumeSource::Nifti { path } = &scene.volume {
+        if let Ok(o) = cube3_core::volume::nifti_orientation(path) {
+            if o.source != "none" {
+                eprintln!("cube3: volume: {}", o.describe());
+            }
+        }
+    }
     for w in cube3_sim::precision_warnings(scene, vol)? {
         eprintln!("cube3: warning: {}", w.message);
     }

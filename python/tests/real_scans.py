@@ -33,6 +33,9 @@ def main() -> int:
         "min": int(a.min()),
         "max": int(a.max()),
         "nibabel": nibabel.__version__,
+        "axcodes": "".join(nibabel.aff2axcodes(img.affine)),
+        "sform_code": int(img.header["sform_code"]),
+        "qform_code": int(img.header["qform_code"]),
     }
     (out / "anatomical.json").write_text(json.dumps(meta, indent=1))
     # A two-slice Siemens MR series (1.797 mm pixels, slices 3 mm apart).

@@ -44,6 +44,16 @@ fn real_scan_reads_as_nibabel_does() {
         v.data.iter().any(|&w| w < 32768),
         "the scan has negative voxels"
     );
+    // Its orientation as nibabel reads it (aff2axcodes of the affine).
+    let meta = std::fs::read_to_string(dir().join("anatomical.json")).unwrap();
+    let axcodes = meta
+        .split("\"axcodes\": \"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .expect("axcodes in anatomical.json");
+    let o = cube3_core::volume::nifti_orientation(&dir().join("anatomical.nii")).unwrap();
+    assert_eq!(o.codes, axcodes);
+    assert_eq!(o.source, "sform");
 }
 
 /// nibabel's two-slice MR series: read as DICOM (sorted along the normal,

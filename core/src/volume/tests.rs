@@ -1,0 +1,249 @@
+//! Tests of the volume readers and writers (NIfTI-1/2, raw, builtins).
+use super::*;
+
+/// A 4D NIfTI file is a time series: each step reads back as written,
+/// `load_nifti` says to render it as one, a step past `dim[4]` and a
+/// file cut inside a step are errors (also gzipped).
+#[test]
+fn nifti_4d_time_series() {
+    let d = tempfile::tempdir().unwrap();
+    let vols: Vec<Volume> = (0..3)
+        .map(|t| builtin::sphere_at([9, 8, 7], 8, t as f64 / 3.0).unwrap())
+        .collect();
+    let p = d.path().join("s.nii");
+    write_nifti_series(&p, &vols).unwrap();
+    assert_eq!(nifti_frames(&p).unwrap(), 3);
+    for (t, v) in vols.iter().enumerate() {
+        assert_eq!(&load_nifti_frame(&p, t).unwrap(), v, "step {t}");
+    }
+    let e = load_nifti(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("4D time series of 3") && e.contains("frames = 3"),
+        "{e}"
+    );
+    let e = load_nifti_frame(&p, 3).unwrap_err().to_string();
+    assert!(e.contains("time step 3 is past"), "{e}");
+    let bytes = std::fs::read(&p).unwrap();
+    let cut = d.path().join("cut.nii");
+    std::fs::write(&cut, &bytes[..bytes.len() - 10]).unwrap();
+    assert!(load_nifti_frame(&cut, 1).is_ok());
+    assert!(load_nifti_frame(&cut, 2)
+        .unwrap_err()
+        .to_string()
+        .contains("truncated"));
+    let gz = d.path().join("s.nii.gz");
+    let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    std::io::Write::write_all(&mut e, &bytes).unwrap();
+    std::fs::write(&gz, e.finish().unwrap()).unwrap();
+    assert_eq!(load_nifti_frame(&gz, 2).unwrap(), vols[2]);
+    // One volume is a 3D file, as before.
+    write_nifti_series(&p, &vols[..1]).unwrap();
+    assert_eq!(load_nifti(&p).unwrap(), vols[0]);
+}
+
+#[test]
+fn volume_rejects_absurd_dims() {
+    assert!(Volume::zeros([0, 4, 4], 8).is_err());
+    assert!(Volume::zeros([5000, 4, 4], 8).is_err());
+    assert!(Volume::zeros([4096, 4096, 4096], 8)
+        .unwrap_err()
+        .to_string()
+        .contains("limit"));
+    assert!(Volume::zeros([4, 4, 4], 12).is_err());
+}
+
+#[test]
+fn phantom_has_bone_and_air() {
+    let v = builtin::phantom([64, 64, 56], 8).unwrap();
+    assert_eq!(v.get(0, 0, 0), 0);
+    assert!(v.data.iter().any(|&x| x > 100));
+    assert!(v.data.iter().any(|&x| x > 0 && x < 80));
+}
+
+#[test]
+fn raw_truncated_is_an_error() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("v.raw");
+    std::fs::write(&p, vec![7u8; 63]).unwrap();
+    let e = load_raw(&p, [4, 4, 4], RawType::U8)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("truncated"), "{e}");
+    std::fs::write(&p, vec![7u8; 64]).unwrap();
+    assert_eq!(
+        load_raw(&p, [4, 4, 4], RawType::U8).unwrap().get(3, 3, 3),
+        7
+    );
+}
+
+/// NIfTI-2 (540-byte header, 64-bit dims): the same voxels as
+/// NIfTI-1, gzip too, and the same header-first errors.
+#[test]
+fn nifti2_roundtrip_and_errors() {
+    let d = tempfile::tempdir().unwrap();
+    let (p1, p2) = (d.path().join("v1.nii"), d.path().join("v2.nii"));
+    for v in [
+        builtin::sphere([9, 8, 7], 16).unwrap(),
+        builtin::phantom([6, 5, 4], 8).unwrap(),
+    ] {
+        write_nifti(&p1, &v).unwrap();
+        write_nifti2(&p2, &v).unwrap();
+        assert_eq!(load_nifti(&p2).unwrap(), v);
+        assert_eq!(load_nifti(&p2).unwrap(), load_nifti(&p1).unwrap());
+    }
+    let gz = d.path().join("v2.nii.gz");
+    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    std::io::Write::write_all(&mut enc, &std::fs::read(&p2).unwrap()).unwrap();
+    std::fs::write(&gz, enc.finish().unwrap()).unwrap();
+    assert_eq!(load_nifti(&gz).unwrap(), load_nifti(&p2).unwrap());
+    let bytes = std::fs::read(&p2).unwrap();
+    let err = |b: &[u8]| {
+        std::fs::write(&p2, b).unwrap();
+        load_nifti(&p2).unwrap_err().to_string()
+    };
+    assert!(err(&bytes[..bytes.len() - 3]).contains("truncated"));
+    assert!(err(&bytes[..500]).contains("too short for a NIfTI-2 header"));
+    let mut b = bytes.clone();
+    b[24..32].copy_from_slice(&(1i64 << 40).to_le_bytes());
+    assert!(err(&b).contains("out of range"), "{}", err(&b));
+    let mut b = bytes.clone();
+    b[4] = b'x';
+    assert!(err(&b).contains("not \"n+2\""));
+    let mut b = bytes.clone();
+    b[112..120].copy_from_slice(&2.0f64.to_le_bytes());
+    assert!(err(&b).contains("anisotropic"));
+    let mut b = bytes.clone();
+    b[12..14].copy_from_slice(&16i16.to_le_bytes());
+    assert!(err(&b).contains("not supported"));
+    // Scaling is kept in the value map; an infinite intercept is refused.
+    let mut b = bytes.clone();
+    b[176..184].copy_from_slice(&2.0f64.to_le_bytes());
+    b[184..192].copy_from_slice(&(-1024.0f64).to_le_bytes());
+    std::fs::write(&p2, &b).unwrap();
+    let m = load_nifti(&p2).unwrap().map;
+    assert_eq!((m.offset, m.slope, m.inter), (0, 2.0, -1024.0));
+    let mut b = bytes;
+    b[176..184].copy_from_slice(&2.0f64.to_le_bytes());
+    b[184..192].copy_from_slice(&f64::INFINITY.to_le_bytes());
+    assert!(err(&b).contains("not finite"), "{}", err(&b));
+}
+
+/// Signed CT-like data: int16 with negative voxels and a rescale, written
+/// as NIfTI-1, NIfTI-2, NRRD and MetaImage (no rescale there) and read
+/// back to the same words and map; values are `slope · stored + inter`.
+#[test]
+fn signed_rescaled_data_round_trips() {
+    let d = tempfile::tempdir().unwrap();
+    let mut v = builtin::sphere([9, 8, 7], 16).unwrap();
+    // Stored −1024 (air) .. about +1000, as a CT scanner writes it.
+    for x in v.data.iter_mut() {
+        let stored = (*x as i32 * 2000 / 65535) - 1024;
+        *x = (stored + 32768) as u16;
+    }
+    v.map = ValueMap {
+        offset: 32768,
+        slope: 1.0,
+        inter: -1024.0,
+    };
+    for (name, f) in [
+        (
+            "a.nii",
+            write_nifti as fn(&Path, &Volume) -> Result<(), CoreError>,
+        ),
+        ("b.nii", write_nifti2),
+    ] {
+        let p = d.path().join(name);
+        f(&p, &v).unwrap();
+        assert_eq!(load_nifti(&p).unwrap(), v, "{name}");
+    }
+    assert_eq!(v.map.value(32768.0 - 1024.0), -2048.0);
+    assert_eq!(v.map.word(-2048.0), 32768.0 - 1024.0);
+    // NRRD and MetaImage carry no rescale: refused with the map, and
+    // exact without it.
+    let p = d.path().join("c.nrrd");
+    assert!(crate::formats::write_nrrd(&p, &v, false, false)
+        .unwrap_err()
+        .to_string()
+        .contains("write NIfTI"));
+    let mut plain = v.clone();
+    plain.map.inter = 0.0;
+    crate::formats::write_nrrd(&p, &plain, true, false).unwrap();
+    assert_eq!(crate::formats::load_nrrd(&p).unwrap(), plain);
+    let p = d.path().join("c.mha");
+    crate::formats::write_metaimage(&p, &plain, true, false).unwrap();
+    assert_eq!(crate::formats::load_metaimage(&p).unwrap(), plain);
+    assert!(!p.with_extension("tmp").exists());
+}
+
+#[test]
+fn nifti_roundtrip_and_errors() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("v.nii");
+    let v = builtin::sphere([9, 8, 7], 16).unwrap();
+    write_nifti(&p, &v).unwrap();
+    assert_eq!(load_nifti(&p).unwrap(), v);
+    // gzip
+    let gz = d.path().join("v.nii.gz");
+    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    std::io::Write::write_all(&mut enc, &std::fs::read(&p).unwrap()).unwrap();
+    std::fs::write(&gz, enc.finish().unwrap()).unwrap();
+    assert_eq!(load_nifti(&gz).unwrap(), v);
+    // truncated
+    let bytes = std::fs::read(&p).unwrap();
+    std::fs::write(&p, &bytes[..bytes.len() - 10]).unwrap();
+    assert!(load_nifti(&p)
+        .unwrap_err()
+        .to_string()
+        .contains("truncated"));
+    // absurd dims: rejected before allocating
+    let mut b = bytes.clone();
+    b[42..44].copy_from_slice(&30000i16.to_le_bytes());
+    std::fs::write(&p, &b).unwrap();
+    assert!(load_nifti(&p)
+        .unwrap_err()
+        .to_string()
+        .contains("out of range"));
+    // wrong header
+    std::fs::write(&p, vec![0u8; 400]).unwrap();
+    assert!(load_nifti(&p)
+        .unwrap_err()
+        .to_string()
+        .contains("not a NIfTI-1"));
+    // anisotropic spacing
+    let mut b = bytes.clone();
+    b[80..84].copy_from_slice(&2.0f32.to_le_bytes());
+    std::fs::write(&p, &b).unwrap();
+    assert!(load_nifti(&p)
+        .unwrap_err()
+        .to_string()
+        .contains("anisotropic"));
+}
+
+/// Orientation: none in the files cube3 writes (RAS, voxel order); an
+/// sform with a flipped x axis reads as L, a qform with a 180° turn about
+/// z as LPS.
+#[test]
+fn nifti_orientation_reported() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("o.nii");
+    let v = builtin::sphere([6, 5, 4], 8).unwrap();
+    write_nifti(&p, &v).unwrap();
+    let o = nifti_orientation(&p).unwrap();
+    assert_eq!((o.source, o.codes.as_str()), ("none", "RAS"));
+    let mut b = std::fs::read(&p).unwrap();
+    // sform_code 1, srow_x = (-2, 0, 0), srow_y = (0, 2, 0), srow_z = (0, 0, 2).
+    b[254..256].copy_from_slice(&1i16.to_le_bytes());
+    for (o, x) in [(280, -2.0f32), (296 + 4, 2.0), (312 + 8, 2.0)] {
+        b[o..o + 4].copy_from_slice(&x.to_le_bytes());
+    }
+    std::fs::write(&p, &b).unwrap();
+    let o = nifti_orientation(&p).unwrap();
+    assert_eq!((o.source, o.codes.as_str()), ("sform", "LAS"));
+    // qform only: quaternion (b, c, d) = (0, 0, 1), a 180° turn about z.
+    b[254..256].copy_from_slice(&0i16.to_le_bytes());
+    b[252..254].copy_from_slice(&1i16.to_le_bytes());
+    b[264..268].copy_from_slice(&1.0f32.to_le_bytes());
+    std::fs::write(&p, &b).unwrap();
+    let o = nifti_orientation(&p).unwrap();
+    assert_eq!((o.source, o.codes.as_str()), ("qform", "LPS"));
+}
