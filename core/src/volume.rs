@@ -245,6 +245,25 @@ pub mod builtin {
         })
     }
 
+    /// A CT-like signed volume: the sphere's profile as Hounsfield units
+    /// from −1000 (air) to +1000, stored as int16 `HU + 1024` with the
+    /// scanner's intercept −1024, the words `stored + 32768`
+    /// ([`ValueMap`](super::ValueMap)).
+    pub fn ct_sphere(dims: [usize; 3]) -> Result<Volume, CoreError> {
+        let mut v = sphere(dims, 16)?;
+        for x in v.data.iter_mut() {
+            let hu = -1000.0 + 2000.0 * (*x as f64 / 65535.0);
+            let stored = hu.round() as i32 + 1024;
+            *x = (stored + 32768) as u16;
+        }
+        v.map = super::ValueMap {
+            offset: 32768,
+            slope: 1.0,
+            inter: -1024.0,
+        };
+        Ok(v)
+    }
+
     /// A CT-like head phantom of nested ellipsoids (values for 8-bit data,
     /// scaled for 16-bit): air 0, skin/soft tissue 40–70 (below 80), skull
     /// 150 (above 100), brain 60, ventricles 20, a dense "tooth" 220, and an

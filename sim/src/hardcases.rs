@@ -101,6 +101,25 @@ fn small_scene(vol: &Volume, rotate: [f64; 3], projection: Projection) -> Scene 
     s
 }
 
+/// A 64×64×`n` slab of one density, opacity `x` a sample, white, seen
+/// along its length, its centre pixel magnified.
+fn slab_scene(x: f64, n: usize) -> (Volume, Scene) {
+    let vol = Volume {
+        dims: [64, 64, n],
+        bits: 8,
+        data: vec![100; 64 * 64 * n],
+        map: Default::default(),
+    };
+    let mut s = small_scene(&vol, [0.0, 0.0, 0.0], Projection::Composite);
+    s.size = [64, 64];
+    s.zoom = 4.0;
+    s.transfer = Transfer {
+        opacity: vec![[0.0, x], [255.0, x]],
+        color: vec![[0.0, 1.0, 1.0, 1.0]],
+    };
+    (vol, s)
+}
+
 /// Issue 17's slab: 64×64×n of one density, opacity `x` a sample, seen
 /// along its length; rtl at the width the precision warning suggests (the
 /// default when there is no warning) against the exact `1 − (1 − x)^n`.
@@ -114,19 +133,7 @@ fn slab() -> Result<Vec<CaseRow>, SimError> {
         (0.002, 512),
         (0.01, 128),
     ] {
-        let vol = Volume {
-            dims: [64, 64, n],
-            bits: 8,
-            data: vec![100; 64 * 64 * n],
-            map: Default::default(),
-        };
-        let mut s = small_scene(&vol, [0.0, 0.0, 0.0], Projection::Composite);
-        s.size = [64, 64];
-        s.zoom = 4.0;
-        s.transfer = Transfer {
-            opacity: vec![[0.0, x], [255.0, x]],
-            color: vec![[0.0, 1.0, 1.0, 1.0]],
-        };
+        let (vol, mut s) = slab_scene(x, n);
         let warnings = crate::precision_warnings(&s, &vol)?;
         let exact = 1.0 - (1.0 - x).powi(n as i32);
         let [w, h] = s.size;
@@ -218,19 +225,7 @@ fn wide_tree() -> Result<Vec<CaseRow>, SimError> {
         }
     }
     let (x, n) = (0.002, 512usize);
-    let vol = Volume {
-        dims: [64, 64, n],
-        bits: 8,
-        data: vec![100; 64 * 64 * n],
-        map: Default::default(),
-    };
-    let mut s = small_scene(&vol, [0.0, 0.0, 0.0], Projection::Composite);
-    s.size = [64, 64];
-    s.zoom = 4.0;
-    s.transfer = Transfer {
-        opacity: vec![[0.0, x], [255.0, x]],
-        color: vec![[0.0, 1.0, 1.0, 1.0]],
-    };
+    let (vol, mut s) = slab_scene(x, n);
     let q = (x * (a as f64).exp2()).round() as u32;
     let exact = 1.0 - (1.0 - q as f64 / (a as f64).exp2()).powi(n as i32);
     for t in [12u32, 16] {

@@ -10,18 +10,7 @@ use cube3_sim::{render, Model, RenderOptions};
 /// A CT-like sphere: air −1000 HU around a 0..1000 HU body, stored with
 /// the scanner's intercept −1024.
 fn ct() -> Volume {
-    let mut v = builtin::sphere([40, 36, 32], 16).unwrap();
-    for x in v.data.iter_mut() {
-        let hu = -1000.0 + 2000.0 * (*x as f64 / 65535.0);
-        let stored = (hu + 1024.0).round() as i32; // inter = −1024
-        *x = (stored + 32768) as u16;
-    }
-    v.map = ValueMap {
-        offset: 32768,
-        slope: 1.0,
-        inter: -1024.0,
-    };
-    v
+    builtin::ct_sphere([40, 36, 32]).unwrap()
 }
 
 fn scene(transfer: Transfer) -> Scene {

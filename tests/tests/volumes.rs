@@ -67,18 +67,8 @@ fn every_format_renders_identical_pixels() {
 /// errors naming the file and the problem.
 #[test]
 fn dicom_series_signed_and_malformed() {
-    use cube3_core::volume::ValueMap;
     let d = tempfile::tempdir().unwrap();
-    let mut v = builtin::sphere([20, 18, 12], 16).unwrap();
-    for x in v.data.iter_mut() {
-        let stored = (*x as i32 * 2000 / 65535) - 1024;
-        *x = (stored + 32768) as u16;
-    }
-    v.map = ValueMap {
-        offset: 32768,
-        slope: 1.0,
-        inter: -1024.0,
-    };
+    let v = builtin::ct_sphere([20, 18, 12]).unwrap();
     let dir = d.path().join("ct");
     cube3_core::dicom::write_dicom_series(&dir, &v, 0.6, "1.2.826.0.1.3680043.9.7777.2").unwrap();
     // A file that is not DICOM is skipped.

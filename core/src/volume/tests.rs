@@ -134,17 +134,7 @@ fn nifti2_roundtrip_and_errors() {
 #[test]
 fn signed_rescaled_data_round_trips() {
     let d = tempfile::tempdir().unwrap();
-    let mut v = builtin::sphere([9, 8, 7], 16).unwrap();
-    // Stored −1024 (air) .. about +1000, as a CT scanner writes it.
-    for x in v.data.iter_mut() {
-        let stored = (*x as i32 * 2000 / 65535) - 1024;
-        *x = (stored + 32768) as u16;
-    }
-    v.map = ValueMap {
-        offset: 32768,
-        slope: 1.0,
-        inter: -1024.0,
-    };
+    let v = builtin::ct_sphere([9, 8, 7]).unwrap();
     for (name, f) in [
         (
             "a.nii",
