@@ -9,6 +9,7 @@
 //! | long translucent rays (1024 equal samples of 1–3 LSB) | RPC tree / f64 Eq. 1 | the tree's per-ray bound (`cube3_rtl::rpc::bound`) |
 //! | the same rays and a 512-slice slab through a tree wider than its leaves (`tree_bits` 12–20 over `alpha_bits` 12) | RPC tree, rtl frame / f64 Eq. 1 on the same leaves | the tree's per-ray bound at `tree_bits` |
 //! | exactly 45° | Sheared3D-f64 / True3D | 10⁻⁹ (the paper's zero error) |
+//! | unlit views 45° ∓ 1e-4° (the base plane switches) | rtl and Sheared3D-f64 / themselves | the change over 40°..40.0002° + 2 grey levels |
 //! | saturating opacity | rtl roots / the first sample | exact |
 //! | largest voxel values, 8 and 16 bits | rtl MIP / the maximum | exact |
 //! | a full-range 16-bit step | rtl MIP / the maximum; rtl composite in `[0, 1]` | exact |
@@ -60,7 +61,7 @@ pub mod mip;
 mod shade;
 
 /// Every case, fast ones (a few seconds in release together).
-pub const CASES: [Case; 12] = [
+pub const CASES: [Case; 13] = [
     ("slab", slab),
     ("long-rays", long_rays),
     ("wide-tree", wide_tree),
@@ -69,6 +70,7 @@ pub const CASES: [Case; 12] = [
     ("marschner-lobb-256", mip::marschner_lobb_256),
     ("shade-ends", shade::shade_ends),
     ("45-degrees", forty_five),
+    ("45-continuity", forty_five_continuity),
     ("saturating", saturating),
     ("extreme-values", extreme_values),
     ("step-16bit", step_16bit),
@@ -284,6 +286,40 @@ fn wide_tree() -> Result<Vec<CaseRow>, SimError> {
             worst * (a as f64).exp2(),
             closed(t) + closed(top),
             "LSB (2^-12)",
+        ));
+    }
+    Ok(out)
+}
+
+/// Unlit images change continuously across 45°, where the base plane
+/// switches: the largest pixel distance (RGB, of √3) between views at
+/// 45° ∓ 1e-4°, for rtl and Sheared3D-f64, within that between 40° and
+/// 40.0002° (a rotation as small, away from the switch) plus two grey
+/// levels a channel. (Lit images are not continuous there — the gradient
+/// is estimated along the base plane's axes: docs/hardcases.md.)
+fn forty_five_continuity() -> Result<Vec<CaseRow>, SimError> {
+    let vol = builtin::phantom([64, 64, 60], 8)?;
+    let mut out = Vec::new();
+    let dist = |a: &[[f64; 3]], b: &[[f64; 3]]| {
+        a.iter()
+            .zip(b)
+            .map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt())
+            .fold(0.0, f64::max)
+    };
+    for m in [Model::Rtl, Model::ShearedF64] {
+        let img = |y: f64| -> Result<Vec<[f64; 3]>, SimError> {
+            let mut s = small_scene(&vol, [0.0, y, 10.0], Projection::Composite);
+            s.size = [64, 64];
+            Ok(render(&s, &vol, m, &RenderOptions::default())?.image.data)
+        };
+        let across = dist(&img(45.0 - 1e-4)?, &img(45.0 + 1e-4)?);
+        let away = dist(&img(40.0)?, &img(40.0002)?);
+        out.push(row(
+            format!("unlit phantom 64^3, 45 -/+ 1e-4 deg, {}", m.name()),
+            "the image / the image across 45 deg",
+            across,
+            away + 2.0 * 3f64.sqrt() / 255.0,
+            "pixel distance",
         ));
     }
     Ok(out)
