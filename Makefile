@@ -45,7 +45,7 @@ demo: build
 	$(BIN) hdl-sim --vectors $(OUT)/demo/vectors --sim $(SIMS) $(VCDFLAG)
 	$(BIN) bounds --table
 
-test: lint test-debug test-release hdl-sim dpi cocotb formal real-scans
+test: lint test-debug test-release real-scans hdl-sim dpi cocotb formal
 
 lint:
 	$(CARGO) fmt --all -- --check
@@ -124,7 +124,8 @@ formal: build $(VENV)/.installed-3
 real-scans: $(VENV)/.installed-3
 	rm -rf $(OUT)/real-scans
 	$(PY) python/tests/real_scans.py $(OUT)/real-scans
-	CUBE3_REAL_SCANS=$(abspath $(OUT)/real-scans) $(CARGO) test --release -p cube3-tests --test real_scans -- --ignored
+	# --workspace: the same features as test-release, so nothing is rebuilt.
+	CUBE3_REAL_SCANS=$(abspath $(OUT)/real-scans) $(CARGO) test --workspace --exclude cube3-py --release --test real_scans -- --ignored
 
 python-bench: python
 	$(PY) python/bench_eval.py
