@@ -117,10 +117,17 @@ impl ValueMap {
 
     /// One line for a report: how words and values relate.
     pub fn describe(&self) -> String {
-        format!(
-            "voxel words = stored + {}; value = {} * stored + {} (the transfer function is in values)",
-            self.offset, self.slope, self.inter
-        )
+        if self.offset == 0 {
+            format!(
+                "value = {} * word + {} (the transfer function is in values)",
+                self.slope, self.inter
+            )
+        } else {
+            format!(
+                "voxel words = stored + {}; value = {} * stored + {} (the transfer function is in values)",
+                self.offset, self.slope, self.inter
+            )
+        }
     }
 }
 
@@ -532,6 +539,9 @@ fn nifti_frame(path: &Path, t: usize) -> Result<(Volume, usize), CoreError> {
         )));
     }
     let body = &raw[..];
+    if h.datatype == 16 {
+        return float_volume(&name, &h, body);
+    }
     let data: Vec<u16> = match (h.datatype, h.little) {
         (2, _) => body.iter().map(|&b| b as u16).collect(),
         (512, true) => decode(body, RawType::U16Le),
@@ -561,6 +571,63 @@ fn nifti_frame(path: &Path, t: usize) -> Result<(Volume, usize), CoreError> {
             map,
         },
         h.frames,
+    ))
+}
+
+/// float32 voxels quantized to 16-bit words: `word = round((x − min) /
+/// step)`, `step = (max − min) / 65535`, so the value map is `value = step
+/// · word + min` (after the file's own scaling) and a voxel's value is
+/// within `step / 2` of the file's. One 3D volume only: the steps of a
+/// time series would each quantize differently. A NaN or infinite voxel
+/// is an error.
+fn float_volume(name: &str, h: &NiftiHead, body: &[u8]) -> Result<(Volume, usize), CoreError> {
+    if h.frames != 1 {
+        return Err(CoreError::Volume(format!(
+            "{name}: a float32 time series ({} steps) is not supported: each step would quantize to words differently",
+            h.frames
+        )));
+    }
+    let file = ValueMap::scaled(0, h.slope, h.inter)
+        .map_err(|e| CoreError::Volume(format!("{name}: {e}")))?;
+    let xs: Vec<f64> = body
+        .chunks_exact(4)
+        .map(|c| {
+            let b = [c[0], c[1], c[2], c[3]];
+            let x = if h.little {
+                f32::from_le_bytes(b)
+            } else {
+                f32::from_be_bytes(b)
+            } as f64;
+            file.value(x)
+        })
+        .collect();
+    if let Some(bad) = xs.iter().position(|x| !x.is_finite()) {
+        return Err(CoreError::Volume(format!(
+            "{name}: float32 voxel {bad} is {} (after scaling): not a value",
+            xs[bad]
+        )));
+    }
+    let (lo, hi) = xs
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    let step = if hi > lo { (hi - lo) / 65535.0 } else { 1.0 };
+    let data = xs
+        .iter()
+        .map(|&x| ((x - lo) / step).round().clamp(0.0, 65535.0) as u16)
+        .collect();
+    let map = ValueMap {
+        offset: 0,
+        slope: step,
+        inter: lo,
+    };
+    Ok((
+        Volume {
+            dims: h.dims,
+            bits: 16,
+            data,
+            map,
+        },
+        1,
     ))
 }
 
@@ -707,9 +774,10 @@ fn nifti_checks(
     let bytes = match (datatype, bitpix) {
         (2, 8) => 1,
         (512, 16) | (4, 16) => 2,
+        (16, 32) => 4,
         _ => {
             return Err(format!(
-                "datatype {datatype} / bitpix {bitpix} is not supported: allowed uint8 (2), uint16 (512), int16 (4)"
+                "datatype {datatype} / bitpix {bitpix} is not supported: allowed uint8 (2), uint16 (512), int16 (4), float32 (16)"
             ))
         }
     };

@@ -38,6 +38,10 @@ def main() -> int:
         "qform_code": int(img.header["qform_code"]),
     }
     (out / "anatomical.json").write_text(json.dumps(meta, indent=1))
+    # A float32 volume (21 x 26 x 22, 4 mm), and nibabel's values of it.
+    f = "reoriented_anat_moved.nii"
+    shutil.copyfile(data / f, out / f)
+    np.asarray(nibabel.load(str(data / f)).dataobj, dtype="<f4").ravel(order="F").tofile(out / "reoriented.f32")
     # A two-slice Siemens MR series (1.797 mm pixels, slices 3 mm apart).
     dcm = out / "dicom-mr"
     dcm.mkdir()

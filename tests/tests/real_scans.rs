@@ -56,6 +56,25 @@ fn real_scan_reads_as_nibabel_does() {
     assert_eq!(o.source, "sform");
 }
 
+/// nibabel's float32 volume: quantized to 16-bit words, every value within
+/// half a step of nibabel's.
+#[test]
+#[ignore = "needs make real-scans (nibabel's test data)"]
+fn real_float32_scan_within_half_a_step() {
+    let v = load_nifti(&dir().join("reoriented_anat_moved.nii")).unwrap();
+    let raw = std::fs::read(dir().join("reoriented.f32")).unwrap();
+    let want: Vec<f64> = raw
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
+        .collect();
+    assert_eq!(v.dims, [21, 26, 22]);
+    assert_eq!(v.data.len(), want.len());
+    let step = v.map.slope;
+    for (&w, &x) in v.data.iter().zip(&want) {
+        assert!((v.map.value(w as f64) - x).abs() <= step / 2.0 * (1.0 + 1e-9) + 1e-9);
+    }
+}
+
 /// nibabel's two-slice MR series: read as DICOM (sorted along the normal,
 /// spacing from ImagePositionPatient: 3 mm between slices of 1.797 mm
 /// pixels), and refused as anisotropic, naming the spacing it found.

@@ -237,3 +237,39 @@ fn nifti_orientation_reported() {
     let o = nifti_orientation(&p).unwrap();
     assert_eq!((o.source, o.codes.as_str()), ("qform", "LPS"));
 }
+
+/// float32 NIfTI: quantized to 16-bit words over the data's range, every
+/// value within half a step; a NaN voxel and a float32 time series are
+/// errors.
+#[test]
+fn nifti_float32_quantized_to_words() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("f.nii");
+    let v = builtin::sphere([6, 5, 4], 16).unwrap();
+    write_nifti(&p, &v).unwrap();
+    let b = std::fs::read(&p).unwrap();
+    let xs: Vec<f32> = (0..v.data.len()).map(|i| -3.5 + 0.37 * i as f32).collect();
+    let mut h = b[..352].to_vec();
+    h[70..72].copy_from_slice(&16i16.to_le_bytes());
+    h[72..74].copy_from_slice(&32i16.to_le_bytes());
+    let with = |xs: &[f32]| {
+        let mut f = h.clone();
+        f.extend(xs.iter().flat_map(|x| x.to_le_bytes()));
+        std::fs::write(&p, &f).unwrap();
+    };
+    with(&xs);
+    let got = load_nifti(&p).unwrap();
+    let step = got.map.slope;
+    assert!((step - (xs[xs.len() - 1] - xs[0]) as f64 / 65535.0).abs() < 1e-12);
+    for (&w, &x) in got.data.iter().zip(&xs) {
+        assert!((got.map.value(w as f64) - x as f64).abs() <= step / 2.0 + 1e-9);
+    }
+    assert_eq!((got.data[0], *got.data.last().unwrap()), (0, 65535));
+    let mut bad = xs.clone();
+    bad[7] = f32::NAN;
+    with(&bad);
+    assert!(load_nifti(&p)
+        .unwrap_err()
+        .to_string()
+        .contains("float32 voxel 7"));
+}
