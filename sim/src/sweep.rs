@@ -228,7 +228,12 @@ pub fn run(
             .or(scene.widths.alpha_bits)
             .unwrap_or(cube3_rtl::classify::DEFAULT_ALPHA_BITS)
     };
-    configs.retain(|c| c.tree.is_none_or(|t| t >= leaf(c)));
+    // (The scene's own tree_bits counts when the sweep does not list any.)
+    configs.retain(|c| {
+        c.tree
+            .or(scene.widths.tree_bits)
+            .is_none_or(|t| t >= leaf(c))
+    });
     if configs.is_empty() {
         return Err(SimError::Other(
             "no configuration: every tree_bits is below its alpha_bits".into(),
@@ -571,6 +576,16 @@ mod tests {
         s.lighting = None;
         assert!(run(&s, &vol, &spec, &mut area, &mut |_, _| {}).is_err());
         assert_eq!(config_count(&spec, false), 2);
+        // A scene's own tree_bits drops the alpha_bits above it.
+        spec.rsqrt_bits.clear();
+        spec.coef_frac.clear();
+        spec.alpha_bits = vec![12, 15];
+        s.widths.tree_bits = Some(13);
+        let rows = run(&s, &vol, &spec, &mut area, &mut |_, _| {}).unwrap();
+        assert_eq!(
+            rows.iter().map(|r| r.alpha_bits).collect::<Vec<_>>(),
+            [Some(12)]
+        );
     }
 
     #[test]

@@ -93,10 +93,13 @@ fn dicom_series_signed_and_malformed() {
     assert!(e.contains("same ImagePositionPatient"), "{e}");
     std::fs::remove_file(dir.join("dup.dcm")).unwrap();
     // A missing slice: the spacing is not uniform.
+    let kept = std::fs::read(dir.join("slice0005.dcm")).unwrap();
     std::fs::remove_file(dir.join("slice0005.dcm")).unwrap();
     let e = load(&dir);
     assert!(e.contains("not uniform"), "{e}");
-    // A truncated slice.
+    std::fs::write(dir.join("slice0005.dcm"), kept).unwrap();
+    assert_eq!(cube3_core::dicom::load_dicom_series(&dir).unwrap(), v);
+    // A truncated slice (the series is whole again).
     let b = std::fs::read(dir.join("slice0004.dcm")).unwrap();
     std::fs::write(dir.join("slice0004.dcm"), &b[..b.len() - 100]).unwrap();
     let e = load(&dir);
