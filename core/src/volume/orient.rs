@@ -4,7 +4,7 @@
 //! applies the affine. As nibabel chooses: the `sform` when `sform_code >
 //! 0`, else the `qform` when `qform_code > 0`, else none (pixdim only).
 
-use super::nifti_head;
+use super::nifti::nifti_head;
 use crate::CoreError;
 use std::path::Path;
 
