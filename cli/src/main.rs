@@ -792,6 +792,15 @@ fn warn_precision(scene: &Scene, vol: &cube3_core::volume::Volume) -> Result<(),
     if !vol.map.is_identity() {
         eprintln!("cube3: volume: {}", vol.map.describe());
     }
+    let sp = scene.spacing_of(vol);
+    let scale = cube3_core::view::normalized_scale(sp)?;
+    if scale != [1.0; 3] {
+        eprintln!(
+            "cube3: volume: anisotropic voxels, spacing {sp:?}{}: rendered at their true proportions (one world unit = the smallest spacing, {}; per-axis scale {scale:?})",
+            if scene.spacing.is_some() { " ([volume] spacing)" } else { "" },
+            sp.iter().cloned().fold(f64::MAX, f64::min),
+        );
+    }
     if let cube3_core::scene::VolumeSource::Nifti { path } = &scene.volume {
         if let Ok(o) = cube3_core::volume::nifti_orientation(path) {
             if o.source != "none" {

@@ -262,7 +262,8 @@ pub fn load_dicom_series(dir: &Path) -> Result<Volume, CoreError> {
         ));
     }
     // Columns are x (PixelSpacing[1] is between columns), rows y.
-    crate::formats::check_spacing(dir, [first.spacing[1], first.spacing[0], spacing_z])?;
+    let spacing =
+        crate::formats::check_spacing(dir, [first.spacing[1], first.spacing[0], spacing_z])?;
     let dims = [first.cols, first.rows, slices.len()];
     check_dims(dims)?;
     let per = first.cols * first.rows;
@@ -316,6 +317,7 @@ pub fn load_dicom_series(dir: &Path) -> Result<Volume, CoreError> {
         bits: first.bits as u32,
         data,
         map,
+        spacing,
     })
 }
 
@@ -328,15 +330,10 @@ fn is_dicom(p: &Path) -> Result<bool, CoreError> {
 }
 
 /// Write `v` as a DICOM series into `dir` (one explicit-VR little-endian
-/// CT slice a file, `spacing` mm isotropic, signed when the volume's words
-/// are offset, its rescale) — for tests and for handing a built-in volume
-/// to other tools.
-pub fn write_dicom_series(
-    dir: &Path,
-    v: &Volume,
-    spacing: f64,
-    series_uid: &str,
-) -> Result<(), CoreError> {
+/// CT slice a file, the volume's spacing in mm, signed when its words are
+/// offset, its rescale) — for tests and for handing a built-in volume to
+/// other tools.
+pub fn write_dicom_series(dir: &Path, v: &Volume, series_uid: &str) -> Result<(), CoreError> {
     use dicom_core::{DataElement, PrimitiveValue, VR};
     use dicom_object::mem::InMemDicomObject;
     use dicom_object::meta::FileMetaTableBuilder;
@@ -359,7 +356,7 @@ pub fn write_dicom_series(
         o.put(DataElement::new(
             IMAGE_POSITION,
             VR::DS,
-            s(&format!("0\\0\\{}", z as f64 * spacing)),
+            s(&format!("0\\0\\{}", z as f64 * v.spacing[2])),
         ));
         o.put(DataElement::new(
             IMAGE_ORIENTATION,
@@ -389,7 +386,8 @@ pub fn write_dicom_series(
         o.put(DataElement::new(
             PIXEL_SPACING,
             VR::DS,
-            s(&format!("{spacing}\\{spacing}")),
+            // Row spacing (y) first, then column spacing (x).
+            s(&format!("{}\\{}", v.spacing[1], v.spacing[0])),
         ));
         o.put(DataElement::new(
             BITS_ALLOCATED,

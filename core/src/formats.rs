@@ -4,8 +4,8 @@
 //!
 //! Both readers check the header before anything is allocated or
 //! decompressed: the dims against the volume limits, the voxel type,
-//! isotropic spacing (within 1 %, as for NIfTI: the renderer's rays step
-//! in voxels), one channel, a known encoding; then the data must hold
+//! positive spacing (kept on the volume: anisotropic voxels render at
+//! their true proportions), one channel, a known encoding; then the data must hold
 //! exactly `nx·ny·nz` voxels (a truncated file, or one with more data than
 //! the header says, is an error). Unsigned 8- and 16-bit voxels load as
 //! they are; signed 16-bit loads when no voxel is negative (as for NIfTI).
@@ -57,25 +57,14 @@ fn err(path: &Path, msg: impl std::fmt::Display) -> CoreError {
     CoreError::Volume(format!("{}: {msg}", path.display()))
 }
 
-/// Check spacing: positive, finite, isotropic within 1 %.
-pub(crate) fn check_spacing(path: &Path, sp: [f64; 3]) -> Result<(), CoreError> {
-    if sp.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-        return Err(err(
-            path,
-            format!("spacing {sp:?} is not three positive numbers"),
-        ));
-    }
-    let (lo, hi) = (
-        sp.iter().cloned().fold(f64::MAX, f64::min),
-        sp.iter().cloned().fold(0.0, f64::max),
-    );
-    if hi > lo * 1.01 {
-        return Err(err(
-            path,
-            format!("anisotropic spacing {sp:?}: resample to isotropic voxels first"),
-        ));
-    }
-    Ok(())
+/// Check spacing: positive, finite, no axis more than
+/// [`crate::view::MAX_ANISOTROPY`] times another. Returns it.
+pub(crate) fn check_spacing(path: &Path, sp: [f64; 3]) -> Result<[f64; 3], CoreError> {
+    crate::view::normalized_scale(sp).map_err(|e| match e {
+        CoreError::View(m) => err(path, m),
+        e => e,
+    })?;
+    Ok(sp)
 }
 
 /// Read the payload: exactly `n` voxels of `e`.
@@ -166,6 +155,7 @@ fn read_payload(path: &Path, p: &Payload, dims: [usize; 3], e: Elem) -> Result<V
         bits,
         data,
         map,
+        spacing: [1.0; 3],
     })
 }
 
@@ -324,9 +314,10 @@ pub fn load_nrrd(path: &Path) -> Result<Volume, CoreError> {
     } else {
         None
     };
-    if let Some(sp) = spacing {
-        check_spacing(path, sp)?;
-    }
+    let spacing = match spacing {
+        Some(sp) => check_spacing(path, sp)?,
+        None => [1.0; 3],
+    };
     let skip: i64 = get("byte skip")
         .unwrap_or("0")
         .parse()
@@ -385,7 +376,7 @@ pub fn load_nrrd(path: &Path) -> Result<Volume, CoreError> {
             ))
         }
     };
-    read_payload(
+    let mut v = read_payload(
         path,
         &Payload {
             file,
@@ -395,7 +386,9 @@ pub fn load_nrrd(path: &Path) -> Result<Volume, CoreError> {
         },
         dims,
         elem,
-    )
+    )?;
+    v.spacing = spacing;
+    Ok(v)
 }
 
 /// Read a MetaImage volume (`.mha` with the data after the header, or a
@@ -459,9 +452,10 @@ pub fn load_metaimage(path: &Path) -> Result<Volume, CoreError> {
             ));
         }
     }
-    if let Some(sp) = get("ElementSpacing").or(get("ElementSize")) {
-        check_spacing(path, three(path, "ElementSpacing", sp)?)?;
-    }
+    let spacing = match get("ElementSpacing").or(get("ElementSize")) {
+        Some(sp) => check_spacing(path, three(path, "ElementSpacing", sp)?)?,
+        None => [1.0; 3],
+    };
     let yes = |k: &str| get(k).is_some_and(|v| v.eq_ignore_ascii_case("true") || v == "1");
     let big_endian = yes("BinaryDataByteOrderMSB") || yes("ElementByteOrderMSB");
     if get("BinaryData").is_some_and(|v| v.eq_ignore_ascii_case("false")) {
@@ -500,7 +494,7 @@ pub fn load_metaimage(path: &Path) -> Result<Volume, CoreError> {
             ))
         }
     };
-    read_payload(
+    let mut v = read_payload(
         path,
         &Payload {
             file,
@@ -510,7 +504,9 @@ pub fn load_metaimage(path: &Path) -> Result<Volume, CoreError> {
         },
         dims,
         elem,
-    )
+    )?;
+    v.spacing = spacing;
+    Ok(v)
 }
 
 /// The element type a volume is written as: int16 for signed data. NRRD
@@ -562,7 +558,7 @@ fn compress(b: &[u8], gzip: bool) -> Result<Vec<u8>, CoreError> {
     }
 }
 
-/// Write `v` as NRRD (spacing 1, little endian): attached in `path`, or
+/// Write `v` as NRRD (its spacing, little endian): attached in `path`, or
 /// with `detached`, a header at `path` (`.nhdr`) and the data beside it
 /// (`path` with `.raw` or `.raw.gz`). Files are written atomically.
 pub fn write_nrrd(path: &Path, v: &Volume, gzip: bool, detached: bool) -> Result<(), CoreError> {
@@ -575,7 +571,10 @@ pub fn write_nrrd(path: &Path, v: &Volume, gzip: bool, detached: bool) -> Result
     let data = voxel_bytes(v, false);
     let data = if gzip { compress(&data, true)? } else { data };
     let h = format!(
-        "NRRD0004\n# written by cube3\ntype: {t}\ndimension: 3\nsizes: {nx} {ny} {nz}\nspacings: 1 1 1\nencoding: {}\nendian: little\n",
+        "NRRD0004\n# written by cube3\ntype: {t}\ndimension: 3\nsizes: {nx} {ny} {nz}\nspacings: {} {} {}\nencoding: {}\nendian: little\n",
+        v.spacing[0],
+        v.spacing[1],
+        v.spacing[2],
         if gzip { "gzip" } else { "raw" }
     );
     let ext = if gzip { "raw.gz" } else { "raw" };
@@ -613,7 +612,7 @@ fn write_split(
     }
 }
 
-/// Write `v` as MetaImage (spacing 1, little endian): `.mha` with the data
+/// Write `v` as MetaImage (its spacing, little endian): `.mha` with the data
 /// after the header, or with `detached` a `.mhd` header and a `.raw` (or
 /// `.zraw` when compressed) beside it. Atomic.
 pub fn write_metaimage(
@@ -635,9 +634,12 @@ pub fn write_metaimage(
         data
     };
     let h = format!(
-        "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\nCompressedData = {}\n{}DimSize = {nx} {ny} {nz}\nElementSpacing = 1 1 1\nElementNumberOfChannels = 1\nElementType = {t}\n",
+        "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\nCompressedData = {}\n{}DimSize = {nx} {ny} {nz}\nElementSpacing = {} {} {}\nElementNumberOfChannels = 1\nElementType = {t}\n",
         if compressed { "True" } else { "False" },
         if compressed { format!("CompressedDataSize = {}\n", data.len()) } else { String::new() },
+        v.spacing[0],
+        v.spacing[1],
+        v.spacing[2],
     );
     let ext = if compressed { "zraw" } else { "raw" };
     write_split(path, h, &data, detached.then_some(ext), |f| {
@@ -701,6 +703,7 @@ mod tests {
         let mut signed = v.clone();
         signed.data.iter_mut().for_each(|x| *x += 32768);
         signed.map.offset = 32768;
+        signed.spacing = [0.5; 3];
         assert_eq!(load_nrrd(&p).unwrap(), signed);
         // Detached with a byte skip.
         std::fs::write(d.path().join("b.raw"), [vec![0u8; 7], be.clone()].concat()).unwrap();
@@ -710,6 +713,7 @@ mod tests {
         let p = d.path().join("c.mhd");
         std::fs::write(d.path().join("c.raw"), &be).unwrap();
         std::fs::write(&p, "ObjectType = Image\nNDims = 3\nDimSize = 6 5 4\nElementSpacing = 0.7 0.7 0.7\nElementType = MET_SHORT\nElementByteOrderMSB = True\nElementDataFile = c.raw\n").unwrap();
+        signed.spacing = [0.7; 3];
         assert_eq!(load_metaimage(&p).unwrap(), signed);
     }
 
@@ -731,7 +735,8 @@ mod tests {
             ("NRRD0004\ntype: float\ndimension: 3\nsizes: 6 5 4\nencoding: raw\n\n", &data[..], "type \"float\""),
             ("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 6 5 4 2\nencoding: raw\n\n", &data[..], "a 3D volume"),
             ("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 100000 100000 100000\nencoding: raw\n\n", &data[..], "out of range"),
-            ("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 6 5 4\nspacings: 1 1 2\nencoding: raw\n\n", &data[..], "anisotropic"),
+            ("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 6 5 4\nspacings: 1 1 200\nencoding: raw\n\n", &data[..], "more than 64 times"),
+            ("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 6 5 4\nspacings: 1 0 1\nencoding: raw\n\n", &data[..], "not three positive"),
             ("NRRD0004\ntype: ushort\ndimension: 3\nsizes: 6 5 4\nencoding: raw\n\n", &data[..], "endian"),
             ("NRRD0004\ndimension: 3\nsizes: 6 5 4\nencoding: raw\n\n", &data[..], "\"type\""),
             ("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 6 5 4\nencoding: gzip\n\n", &data[..], "does not decode"),
@@ -761,7 +766,7 @@ mod tests {
             (ok, &data[..10], "truncated"),
             ("NDims = 3\nDimSize = 6 5 4\nElementType = MET_FLOAT\nElementDataFile = LOCAL\n", &data[..], "MET_FLOAT"),
             ("NDims = 2\nDimSize = 6 5\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", &data[..], "3D volume"),
-            ("NDims = 3\nDimSize = 6 5 4\nElementSpacing = 1 1 3\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", &data[..], "anisotropic"),
+            ("NDims = 3\nDimSize = 6 5 4\nElementSpacing = 1 -1 3\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", &data[..], "not three positive"),
             ("NDims = 3\nDimSize = 6 5 4\nElementNumberOfChannels = 3\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", &data[..], "one channel"),
             ("NDims = 3\nDimSize = 6 5 4\nCompressedData = True\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", &data[..], "does not decode"),
             ("NDims = 3\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", &data[..], "DimSize"),

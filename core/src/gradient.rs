@@ -113,14 +113,28 @@ impl Stencil {
         self.m.inverse() * DVec3::from_array(d)
     }
 
-    /// Object-space gradient (undoing the view's axis permutation and flips).
+    /// Object-space gradient (undoing the view's axis permutation and
+    /// flips), per world unit: the per-voxel differences scaled by the
+    /// view's `S⁻¹` ([`View::scale`]; exact when the voxels are isotropic).
     pub fn gradient_object(&self, view: &View, d: [f64; 3]) -> DVec3 {
         let g = self.gradient_perm(d).to_array();
         let mut o = [0.0; 3];
-        for k in 0..3 {
-            o[view.axes[k]] = if view.flip[k] { -g[k] } else { g[k] };
+        for (k, &gk) in g.iter().enumerate() {
+            let a = view.axes[k];
+            o[a] = (if view.flip[k] { -gk } else { gk }) / view.scale[a];
         }
         DVec3::from_array(o)
+    }
+
+    /// The rows of `S⁻¹·M⁻¹` in the permuted frame: SHADE's transform,
+    /// differences to the permuted gradient per world unit. `|t| < 2`
+    /// holds as for `M⁻¹` (every `S` component is at least 1).
+    pub fn transform_rows(&self, view: &View) -> [[f64; 3]; 3] {
+        let m = self.m.inverse();
+        [0, 1, 2].map(|r| {
+            let s = view.scale[view.axes[r]];
+            m.row(r).to_array().map(|t| t / s)
+        })
     }
 }
 

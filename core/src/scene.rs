@@ -97,6 +97,7 @@ struct VolumeFile {
     voxel_type: Option<String>,
     frames: Option<usize>,
     first: Option<usize>,
+    spacing: Option<[f64; 3]>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -457,6 +458,9 @@ pub struct Scene {
     pub frames: Option<usize>,
     /// Number of the first file of a series.
     pub first: usize,
+    /// Voxel spacing `[sx, sy, sz]` (`[volume] spacing`), overriding the
+    /// file's (`None`: the volume's own, `Volume::spacing`).
+    pub spacing: Option<[f64; 3]>,
 }
 
 impl Scene {
@@ -483,7 +487,37 @@ impl Scene {
             gradient_opacity: None,
             frames: None,
             first: 0,
+            spacing: None,
         }
+    }
+
+    /// The voxel spacing a render uses: the scene's, else the volume's.
+    pub fn spacing_of(&self, vol: &Volume) -> [f64; 3] {
+        self.spacing.unwrap_or(vol.spacing)
+    }
+
+    /// The parallel view of `vol` (its dims, the spacing of
+    /// [`Scene::spacing_of`]).
+    pub fn view_of(&self, vol: &Volume) -> Result<crate::view::View, CoreError> {
+        crate::view::View::with_spacing(self.rotate, vol.dims, self.spacing_of(vol))
+    }
+
+    /// The perspective view of `vol` with the eye `l` from its centre.
+    /// Perspective frames take isotropic voxels only (their templates and
+    /// frustum weights are in voxel units): anisotropic spacing is an
+    /// error saying so.
+    pub fn perspective_of(
+        &self,
+        vol: &Volume,
+        l: f64,
+    ) -> Result<crate::perspective::Perspective, CoreError> {
+        let sp = self.spacing_of(vol);
+        if crate::view::normalized_scale(sp)? != [1.0; 3] {
+            return Err(CoreError::View(format!(
+                "voxel spacing {sp:?} is anisotropic: perspective views take isotropic voxels only (render it parallel, or resample)"
+            )));
+        }
+        crate::perspective::Perspective::new(self.rotate, vol.dims, l)
     }
 
     /// The volume of time step `t` (the only one of a static scene).
@@ -554,6 +588,12 @@ impl Scene {
                 )))
             }
         };
+        if let Some(sp) = v.spacing {
+            crate::view::normalized_scale(sp).map_err(|e| match e {
+                CoreError::View(m) => err(format!("volume.spacing: {m}")),
+                e => e,
+            })?;
+        }
         for (k, a) in f.view.rotate.iter().enumerate() {
             if !a.is_finite() {
                 return Err(err(format!("view.rotate[{k}] = {a} is not a finite angle")));
@@ -734,6 +774,7 @@ impl Scene {
             gradient_opacity: f.gradient.opacity,
             frames: v.frames,
             first: v.first.unwrap_or(0),
+            spacing: v.spacing,
         })
     }
 }

@@ -26,6 +26,18 @@
 //! enters the base plane; it is then halved until Eq. 3,
 //! `o ≤ min(1 − dx, 1 − dy)`, holds (0 when that minimum is 0, i.e. at 45°).
 //! The paper does not say how the offset is reduced: halving is our reading.
+//!
+//! **Anisotropic voxels.** With voxel spacing `σ = (σx, σy, σz)` the object
+//! is `world = R·S·(p − c)` with `S = diag(σ) / min(σ)` (so world units are
+//! the smallest spacing, and isotropic data of any spacing has `S = I`
+//! exactly: [`normalized_scale`]). The hardware still works in voxel index
+//! space: the base plane, shears, offset and template come from the ray
+//! direction in index space, `ray ∝ S⁻¹·Rᵀ·ẑ` ([`View::ray`]); the warp
+//! ([`View::warp_matrix`], through [`View::project`]) absorbs `S`; gradients
+//! are taken per index axis and scaled by `S⁻¹` before shading
+//! ([`View::scale`]). `dir`, `e_col` and `e_row` stay the rotation's unit
+//! vectors (`Rᵀ·ẑ`, `Rᵀ·x̂`, `−Rᵀ·ŷ`): directions in the object's
+//! orientation measured in world units, where lights live.
 
 use crate::CoreError;
 use glam::{DMat3, DVec3};
@@ -37,12 +49,18 @@ pub struct View {
     pub rotate_deg: [f64; 3],
     /// Volume extent `[nx, ny, nz]`.
     pub dims: [usize; 3],
-    /// View direction in object space (unit).
+    /// `S`: world units per voxel step along each object axis (the voxel
+    /// spacing over its smallest component; `[1, 1, 1]` for isotropic data).
+    pub scale: [f64; 3],
+    /// View direction, the rotation's `Rᵀ·ẑ` (unit, world units).
     pub dir: DVec3,
-    /// Image column axis in object space (unit).
+    /// Image column axis, `Rᵀ·x̂` (unit, world units).
     pub e_col: DVec3,
-    /// Image row axis in object space (unit).
+    /// Image row axis, `−Rᵀ·ŷ` (unit, world units).
     pub e_row: DVec3,
+    /// The rays' direction in voxel index space, `S⁻¹·dir` normalized
+    /// (`dir` itself when `S = I`): what the base plane and shears follow.
+    pub ray: DVec3,
     /// Object axis of `u`, `v`, `w` (`axes[2]` is the major axis).
     pub axes: [usize; 3],
     /// Whether `u`, `v`, `w` run against the object axis.
@@ -53,7 +71,8 @@ pub struct View {
     pub dx: f64,
     /// Shear per slice along `v`, in `[0, 1]`.
     pub dy: f64,
-    /// `|d_w|`: world distance per slice is `1 / |d_w|` (1 to √3).
+    /// `|ray_w|`: the index-space distance per slice along a ray is
+    /// `1 / |ray_w|` (1 to √3; in world units when isotropic).
     pub dw: f64,
     /// The major-axis offset before Eq. 3 is applied (paper §3).
     pub offset_raw: f64,
@@ -114,9 +133,51 @@ pub fn reduce_offset(o: f64, omax: f64) -> f64 {
     o
 }
 
+/// `S` of a voxel spacing: the spacing over its smallest component, each
+/// component within `1e-6` of 1 made exactly 1 (so isotropic spacing of any
+/// size, as files round it, is `[1, 1, 1]`). Spacing must be positive and
+/// finite.
+pub fn normalized_scale(spacing: [f64; 3]) -> Result<[f64; 3], CoreError> {
+    if spacing.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+        return Err(CoreError::View(format!(
+            "voxel spacing {spacing:?} is not three positive finite numbers"
+        )));
+    }
+    let lo = spacing.iter().cloned().fold(f64::MAX, f64::min);
+    let s = spacing.map(|x| {
+        let r = x / lo;
+        if (r - 1.0).abs() < 1e-6 {
+            1.0
+        } else {
+            r
+        }
+    });
+    if s.iter().any(|&r| r > MAX_ANISOTROPY) {
+        return Err(CoreError::View(format!(
+            "voxel spacing {spacing:?}: one axis is more than {MAX_ANISOTROPY} times another"
+        )));
+    }
+    Ok(s)
+}
+
+/// The largest ratio of voxel spacings [`normalized_scale`] accepts.
+pub const MAX_ANISOTROPY: f64 = 64.0;
+
 impl View {
-    /// The view for rotation angles (degrees) of a volume of `dims`.
+    /// The view for rotation angles (degrees) of a volume of `dims` with
+    /// isotropic voxels.
     pub fn new(rotate_deg: [f64; 3], dims: [usize; 3]) -> Result<View, CoreError> {
+        View::with_spacing(rotate_deg, dims, [1.0; 3])
+    }
+
+    /// The view for rotation angles (degrees) of a volume of `dims` whose
+    /// voxels are `spacing` apart along x, y, z (any unit; only the ratios
+    /// matter).
+    pub fn with_spacing(
+        rotate_deg: [f64; 3],
+        dims: [usize; 3],
+        spacing: [f64; 3],
+    ) -> Result<View, CoreError> {
         for (k, a) in rotate_deg.iter().enumerate() {
             if !a.is_finite() {
                 return Err(CoreError::View(format!(
@@ -132,7 +193,13 @@ impl View {
         let dir = (rt * DVec3::Z).normalize();
         let e_col = rt * DVec3::X;
         let e_row = -(rt * DVec3::Y);
-        let da = dir.abs().to_array();
+        let scale = normalized_scale(spacing)?;
+        let ray = if scale == [1.0; 3] {
+            dir
+        } else {
+            (dir / DVec3::from_array(scale)).normalize()
+        };
+        let da = ray.abs().to_array();
         let major = if da[0] >= da[1] && da[0] >= da[2] {
             0
         } else if da[1] >= da[2] {
@@ -142,7 +209,7 @@ impl View {
         };
         let others: Vec<usize> = (0..3).filter(|&a| a != major).collect();
         let axes = [others[0], others[1], major];
-        let d = dir.to_array();
+        let d = ray.to_array();
         let flip = axes.map(|a| d[a] < 0.0);
         let n = axes.map(|a| dims[a]);
         let dw = da[major];
@@ -163,9 +230,11 @@ impl View {
         let mut v = View {
             rotate_deg,
             dims,
+            scale,
             dir,
             e_col,
             e_row,
+            ray,
             axes,
             flip,
             n,
@@ -179,7 +248,7 @@ impl View {
         // from the image plane at distance D in front of the centre.
         let c = v.centre();
         let dist = v.image_plane_distance();
-        let start = c - dist * dir;
+        let start = c - dist * ray;
         let w0 = v.to_perm(start).z;
         let t = (-w0 / dw).ceil();
         let o = (w0 + t * dw).clamp(0.0, 1.0);
@@ -197,9 +266,23 @@ impl View {
         ) * 0.5
     }
 
-    /// Length of the volume's diagonal, in voxels.
+    /// Whether the voxels are isotropic (`S = I`).
+    pub fn is_isotropic(&self) -> bool {
+        self.scale == [1.0; 3]
+    }
+
+    /// A displacement in world units (in the object's orientation, as
+    /// `dir`, `e_col`, `e_row`) as a displacement in voxel index space:
+    /// `S⁻¹·v` (exactly `v` when `S = I`).
+    #[inline]
+    pub fn to_index(&self, v: DVec3) -> DVec3 {
+        v / DVec3::from_array(self.scale)
+    }
+
+    /// Length of the volume's diagonal, in world units (voxels when
+    /// isotropic).
     pub fn diagonal(&self) -> f64 {
-        let [a, b, c] = self.dims.map(|d| d as f64);
+        let [a, b, c] = std::array::from_fn(|k| self.dims[k] as f64 * self.scale[k]);
         (a * a + b * b + c * c).sqrt()
     }
 
@@ -279,7 +362,7 @@ impl View {
         self.object_map().sample_point(bu, bv, s, o)
     }
 
-    /// Pixels per voxel of an image of `size` with `zoom`: the diagonal fits
+    /// Pixels per world unit (per voxel when isotropic) of an image of `size` with `zoom`: the diagonal fits
     /// the smaller image side at zoom 1, at every angle.
     pub fn pixels_per_voxel(&self, size: [usize; 2], zoom: f64) -> f64 {
         zoom * size[0].min(size[1]) as f64 / self.diagonal()
@@ -289,7 +372,7 @@ impl View {
     /// object point.
     pub fn project(&self, p: DVec3, size: [usize; 2], zoom: f64) -> [f64; 2] {
         let s = self.pixels_per_voxel(size, zoom);
-        let q = p - self.centre();
+        let q = (p - self.centre()) * DVec3::from_array(self.scale);
         [
             q.dot(self.e_col) * s + size[0] as f64 / 2.0 - 0.5,
             q.dot(self.e_row) * s + size[1] as f64 / 2.0 - 0.5,
@@ -300,9 +383,9 @@ impl View {
     pub fn unproject(&self, px: f64, py: f64, size: [usize; 2], zoom: f64) -> DVec3 {
         let s = self.pixels_per_voxel(size, zoom);
         self.centre()
-            + ((px + 0.5 - size[0] as f64 / 2.0) / s) * self.e_col
-            + ((py + 0.5 - size[1] as f64 / 2.0) / s) * self.e_row
-            - self.image_plane_distance() * self.dir
+            + self.to_index(((px + 0.5 - size[0] as f64 / 2.0) / s) * self.e_col)
+            + self.to_index(((py + 0.5 - size[1] as f64 / 2.0) / s) * self.e_row)
+            - self.to_index(self.image_plane_distance() * self.dir)
     }
 
     /// The warp: base-plane index `(i, j)` (from [`View::base_origin`]) →
@@ -471,6 +554,57 @@ mod tests {
             );
             assert!(v.dx <= 1.0 && v.dy <= 1.0 && v.dx >= 0.0 && v.dy >= 0.0);
         }
+    }
+
+    /// Anisotropic voxels: the base plane follows the index-space ray, the
+    /// samples of one ray project to one pixel, `project` measures world
+    /// distances, and `unproject` lands on the ray; isotropic spacing of
+    /// any size is exactly `View::new`.
+    #[test]
+    fn anisotropic_view_geometry() {
+        let iso = View::new([70.0, 30.0, 10.0], [20, 24, 28]).unwrap();
+        let iso2 = View::with_spacing([70.0, 30.0, 10.0], [20, 24, 28], [0.7; 3]).unwrap();
+        assert_eq!(iso, iso2);
+        // A view 60° from z towards x is x-major; with z voxels 4 units
+        // deep the index-space ray leans further towards x: its shear along
+        // z is 1 / (4·tan 60°).
+        let v = View::with_spacing([0.0, 60.0, 0.0], [16, 16, 16], [1.0, 1.0, 4.0]).unwrap();
+        let w = View::new([0.0, 60.0, 0.0], [16, 16, 16]).unwrap();
+        assert_eq!(w.axes[2], 0);
+        assert_eq!(v.axes[2], 0, "{:?}", v.ray);
+        // World: d = (sin 60, 0, cos 60)·sign; index: z shrinks by 4.
+        let want = (60f64.to_radians().tan() * 4.0).recip();
+        assert!((v.dx.max(v.dy) - want).abs() < 1e-12, "{} {}", v.dx, v.dy);
+        for rotate in [[70.0, 30.0, 10.0], [10.0, 80.0, -30.0], [0.0, 0.0, 0.0]] {
+            let v = View::with_spacing(rotate, [20, 24, 12], [1.0, 1.0, 2.0]).unwrap();
+            let a = v.project(v.sample_point(3.0, 4.0, 0.0, 0.0), [64, 64], 1.0);
+            let b = v.project(v.sample_point(3.0, 4.0, 9.0, v.offset), [64, 64], 1.0);
+            assert!((a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9);
+            // A voxel step along z is two world units long, one along x or
+            // y one: its image length and its depth make up that length.
+            let s = v.pixels_per_voxel([64, 64], 1.0);
+            let c = v.centre();
+            for (k, len) in [(0, 1.0), (1, 1.0), (2, 2.0)] {
+                let mut e = DVec3::ZERO;
+                e[k] = 1.0;
+                let p0 = v.project(c, [64, 64], 1.0);
+                let p1 = v.project(c + e, [64, 64], 1.0);
+                let depth = (e * DVec3::from_array(v.scale)).dot(v.dir);
+                let img = ((p1[0] - p0[0]).powi(2) + (p1[1] - p0[1]).powi(2)).sqrt() / s;
+                assert!(
+                    (img * img + depth * depth - len * len).abs() < 1e-9,
+                    "{rotate:?} axis {k}"
+                );
+            }
+            // unproject → the ray of that pixel.
+            let q = v.unproject(10.0, 20.0, [64, 64], 1.0);
+            let p = v.project(q + 5.0 * v.to_index(v.dir), [64, 64], 1.0);
+            assert!((p[0] - 10.0).abs() < 1e-9 && (p[1] - 20.0).abs() < 1e-9);
+            assert!(v.offset <= eq3_max_offset(v.dx, v.dy) + 1e-15);
+        }
+        assert!(View::with_spacing([0.0; 3], [4, 4, 4], [1.0, 0.0, 1.0]).is_err());
+        assert!(View::with_spacing([0.0; 3], [4, 4, 4], [1.0, f64::NAN, 1.0]).is_err());
+        assert!(View::with_spacing([0.0; 3], [4, 4, 4], [1.0, 1.0, 100.0]).is_err());
     }
 
     #[test]

@@ -25,6 +25,10 @@ pub struct Volume {
     /// How the unsigned voxel words the hardware sees relate to the file's
     /// values (identity for unsigned data without scaling).
     pub map: ValueMap,
+    /// Distance between voxel centres along x, y, z, in the file's unit
+    /// (mm for scans; `[1, 1, 1]` when a format carries none). Only the
+    /// ratios matter to a render (`cube3_core::view::normalized_scale`).
+    pub spacing: [f64; 3],
 }
 
 /// The file's values from the voxel words: `value = slope · (word −
@@ -160,6 +164,7 @@ impl Volume {
             bits,
             data: vec![0; dims[0] * dims[1] * dims[2]],
             map: ValueMap::IDENTITY,
+            spacing: [1.0; 3],
         })
     }
 
@@ -407,6 +412,7 @@ pub fn load_raw(path: &Path, dims: [usize; 3], t: RawType) -> Result<Volume, Cor
         bits: if t == RawType::U8 { 8 } else { 16 },
         data: decode(&bytes, t),
         map: ValueMap::IDENTITY,
+        spacing: [1.0; 3],
     })
 }
 

@@ -4,9 +4,15 @@
 //! Datapath, per sample:
 //! 1. **Transform.** `g = T·D`: the ABC unit's three sheared-space
 //!    differences `D = (du, dv, dr)` times the per-view 3×3 matrix
-//!    `T = M⁻¹` of `cube3_core::gradient::Stencil` (signed coefficients,
-//!    `F_T` fraction bits, `|t| < 2`), rounded half-up to `G_g` fraction
-//!    bits: the gradient in the permuted object frame, data units per voxel.
+//!    `T = S⁻¹·M⁻¹` of `cube3_core::gradient::Stencil::transform_rows`
+//!    (signed coefficients, `F_T` fraction bits, `|t| < 2`), rounded
+//!    half-up to `G_g` fraction bits: the gradient in the permuted object
+//!    frame, data units per world unit. `S` is the view's voxel scale
+//!    (`cube3_core::view::View::scale`, every component ≥ 1): for
+//!    anisotropic voxels it divides row `k` by the spacing along permuted
+//!    axis `k`, so no width changes and the bound below (which uses this
+//!    view's actual coefficient errors `|t̃ − t|`) holds as stated; for
+//!    isotropic voxels `S = I` and `T = M⁻¹`.
 //! 2. **Magnitude.** `q = g·g`, exact (the square of `|g|`, `2·G_g` fraction
 //!    bits). Gradient-modulated opacity reads its magnitude bin from `q` by
 //!    comparing with host-computed squared bin edges (exact, no root).

@@ -19,6 +19,8 @@
 //! | Marschner–Lobb 256³ | rtl MIP / Sheared3D-f64 MIP | the per-sample bound |
 //! | (slow) the phantom at 512³, 16 bits | rtl MIP / Sheared3D-f64 MIP | the per-sample bound |
 //! | SHADE at zero, one-LSB and full-scale gradients (the rsqrt table's ends), every stencil | SHADE / f64 twin | SHADE's per-input bound |
+//! | voxels 1 × 1 × 2 against the same volume resampled to cubes, every model, MIP and lit ([`anisotropic`]) | each model / itself on the resampled volume | a stated tolerance on the paper's measure |
+//! | a sphere on a 1 × 1 × 2.5 grid | rtl MIP silhouette / the sphere's diameter | 1 pixel |
 //!
 //! Each case returns rows of [`CaseRow`]; a row holds when its measured
 //! value is within its bound.
@@ -57,11 +59,12 @@ impl CaseRow {
 /// A case of the suite: its name and the function that measures it.
 pub type Case = (&'static str, fn() -> Result<Vec<CaseRow>, SimError>);
 
+pub mod anisotropic;
 pub mod mip;
 mod shade;
 
 /// Every case, fast ones (a few seconds in release together).
-pub const CASES: [Case; 13] = [
+pub const CASES: [Case; 15] = [
     ("slab", slab),
     ("long-rays", long_rays),
     ("wide-tree", wide_tree),
@@ -75,6 +78,8 @@ pub const CASES: [Case; 13] = [
     ("extreme-values", extreme_values),
     ("step-16bit", step_16bit),
     ("thin", thin),
+    ("anisotropic-resampled", anisotropic::resampled),
+    ("anisotropic-round", anisotropic::round),
 ];
 
 /// Slow cases (a minute or more): `cube3 hardcases --slow`, not `make test`.
@@ -111,6 +116,7 @@ fn slab_scene(x: f64, n: usize) -> (Volume, Scene) {
         bits: 8,
         data: vec![100; 64 * 64 * n],
         map: Default::default(),
+        spacing: [1.0; 3],
     };
     let mut s = small_scene(&vol, [0.0, 0.0, 0.0], Projection::Composite);
     s.size = [64, 64];

@@ -370,7 +370,7 @@ pub fn render(
     if let Some(l) = scene.eye_distance {
         return render_perspective(scene, vol, model, opts, l);
     }
-    let view = View::new(scene.rotate, vol.dims)?;
+    let view = scene.view_of(vol)?;
     let t0 = Instant::now();
     // The transfer function is in the file's values; the models classify
     // voxel words.
@@ -508,7 +508,7 @@ fn render_perspective(
     opts: &RenderOptions,
     l: f64,
 ) -> Result<Rendered, SimError> {
-    let p = Perspective::new(scene.rotate, vol.dims, l)?;
+    let p = scene.perspective_of(vol, l)?;
     let t0 = Instant::now();
     let transfer = vol.map.transfer_to_words(&scene.transfer);
     let sh = Shading {

@@ -177,6 +177,7 @@ fn slab_warning_and_the_width_it_suggests() {
         bits: 8,
         data: vec![100; 64 * 64 * 512],
         map: Default::default(),
+        spacing: [1.0; 3],
     };
     let centre = |s: &Scene, m: Model| {
         let r = render(s, &vol, m, &RenderOptions::default()).unwrap();

@@ -77,17 +77,90 @@ fn real_float32_scan_within_half_a_step() {
 
 /// nibabel's two-slice MR series: read as DICOM (sorted along the normal,
 /// spacing from ImagePositionPatient: 3 mm between slices of 1.797 mm
-/// pixels), and refused as anisotropic, naming the spacing it found.
+/// pixels) and rendered at those proportions by every model.
 #[test]
 #[ignore = "needs make real-scans (nibabel's test data)"]
-fn real_dicom_series_is_read_and_its_spacing_named() {
-    let e = cube3_core::dicom::load_dicom_series(&dir().join("dicom-mr"))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("anisotropic spacing [1.796875, 1.796875, 2.99"),
-        "{e}"
-    );
+fn real_dicom_series_is_read_with_its_spacing() {
+    let path = dir().join("dicom-mr");
+    let v = cube3_core::dicom::load_dicom_series(&path).unwrap();
+    assert_eq!(v.dims[2], 2);
+    assert_eq!(&v.spacing[..2], &[1.796875, 1.796875]);
+    assert!((v.spacing[2] - 3.0).abs() < 0.01, "{:?}", v.spacing);
+    let mut s = Scene::builtin_default();
+    s.volume = VolumeSource::Dicom { path };
+    s.size = [48, 48];
+    s.rotate = [60.0, 20.0, 0.0];
+    s.projection = Projection::Mip;
+    for m in Model::ALL {
+        let r = render(&s, &v, m, &RenderOptions::default()).unwrap();
+        assert!(r.image.data.iter().any(|p| p[0] > 0.0), "{m:?}");
+    }
+}
+
+/// nibabel's anisotropic 4D files (NIfTI-1 example4d.nii.gz, 2 × 2 × 2.2
+/// mm, and NIfTI-2 example_nifti2.nii.gz): every time step reads as
+/// nibabel decodes it, the spacing is nibabel's zooms, and the series
+/// renders frame by frame as a time series.
+#[test]
+#[ignore = "needs make real-scans (nibabel's test data)"]
+fn real_anisotropic_4d_files() {
+    for (file, stem) in [
+        ("example4d.nii.gz", "example4d"),
+        ("example_nifti2.nii.gz", "example_nifti2"),
+    ] {
+        let path = dir().join(file);
+        let meta = std::fs::read_to_string(dir().join(format!("{stem}.json"))).unwrap();
+        let nums = |key: &str| -> Vec<f64> {
+            meta.split(&format!("\"{key}\": ["))
+                .nth(1)
+                .and_then(|r| r.split(']').next())
+                .unwrap()
+                .split(',')
+                .map(|x| x.trim().parse().unwrap())
+                .collect()
+        };
+        let (shape, zooms) = (nums("shape"), nums("zooms"));
+        let frames = shape[3] as usize;
+        assert_eq!(cube3_core::volume::nifti_frames(&path).unwrap(), frames);
+        let raw = std::fs::read(dir().join(format!("{stem}.i16"))).unwrap();
+        let words: Vec<u16> = raw
+            .chunks_exact(2)
+            .map(|c| (i16::from_le_bytes([c[0], c[1]]) as i32 + 32768) as u16)
+            .collect();
+        let n = words.len() / frames;
+        for t in 0..frames {
+            let v = cube3_core::volume::load_nifti_frame(&path, t).unwrap();
+            assert_eq!(
+                v.dims.map(|d| d as f64).to_vec(),
+                shape[..3].to_vec(),
+                "{file}"
+            );
+            assert!(v.data == words[t * n..(t + 1) * n], "{file} step {t}");
+            for k in 0..3 {
+                assert!(
+                    (v.spacing[k] - zooms[k]).abs() < 1e-5,
+                    "{file}: {:?} {zooms:?}",
+                    v.spacing
+                );
+            }
+        }
+        assert!(zooms[2] > zooms[0] * 1.05, "{file} is anisotropic");
+        let mut s = Scene::builtin_default();
+        s.volume = VolumeSource::Nifti { path: path.clone() };
+        s.frames = Some(frames);
+        s.size = [48, 48];
+        s.projection = Projection::Mip;
+        let mut images = Vec::new();
+        for t in 0..frames {
+            let v = s.volume_at(t).unwrap();
+            images.push(
+                render(&s, &v, Model::Rtl, &RenderOptions::default())
+                    .unwrap()
+                    .image,
+            );
+        }
+        assert!(images[0].data.iter().any(|p| p[0] > 0.0), "{file}");
+    }
 }
 
 proptest! {

@@ -269,6 +269,7 @@ fn render_two_cubed_every_projection_by_hand() {
         bits: 8,
         data: vals.to_vec(),
         map: Default::default(),
+        spacing: [1.0; 3],
     };
     let view = View::new([0.0; 3], [2, 2, 2]).unwrap();
     let oq = (view.offset * 256.0).floor() as i64;

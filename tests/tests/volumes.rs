@@ -6,13 +6,23 @@ use cube3_core::scene::{Scene, VolumeSource};
 use cube3_core::volume::builtin;
 use cube3_sim::{render, Model, RenderOptions};
 
-/// NIfTI-1, NIfTI-2, NRRD (raw and gzip, attached and detached) and
-/// MetaImage (.mha and .mhd, raw and compressed) of one phantom load to the
-/// same voxels and render to the same rtl roots and image as the built-in.
+/// NIfTI-1, NIfTI-2, NRRD (raw and gzip, attached and detached),
+/// MetaImage (.mha and .mhd, raw and compressed) and a DICOM series of one
+/// phantom load to the same voxels and spacing and render to the same rtl
+/// roots and image as the built-in — with cubic voxels and with
+/// anisotropic ones (0.75 × 0.75 × 2.5 mm, exact in every format's
+/// number syntax, NIfTI-1's f32 among them).
 #[test]
 fn every_format_renders_identical_pixels() {
+    for spacing in [[1.0; 3], [0.75, 0.75, 2.5]] {
+        every_format_at(spacing);
+    }
+}
+
+fn every_format_at(spacing: [f64; 3]) {
     let d = tempfile::tempdir().unwrap();
-    let v = builtin::phantom([30, 28, 26], 8).unwrap();
+    let mut v = builtin::phantom([30, 28, 26], 8).unwrap();
+    v.spacing = spacing;
     let mut files = Vec::new();
     let p = d.path().join("v1.nii");
     cube3_core::volume::write_nifti(&p, &v).unwrap();
@@ -39,8 +49,7 @@ fn every_format_renders_identical_pixels() {
     // A DICOM series: one file a slice, written in reverse order of
     // position so the reader must sort them.
     let series = d.path().join("dicom");
-    cube3_core::dicom::write_dicom_series(&series, &v, 0.8, "1.2.826.0.1.3680043.9.7777.1")
-        .unwrap();
+    cube3_core::dicom::write_dicom_series(&series, &v, "1.2.826.0.1.3680043.9.7777.1").unwrap();
     let n = v.dims[2];
     for z in 0..n {
         let a = series.join(format!("slice{z:04}.dcm"));
@@ -70,7 +79,7 @@ fn dicom_series_signed_and_malformed() {
     let d = tempfile::tempdir().unwrap();
     let v = builtin::ct_sphere([20, 18, 12]).unwrap();
     let dir = d.path().join("ct");
-    cube3_core::dicom::write_dicom_series(&dir, &v, 0.6, "1.2.826.0.1.3680043.9.7777.2").unwrap();
+    cube3_core::dicom::write_dicom_series(&dir, &v, "1.2.826.0.1.3680043.9.7777.2").unwrap();
     // A file that is not DICOM is skipped.
     std::fs::write(dir.join("README.txt"), "not a slice").unwrap();
     let got = cube3_core::dicom::load_dicom_series(&dir).unwrap();
@@ -82,7 +91,7 @@ fn dicom_series_signed_and_malformed() {
     };
     // Another series' slice in the directory.
     let other = d.path().join("other");
-    cube3_core::dicom::write_dicom_series(&other, &v, 0.6, "1.2.826.0.1.3680043.9.7777.3").unwrap();
+    cube3_core::dicom::write_dicom_series(&other, &v, "1.2.826.0.1.3680043.9.7777.3").unwrap();
     std::fs::copy(other.join("slice0003.dcm"), dir.join("zz.dcm")).unwrap();
     let e = load(&dir);
     assert!(e.contains("mixed series") && e.contains("zz.dcm"), "{e}");

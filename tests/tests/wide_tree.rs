@@ -74,6 +74,7 @@ fn wide_tree_is_closer_to_exact_on_a_translucent_slab() {
         bits: 8,
         data: vec![100; 32 * 32 * n],
         map: Default::default(),
+        spacing: [1.0; 3],
     };
     let mut s = phantom();
     s.volume = VolumeSource::Phantom {

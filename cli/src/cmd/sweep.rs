@@ -280,7 +280,7 @@ pub(crate) fn cmd_sweep(a: SweepArgs) -> Result<(), Fail> {
     }
     if let Some((frows, dev)) = &fmax {
         let units = frame_units(&scene);
-        let view = cube3_core::view::View::new(scene.rotate, vol.dims)?;
+        let view = scene.view_of(&vol)?;
         let n = vol.dims.iter().copied().max().unwrap_or(1);
         let mut csv = String::from("model,voxel_bits,weight_bits,guard_bits,gradient,device,clock_mhz,limited_by,stages,hw_ms_per_frame,hw_fps,not_measured\n");
         println!("modeled hardware frame rate at measured Fmax ({dev}, {n} pipelines):");

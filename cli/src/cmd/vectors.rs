@@ -312,10 +312,10 @@ fn scene_frame(
                     "--region is for perspective scenes ([view] eye_distance)".into(),
                 ));
             }
-            p.cast(&cube3_core::view::View::new(scene.rotate, vol.dims)?)
+            p.cast(&scene.view_of(&vol)?)
         }
         Some(l) => {
-            let pv = cube3_core::perspective::Perspective::new(scene.rotate, vol.dims, l)?;
+            let pv = scene.perspective_of(&vol, l)?;
             let n = pv.regions.len();
             let k = match region {
                 Some(k) if k < n => k,

@@ -8,9 +8,9 @@ use std::path::Path;
 
 /// Read a NIfTI-1 or NIfTI-2 volume (`.nii` or `.nii.gz`; the version from
 /// `sizeof_hdr`, 348 or 540), unsigned 8- or 16-bit (or signed 16-bit with
-/// no negative voxels), 3D (a 4th dimension of 1 is accepted). Spacing
-/// (`pixdim`) must be isotropic within 1 %: the renderer's rays step in
-/// voxels, so anisotropic data is rejected rather than shown distorted. The
+/// no negative voxels), 3D (a 4th dimension of 1 is accepted). The spacing
+/// (`|pixdim[1..=3]|`) is kept on the volume: anisotropic voxels render at
+/// their true proportions. The
 /// header is checked before the data is read, so absurd dims are never
 /// allocated and a truncated file is an error.
 pub fn load_nifti(path: &Path) -> Result<Volume, CoreError> {
@@ -164,6 +164,7 @@ fn nifti_frame(path: &Path, t: usize) -> Result<(Volume, usize), CoreError> {
             bits: if h.bytes == 1 { 8 } else { 16 },
             data,
             map,
+            spacing: h.spacing,
         },
         h.frames,
     ))
@@ -221,6 +222,7 @@ fn float_volume(name: &str, h: &NiftiHead, body: &[u8]) -> Result<(Volume, usize
             bits: 16,
             data,
             map,
+            spacing: h.spacing,
         },
         1,
     ))
@@ -248,6 +250,8 @@ pub(super) struct NiftiHead {
     /// `scl_slope`, `scl_inter`.
     slope: f64,
     inter: f64,
+    /// `|pixdim[1..=3]|` (1 where the header has 0).
+    spacing: [f64; 3],
 }
 
 /// Parse the fields of a NIfTI-1 header this reader needs, validating them.
@@ -293,7 +297,7 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
     let pix = [f32at(80), f32at(84), f32at(88)].map(f64::from);
     let vox = f32at(108) as f64;
     let (slope, inter) = (f32at(112) as f64, f32at(116) as f64);
-    let (bytes, vox) = nifti_checks(datatype, bitpix, pix, vox, slope, inter)?;
+    let (bytes, vox, spacing) = nifti_checks(datatype, bitpix, pix, vox, slope, inter)?;
     Ok(NiftiHead {
         dims: [d[0] as usize, d[1] as usize, d[2] as usize],
         datatype,
@@ -303,6 +307,7 @@ fn nifti_header(h: &[u8]) -> Result<NiftiHead, String> {
         frames: frames as usize,
         slope,
         inter,
+        spacing,
     })
 }
 
@@ -357,7 +362,8 @@ fn nifti_type(v: &Volume) -> Result<(i16, i16), CoreError> {
 }
 
 /// The checks NIfTI-1 and NIfTI-2 share: a supported datatype (its bytes
-/// per voxel), isotropic finite spacing, a valid voxel offset, no scaling.
+/// per voxel), positive finite spacing (returned; `pixdim` 0 is 1), a valid
+/// voxel offset, valid scaling.
 fn nifti_checks(
     datatype: i16,
     bitpix: i16,
@@ -365,7 +371,7 @@ fn nifti_checks(
     vox: f64,
     slope: f64,
     inter: f64,
-) -> Result<(u64, u64), String> {
+) -> Result<(u64, u64, [f64; 3]), String> {
     let bytes = match (datatype, bitpix) {
         (2, 8) => 1,
         (512, 16) | (4, 16) => 2,
@@ -379,22 +385,21 @@ fn nifti_checks(
     if pix.iter().any(|p| !p.is_finite()) {
         return Err(format!("pixdim {pix:?} is not finite"));
     }
-    let pos: Vec<f64> = pix.iter().map(|p| p.abs()).filter(|&p| p > 0.0).collect();
-    if pos.len() == 3 {
-        let (mn, mx) = pos
-            .iter()
-            .fold((f64::MAX, 0f64), |(a, b), &p| (a.min(p), b.max(p)));
-        if mx > mn * 1.01 {
-            return Err(format!(
-                "spacing (pixdim) {pix:?} is anisotropic: resample to isotropic voxels first"
-            ));
-        }
-    }
+    // pixdim 0 means unknown (NIfTI): then the voxels are taken as cubes.
+    let spacing = if pix.iter().all(|p| p.abs() > 0.0) {
+        pix.map(f64::abs)
+    } else {
+        [1.0; 3]
+    };
+    crate::view::normalized_scale(spacing).map_err(|e| match e {
+        CoreError::View(m) => format!("pixdim: {m}"),
+        e => e.to_string(),
+    })?;
     if !vox.is_finite() || vox < 0.0 || vox > u32::MAX as f64 {
         return Err(format!("vox_offset {vox} is invalid"));
     }
     ValueMap::scaled(0, slope, inter).map_err(|e| format!("scl_inter: {e}"))?;
-    Ok((bytes, vox as u64))
+    Ok((bytes, vox as u64, spacing))
 }
 
 /// Parse the fields of a NIfTI-2 header (540 bytes: 64-bit dims and
@@ -442,7 +447,7 @@ fn nifti2_header(h: &[u8]) -> Result<NiftiHead, String> {
     if vox < 0 {
         return Err(format!("vox_offset {vox} is invalid"));
     }
-    let (bytes, vox) = nifti_checks(
+    let (bytes, vox, spacing) = nifti_checks(
         i16at(12),
         i16at(14),
         pix,
@@ -459,6 +464,7 @@ fn nifti2_header(h: &[u8]) -> Result<NiftiHead, String> {
         frames: frames as usize,
         slope: f64at(176),
         inter: f64at(184),
+        spacing,
     })
 }
 
@@ -483,8 +489,10 @@ pub fn write_nifti2(path: &Path, v: &Volume) -> Result<(), CoreError> {
     for (k, x) in dims.iter().enumerate() {
         h[16 + 8 * k..24 + 8 * k].copy_from_slice(&x.to_le_bytes());
     }
-    for k in 0..4 {
-        h[104 + 8 * k..112 + 8 * k].copy_from_slice(&1.0f64.to_le_bytes());
+    // pixdim[0] (qfac) 1, then the spacing.
+    let pix = [1.0, v.spacing[0], v.spacing[1], v.spacing[2]];
+    for (k, p) in pix.iter().enumerate() {
+        h[104 + 8 * k..112 + 8 * k].copy_from_slice(&p.to_le_bytes());
     }
     h[168..176].copy_from_slice(&544i64.to_le_bytes());
     h[176..184].copy_from_slice(&v.map.slope.to_le_bytes());
@@ -525,8 +533,15 @@ pub fn write_nifti_series(path: &Path, vols: &[Volume]) -> Result<(), CoreError>
     let (dt, bp) = nifti_type(v)?;
     put16(&mut h, 70, dt);
     put16(&mut h, 72, bp);
-    for k in 0..4 {
-        put32f(&mut h, 76 + 4 * k, 1.0);
+    if vols.iter().any(|w| w.spacing != v.spacing) {
+        return Err(CoreError::Volume(
+            "the volumes of a time series must share their spacing".into(),
+        ));
+    }
+    // pixdim[0] (qfac) 1, then the spacing (f32, as NIfTI-1 stores it).
+    let pix = [1.0, v.spacing[0], v.spacing[1], v.spacing[2]];
+    for (k, p) in pix.iter().enumerate() {
+        put32f(&mut h, 76 + 4 * k, *p as f32);
     }
     put32f(&mut h, 108, 352.0);
     put32f(&mut h, 112, v.map.slope as f32);

@@ -109,9 +109,15 @@ fn nifti2_roundtrip_and_errors() {
     let mut b = bytes.clone();
     b[4] = b'x';
     assert!(err(&b).contains("not \"n+2\""));
+    // Anisotropic spacing is kept; a 100:1 ratio or a NaN is refused.
     let mut b = bytes.clone();
     b[112..120].copy_from_slice(&2.0f64.to_le_bytes());
-    assert!(err(&b).contains("anisotropic"));
+    std::fs::write(&p2, &b).unwrap();
+    assert_eq!(load_nifti(&p2).unwrap().spacing, [2.0, 1.0, 1.0]);
+    b[112..120].copy_from_slice(&100.0f64.to_le_bytes());
+    assert!(err(&b).contains("more than 64 times"), "{}", err(&b));
+    b[112..120].copy_from_slice(&f64::NAN.to_le_bytes());
+    assert!(err(&b).contains("not finite"), "{}", err(&b));
     let mut b = bytes.clone();
     b[12..14].copy_from_slice(&16i16.to_le_bytes());
     assert!(err(&b).contains("not supported"));
@@ -199,14 +205,16 @@ fn nifti_roundtrip_and_errors() {
         .unwrap_err()
         .to_string()
         .contains("not a NIfTI-1"));
-    // anisotropic spacing
+    // Anisotropic spacing is kept (pixdim[1..=3]); a zero pixdim means
+    // unknown: cubes.
     let mut b = bytes.clone();
     b[80..84].copy_from_slice(&2.0f32.to_le_bytes());
+    b[84..88].copy_from_slice(&0.5f32.to_le_bytes());
     std::fs::write(&p, &b).unwrap();
-    assert!(load_nifti(&p)
-        .unwrap_err()
-        .to_string()
-        .contains("anisotropic"));
+    assert_eq!(load_nifti(&p).unwrap().spacing, [2.0, 0.5, 1.0]);
+    b[84..88].copy_from_slice(&0.0f32.to_le_bytes());
+    std::fs::write(&p, &b).unwrap();
+    assert_eq!(load_nifti(&p).unwrap().spacing, [1.0; 3]);
 }
 
 /// Orientation: none in the files cube3 writes (RAS, voxel order); an

@@ -1,7 +1,8 @@
 //! The three golden renderers of the paper's §6, in f64:
 //!
 //! - **VolRen**: image-order rays from the image plane, uniform steps of one
-//!   voxel along the view direction, exact 8-neighbour trilinear (Eq. 2),
+//!   world unit along the view direction (one voxel when the voxels are
+//!   isotropic; `View::scale`), exact 8-neighbour trilinear (Eq. 2),
 //!   front-to-back compositing.
 //! - **True3D**: the discrete rays and sample positions of the sheared model
 //!   (`(bu + dx(s+o), bv + dy(s+o), s + o)`), exact 8-neighbour trilinear.
@@ -13,6 +14,8 @@
 //! sample density, no opacity correction for the sampling distance, as in
 //! the paper) and the projection modes. Compositing is front to back.
 //! The discrete-ray models return base-plane images for the host warp.
+//! Gradients are per world unit (`S⁻¹` times the per-voxel differences)
+//! in every model.
 
 use crate::template;
 use crate::{abc, shade};

@@ -1,4 +1,4 @@
-//! VolRen: image-order ray casting with uniform steps, Eq. 2 trilinear, central differences of interpolated values.
+//! VolRen: image-order ray casting with uniform steps (one world unit; one voxel when isotropic), Eq. 2 trilinear, central differences of interpolated values.
 
 use super::*;
 
@@ -11,7 +11,12 @@ pub fn volren(
     zoom: f64,
     opts: GoldenOptions,
 ) -> (Rgb, u64) {
-    let d = view.dir;
+    // One world unit along the view in index space: `dir` itself for
+    // isotropic voxels; anisotropic ones (`S ≥ 1`) shorten it per axis, so
+    // a step still moves at most one voxel per axis (what `Clear::skip_at`
+    // relies on).
+    let d = view.to_index(view.dir);
+    let scale = DVec3::from_array(view.scale);
     let steps = (2.0 * view.image_plane_distance()).ceil() as usize + 1;
     let lo = DVec3::splat(-1.0);
     let hi = DVec3::new(vol.dims[0] as f64, vol.dims[1] as f64, vol.dims[2] as f64);
@@ -49,7 +54,8 @@ pub fn volren(
                     let (v, inside) = trilinear(vol, p);
                     // VolRen's gradient: central differences of trilinear
                     // values one voxel along each object axis (§6).
-                    let grad = || central_gradient(vol, p);
+                    // Per world unit: `S⁻¹` (exactly 1 when isotropic).
+                    let grad = || central_gradient(vol, p) / scale;
                     if !acc.add(sh, v, inside, grad) {
                         break;
                     }

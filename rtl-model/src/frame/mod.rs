@@ -216,8 +216,8 @@ impl GradientStage {
     /// The per-view constants for `view`.
     pub fn setup(&self, view: &View) -> GradView {
         let st = Stencil::new(self.method, view.dx, view.dy);
-        let m = st.m.inverse();
-        let t = [0, 1, 2].map(|r| m.row(r).to_array());
+        // Anisotropic voxels: S⁻¹ folds into the transform (per world unit).
+        let t = st.transform_rows(view);
         let (phong, light) = self.lighting.unwrap_or((
             Phong {
                 ambient: 0.0,
