@@ -19,15 +19,22 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Elem {
     U8,
+    /// int8: words `stored + 128`.
+    I8,
     U16,
+    /// int16: words `stored + 32768`.
     I16,
+    /// float32: quantized to 16-bit words over the data's range
+    /// (`crate::volume::quantize_values`).
+    F32,
 }
 
 impl Elem {
     fn bytes(self) -> usize {
         match self {
-            Elem::U8 => 1,
-            _ => 2,
+            Elem::U8 | Elem::I8 => 1,
+            Elem::U16 | Elem::I16 => 2,
+            Elem::F32 => 4,
         }
     }
 }
@@ -137,18 +144,39 @@ fn read_payload(path: &Path, p: &Payload, dims: [usize; 3], e: Elem) -> Result<V
             u16::from_le_bytes([c[0], c[1]])
         }
     };
-    let (data, bits) = match e {
-        Elem::U8 => (bytes.iter().map(|&b| b as u16).collect(), 8),
-        Elem::U16 => (bytes.chunks_exact(2).map(word).collect(), 16),
+    let offset = |o: u32| ValueMap {
+        offset: o,
+        ..ValueMap::IDENTITY
+    };
+    let (data, bits, map) = match e {
+        Elem::U8 => (bytes.iter().map(|&b| b as u16).collect(), 8, offset(0)),
+        Elem::I8 => (
+            bytes.iter().map(|&b| (b ^ 0x80) as u16).collect(),
+            8,
+            offset(128),
+        ),
+        Elem::U16 => (bytes.chunks_exact(2).map(word).collect(), 16, offset(0)),
         // int16: word = stored + 32768 (ValueMap).
         Elem::I16 => (
             bytes.chunks_exact(2).map(|c| word(c) ^ 0x8000).collect(),
             16,
+            offset(32768),
         ),
-    };
-    let map = ValueMap {
-        offset: if e == Elem::I16 { 32768 } else { 0 },
-        ..ValueMap::IDENTITY
+        Elem::F32 => {
+            let xs: Vec<f64> = bytes
+                .chunks_exact(4)
+                .map(|c| {
+                    let b = [c[0], c[1], c[2], c[3]];
+                    if p.big_endian {
+                        f32::from_be_bytes(b) as f64
+                    } else {
+                        f32::from_le_bytes(b) as f64
+                    }
+                })
+                .collect();
+            let (data, map) = crate::volume::quantize_values(&p.file.display().to_string(), &xs)?;
+            (data, 16, map)
+        }
     };
     Ok(Volume {
         dims,
@@ -247,6 +275,8 @@ pub fn load_nrrd(path: &Path) -> Result<Volume, CoreError> {
     let need = |k: &str| get(k).ok_or_else(|| err(path, format!("the header has no {k:?} field")));
     let elem = match need("type")? {
         "uchar" | "unsigned char" | "uint8" | "uint8_t" => Elem::U8,
+        "signed char" | "int8" | "int8_t" => Elem::I8,
+        "float" => Elem::F32,
         "ushort" | "unsigned short" | "unsigned short int" | "uint16" | "uint16_t" => Elem::U16,
         "short" | "short int" | "signed short" | "signed short int" | "int16" | "int16_t" => {
             Elem::I16
@@ -255,7 +285,7 @@ pub fn load_nrrd(path: &Path) -> Result<Volume, CoreError> {
             return Err(err(
                 path,
                 format!(
-                    "type {t:?} is not supported: allowed uchar/uint8, ushort/uint16, short/int16"
+                    "type {t:?} is not supported: allowed uchar/uint8, signed char/int8, ushort/uint16, short/int16, float"
                 ),
             ))
         }
@@ -286,7 +316,7 @@ pub fn load_nrrd(path: &Path) -> Result<Volume, CoreError> {
         Some("big") => true,
         Some("little") => false,
         None if elem.bytes() == 1 => false,
-        None => return Err(err(path, "16-bit data needs an \"endian\" field")),
+        None => return Err(err(path, "multi-byte data needs an \"endian\" field")),
         Some(e) => return Err(err(path, format!("endian {e:?}: allowed little, big"))),
     };
     let spacing = if let Some(v) = get("spacings") {
@@ -433,13 +463,15 @@ pub fn load_metaimage(path: &Path) -> Result<Volume, CoreError> {
     check_dims(dims).map_err(|e| err(path, e))?;
     let elem = match need("ElementType")? {
         "MET_UCHAR" => Elem::U8,
+        "MET_CHAR" => Elem::I8,
+        "MET_FLOAT" => Elem::F32,
         "MET_USHORT" => Elem::U16,
         "MET_SHORT" => Elem::I16,
         t => {
             return Err(err(
                 path,
                 format!(
-                    "ElementType = {t} is not supported: allowed MET_UCHAR, MET_USHORT, MET_SHORT"
+                    "ElementType = {t} is not supported: allowed MET_UCHAR, MET_CHAR, MET_USHORT, MET_SHORT, MET_FLOAT"
                 ),
             ))
         }
@@ -520,6 +552,7 @@ fn elem_of(v: &Volume) -> Result<Elem, CoreError> {
     }
     match (v.bits, v.map.offset) {
         (8, 0) => Ok(Elem::U8),
+        (8, 128) => Ok(Elem::I8),
         (16, 0) => Ok(Elem::U16),
         (16, 32768) => Ok(Elem::I16),
         (b, o) => Err(CoreError::Volume(format!(
@@ -530,8 +563,13 @@ fn elem_of(v: &Volume) -> Result<Elem, CoreError> {
 
 fn voxel_bytes(v: &Volume, big: bool) -> Vec<u8> {
     let mut out = Vec::with_capacity(v.data.len() * 2);
-    // Signed data (word = stored + 32768) is written as the stored int16.
-    let flip = if v.map.offset == 32768 { 0x8000 } else { 0 };
+    // Signed data (word = stored + 32768 or + 128) is written as the
+    // stored int16 / int8.
+    let flip = match v.map.offset {
+        32768 => 0x8000,
+        128 => 0x80,
+        _ => 0,
+    };
     for x in v.data.iter().map(|&x| x ^ flip) {
         if v.bits == 8 {
             out.push(x as u8);
@@ -564,8 +602,10 @@ fn compress(b: &[u8], gzip: bool) -> Result<Vec<u8>, CoreError> {
 pub fn write_nrrd(path: &Path, v: &Volume, gzip: bool, detached: bool) -> Result<(), CoreError> {
     let t = match elem_of(v)? {
         Elem::U8 => "uchar",
+        Elem::I8 => "signed char",
         Elem::U16 => "ushort",
         Elem::I16 => "short",
+        Elem::F32 => unreachable!("elem_of gives no float"),
     };
     let [nx, ny, nz] = v.dims;
     let data = voxel_bytes(v, false);
@@ -623,8 +663,10 @@ pub fn write_metaimage(
 ) -> Result<(), CoreError> {
     let t = match elem_of(v)? {
         Elem::U8 => "MET_UCHAR",
+        Elem::I8 => "MET_CHAR",
         Elem::U16 => "MET_USHORT",
         Elem::I16 => "MET_SHORT",
+        Elem::F32 => unreachable!("elem_of gives no float"),
     };
     let [nx, ny, nz] = v.dims;
     let data = voxel_bytes(v, false);
@@ -732,7 +774,7 @@ mod tests {
             (ok, &data[..50], "truncated"),
             (ok, &[data.clone(), vec![1]].concat()[..], "wrong sizes or type"),
             ("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 6 5 4\nencoding: bzip2\n\n", &data[..], "encoding \"bzip2\""),
-            ("NRRD0004\ntype: float\ndimension: 3\nsizes: 6 5 4\nencoding: raw\n\n", &data[..], "type \"float\""),
+            ("NRRD0004\ntype: double\ndimension: 3\nsizes: 6 5 4\nencoding: raw\n\n", &data[..], "type \"double\""),
             ("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 6 5 4 2\nencoding: raw\n\n", &data[..], "a 3D volume"),
             ("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 100000 100000 100000\nencoding: raw\n\n", &data[..], "out of range"),
             ("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 6 5 4\nspacings: 1 1 200\nencoding: raw\n\n", &data[..], "more than 64 times"),
@@ -764,7 +806,7 @@ mod tests {
         let ok = "NDims = 3\nDimSize = 6 5 4\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n";
         for (head, body, want) in [
             (ok, &data[..10], "truncated"),
-            ("NDims = 3\nDimSize = 6 5 4\nElementType = MET_FLOAT\nElementDataFile = LOCAL\n", &data[..], "MET_FLOAT"),
+            ("NDims = 3\nDimSize = 6 5 4\nElementType = MET_DOUBLE\nElementDataFile = LOCAL\n", &data[..], "MET_DOUBLE"),
             ("NDims = 2\nDimSize = 6 5\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", &data[..], "3D volume"),
             ("NDims = 3\nDimSize = 6 5 4\nElementSpacing = 1 -1 3\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", &data[..], "not three positive"),
             ("NDims = 3\nDimSize = 6 5 4\nElementNumberOfChannels = 3\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n", &data[..], "one channel"),

@@ -152,6 +152,34 @@ pub fn check_dims(dims: [usize; 3]) -> Result<(), CoreError> {
     Ok(())
 }
 
+/// Real values (a float32 file's, after its own scaling) as 16-bit words:
+/// `word = round((x − min) / step)`, `step = (max − min) / 65535`, so the
+/// value map is `value = step · word + min` and every value is within
+/// `step / 2` of the file's. A NaN or infinite value is an error naming
+/// its index.
+pub(crate) fn quantize_values(name: &str, xs: &[f64]) -> Result<(Vec<u16>, ValueMap), CoreError> {
+    if let Some(bad) = xs.iter().position(|x| !x.is_finite()) {
+        return Err(CoreError::Volume(format!(
+            "{name}: float32 voxel {bad} is {} (after scaling): not a value",
+            xs[bad]
+        )));
+    }
+    let (lo, hi) = xs
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    let step = if hi > lo { (hi - lo) / 65535.0 } else { 1.0 };
+    let data = xs
+        .iter()
+        .map(|&x| ((x - lo) / step).round().clamp(0.0, 65535.0) as u16)
+        .collect();
+    let map = ValueMap {
+        offset: 0,
+        slope: step,
+        inter: lo,
+    };
+    Ok((data, map))
+}
+
 impl Volume {
     /// An all-zero volume.
     pub fn zeros(dims: [usize; 3], bits: u32) -> Result<Volume, CoreError> {

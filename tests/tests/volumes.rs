@@ -118,3 +118,90 @@ fn dicom_series_signed_and_malformed() {
     std::fs::create_dir(&empty).unwrap();
     assert!(load(&empty).contains("no DICOM files"));
 }
+
+/// int8 voxels (words `stored + 128`) through NIfTI-1, NIfTI-2, NRRD and
+/// MetaImage read back to the same words and map; float32 NRRD and
+/// MetaImage quantize to 16-bit words within half a step of every value,
+/// as NIfTI float32 does; a NaN voxel is an error naming it.
+#[test]
+fn int8_and_float32_formats() {
+    use cube3_core::volume::ValueMap;
+    let d = tempfile::tempdir().unwrap();
+    let mut v = builtin::phantom([10, 9, 8], 8).unwrap();
+    v.map = ValueMap {
+        offset: 128,
+        ..ValueMap::IDENTITY
+    };
+    v.spacing = [0.5, 0.5, 1.25];
+    let p1 = d.path().join("i8.nii");
+    cube3_core::volume::write_nifti(&p1, &v).unwrap();
+    let p2 = d.path().join("i8-2.nii");
+    cube3_core::volume::write_nifti2(&p2, &v).unwrap();
+    let p3 = d.path().join("i8.nrrd");
+    cube3_core::formats::write_nrrd(&p3, &v, true, false).unwrap();
+    let p4 = d.path().join("i8.mhd");
+    cube3_core::formats::write_metaimage(&p4, &v, false, true).unwrap();
+    for p in [&p1, &p2, &p3, &p4] {
+        let got = VolumeSource::from_path(p).unwrap().load().unwrap();
+        assert_eq!(got, v, "{}", p.display());
+        assert_eq!(got.map.value(0.0), -128.0);
+    }
+    let head = String::from_utf8_lossy(&std::fs::read(&p3).unwrap()[..80]).to_string();
+    assert!(head.contains("type: signed char"), "{head}");
+    // float32, little and big endian.
+    let n = 6 * 5 * 4;
+    let xs: Vec<f32> = (0..n)
+        .map(|i| -3.5 + 0.37 * i as f32 - (i as f32).sin())
+        .collect();
+    let (lo, hi) = xs
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    let step = (hi as f64 - lo as f64) / 65535.0;
+    for big in [false, true] {
+        let bytes: Vec<u8> = xs
+            .iter()
+            .flat_map(|x| {
+                if big {
+                    x.to_be_bytes()
+                } else {
+                    x.to_le_bytes()
+                }
+            })
+            .collect();
+        let p = d.path().join(format!("f{big}.nrrd"));
+        let e = if big { "big" } else { "little" };
+        let h = format!(
+            "NRRD0004\ntype: float\ndimension: 3\nsizes: 6 5 4\nendian: {e}\nencoding: raw\n\n"
+        );
+        std::fs::write(&p, [h.as_bytes(), &bytes].concat()).unwrap();
+        let q = d.path().join(format!("f{big}.mha"));
+        let h = format!("ObjectType = Image\nNDims = 3\nDimSize = 6 5 4\nElementType = MET_FLOAT\nElementByteOrderMSB = {}\nElementDataFile = LOCAL\n", if big { "True" } else { "False" });
+        std::fs::write(&q, [h.as_bytes(), &bytes].concat()).unwrap();
+        for f in [&p, &q] {
+            let got = VolumeSource::from_path(f).unwrap().load().unwrap();
+            assert_eq!((got.bits, got.dims), (16, [6, 5, 4]), "{}", f.display());
+            assert!((got.map.slope - step).abs() < 1e-12 * step.abs().max(1.0));
+            for (&w, &x) in got.data.iter().zip(&xs) {
+                let e = (got.map.value(w as f64) - x as f64).abs();
+                assert!(
+                    e <= step / 2.0 * (1.0 + 1e-9) + 1e-12,
+                    "{}: {e}",
+                    f.display()
+                );
+            }
+        }
+    }
+    let mut bad = xs.clone();
+    bad[7] = f32::NAN;
+    let bytes: Vec<u8> = bad.iter().flat_map(|x| x.to_le_bytes()).collect();
+    let p = d.path().join("nan.nrrd");
+    let h = "NRRD0004\ntype: float\ndimension: 3\nsizes: 6 5 4\nendian: little\nencoding: raw\n\n";
+    std::fs::write(&p, [h.as_bytes(), &bytes].concat()).unwrap();
+    let e = cube3_core::formats::load_nrrd(&p).unwrap_err().to_string();
+    assert!(e.contains("voxel 7") && e.contains("NaN"), "{e}");
+    // A float without an endianness is refused naming the field.
+    let h = "NRRD0004\ntype: float\ndimension: 3\nsizes: 6 5 4\nencoding: raw\n\n";
+    std::fs::write(&p, [h.as_bytes(), &bytes].concat()).unwrap();
+    let e = cube3_core::formats::load_nrrd(&p).unwrap_err().to_string();
+    assert!(e.contains("endian"), "{e}");
+}

@@ -139,6 +139,8 @@ fn nifti_frame(path: &Path, t: usize) -> Result<(Volume, usize), CoreError> {
     }
     let data: Vec<u16> = match (h.datatype, h.little) {
         (2, _) => body.iter().map(|&b| b as u16).collect(),
+        // int8: word = stored + 128.
+        (256, _) => body.iter().map(|&b| (b ^ 0x80) as u16).collect(),
         (512, true) => decode(body, RawType::U16Le),
         (512, false) => decode(body, RawType::U16Be),
         (4, little) => {
@@ -155,7 +157,11 @@ fn nifti_frame(path: &Path, t: usize) -> Result<(Volume, usize), CoreError> {
         }
         _ => unreachable!("datatype checked in nifti_header"),
     };
-    let offset = if h.datatype == 4 { 32768 } else { 0 };
+    let offset = match h.datatype {
+        4 => 32768,
+        256 => 128,
+        _ => 0,
+    };
     let map = ValueMap::scaled(offset, h.slope, h.inter)
         .map_err(|e| CoreError::Volume(format!("{name}: {e}")))?;
     Ok((
@@ -197,25 +203,7 @@ fn float_volume(name: &str, h: &NiftiHead, body: &[u8]) -> Result<(Volume, usize
             file.value(x)
         })
         .collect();
-    if let Some(bad) = xs.iter().position(|x| !x.is_finite()) {
-        return Err(CoreError::Volume(format!(
-            "{name}: float32 voxel {bad} is {} (after scaling): not a value",
-            xs[bad]
-        )));
-    }
-    let (lo, hi) = xs
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
-    let step = if hi > lo { (hi - lo) / 65535.0 } else { 1.0 };
-    let data = xs
-        .iter()
-        .map(|&x| ((x - lo) / step).round().clamp(0.0, 65535.0) as u16)
-        .collect();
-    let map = ValueMap {
-        offset: 0,
-        slope: step,
-        inter: lo,
-    };
+    let (data, map) = super::quantize_values(name, &xs)?;
     Ok((
         Volume {
             dims: h.dims,
@@ -337,11 +325,16 @@ pub const MAX_FRAMES: i64 = 100_000;
 
 /// Append the voxels of `v`, little endian (8 or 16 bits).
 fn push_voxels(h: &mut Vec<u8>, v: &Volume) {
-    // Signed data (word = stored + 32768) is written as the stored int16.
-    let flip = if v.map.offset == 32768 { 0x8000 } else { 0 };
+    // Signed data (word = stored + 32768 or + 128) is written as the
+    // stored int16 / int8.
+    let flip = match v.map.offset {
+        32768 => 0x8000,
+        128 => 0x80,
+        _ => 0,
+    };
     for &x in &v.data {
         if v.bits == 8 {
-            h.push(x as u8);
+            h.push((x ^ flip) as u8);
         } else {
             h.extend_from_slice(&(x ^ flip).to_le_bytes());
         }
@@ -353,6 +346,7 @@ fn push_voxels(h: &mut Vec<u8>, v: &Volume) {
 fn nifti_type(v: &Volume) -> Result<(i16, i16), CoreError> {
     match (v.bits, v.map.offset) {
         (8, 0) => Ok((2, 8)),
+        (8, 128) => Ok((256, 8)),
         (16, 0) => Ok((512, 16)),
         (16, 32768) => Ok((4, 16)),
         (b, o) => Err(CoreError::Volume(format!(
@@ -373,12 +367,12 @@ fn nifti_checks(
     inter: f64,
 ) -> Result<(u64, u64, [f64; 3]), String> {
     let bytes = match (datatype, bitpix) {
-        (2, 8) => 1,
+        (2, 8) | (256, 8) => 1,
         (512, 16) | (4, 16) => 2,
         (16, 32) => 4,
         _ => {
             return Err(format!(
-                "datatype {datatype} / bitpix {bitpix} is not supported: allowed uint8 (2), uint16 (512), int16 (4), float32 (16)"
+                "datatype {datatype} / bitpix {bitpix} is not supported: allowed uint8 (2), int8 (256), uint16 (512), int16 (4), float32 (16)"
             ))
         }
     };
