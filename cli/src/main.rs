@@ -90,6 +90,17 @@ enum Cmd {
     /// What clock each unit reaches on a real FPGA: its pipelined wrapper between registers,
     /// yosys and nextpnr (iCE40 UP5K, ECP5); writes OUT/fmax.csv.
     HdlFmax(HdlFmaxArgs),
+    /// Write a scene's volume (a built-in one, or a file in another format) to a file for other
+    /// tools: .nii, .nrrd, .nhdr, .mha, .mhd, or .raw (voxels as they are, x fastest, 8-bit or
+    /// 16-bit little endian; its dims and type are printed).
+    ExportVolume {
+        /// Scene (default: the built-in scene).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Output file; the extension picks the format.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Synthesize the reference Verilog with yosys at a few widths: cells and LUTs per unit.
     HdlArea {
         /// CSV output.
@@ -738,6 +749,7 @@ fn main() -> ExitCode {
             sphere,
         }) => cmd_perspective(&out, &dims, size, sphere),
         Cmd::HdlArea { out, work } => cmd_hdl_area(&out, &work),
+        Cmd::ExportVolume { scene, out } => cmd_export_volume(&scene, &out),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,
