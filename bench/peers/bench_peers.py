@@ -247,6 +247,22 @@ def main() -> int:
     for vol in vols:
         p = [med(vol, c)[3] for c in ("VolPack octree 1T", "VolPack preclassified 1T", "VTK 2T", "VTK MIP 2T")]
         lines.append(f"| {vol} | " + " | ".join(f"{x:.0f}" for x in p) + " | 0 (nothing is precomputed) |")
+    lines.append("")
+    lines.append("What cube3 rtl does per frame (`cube3 render --report`, composite lit): samples on the "
+                 "rays, those TRILIN interpolated, those ABC + SHADE shaded, compositing nodes")
+    lines.append("")
+    lines.append("| volume | ray samples | interpolated | shaded | RPC nodes | shaded / ray samples |")
+    lines.append("|---|---|---|---|---|---|")
+    for vol in vols:
+        rep = out / f"{vol}-report.json"
+        subprocess.run([a.cube3, "render", "--scene", str(out / f"{vol}.toml"), "--model", "rtl", "--out",
+                        str(out / f"{vol}-cube3.png"), "--report", str(rep)], check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        r = json.loads(rep.read_text())
+        u = {k: v["ops"] for k, v in r["units"].items()}
+        lines.append(f"| {vol} | {r['samples'] / 1e6:.1f} M | {u.get('trilin', 0) / 1e6:.2f} M | "
+                     f"{u.get('shade', 0) / 1e6:.2f} M | {u.get('rpc', 0) / 1e6:.2f} M | "
+                     f"{100 * u.get('shade', 0) / max(1, r['samples']):.1f} % |")
     text = "\n".join(lines)
     print(text)
     (out / "peers.md").write_text(text + "\n")
