@@ -176,15 +176,20 @@ pub fn load_dicom_series(dir: &Path) -> Result<Volume, CoreError> {
         .filter(|p| p.is_file())
         .collect();
     files.sort();
+    // Headers first (every element before PixelData), so that the series
+    // is checked and sorted before any pixels are held; the pixels are then
+    // read one slice at a time, in order: the peak is the volume plus one
+    // slice, not twice the volume.
     let mut slices = Vec::new();
-    let mut objects = Vec::new();
     for p in files {
         if !is_dicom(&p)? {
             continue;
         }
-        let o = open_file(&p).map_err(|e| err(&p, format!("not a readable DICOM file: {e}")))?;
+        let o = dicom_object::OpenFileOptions::new()
+            .read_until(PIXEL_DATA)
+            .open_file(&p)
+            .map_err(|e| err(&p, format!("not a readable DICOM file: {e}")))?;
         slices.push(slice(&p, &o)?);
-        objects.push(o);
     }
     let first = slices
         .first()
@@ -271,7 +276,9 @@ pub fn load_dicom_series(dir: &Path) -> Result<Volume, CoreError> {
     let mut data = Vec::with_capacity(per * slices.len());
     let flip = if first.signed { 0x8000u16 } else { 0 };
     for &k in &order {
-        let px = objects[k]
+        let o = open_file(&slices[k].path)
+            .map_err(|e| err(&slices[k].path, format!("not a readable DICOM file: {e}")))?;
+        let px = o
             .element(PIXEL_DATA)
             .map_err(|_| err(&slices[k].path, "PixelData is missing"))?
             .to_bytes()

@@ -338,15 +338,19 @@ pub(crate) fn cmd_hwtime(
 ) -> Result<(), Fail> {
     use cube3_sim::hwtime::model;
     let sc = load_scene(scene)?;
-    let dims = match &sc.volume {
+    let (dims, spacing) = match &sc.volume {
         VolumeSource::Sphere { dims, .. }
         | VolumeSource::MarschnerLobb { dims, .. }
         | VolumeSource::Phantom { dims, .. }
-        | VolumeSource::Raw { dims, .. } => *dims,
-        other => other.load()?.dims,
+        | VolumeSource::Raw { dims, .. } => (*dims, sc.spacing.unwrap_or([1.0; 3])),
+        other => {
+            let v = other.load()?;
+            (v.dims, sc.spacing_of(&v))
+        }
     };
     let grad = sc.needs_gradient();
-    let view = cube3_core::view::View::new(sc.rotate, dims)?;
+    // Anisotropic voxels: the base plane and shears of the index-space ray.
+    let view = cube3_core::view::View::with_spacing(sc.rotate, dims, spacing)?;
     let this = model(&view, pipelines, clock_mhz, grad).map_err(|e| Fail(2, e))?;
     let mut scale = Vec::new();
     for n in [128usize, 256, 512, 1024] {

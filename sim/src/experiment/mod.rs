@@ -276,7 +276,7 @@ pub fn interpolation_at(
         rtl_vs_true3d_pct: e(0, 2)?,
         rtl_vs_sheared_pct: e(0, 1)?,
         ms,
-        offset: cube3_core::view::View::new(s.rotate, vol.dims)?.offset,
+        offset: s.view_of(vol)?.offset,
     };
     let imgs: Images = imgs
         .try_into()
