@@ -165,8 +165,7 @@ def main() -> int:
             cmd.append("--dynamic")
         j = run_json(cmd)
         m = j["models"][0]
-        # Per-frame times are not in the JSON: the median stands for them.
-        return {"prep_ms": 0.0, "frame_ms": [m["ms_per_frame"]], "range": m["ms_min_max"]}
+        return {"prep_ms": 0.0, "frame_ms": m["frames_ms"]}
 
     renderers = []
     for name, (raw, builtin) in vols.items():

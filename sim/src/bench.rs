@@ -73,6 +73,8 @@ pub struct BenchRow {
     pub ms_min: f64,
     /// Slowest frame, ms.
     pub ms_max: f64,
+    /// Every frame, ms, in the order they ran.
+    pub frames_ms: Vec<f64>,
     /// Ray samples per second at the median.
     pub samples_per_s: f64,
     /// Median arrival of a new volume, ms (dynamic runs; 0 otherwise).
@@ -149,12 +151,14 @@ pub fn run(
         .enumerate()
         .map(|(k, r)| {
             let t = &mut times[k];
+            let frames_ms = t.iter().map(|x| x * 1e3).collect();
             let med = median(t);
             BenchRow {
                 name: r.name.clone(),
                 ms: med * 1e3,
                 ms_min: t[0] * 1e3,
                 ms_max: t[t.len() - 1] * 1e3,
+                frames_ms,
                 samples_per_s: samples[k] as f64 / med,
                 arrival_ms,
                 stages: std::mem::take(&mut stages[k])

@@ -126,8 +126,10 @@ pub(crate) fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
         let models: Vec<serde_json::Value> = rows
             .iter()
             .map(|(m, ms, sps, arr, st)| {
-                let spread = results.iter().find(|r| &r.name == m).map(|r| [r.ms_min, r.ms_max]);
-                let mut v = serde_json::json!({"model": m, "ms_per_frame": ms, "ms_min_max": spread, "samples_per_s": sps});
+                let row = results.iter().find(|r| &r.name == m);
+                let spread = row.map(|r| [r.ms_min, r.ms_max]);
+                let frames = row.map(|r| r.frames_ms.clone());
+                let mut v = serde_json::json!({"model": m, "ms_per_frame": ms, "ms_min_max": spread, "frames_ms": frames, "samples_per_s": sps});
                 if a.dynamic {
                     v["arrival_ms"] = serde_json::json!(arr);
                 }
