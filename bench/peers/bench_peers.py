@@ -5,8 +5,8 @@
 Volumes (256^3, 8-bit, written once into DIR as raw bytes, x fastest):
   marschner-lobb  cube3's built-in Marschner-Lobb signal (fM = 6, alpha = 0.25)
   phantom         cube3's built-in CT-like phantom
-  sphere-noise    a solid sphere (radius 110) of 160 +- 40 uniform noise in
-                  0..70 noise (transparent under the ramp), seed 1
+  sphere-noise    a solid sphere (radius 110) of uniform noise in 120..200,
+                  in uniform noise 0..70 (transparent under the ramp), seed 1
   mri             nibabel's example4d.nii.gz, step 0 (a real EPI brain scan,
                   128 x 96 x 24 at 2 x 2 x 2.2 mm): resampled linearly to 1 mm
                   voxels of the 2 mm grid doubled (256 x 192 x 53), intensities

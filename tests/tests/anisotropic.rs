@@ -11,24 +11,12 @@
 //!   a perspective view of anisotropic voxels is refused naming the spacing.
 
 use cube3_core::image::error_measure;
-use cube3_core::scene::{Projection, Scene, Transfer, VolumeSource};
+use cube3_core::scene::{Projection, Scene};
 use cube3_sim::hardcases::anisotropic::{
-    blobs, extents, resample_z2, sampled, RESAMPLED_MIP_PCT, ROUND_PX, VIEWS,
+    blobs, extents, resample_z2, sampled, scene, soft_sphere, RESAMPLED_MIP_PCT, ROUND_PX,
+    SPHERE_R, VIEWS,
 };
 use cube3_sim::{render, Model, RenderOptions};
-
-fn scene(dims: [usize; 3], rotate: [f64; 3], projection: Projection, lit: bool) -> Scene {
-    let mut s = Scene::builtin_default();
-    s.volume = VolumeSource::Phantom { dims, bits: 8 };
-    s.rotate = rotate;
-    s.size = [64, 64];
-    s.projection = projection;
-    s.transfer = Transfer::paper(255.0);
-    if !lit {
-        s.lighting = None;
-    }
-    s
-}
 
 #[test]
 fn anisotropic_rows_hold_and_fail_without_the_spacing() {
@@ -41,12 +29,7 @@ fn anisotropic_rows_hold_and_fail_without_the_spacing() {
     }
     // The sphere with its spacing forgotten is squashed along z: seen
     // along x (y across, z up) its height is 16 voxels, not 30 units.
-    let r = 15.0;
-    let sphere = |p: [f64; 3]| {
-        let d = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-        255.0 * ((r + 1.5 - d) / 3.0).clamp(0.0, 1.0)
-    };
-    let mut v = sampled([40, 40, 16], [1.0, 1.0, 2.5], sphere);
+    let mut v = sampled([40, 40, 16], [1.0, 1.0, 2.5], soft_sphere(SPHERE_R));
     let s = scene(v.dims, VIEWS[1], Projection::Mip, false);
     let e = extents(
         &render(&s, &v, Model::Rtl, &RenderOptions::default())

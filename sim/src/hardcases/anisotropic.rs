@@ -71,12 +71,11 @@ pub fn resample_z2(v: &Volume) -> Volume {
     }
 }
 
-fn scene(v: &Volume, rotate: [f64; 3], projection: Projection, lit: bool) -> Scene {
+/// The comparisons' scene for an 8-bit volume of `dims`: 64×64, the
+/// paper's transfer function, lit (the default light) or not.
+pub fn scene(dims: [usize; 3], rotate: [f64; 3], projection: Projection, lit: bool) -> Scene {
     let mut s = Scene::builtin_default();
-    s.volume = VolumeSource::Phantom {
-        dims: v.dims,
-        bits: v.bits,
-    };
+    s.volume = VolumeSource::Phantom { dims, bits: 8 };
     s.rotate = rotate;
     s.size = [64, 64];
     s.projection = projection;
@@ -121,8 +120,8 @@ pub fn resampled() -> Result<Vec<CaseRow>, SimError> {
         for m in Model::ALL {
             let mut worst = (0.0f64, [0.0; 3]);
             for rot in VIEWS {
-                let sa = scene(&a, rot, proj, lit);
-                let mut sb = scene(&b, rot, proj, lit);
+                let sa = scene(a.dims, rot, proj, lit);
+                let mut sb = scene(b.dims, rot, proj, lit);
                 sb.zoom = zoom_b;
                 let ia = render(&sa, &a, m, &RenderOptions::default())?.image;
                 let ib = render(&sb, &b, m, &RenderOptions::default())?.image;
@@ -163,6 +162,19 @@ pub fn extents(img: &Rgb) -> [f64; 2] {
     [(hi[0] - lo[0] + 1) as f64, (hi[1] - lo[1] + 1) as f64]
 }
 
+/// The roundness case's sphere radius, world units.
+pub const SPHERE_R: f64 = 15.0;
+
+/// A solid sphere of radius `r` (world units) around the centre, 255
+/// inside, with a soft edge 3 units wide (more than a 2.5 spacing, so
+/// trilinear interpolation follows it): half height at `r`.
+pub fn soft_sphere(r: f64) -> impl Fn([f64; 3]) -> f64 {
+    move |p: [f64; 3]| {
+        let d = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        255.0 * ((r + 1.5 - d) / 3.0).clamp(0.0, 1.0)
+    }
+}
+
 /// Tolerance of the roundness rows: pixels of silhouette extent.
 pub const ROUND_PX: f64 = 1.0;
 
@@ -171,17 +183,11 @@ pub const ROUND_PX: f64 = 1.0;
 /// width and height each within [`ROUND_PX`] of the sphere's diameter in
 /// pixels.
 pub fn round() -> Result<Vec<CaseRow>, SimError> {
-    let r = 15.0;
-    let sphere = |p: [f64; 3]| {
-        let d = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-        // A soft edge 3 units wide (more than the 2.5 spacing, so
-        // trilinear interpolation follows it): half height at `r`.
-        255.0 * ((r + 1.5 - d) / 3.0).clamp(0.0, 1.0)
-    };
-    let v = sampled([40, 40, 16], [1.0, 1.0, 2.5], sphere);
+    let r = SPHERE_R;
+    let v = sampled([40, 40, 16], [1.0, 1.0, 2.5], soft_sphere(r));
     let mut rows = Vec::new();
     for rot in VIEWS {
-        let s = scene(&v, rot, Projection::Mip, false);
+        let s = scene(v.dims, rot, Projection::Mip, false);
         let view = s.view_of(&v)?;
         let want = 2.0 * r * view.pixels_per_voxel(s.size, s.zoom);
         let img = render(&s, &v, Model::Rtl, &RenderOptions::default())?.image;
