@@ -59,6 +59,10 @@ pub struct Classify {
     clear: Vec<u64>,
     /// [`Classify::first_visible_sample`] (a function of `clear`).
     first_visible: u32,
+    /// Whether the entries clear in every bin are exactly those below the
+    /// first visible one (a function of `clear`; see
+    /// [`Classify::transparent_below`]).
+    clear_is_prefix: bool,
 }
 
 impl Classify {
@@ -118,6 +122,7 @@ impl Classify {
             mag_bits,
             clear: Vec::new(),
             first_visible: 0,
+            clear_is_prefix: false,
         }
         .with_clear())
     }
@@ -134,6 +139,10 @@ impl Classify {
             }
         }
         let first = (0..entries).find(|&i| clear[i / 64] >> (i % 64) & 1 == 0);
+        self.clear_is_prefix = match first {
+            None => false,
+            Some(k) => (k..entries).all(|i| clear[i / 64] >> (i % 64) & 1 == 0),
+        };
         self.first_visible = match first {
             None => u32::MAX,
             Some(k) if self.shift >= 0 => (k as u32) << self.shift,
@@ -167,6 +176,7 @@ impl Classify {
             mag_bits,
             clear: Vec::new(),
             first_visible: 0,
+            clear_is_prefix: false,
         }
         .with_clear())
     }
@@ -214,6 +224,18 @@ impl Classify {
     pub fn transparent_in_all_bins(&self, sample: u32) -> bool {
         let i = self.index(sample);
         self.clear[i / 64] >> (i % 64) & 1 == 1
+    }
+
+    /// `Some(t)` when a sample is transparent in every bin exactly when it
+    /// is below `t` = [`Classify::first_visible_sample`] (the table's clear
+    /// entries are a prefix, as with any opacity ramp that stays above 0
+    /// once it rises): then [`Classify::transparent_in_all_bins`]`(x)` is
+    /// `x < t` for every sample `x` of `sample_bits` bits, which a row of
+    /// samples tests as one vector compare. `None` for a table with a clear
+    /// entry above a visible one, or with none visible.
+    #[inline(always)]
+    pub fn transparent_below(&self) -> Option<u32> {
+        self.clear_is_prefix.then_some(self.first_visible)
     }
 
     /// True when every sample of value 0 is fully transparent (so samples
@@ -265,5 +287,63 @@ mod tests {
         assert_eq!(got, [true, false, false, false]);
         assert!(c.zero_is_transparent());
         assert_eq!(c.first_visible_sample(), 4);
+        assert_eq!(c.transparent_below(), Some(4));
+    }
+
+    /// `transparent_below` is `Some(t)` exactly when the transparent
+    /// samples are those below `t`, on every small table (both signs of the
+    /// sample-to-index shift), and then agrees with the per-sample test.
+    #[test]
+    fn transparent_below_is_the_per_sample_test() {
+        for (sample_bits, lut_bits) in [(4, 2), (2, 3), (3, 3)] {
+            let params = Params {
+                sample_bits,
+                sample_frac: 0,
+                lut_bits,
+                alpha_bits: 8,
+            };
+            let entries = 1usize << lut_bits;
+            // Every pattern of clear / visible entries over two bins.
+            for pattern in 0u32..1 << (2 * entries) {
+                let lut: Vec<Rgba> = (0..2 * entries)
+                    .map(|i| {
+                        if pattern >> i & 1 == 1 {
+                            [3, 1, 0, 0]
+                        } else {
+                            [0; 4]
+                        }
+                    })
+                    .collect();
+                let c = Classify::from_table(params, 1, lut).unwrap();
+                let clear: Vec<bool> = (0..1u32 << sample_bits)
+                    .map(|x| c.transparent_in_all_bins(x))
+                    .collect();
+                // Clear samples first, then visible ones (possibly none
+                // reachable: a visible entry between coarse samples).
+                let is_prefix = clear.windows(2).all(|w| w[0] || !w[1]);
+                match c.transparent_below() {
+                    Some(t) => {
+                        assert!(is_prefix, "{pattern:b}");
+                        for (x, &tr) in clear.iter().enumerate() {
+                            assert_eq!(tr, (x as u32) < t, "{pattern:b} {x}");
+                        }
+                    }
+                    None => {
+                        // Not a prefix of entries (a coarse sample may
+                        // still see one: then the per-sample test is used).
+                        let entry: Vec<bool> = (0..entries)
+                            .map(|i| pattern >> i & 1 == 0 && pattern >> (entries + i) & 1 == 0)
+                            .collect();
+                        let entry_prefix =
+                            entry.iter().any(|&t| !t) && entry.windows(2).all(|w| w[0] || !w[1]);
+                        assert!(!entry_prefix, "{pattern:b}");
+                        assert!(
+                            !is_prefix || sample_bits < lut_bits || entry.iter().all(|&t| t),
+                            "{pattern:b}"
+                        );
+                    }
+                }
+            }
+        }
     }
 }

@@ -166,6 +166,9 @@ impl Pipeline {
         let one = 1u32 << a;
         let skip = self.options.skip;
         let first_visible = classify.first_visible_sample();
+        // The table's clear entries are those below `t`: a row's rays to
+        // shade are one vector compare (`at_least_bits`).
+        let below = classify.transparent_below();
         let modulated = gs.mag_edges.is_some();
         let (mut lookups, mut grads, mut shaded) = (0u64, 0u64, 0u64);
         let mut tree = TreeOps::default();
@@ -216,10 +219,13 @@ impl Pipeline {
                 let xs = &planes[1][s * wb + r0..s * wb + r0 + bw];
                 let mut live = all;
                 if skip {
-                    live &= !done;
-                    for (k, &x) in xs.iter().enumerate() {
-                        live &= !((classify.transparent_in_all_bins(x) as u32) << k);
-                    }
+                    live &= !done
+                        & match (below, <&[u32; BLOCK]>::try_from(xs)) {
+                            (Some(t), Ok(xs)) => at_least_bits(xs, t),
+                            _ => xs.iter().enumerate().fold(0, |m, (k, &x)| {
+                                m | ((!classify.transparent_in_all_bins(x) as u32) << k)
+                            }),
+                        };
                     if live == 0 {
                         // Transparent in every ray: the row is not streamed
                         // into the tree, so it need not be stored.
@@ -267,4 +273,16 @@ impl Pipeline {
         ops.count("rpc", tree.nodes);
         ops.nodes_skipped += tree.skipped;
     }
+}
+
+/// Bit `k`: whether `xs[k] ≥ t` (`at_least_bits_is_the_comparison`).
+/// Written on a fixed-size array so that the AVX2 build compiles it to
+/// vector compares.
+#[inline(always)]
+pub(super) fn at_least_bits(xs: &[u32; BLOCK], t: u32) -> u32 {
+    let mut m = 0u32;
+    for (k, &x) in xs.iter().enumerate() {
+        m |= ((x >= t) as u32) << k;
+    }
+    m
 }

@@ -301,3 +301,30 @@ fn transpose_xy_matches_the_definition_at_ragged_sizes() {
         }
     }
 }
+
+/// `at_least_bits` is the per-ray comparison, at every
+/// threshold around each lane's value (and the extremes).
+#[test]
+fn at_least_bits_is_the_comparison() {
+    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+    for _ in 0..2000 {
+        let xs: [u32; BLOCK] = std::array::from_fn(|_| {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            match rng % 4 {
+                0 => 0,
+                1 => u32::MAX - (rng >> 40) as u32 % 3,
+                _ => (rng >> 20) as u32 % 300,
+            }
+        });
+        for t in xs
+            .iter()
+            .flat_map(|&x| [x, x.wrapping_add(1), x.wrapping_sub(1)])
+            .chain([0, u32::MAX])
+        {
+            let want = (0..BLOCK).fold(0u32, |m, k| m | ((xs[k] >= t) as u32) << k);
+            assert_eq!(super::shaded::at_least_bits(&xs, t), want, "{xs:?} {t}");
+        }
+    }
+}
