@@ -8,7 +8,7 @@ use cube3_core::scene::{Lighting, Projection, Scene, Transfer, VolumeSource};
 use cube3_core::view::View;
 use cube3_core::volume::{builtin, Volume};
 use cube3_golden::render::Shading;
-use cube3_sim::FrameOptions;
+use cube3_rtl::frame::FrameOptions;
 use cube3_sim::RenderOptions;
 use cube3_sim::{golden_gradient, pipeline, render, Model};
 
@@ -343,4 +343,116 @@ fn beam_skip_changes_nothing_but_the_fetch() {
         }
     }
     assert!(skipped >= 20, "beams skipped in only {skipped} frames");
+}
+
+/// The lazy gradient window (`FrameOptions::lazy_window`: TRILIN for a
+/// block of a plane only up to the slices its rows reach before their rays
+/// are opaque) gives the eager window's image and every unit count but
+/// `trilin`, which it lowers. Views along every axis, flipped or not, every
+/// gradient method, a 2D (magnitude-modulated) table, a volume whose
+/// surface is opaque within a few samples, and perspective regions. Debug
+/// builds poison every sample of a plane before its slices are
+/// interpolated, so a read ahead of the window changes the image.
+#[test]
+fn lazy_window_changes_nothing_but_trilin() {
+    use cube3_core::perspective::Perspective;
+    let eager = FrameOptions {
+        lazy_window: false,
+        ..FrameOptions::default()
+    };
+    let compare = |a: &cube3_rtl::frame::Frame, b: &cube3_rtl::frame::Frame, what: &str| -> bool {
+        assert_eq!(a.base.raw, b.base.raw, "{what}");
+        let (mut ua, mut ub) = (a.ops.units.clone(), b.ops.units.clone());
+        let (ta, tb) = (ua.remove("trilin"), ub.remove("trilin"));
+        assert_eq!(ua, ub, "{what}");
+        assert!(tb <= ta, "{what}: {tb:?} of {ta:?}");
+        tb < ta
+    };
+    let mut fewer = 0;
+    let mut frames = 0;
+    for rotate in [
+        [70.0, 45.0, 0.0],
+        [0.0, 0.0, 0.0],
+        [20.0, 90.0, 0.0],
+        [-35.0, 10.0, 5.0],
+        [30.0, 200.0, 0.0],
+        [100.0, 0.0, 15.0],
+    ] {
+        for method in [Method::N10, Method::N6, Method::N26] {
+            for opaque in [false, true] {
+                let mut s = lit([60, 56, 52], rotate, method);
+                s.size = [80, 80];
+                if opaque {
+                    // A dense volume, opaque within a sample or two: rays
+                    // end early.
+                    s.volume = VolumeSource::MarschnerLobb {
+                        dims: [44, 40, 36],
+                        bits: 8,
+                    };
+                    s.transfer = opaque_ramp();
+                }
+                let vol = s.volume.load().unwrap();
+                let view = View::new(s.rotate, vol.dims).unwrap();
+                let a = pipeline(&s, &vol, eager).unwrap().render(&vol, &view);
+                let b = pipeline(&s, &vol, FrameOptions::default())
+                    .unwrap()
+                    .render(&vol, &view);
+                fewer +=
+                    compare(&a, &b, &format!("{rotate:?} {method:?} opaque {opaque}")) as usize;
+                frames += 1;
+            }
+        }
+    }
+    // A gradient-magnitude-modulated table.
+    let mut s = lit([48, 44, 40], [70.0, 45.0, 0.0], Method::N10);
+    s.volume = VolumeSource::MarschnerLobb {
+        dims: [48, 44, 40],
+        bits: 8,
+    };
+    s.transfer = opaque_ramp();
+    s.gradient_opacity = Some([2.0, 30.0]);
+    let vol = s.volume.load().unwrap();
+    let view = View::new(s.rotate, vol.dims).unwrap();
+    let a = pipeline(&s, &vol, eager).unwrap().render(&vol, &view);
+    let b = pipeline(&s, &vol, FrameOptions::default())
+        .unwrap()
+        .render(&vol, &view);
+    fewer += compare(&a, &b, "2D table") as usize;
+    frames += 1;
+    // Perspective regions.
+    for (spin, l) in [(30.0, 80.0), (80.0, 70.0)] {
+        let mut s = lit([40, 36, 32], [70.0, spin, 0.0], Method::N10);
+        s.volume = VolumeSource::MarschnerLobb {
+            dims: [40, 36, 32],
+            bits: 8,
+        };
+        s.transfer = opaque_ramp();
+        let vol = s.volume.load().unwrap();
+        let p = Perspective::new(s.rotate, vol.dims, l).unwrap();
+        let (pa, pb) = (
+            pipeline(&s, &vol, eager).unwrap(),
+            pipeline(&s, &vol, FrameOptions::default()).unwrap(),
+        );
+        for (k, reg) in p.regions.iter().enumerate() {
+            let (a, b) = (pa.render_region(&vol, reg), pb.render_region(&vol, reg));
+            fewer += compare(&a, &b, &format!("perspective {spin} {l} region {k}")) as usize;
+            frames += 1;
+        }
+    }
+    // The dense volume's frames interpolate less in five of the six views
+    // (16 frames with the 2D table; in the sixth, and in these small
+    // perspective regions, some ray of every block runs deep). The
+    // phantom's thin shells are never opaque: no ray ends early there.
+    assert!(
+        fewer >= 16,
+        "TRILIN lowered in only {fewer} of {frames} frames"
+    );
+}
+
+/// Opacity 0 below 30, 1.0 from 60: rays end within a few samples.
+fn opaque_ramp() -> Transfer {
+    Transfer {
+        opacity: vec![[0.0, 0.0], [30.0, 0.0], [60.0, 1.0], [255.0, 1.0]],
+        color: vec![[0.0, 1.0, 1.0, 1.0]],
+    }
 }

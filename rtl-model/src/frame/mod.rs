@@ -43,6 +43,7 @@ use std::time::Instant;
 
 mod geo;
 pub mod kernels;
+mod lazy;
 mod maxima;
 mod ops;
 mod plain;
@@ -63,6 +64,7 @@ use plain::*;
 pub use probe::Cast;
 use scratch::*;
 use select::*;
+use shaded::{RowCounts, RowCtx};
 use transpose::*;
 use tree::*;
 
@@ -146,6 +148,11 @@ pub struct FrameOptions {
     /// maxima of beams whose voxels are all below the first visible density
     /// and that no picked block reads (only `prp_fetch` changes).
     pub beam_skip: bool,
+    /// With `skip`, a shaded composite frame interpolates each block of a
+    /// plane only up to the slices its rows reach before their rays are
+    /// opaque (the lazy gradient window, `frame/lazy.rs`; only the `trilin`
+    /// count changes).
+    pub lazy_window: bool,
     /// The instruction-set level of the row loops and kernels.
     pub isa: Isa,
 }
@@ -156,6 +163,7 @@ impl Default for FrameOptions {
         FrameOptions {
             skip: true,
             beam_skip: true,
+            lazy_window: true,
             isa: Isa::detect(),
         }
     }
@@ -175,6 +183,7 @@ impl FrameOptions {
         FrameOptions {
             skip: false,
             beam_skip: false,
+            lazy_window: false,
             isa: Isa::Scalar,
         }
     }

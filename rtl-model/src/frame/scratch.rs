@@ -42,9 +42,12 @@ pub(super) struct Scratch {
     pub(super) next_vmask: Vec<u64>,
     /// The gradient frame's ring of PRP buffers (`ring_tag`: which PRP each
     /// holds), their [`dilated_bits`], all-clear bits, and scratch.
-    pub(super) ring_tag: [Option<usize>; 4],
-    pub(super) ring_buf: [Vec<u16>; 4],
-    pub(super) ring_wv: [Vec<u64>; 4],
+    pub(super) ring_tag: [Option<usize>; RING],
+    pub(super) ring_buf: [Vec<u16>; RING],
+    pub(super) ring_wv: [Vec<u64>; RING],
+    /// The lazily interpolated gradient window (planes `j − 1`, `j`, `j +
+    /// 1` of row `j`; see `lazy.rs`).
+    pub(super) win: [WinPlane; 3],
     pub(super) zero_wv: Vec<u64>,
     pub(super) col_bits: Vec<u64>,
     pub(super) row_bits: Vec<u64>,
@@ -56,6 +59,28 @@ pub(super) struct Scratch {
     /// holds, slot `q mod HOT_SLOTS`).
     pub(super) hot_tag: [Option<i64>; HOT_SLOTS],
     pub(super) hot_ring: [Vec<bool>; HOT_SLOTS],
+}
+
+/// PRP buffers in a gradient frame's ring: the lazy window reads PRPs
+/// `j − 2 ..= j + 3` while it shades row `j`.
+pub(super) const RING: usize = 8;
+
+/// One plane of the lazily interpolated gradient window: block `b`'s
+/// slices `0..upto[b]` are interpolated (those a selection picks; the
+/// others are never read).
+#[derive(Default)]
+pub(super) struct WinPlane {
+    /// The plane (`None`: outside the base plane, every sample 0).
+    pub(super) p: Option<usize>,
+    /// Samples, `nw × wb`.
+    pub(super) samples: Vec<u32>,
+    /// Bit `s` of block `b` (`b · words + s / 64`): its samples of slice `s`
+    /// reach the first visible sample (set as slices are interpolated).
+    pub(super) vmask: Vec<u64>,
+    /// Bit `s` of block `b`: the selection picks it ([`Select::Needed`]).
+    pub(super) pick: Vec<u64>,
+    /// Per block, the slices interpolated so far.
+    pub(super) upto: Vec<u32>,
 }
 
 /// PRPs whose hot beams a worker keeps (at least the `2d + 1 = 5` one
@@ -91,9 +116,10 @@ impl Scratch {
             vmask: vec![0; nb * nw.div_ceil(64)],
             mid_vmask: Vec::new(),
             next_vmask: Vec::new(),
-            ring_tag: [None; 4],
+            ring_tag: [None; RING],
             ring_buf: Default::default(),
             ring_wv: Default::default(),
+            win: Default::default(),
             zero_wv: Vec::new(),
             col_bits: Vec::new(),
             row_bits: Vec::new(),
@@ -163,6 +189,14 @@ impl Scratch {
         self.zero_wv = vec![0; nw * words];
         self.col_bits = vec![0; (self.cur.len() / (nw + 1)).div_ceil(64)];
         self.row_bits = vec![0; (nw + 1) * words];
+        let nb = self.bmax.len() / nw.max(1);
+        self.win = std::array::from_fn(|_| WinPlane {
+            p: None,
+            samples: vec![0; n],
+            vmask: vec![0; self.vmask.len()],
+            pick: vec![0; self.vmask.len()],
+            upto: vec![0; nb],
+        });
         self
     }
 }

@@ -23,13 +23,16 @@ impl Pipeline {
         sc: &mut Scratch,
         npad: usize,
     ) -> (Vec<[u64; 4]>, Ops) {
+        if let Some(vis) = self.visible_from().filter(|_| self.options.lazy_window) {
+            return self.lazy_rows(tok, geo, gs, classify, quant, gv, rows, hb, sc, npad, vis);
+        }
         let mut ops = Ops::default();
         let mut out = Vec::with_capacity(rows.len() * geo.wb);
         let start = rows.start;
         // PRPs in a ring of four (plane `p` is interpolated from PRPs `p`
         // and `p + 1`; choosing its blocks reads the maxima of PRPs
         // `p − 1 ..= p + 2`).
-        sc.ring_tag = [None; 4];
+        sc.ring_tag = [None; RING];
         sc.hot_tag = [None; HOT_SLOTS];
         let vis = self.visible_from();
         if start > 0 {
@@ -80,23 +83,7 @@ impl Pipeline {
         ops: &mut Ops,
     ) {
         for q in p.saturating_sub(1)..=p + 2 {
-            let k = q % 4;
-            if sc.ring_tag[k] != Some(q) {
-                let t = Instant::now();
-                // Blocks are picked from beams `s − 1 ..= s + 2` of PRPs
-                // `p − 1 ..= p + 2` (`Select::Needed`): `d` = 2.
-                let planned = sc.plan_beams(geo, q, vis, REACH_SHADED);
-                let (need, hot) = (&sc.beam_need[..], &sc.beam_hot[..]);
-                geo.fetch(q, &mut sc.ring_buf[k], planned.then_some(need), ops);
-                let t = ops.lap_to("fetch", t);
-                if let Some(th) = vis {
-                    let (buf, wv) = (&sc.ring_buf[k], &mut sc.ring_wv[k]);
-                    let (cb, rb) = (&mut sc.col_bits, &mut sc.row_bits);
-                    dilated_bits(tok, buf, geo, th, planned.then_some(hot), cb, rb, wv);
-                    ops.lap("maxima", t);
-                }
-                sc.ring_tag[k] = Some(q);
-            }
+            self.ring_prp(tok, geo, vis, sc, q, ops);
         }
         let sel = match vis {
             Some(_) => {
@@ -105,7 +92,7 @@ impl Pipeline {
                     if q == usize::MAX {
                         &sc.zero_wv[..]
                     } else {
-                        &sc.ring_wv[q % 4][..]
+                        &sc.ring_wv[q % RING][..]
                     }
                 });
                 Select::Needed { wv }
@@ -119,10 +106,42 @@ impl Pipeline {
             live: &mut sc.live,
             mip: &mut sc.mip,
         };
-        let (cur, up) = (&sc.ring_buf[p % 4], &sc.ring_buf[(p + 1) % 4]);
+        let (cur, up) = (&sc.ring_buf[p % RING], &sc.ring_buf[(p + 1) % RING]);
         let t = Instant::now();
         self.interpolate_plane(geo, p, cur, up, sel, vis.is_some(), out_plane, ops);
         ops.lap("trilin", t);
+    }
+
+    /// Fetch PRP `q` into its ring slot unless it is there, with its
+    /// [`dilated_bits`] when `vis`.
+    #[inline(always)]
+    pub(super) fn ring_prp(
+        &self,
+        tok: Option<Avx2>,
+        geo: &Geo,
+        vis: Option<u32>,
+        sc: &mut Scratch,
+        q: usize,
+        ops: &mut Ops,
+    ) {
+        let k = q % RING;
+        if sc.ring_tag[k] == Some(q) {
+            return;
+        }
+        let t = Instant::now();
+        // Blocks are picked from beams `s − 1 ..= s + 2` of PRPs `p − 1 ..=
+        // p + 2` (`Select::Needed`): `d` = 2.
+        let planned = sc.plan_beams(geo, q, vis, REACH_SHADED);
+        let (need, hot) = (&sc.beam_need[..], &sc.beam_hot[..]);
+        geo.fetch(q, &mut sc.ring_buf[k], planned.then_some(need), ops);
+        let t = ops.lap_to("fetch", t);
+        if let Some(th) = vis {
+            let (buf, wv) = (&sc.ring_buf[k], &mut sc.ring_wv[k]);
+            let (cb, rb) = (&mut sc.col_bits, &mut sc.row_bits);
+            dilated_bits(tok, buf, geo, th, planned.then_some(hot), cb, rb, wv);
+            ops.lap("maxima", t);
+        }
+        sc.ring_tag[k] = Some(q);
     }
 
     /// The compositing tree of every ray of the middle plane of the window,
@@ -144,42 +163,23 @@ impl Pipeline {
         out: &mut Vec<[u64; 4]>,
         ops: &mut Ops,
     ) {
-        let quant = &quant;
         let (wb, nw) = (geo.wb, geo.nw);
         let nb = wb_blocks(wb);
-        let planes = [&sc.prev, &sc.mid, &sc.next];
-        let at = |p: usize, s: i64, r: i64| -> u32 {
-            if s < 0 || r < 0 || s >= nw as i64 || r >= wb as i64 {
-                0
-            } else {
-                planes[p][s as usize * wb + r as usize]
-            }
-        };
-        // Samples away from the plane's edges read every neighbour inside it.
-        let at_inner =
-            |p: usize, s: i64, r: i64| -> u32 { planes[p][s as usize * wb + r as usize] };
+        let rc = RowCtx::new(self, geo, gs, classify, gv);
+        let planes = [&sc.prev[..], &sc.mid[..], &sc.next[..]];
         let (store, level, bmax) = (&mut sc.store, &mut sc.leaves, &sc.mid_bmax);
         let (vmask, words) = (&sc.mid_vmask, nw.div_ceil(64));
-        // Nodes at `tree_bits`; leaves (`alpha_bits`) shifted up, exactly.
-        let a = self.tree_bits();
-        let widen = a - classify.params().alpha_bits;
-        let one = 1u32 << a;
-        let skip = self.options.skip;
+        let skip = rc.skip;
         let first_visible = classify.first_visible_sample();
-        // The table's clear entries are those below `t`: a row's rays to
-        // shade are one vector compare (`at_least_bits`).
-        let below = classify.transparent_below();
-        let modulated = gs.mag_edges.is_some();
-        let (mut lookups, mut grads, mut shaded) = (0u64, 0u64, 0u64);
-        let mut tree = TreeOps::default();
+        let mut n = RowCounts::default();
         let mut stream = StreamTree::new(npad);
         for r0 in (0..wb).step_by(BLOCK) {
             let bw = BLOCK.min(wb - r0);
             let na = NodeArgs {
                 bw,
-                one,
-                a,
-                quant: *quant,
+                one: rc.one,
+                a: rc.a,
+                quant,
             };
             level.clear();
             // With `skip`, the tree is built as the samples stream in, front
@@ -212,66 +212,163 @@ impl Pipeline {
                     level.push((s, s));
                     continue;
                 }
-                // The rays to shade: with `skip`, those not yet opaque whose
-                // sample is not transparent in every bin (a bit mask, so the
-                // loop below has no data-dependent branch per ray); the
-                // others are `[0; 4]`.
-                let xs = &planes[1][s * wb + r0..s * wb + r0 + bw];
-                let mut live = all;
-                if skip {
-                    live &= !done
-                        & match (below, <&[u32; BLOCK]>::try_from(xs)) {
-                            (Some(t), Ok(xs)) => at_least_bits(xs, t),
-                            _ => xs.iter().enumerate().fold(0, |m, (k, &x)| {
-                                m | ((!classify.transparent_in_all_bins(x) as u32) << k)
-                            }),
-                        };
-                    if live == 0 {
-                        // Transparent in every ray: the row is not streamed
-                        // into the tree, so it need not be stored.
-                        continue;
-                    }
-                }
-                dst.fill([0; 4]);
-                let mut any = false;
-                let mut m = live;
-                while m != 0 {
-                    let k = m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    let (r, x) = (r0 + k, xs[k]);
-                    grads += 1;
-                    let dd = if s >= 1 && s + 1 < nw && r >= 1 && r + 1 < wb {
-                        gs.differences(gv, at_inner, s as i64, r as i64)
-                    } else {
-                        gs.differences(gv, at, s as i64, r as i64)
-                    };
-                    let g = gs.shade.gradient(&gv.sv, dd);
-                    lookups += 1;
-                    let leaf = if modulated {
-                        let q: u128 = g.iter().map(|&c| (c as i128 * c as i128) as u128).sum();
-                        classify.eval_bin(x, Shade::magnitude_bin(q, &gv.edges_sq))
-                    } else {
-                        classify.eval(x)
-                    };
-                    let v = if gs.lighting.is_some() {
-                        shaded += 1;
-                        gs.shade.eval_gradient(&gv.sv, g, leaf).out
-                    } else {
-                        leaf
-                    };
-                    any |= (v[0] | v[1] | v[2] | v[3]) != 0;
-                    dst[k] = v.map(|c| c << widen);
-                }
-                add_row(skip, any, s, level, &mut stream, store, na, &mut tree);
+                let Some(any) = self.shade_row(&rc, planes, s, r0, done, dst, &mut n) else {
+                    continue;
+                };
+                add_row(skip, any, s, level, &mut stream, store, na, &mut n.tree);
             }
-            let root = block_root(skip, level, &mut stream, npad, store, na, &mut tree);
+            let root = block_root(skip, level, &mut stream, npad, store, na, &mut n.tree);
             emit_roots(out, store, root, bw);
         }
-        ops.count("classify", lookups);
-        ops.count("abc", grads);
-        ops.count("shade", if gs.lighting.is_some() { shaded } else { grads });
-        ops.count("rpc", tree.nodes);
-        ops.nodes_skipped += tree.skipped;
+        n.report(&rc, ops);
+    }
+
+    /// Slice `s` of the block of rays from `r0` (`dst.len()` rays) of the
+    /// middle plane of `planes` (below, current, above): each ray's leaf,
+    /// its opacity (2D table) and colour (SHADE) from its ABC gradient.
+    /// With `skip`, rays in `done` and samples transparent in every bin are
+    /// `[0; 4]` without ABC or SHADE; `None` when that is every ray (the row
+    /// need not be stored), else whether any leaf is not `[0; 4]`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(super) fn shade_row(
+        &self,
+        rc: &RowCtx,
+        planes: [&[u32]; 3],
+        s: usize,
+        r0: usize,
+        done: u32,
+        dst: &mut [[u32; 4]],
+        n: &mut RowCounts,
+    ) -> Option<bool> {
+        let (wb, nw, bw) = (rc.wb, rc.nw, dst.len());
+        let (gs, gv, classify) = (rc.gs, rc.gv, rc.classify);
+        let at = |p: usize, s: i64, r: i64| -> u32 {
+            if s < 0 || r < 0 || s >= nw as i64 || r >= wb as i64 {
+                0
+            } else {
+                planes[p][s as usize * wb + r as usize]
+            }
+        };
+        // Samples away from the plane's edges read every neighbour inside it.
+        let at_inner =
+            |p: usize, s: i64, r: i64| -> u32 { planes[p][s as usize * wb + r as usize] };
+        // The rays to shade: with `skip`, those not yet opaque whose sample
+        // is not transparent in every bin (a bit mask, so the loop below has
+        // no data-dependent branch per ray); the others are `[0; 4]`.
+        let xs = &planes[1][s * wb + r0..s * wb + r0 + bw];
+        let mut live = (1u32 << bw) - 1;
+        if rc.skip {
+            live &= !done
+                & match (rc.below, <&[u32; BLOCK]>::try_from(xs)) {
+                    (Some(t), Ok(xs)) => at_least_bits(xs, t),
+                    _ => xs.iter().enumerate().fold(0, |m, (k, &x)| {
+                        m | ((!classify.transparent_in_all_bins(x) as u32) << k)
+                    }),
+                };
+            if live == 0 {
+                // Transparent in every ray: the row is not streamed into the
+                // tree, so it need not be stored.
+                return None;
+            }
+        }
+        dst.fill([0; 4]);
+        let mut any = false;
+        let mut m = live;
+        while m != 0 {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let (r, x) = (r0 + k, xs[k]);
+            n.grads += 1;
+            let dd = if s >= 1 && s + 1 < nw && r >= 1 && r + 1 < wb {
+                gs.differences(gv, at_inner, s as i64, r as i64)
+            } else {
+                gs.differences(gv, at, s as i64, r as i64)
+            };
+            let g = gs.shade.gradient(&gv.sv, dd);
+            n.lookups += 1;
+            let leaf = if rc.modulated {
+                let q: u128 = g.iter().map(|&c| (c as i128 * c as i128) as u128).sum();
+                classify.eval_bin(x, Shade::magnitude_bin(q, &gv.edges_sq))
+            } else {
+                classify.eval(x)
+            };
+            let v = if gs.lighting.is_some() {
+                n.shaded += 1;
+                gs.shade.eval_gradient(&gv.sv, g, leaf).out
+            } else {
+                leaf
+            };
+            any |= (v[0] | v[1] | v[2] | v[3]) != 0;
+            dst[k] = v.map(|c| c << rc.widen);
+        }
+        Some(any)
+    }
+}
+
+/// What shading a row of a block reads besides its samples.
+pub(super) struct RowCtx<'a> {
+    pub(super) gs: &'a GradientStage,
+    pub(super) classify: &'a Classify,
+    pub(super) gv: &'a GradView,
+    pub(super) wb: usize,
+    pub(super) nw: usize,
+    /// Tree nodes' bits, their 1.0, and the shift from leaves (`alpha_bits`)
+    /// up to them (exact).
+    pub(super) a: u32,
+    pub(super) one: u32,
+    pub(super) widen: u32,
+    pub(super) skip: bool,
+    /// A gradient-magnitude-modulated (2D) table.
+    pub(super) modulated: bool,
+    /// [`Classify::transparent_below`]: a row's rays to shade are one
+    /// vector compare ([`at_least_bits`]).
+    pub(super) below: Option<u32>,
+}
+
+impl<'a> RowCtx<'a> {
+    #[inline(always)]
+    pub(super) fn new(
+        pl: &Pipeline,
+        geo: &Geo,
+        gs: &'a GradientStage,
+        classify: &'a Classify,
+        gv: &'a GradView,
+    ) -> RowCtx<'a> {
+        let a = pl.tree_bits();
+        RowCtx {
+            gs,
+            classify,
+            gv,
+            wb: geo.wb,
+            nw: geo.nw,
+            a,
+            one: 1u32 << a,
+            widen: a - classify.params().alpha_bits,
+            skip: pl.options.skip,
+            modulated: gs.mag_edges.is_some(),
+            below: classify.transparent_below(),
+        }
+    }
+}
+
+/// What the shaded rows counted.
+#[derive(Default)]
+pub(super) struct RowCounts {
+    pub(super) lookups: u64,
+    pub(super) grads: u64,
+    pub(super) shaded: u64,
+    pub(super) tree: TreeOps,
+}
+
+impl RowCounts {
+    pub(super) fn report(&self, rc: &RowCtx, ops: &mut Ops) {
+        ops.count("classify", self.lookups);
+        ops.count("abc", self.grads);
+        let lit = rc.gs.lighting.is_some();
+        ops.count("shade", if lit { self.shaded } else { self.grads });
+        ops.count("rpc", self.tree.nodes);
+        ops.nodes_skipped += self.tree.skipped;
     }
 }
 

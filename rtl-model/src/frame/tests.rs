@@ -328,3 +328,24 @@ fn at_least_bits_is_the_comparison() {
         }
     }
 }
+
+/// `transpose64` is the bit-matrix transpose.
+#[test]
+fn transpose64_is_the_transpose() {
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    for _ in 0..50 {
+        let a: [u64; 64] = std::array::from_fn(|_| {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            rng & (rng >> 3)
+        });
+        let mut b = a;
+        super::lazy::transpose64(&mut b);
+        for (i, &row) in b.iter().enumerate() {
+            for (c, &col) in a.iter().enumerate() {
+                assert_eq!(row >> c & 1, col >> i & 1, "{i} {c}");
+            }
+        }
+    }
+}
