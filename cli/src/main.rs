@@ -297,6 +297,11 @@ struct BenchArgs {
     /// phantom moves): its arrival is timed apart and excluded.
     #[arg(long)]
     dynamic: bool,
+    /// Static volume: every rtl frame makes its own transposed copy and beam
+    /// maxima, as a dynamic frame does (by default they are made once, timed
+    /// apart as `prep ms`, and read by every frame).
+    #[arg(long)]
+    no_prepare: bool,
     /// The performance table: the built-in scene at these cubic phantom
     /// extents, static and dynamic, for each of --thread-counts.
     #[arg(long, value_delimiter = ',')]

@@ -5,7 +5,7 @@
 //! one new volume per frame, shared by the models of that frame, and time
 //! its arrival apart (excluded from the frame time).
 
-use crate::{render, Model, RenderOptions, SimError};
+use crate::{render_with, Model, Prepared, RenderOptions, SimError};
 use cube3_core::perspective::Perspective;
 use cube3_core::scene::{Projection, Scene, VolumeSource};
 use cube3_core::volume::Volume;
@@ -79,6 +79,10 @@ pub struct BenchRow {
     pub samples_per_s: f64,
     /// Median arrival of a new volume, ms (dynamic runs; 0 otherwise).
     pub arrival_ms: f64,
+    /// The static volume's [`Prepared`] structures, made once before the
+    /// frames (rtl rows of a parallel view with `prepare`), ms; `None`
+    /// when the row's frames make everything themselves.
+    pub prep_ms: Option<f64>,
     /// Median ms per stage (rtl).
     pub stages: BTreeMap<String, f64>,
 }
@@ -99,13 +103,17 @@ pub fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Time `frames` frames of every run, interleaved, in `pool`. With
-/// `static_vol`, every frame renders it; without, frame `t` renders
+/// `static_vol`, every frame renders it (with `prepare`, the rtl rows of
+/// parallel views read its [`Prepared`] structures, made once and timed
+/// apart: `BenchRow::prep_ms`); without, frame `t` renders
 /// `runs[0].scene.volume_at(t mod frames)` (a time series: the runs share
-/// the scene's volume). `tick` is called after each frame.
+/// the scene's volume; every frame makes what it needs). `tick` is called
+/// after each frame.
 pub fn run(
     runs: &[BenchRun],
     frames: usize,
     static_vol: Option<&Volume>,
+    prepare: bool,
     pool: &rayon::ThreadPool,
     mut tick: impl FnMut(),
 ) -> Result<Vec<BenchRow>, SimError> {
@@ -119,6 +127,18 @@ pub fn run(
     let mut stages: Vec<BTreeMap<String, Vec<f64>>> = vec![BTreeMap::new(); n];
     let mut samples = vec![0u64; n];
     let mut arrivals = Vec::new();
+    let reads_prep = |r: &BenchRun| r.model == Model::Rtl && r.scene.eye_distance.is_none();
+    let mut prep_ms = None;
+    let prep = match static_vol {
+        Some(v) if prepare && runs.iter().any(reads_prep) => {
+            let t0 = std::time::Instant::now();
+            let isa = RenderOptions::default().frame.isa;
+            let p = pool.install(|| Prepared::new(v, isa));
+            prep_ms = Some(t0.elapsed().as_secs_f64() * 1e3);
+            Some(p)
+        }
+        _ => None,
+    };
     for t in 0..frames {
         let owned;
         let vol = match static_vol {
@@ -132,7 +152,9 @@ pub fn run(
             }
         };
         for (k, r) in runs.iter().enumerate() {
-            let out = pool.install(|| render(&r.scene, vol, r.model, &RenderOptions::default()))?;
+            let p = prep.as_ref().filter(|_| reads_prep(r));
+            let opts = RenderOptions::default();
+            let out = pool.install(|| render_with(&r.scene, vol, r.model, &opts, p))?;
             times[k].push(out.report.seconds);
             for (s, ms) in &out.report.stages_ms {
                 stages[k].entry(s.clone()).or_default().push(*ms);
@@ -161,6 +183,7 @@ pub fn run(
                 frames_ms,
                 samples_per_s: samples[k] as f64 / med,
                 arrival_ms,
+                prep_ms: prep_ms.filter(|_| reads_prep(r)),
                 stages: std::mem::take(&mut stages[k])
                     .into_iter()
                     .map(|(s, mut v)| (s, median(&mut v)))
@@ -221,7 +244,7 @@ pub fn size_table(
                 }
                 let rs = runs(&sc, models, static_vol.dims)?;
                 let vol = (!dynamic).then_some(&static_vol);
-                for row in run(&rs, frames, vol, &pool, &mut tick)? {
+                for row in run(&rs, frames, vol, false, &pool, &mut tick)? {
                     out.push(SizeRow {
                         n,
                         threads: t,

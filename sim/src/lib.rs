@@ -32,7 +32,7 @@ pub use cube3_golden::render::GoldenOptions;
 use cube3_golden::render::{self as golden, DiscreteModel, GoldenGradient, Shading};
 use cube3_rtl::abc::{self, Abc};
 use cube3_rtl::classify::{self, Classify};
-pub use cube3_rtl::frame::FrameOptions;
+pub use cube3_rtl::frame::{FrameOptions, Prepared};
 use cube3_rtl::frame::{GradientStage, Ops, Pipeline, RtlProjection};
 use cube3_rtl::fx::{ParamError, Quant};
 use cube3_rtl::shade::{self, Phong, Shade};
@@ -367,6 +367,20 @@ pub fn render(
     model: Model,
     opts: &RenderOptions,
 ) -> Result<Rendered, SimError> {
+    render_with(scene, vol, model, opts, None)
+}
+
+/// [`render`] with the rtl frame reading `prep` (made from `vol`: see
+/// [`Prepared`]) instead of making its transposed copy and beam maxima: the
+/// same result, for the frames of a static volume. Perspective views and
+/// the other models ignore it.
+pub fn render_with(
+    scene: &Scene,
+    vol: &Volume,
+    model: Model,
+    opts: &RenderOptions,
+    prep: Option<&Prepared>,
+) -> Result<Rendered, SimError> {
     if let Some(l) = scene.eye_distance {
         return render_perspective(scene, vol, model, opts, l);
     }
@@ -390,7 +404,10 @@ pub fn render(
             let p = pipeline(scene, vol, opts.frame)?;
             warnings =
                 precision::precision_warnings(scene, &p, vol.dims.into_iter().max().unwrap_or(1));
-            let f = p.render(vol, &view);
+            let f = match prep {
+                Some(pr) => p.render_prepared(vol, pr, &view),
+                None => p.render(vol, &view),
+            };
             let tw = Instant::now();
             let img = warp(&view, &f.base.pixels, f.base.size, scene.size, scene.zoom);
             stages_ms.insert("warp".to_string(), tw.elapsed().as_secs_f64() * 1e3);

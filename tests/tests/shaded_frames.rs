@@ -456,3 +456,71 @@ fn opaque_ramp() -> Transfer {
         color: vec![[0.0, 1.0, 1.0, 1.0]],
     }
 }
+
+/// A static volume's [`cube3_sim::Prepared`] structures (the x/y-transposed
+/// copy and the beam maxima, made once) give every frame bit for bit and
+/// every unit count, in views whose major axis is x (read from the copy),
+/// y and z (the row maxima), flipped or not; lit, unlit and MIP; 8-bit
+/// data, 8-bit data with a voxel that does not fit in 8 bits (the copy is
+/// made in 16), 16-bit data and a volume one voxel thick along x. A
+/// `Prepared` of other dimensions is ignored.
+#[test]
+fn prepared_volumes_render_the_same_frames() {
+    use cube3_sim::Prepared;
+    let mut vols = Vec::new();
+    for bits in [8, 16] {
+        vols.push(builtin::phantom([40, 36, 32], bits).unwrap());
+    }
+    let mut odd = builtin::phantom([40, 36, 32], 8).unwrap();
+    odd.data[7] = 300;
+    vols.push(odd);
+    vols.push(builtin::phantom([1, 36, 32], 8).unwrap());
+    let mut checked = 0;
+    for vol in &vols {
+        let prep = Prepared::new(vol, FrameOptions::default().isa);
+        for rotate in [
+            [70.0, 45.0, 0.0],
+            [0.0, 0.0, 0.0],
+            [20.0, 90.0, 0.0],
+            [30.0, 200.0, 0.0],
+            [100.0, 0.0, 15.0],
+        ] {
+            for kind in 0..3 {
+                let mut s = lit([40, 36, 32], rotate, Method::N10);
+                s.size = [48, 48];
+                match kind {
+                    0 => {}
+                    1 => s.lighting = None,
+                    _ => {
+                        s.lighting = None;
+                        s.projection = Projection::Mip;
+                    }
+                }
+                let view = View::new(s.rotate, vol.dims).unwrap();
+                let pl = pipeline(&s, vol, FrameOptions::default()).unwrap();
+                let a = pl.render(vol, &view);
+                let b = pl.render_prepared(vol, &prep, &view);
+                assert_eq!(
+                    a.base.raw, b.base.raw,
+                    "{:?} {rotate:?} kind {kind}",
+                    vol.dims
+                );
+                assert_eq!(a.ops.units, b.ops.units, "{rotate:?} kind {kind}");
+                assert!(!b.ops.stage_ns.contains_key("transpose"));
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 60);
+    // Another volume's structures are not read.
+    let small = builtin::phantom([20, 18, 16], 8).unwrap();
+    let prep = Prepared::new(&vols[0], FrameOptions::default().isa);
+    let s = lit([20, 18, 16], [70.0, 45.0, 0.0], Method::N10);
+    let view = View::new(s.rotate, small.dims).unwrap();
+    let pl = pipeline(&s, &small, FrameOptions::default()).unwrap();
+    assert!(!prep.fits(&small));
+    assert_eq!(
+        pl.render_prepared(&small, &prep, &view).base.raw,
+        pl.render(&small, &view).base.raw
+    );
+}

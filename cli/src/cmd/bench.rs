@@ -108,7 +108,11 @@ pub(crate) fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
     }
     drop(first);
     let pb = progress_bar((a.frames * runs.len()) as u64, "frames");
-    let results = cube3_sim::bench::run(&runs, a.frames, static_vol.as_ref(), &pool, || pb.inc(1))?;
+    let prepare = !a.no_prepare;
+    let results =
+        cube3_sim::bench::run(&runs, a.frames, static_vol.as_ref(), prepare, &pool, || {
+            pb.inc(1)
+        })?;
     pb.finish_and_clear();
     let rows: Vec<BenchRow> = results
         .iter()
@@ -132,6 +136,9 @@ pub(crate) fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
                 let mut v = serde_json::json!({"model": m, "ms_per_frame": ms, "ms_min_max": spread, "frames_ms": frames, "samples_per_s": sps});
                 if a.dynamic {
                     v["arrival_ms"] = serde_json::json!(arr);
+                }
+                if let Some(p) = row.and_then(|r| r.prep_ms) {
+                    v["prep_ms"] = serde_json::json!(p);
                 }
                 if a.stages && !st.is_empty() {
                     v["stages_ms"] = serde_json::json!(st);
@@ -159,8 +166,8 @@ pub(crate) fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
             a.frames
         );
         println!(
-            "{:<12} {:>12} {:>16} {:>16} {:>12}",
-            "model", "ms/frame", "spread ms", "Msamples/s", "arrival ms"
+            "{:<12} {:>12} {:>16} {:>16} {:>12} {:>10}",
+            "model", "ms/frame", "spread ms", "Msamples/s", "arrival ms", "prep ms"
         );
         for (r, (m, ms, sps, arr, _)) in results.iter().zip(&rows) {
             let arr = if a.dynamic {
@@ -168,10 +175,16 @@ pub(crate) fn cmd_bench(a: BenchArgs) -> Result<(), Fail> {
             } else {
                 "-".into()
             };
+            let prep = r.prep_ms.map_or("-".into(), |p| format!("{p:.1}"));
             let spread = format!("{:.1}-{:.1}", r.ms_min, r.ms_max);
             println!(
-                "{m:<12} {ms:>12.1} {spread:>16} {:>16.1} {arr:>12}",
+                "{m:<12} {ms:>12.1} {spread:>16} {:>16.1} {arr:>12} {prep:>10}",
                 sps / 1e6
+            );
+        }
+        if results.iter().any(|r| r.prep_ms.is_some()) {
+            println!(
+                "prep ms: the static volume's transposed copy and beam maxima, made once before the frames (not in ms/frame; --no-prepare: every frame makes its own)"
             );
         }
         if a.stages {

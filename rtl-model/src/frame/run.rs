@@ -7,7 +7,22 @@ use super::*;
 impl Pipeline {
     /// Render the base-plane image of `vol` for `view`.
     pub fn render(&self, vol: &Volume, view: &View) -> Frame {
-        self.render_rays(vol, view, self.template_for(view), None)
+        self.render_rays(vol, view, self.template_for(view), None, None)
+    }
+
+    /// [`Pipeline::render`] of a volume whose view-independent structures
+    /// ([`Prepared`]: the x/y-transposed copy and the beam maxima) were
+    /// computed once, for the frames of a static volume: the same frame,
+    /// bit for bit, without the `transpose` or `beams` stage. `prep` must
+    /// have been made from `vol` as it is now (debug builds check); one of
+    /// other dimensions is ignored.
+    pub fn render_prepared(&self, vol: &Volume, prep: &Prepared, view: &View) -> Frame {
+        debug_assert!(
+            !prep.fits(vol) || *prep == Prepared::new(vol, self.options.isa),
+            "a Prepared of another volume"
+        );
+        let prep = prep.fits(vol).then_some(prep);
+        self.render_rays(vol, view, self.template_for(view), None, prep)
     }
 
     /// Render the base-plane image of region `reg` of a perspective view:
@@ -29,7 +44,7 @@ impl Pipeline {
             offset: pt.offset,
             steps: Vec::new(),
         };
-        self.render_rays(vol, &reg.view, tp, Some((reg, pt)))
+        self.render_rays(vol, &reg.view, tp, Some((reg, pt)), None)
     }
 
     /// Every region of a perspective view, in its order.
@@ -67,6 +82,7 @@ impl Pipeline {
         view: &View,
         tp: Template,
         persp: Option<(&Region, PerspTemplate)>,
+        prep: Option<&Prepared>,
     ) -> Frame {
         let [wb, hb] = match &persp {
             Some((r, _)) => r.size,
@@ -113,7 +129,16 @@ impl Pipeline {
         };
         let isa = self.options.isa;
         let mut beams = Vec::new();
-        let (data, strides): (Voxels, [i64; 3]) = if view.axes[0] == 1 && nx > 1 {
+        let prepared_xy = prep
+            .and_then(|p| p.xy.as_ref())
+            .filter(|_| view.axes[0] == 1 && nx > 1);
+        let (data, strides): (Voxels, [i64; 3]) = if let Some((copy, _)) = prepared_xy {
+            let data = match copy {
+                Transposed::Wide(b) => Voxels::Wide(b),
+                Transposed::Narrow(b) => Voxels::Narrow(b),
+            };
+            (data, [ny as i64, 1, (nx * ny) as i64])
+        } else if view.axes[0] == 1 && nx > 1 {
             let take = |pool: &'static std::sync::Mutex<Vec<u8>>| {
                 pool.lock()
                     .map(|mut g| std::mem::take(&mut *g))
@@ -156,11 +181,16 @@ impl Pipeline {
             };
             (data, [ny as i64, 1, (nx * ny) as i64])
         } else {
-            if skip_beams {
+            if skip_beams && prep.is_none() {
                 row_beams(&vol.data, nx, &mut beams);
                 timing.lap("beams", t);
             }
             (Voxels::Wide(&vol.data), [1, nx as i64, (nx * ny) as i64])
+        };
+        let beams: &[u16] = match (prep, prepared_xy) {
+            (_, Some((_, b))) => b,
+            (Some(p), None) => &p.rows,
+            (None, None) => &beams,
         };
         let mut geo = match &persp {
             Some((reg, pt)) => Geo::new_persp(data, strides, reg, &tp, pt),
@@ -170,7 +200,7 @@ impl Pipeline {
             geo.first_visible = classify.first_visible_sample();
         }
         if skip_beams {
-            geo.beams = Some(&beams);
+            geo.beams = Some(beams);
             geo.poison = crate::fx::mask(vol.bits) as u16;
         }
         let geo = geo;

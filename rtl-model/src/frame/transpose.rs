@@ -39,7 +39,9 @@ pub(super) enum Voxels<'a> {
     Narrow(&'a [u8]),
 }
 
-/// A frame's transposed copy, handed back to its pool when the frame ends.
+/// A frame's transposed copy, handed back to its pool when the frame ends
+/// (or a [`Prepared`] one).
+#[derive(Debug, PartialEq, Eq)]
 pub(super) enum Transposed {
     Wide(Vec<u16>),
     Narrow(Vec<u8>),
