@@ -26,8 +26,10 @@ every renderer on every volume, so the machine's drift falls on all.
   VolPack raw + min-max octree        bench/peers/volpack_bench.c raw-octree (1 thread)
   VolPack preclassified               bench/peers/volpack_bench.c classified (1 thread)
   VTK fixed-point ray caster          bench/peers/vtk_bench.py, 2 threads, composite and MIP
-Each peer's per-volume preparation (normals, octree, classification, VTK's
-first-render encodings) is reported apart, as its own column.
+Each renderer's per-volume preparation (VolPack's normals, octree or
+classification, VTK's first-render encodings, cube3's transposed copy and
+beam maxima: `prep_ms` of `cube3 bench`) is reported apart, as its own
+column; cube3's dynamic frames make what they need every frame.
 
 Writes DIR/peers.json (every frame of every run) and DIR/peers.md (the
 table), and prints the table.
@@ -165,7 +167,7 @@ def main() -> int:
             cmd.append("--dynamic")
         j = run_json(cmd)
         m = j["models"][0]
-        return {"prep_ms": 0.0, "frame_ms": m["frames_ms"]}
+        return {"prep_ms": m.get("prep_ms", 0.0), "frame_ms": m["frames_ms"]}
 
     renderers = []
     for name, (raw, builtin) in vols.items():
@@ -241,17 +243,19 @@ def main() -> int:
                  "frame of a dynamic one")
     lines.append("")
     lines.append("| volume | VolPack octree (normals + octree) | VolPack preclassified (normals + classification) "
-                 "| VTK (first render over a frame) | VTK MIP | cube3 |")
+                 "| VTK (first render over a frame) | VTK MIP | cube3 (transposed copy + beam maxima, 2T) |")
     lines.append("|---|---|---|---|---|---|")
     for vol in vols:
-        p = [med(vol, c)[3] for c in ("VolPack octree 1T", "VolPack preclassified 1T", "VTK 2T", "VTK MIP 2T")]
-        lines.append(f"| {vol} | " + " | ".join(f"{x:.0f}" for x in p) + " | 0 (nothing is precomputed) |")
+        p = [med(vol, c)[3] for c in ("VolPack octree 1T", "VolPack preclassified 1T", "VTK 2T", "VTK MIP 2T",
+                                      "cube3 rtl 2T")]
+        lines.append(f"| {vol} | " + " | ".join(f"{x:.0f}" for x in p) + " |")
     lines.append("")
     lines.append("What cube3 rtl does per frame (`cube3 render --report`, composite lit): samples on the "
                  "rays, those TRILIN interpolated, those ABC + SHADE shaded, compositing nodes")
     lines.append("")
-    lines.append("| volume | ray samples | interpolated | shaded | RPC nodes | shaded / ray samples |")
-    lines.append("|---|---|---|---|---|---|")
+    lines.append("| volume | ray samples | interpolated | shaded | RPC nodes | shaded / ray samples "
+                 "| interpolated / shaded |")
+    lines.append("|---|---|---|---|---|---|---|")
     for vol in vols:
         rep = out / f"{vol}-report.json"
         subprocess.run([a.cube3, "render", "--scene", str(out / f"{vol}.toml"), "--model", "rtl", "--out",
@@ -261,7 +265,8 @@ def main() -> int:
         u = {k: v["ops"] for k, v in r["units"].items()}
         lines.append(f"| {vol} | {r['samples'] / 1e6:.1f} M | {u.get('trilin', 0) / 1e6:.2f} M | "
                      f"{u.get('shade', 0) / 1e6:.2f} M | {u.get('rpc', 0) / 1e6:.2f} M | "
-                     f"{100 * u.get('shade', 0) / max(1, r['samples']):.1f} % |")
+                     f"{100 * u.get('shade', 0) / max(1, r['samples']):.1f} % | "
+                     f"{u.get('trilin', 0) / max(1, u.get('shade', 0)):.1f} |")
     text = "\n".join(lines)
     print(text)
     (out / "peers.md").write_text(text + "\n")
