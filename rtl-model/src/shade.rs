@@ -271,6 +271,67 @@ impl Shade {
         2 * g + 2 <= 63 && g + (p.light_frac + p.rsqrt_frac) as i64 + 2 <= 63
     }
 
+    /// Whether steps 2–4 may run four samples at a time in 64-bit vector
+    /// lanes ([`Shade::normalize4`]): the 64-bit path applies, `|g| ≤ 2^G`
+    /// ([`Shade::fits_64`]'s `G`) with `G ≤ 25` (so each component is below
+    /// `2^31` and `q < 3·2^(2G) < 2^52`), `F_L ≤ 20` (`|L|, |H| ≤ 2^F_L`) and
+    /// RSQ entries below `2^32` (`P ≤ 30`: `RSQ[1] = 2^P`). The default
+    /// widths fit for 8-bit data with every gradient method and for 16-bit
+    /// data with the 6- and 10-neighbour ones.
+    pub fn lanes_fit(&self) -> bool {
+        let p = &self.params;
+        let g =
+            (p.coef_frac + p.in_bits + 2) as i64 - (p.in_frac + p.coef_frac - p.grad_frac) as i64;
+        self.narrow && g <= 25 && p.light_frac <= 20 && p.rsqrt_frac <= 30
+    }
+
+    /// Steps 2–4 of four gradients (`|n·L|`, `|n·H|` each, `A` fraction
+    /// bits): the same integers as [`Shade::eval_gradient`]'s, in AVX2 lanes
+    /// with `tok` (when [`Shade::lanes_fit`]), else one by one.
+    #[inline(always)]
+    pub fn normalize4(
+        &self,
+        tok: Option<crate::isa::Avx2>,
+        sv: &ShadeView,
+        g: &[[i64; 4]; 3],
+    ) -> ([u32; 4], [u32; 4]) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(tok) = tok.filter(|_| self.lanes_fit()) {
+            let p = &self.params;
+            let base = p.light_frac + p.rsqrt_frac - p.alpha_bits;
+            let one = 1u64 << p.alpha_bits;
+            return crate::isa::x86::normalize4(
+                tok,
+                g,
+                sv.l,
+                sv.h,
+                &self.rsq,
+                p.rsqrt_bits,
+                base,
+                one,
+            );
+        }
+        let _ = tok;
+        let (mut diff, mut nh) = ([0; 4], [0; 4]);
+        for k in 0..4 {
+            let gk = [g[0][k], g[1][k], g[2][k]];
+            let (_, _, _, d, n) = if self.narrow {
+                self.normalize_64(sv, gk)
+            } else {
+                self.normalize_128(sv, gk)
+            };
+            (diff[k], nh[k]) = (d, n);
+        }
+        (diff, nh)
+    }
+
+    /// Steps 5–6 alone: the shaded sample of `leaf` from `|n·L|` and `|n·H|`
+    /// (as [`Shade::eval_gradient`]'s `out`).
+    #[inline(always)]
+    pub fn colour_out(&self, sv: &ShadeView, leaf: Rgba, diff: u32, nh: u32) -> Rgba {
+        self.colour(sv, [0; 3], leaf, (0, 0, 0, diff, nh)).out
+    }
+
     /// The parameters.
     pub fn params(&self) -> &Params {
         &self.params

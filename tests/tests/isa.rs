@@ -205,3 +205,111 @@ fn isa_trilin_row_matches_reference() {
         }
     }
 }
+
+/// SHADE's steps 2–4 four samples at a time (`Shade::normalize4`) against
+/// the one-sample evaluation, at every level: the default widths of 8- and
+/// 16-bit data (10- and 26-neighbour gradients), the narrowest and widest
+/// RSQ tables, views of random transforms and light directions, and
+/// gradients biased to zero, single LSBs, the largest magnitude `2^G` of
+/// the widths and every bit length between. Steps 5–6 (`colour_out`)
+/// follow the same evaluation.
+#[test]
+fn isa_shade_normalize4_matches_eval_gradient() {
+    use cube3_rtl::shade::{Params as SParams, Phong, Shade};
+    let mut r = SplitMix64::new(29);
+    let mut fast = 0;
+    // (in_bits, in_frac, rsqrt_bits, rsqrt_frac, whether vector lanes fit):
+    // 8-bit data N10 and N26, 16-bit N10, the extreme tables, and 16-bit
+    // N26 (|g| up to 2^29: one sample at a time, the same answers).
+    for (in_bits, in_frac, rb, rf, fits) in [
+        (13, 4, 12, 18, true),
+        (17, 4, 12, 18, true),
+        (21, 4, 12, 18, true),
+        (13, 4, 2, 2, true),
+        (13, 4, 16, 30, true),
+        (21, 4, 16, 18, true),
+        (25, 4, 12, 18, false),
+    ] {
+        let mut p = SParams::new(in_bits, in_frac, 12);
+        p.rsqrt_bits = rb;
+        p.rsqrt_frac = rf;
+        let sh = Shade::new(p).unwrap();
+        assert_eq!(sh.lanes_fit(), fits, "{p:?}");
+        let gmax =
+            (p.coef_frac + p.in_bits + 2) as i64 - (p.in_frac + p.coef_frac - p.grad_frac) as i64;
+        for _ in 0..40 {
+            let unit = |r: &mut SplitMix64| {
+                let v: [f64; 3] = std::array::from_fn(|_| r.bits(20) as f64 / 524288.0 - 1.0);
+                let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-9);
+                v.map(|x| x / n)
+            };
+            let t: [[f64; 3]; 3] = std::array::from_fn(|_| {
+                std::array::from_fn(|_| r.bits(20) as f64 / 524288.0 * 1.9 - 1.9)
+            });
+            let phong = Phong {
+                ambient: 0.2,
+                diffuse: 0.7,
+                specular: 0.3,
+                shininess: 1 + r.bits(5) as u32,
+            };
+            let Ok(sv) = sh.view(t, unit(&mut r), unit(&mut r), phong) else {
+                continue;
+            };
+            for _ in 0..50 {
+                let g: [[i64; 4]; 3] = std::array::from_fn(|_| {
+                    std::array::from_fn(|_| {
+                        let any = r.bits(5) as u32 % gmax as u32;
+                        let b = r.pick(&[0u32, 1, 2, 8, 15, gmax as u32, any]);
+                        let m = if b == 0 { 0 } else { (1i64 << b) - 1 };
+                        let x = if r.bits(1) == 0 {
+                            m
+                        } else {
+                            r.bits(63) as i64 & m
+                        };
+                        if r.bits(1) == 0 {
+                            x
+                        } else {
+                            -x
+                        }
+                    })
+                });
+                let leaf = [4096u32, 3000, 2000, 1000];
+                let want: Vec<_> = (0..4)
+                    .map(|k| sh.eval_gradient(&sv, [g[0][k], g[1][k], g[2][k]], leaf))
+                    .collect();
+                for isa in Isa::available() {
+                    let (diff, nh) = sh.normalize4(isa.avx2(), &sv, &g);
+                    fast += (isa.avx2().is_some() && fits) as usize;
+                    for k in 0..4 {
+                        let w = &want[k];
+                        assert_eq!((diff[k], nh[k]), (w.diff, w.nh), "{isa} {p:?} g {:?}", w.g);
+                        assert_eq!(sh.colour_out(&sv, leaf, diff[k], nh[k]), w.out, "{isa}");
+                    }
+                }
+            }
+        }
+    }
+    if Isa::available().contains(&Isa::Avx2) {
+        assert!(fast > 1000, "the AVX2 kernel ran {fast} times");
+        // Outside the bounds the answers are not SHADE's, but the kernel
+        // stays within its table whatever it is given.
+        let sh = Shade::new(SParams::new(13, 4, 12)).unwrap();
+        let sv = sh
+            .view(
+                [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                [0.0, 0.0, 1.0],
+                [0.0, 0.0, 1.0],
+                Phong {
+                    ambient: 0.2,
+                    diffuse: 0.7,
+                    specular: 0.3,
+                    shininess: 16,
+                },
+            )
+            .unwrap();
+        let tok = Isa::Avx2.avx2();
+        for x in [i64::MAX, i64::MIN, 1 << 40, -(1 << 40), u32::MAX as i64] {
+            let _ = sh.normalize4(tok, &sv, &[[x; 4]; 3]);
+        }
+    }
+}

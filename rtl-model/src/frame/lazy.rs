@@ -79,7 +79,7 @@ impl Pipeline {
             }
             let (t, k) = (Instant::now(), ticks());
             self.project_lazy(
-                geo, gs, classify, quant, gv, sc, npad, &mut out, &mut work, &mut ops,
+                tok, geo, gs, classify, quant, gv, sc, npad, &mut out, &mut work, &mut ops,
             );
             work.project_ticks += ticks() - k;
             ops.lap("project", t);
@@ -293,6 +293,7 @@ impl Pipeline {
     #[inline(always)]
     fn project_lazy(
         &self,
+        tok: Option<Avx2>,
         geo: &Geo,
         gs: &GradientStage,
         classify: &Classify,
@@ -307,7 +308,7 @@ impl Pipeline {
         let (wb, nw) = (geo.wb, geo.nw);
         let nb = wb_blocks(wb);
         let words = nw.div_ceil(64);
-        let rc = RowCtx::new(self, geo, gs, classify, gv);
+        let rc = RowCtx::new(self, geo, gs, classify, gv, tok);
         debug_assert!(rc.skip && classify.first_visible_sample() > 0);
         let Scratch {
             win,

@@ -57,7 +57,9 @@ impl Pipeline {
                 sc.next_vmask.fill(0);
             }
             let t = Instant::now();
-            self.project_shaded(geo, gs, classify, quant, gv, sc, npad, &mut out, &mut ops);
+            self.project_shaded(
+                tok, geo, gs, classify, quant, gv, sc, npad, &mut out, &mut ops,
+            );
             ops.lap("project", t);
             std::mem::swap(&mut sc.prev, &mut sc.mid);
             std::mem::swap(&mut sc.mid, &mut sc.next);
@@ -153,6 +155,7 @@ impl Pipeline {
     #[inline(always)]
     pub(super) fn project_shaded(
         &self,
+        tok: Option<Avx2>,
         geo: &Geo,
         gs: &GradientStage,
         classify: &Classify,
@@ -165,7 +168,7 @@ impl Pipeline {
     ) {
         let (wb, nw) = (geo.wb, geo.nw);
         let nb = wb_blocks(wb);
-        let rc = RowCtx::new(self, geo, gs, classify, gv);
+        let rc = RowCtx::new(self, geo, gs, classify, gv, tok);
         let planes = [&sc.prev[..], &sc.mid[..], &sc.next[..]];
         let (store, level, bmax) = (&mut sc.store, &mut sc.leaves, &sc.mid_bmax);
         let (vmask, words) = (&sc.mid_vmask, nw.div_ceil(64));
@@ -275,6 +278,45 @@ impl Pipeline {
         dst.fill([0; 4]);
         let mut any = false;
         let mut m = live;
+        if rc.lanes {
+            // Lit, 1D table, widths that fit vector lanes: the gradients and
+            // leaves first, then SHADE's steps 2–4 four samples at a time.
+            let mut gk = [[0i64; BLOCK]; 3];
+            let mut leaves = [[0u32; 4]; BLOCK];
+            let mut ks = [0usize; BLOCK];
+            let mut live_n = 0;
+            while m != 0 {
+                let k = m.trailing_zeros() as usize;
+                m &= m - 1;
+                let r = r0 + k;
+                let dd = if s >= 1 && s + 1 < nw && r >= 1 && r + 1 < wb {
+                    gs.differences(gv, at_inner, s as i64, r as i64)
+                } else {
+                    gs.differences(gv, at, s as i64, r as i64)
+                };
+                let g = gs.shade.gradient(&gv.sv, dd);
+                for (c, &x) in g.iter().enumerate() {
+                    gk[c][live_n] = x;
+                }
+                leaves[live_n] = classify.eval(xs[k]);
+                ks[live_n] = k;
+                live_n += 1;
+            }
+            n.grads += live_n as u64;
+            n.lookups += live_n as u64;
+            n.shaded += live_n as u64;
+            for c0 in (0..live_n).step_by(4) {
+                let g4: [[i64; 4]; 3] =
+                    std::array::from_fn(|c| std::array::from_fn(|i| gk[c][c0 + i]));
+                let (diff, nh) = gs.shade.normalize4(rc.tok, &gv.sv, &g4);
+                for i in 0..4.min(live_n - c0) {
+                    let v = gs.shade.colour_out(&gv.sv, leaves[c0 + i], diff[i], nh[i]);
+                    any |= (v[0] | v[1] | v[2] | v[3]) != 0;
+                    dst[ks[c0 + i]] = v.map(|c| c << rc.widen);
+                }
+            }
+            return Some(any);
+        }
         while m != 0 {
             let k = m.trailing_zeros() as usize;
             m &= m - 1;
@@ -324,6 +366,10 @@ pub(super) struct RowCtx<'a> {
     /// [`Classify::transparent_below`]: a row's rays to shade are one
     /// vector compare ([`at_least_bits`]).
     pub(super) below: Option<u32>,
+    /// The instruction set's token, and whether SHADE runs four samples
+    /// at a time ([`Shade::normalize4`]: lit, a 1D table, widths that fit).
+    pub(super) tok: Option<Avx2>,
+    pub(super) lanes: bool,
 }
 
 impl<'a> RowCtx<'a> {
@@ -334,8 +380,10 @@ impl<'a> RowCtx<'a> {
         gs: &'a GradientStage,
         classify: &'a Classify,
         gv: &'a GradView,
+        tok: Option<Avx2>,
     ) -> RowCtx<'a> {
         let a = pl.tree_bits();
+        let modulated = gs.mag_edges.is_some();
         RowCtx {
             gs,
             classify,
@@ -346,8 +394,10 @@ impl<'a> RowCtx<'a> {
             one: 1u32 << a,
             widen: a - classify.params().alpha_bits,
             skip: pl.options.skip,
-            modulated: gs.mag_edges.is_some(),
+            modulated,
             below: classify.transparent_below(),
+            tok,
+            lanes: gs.lighting.is_some() && !modulated && gs.shade.lanes_fit(),
         }
     }
 }

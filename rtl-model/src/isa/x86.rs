@@ -194,3 +194,116 @@ unsafe fn bits_at_least_avx2(_: Avx2, m: &[u16; 64], t: u32) -> u64 {
     let hi = _mm256_movemask_epi8(cd) as u32 as u64;
     lo | hi << 32
 }
+
+/// SHADE steps 2–4 (`Shade::normalize_64`) for four gradients in 64-bit
+/// lanes: `q = |g|²`, the RSQ index `m` and half shift `k/2` of `q`, and
+/// `min(round(|g·v| · RSQ[m] / 2^(base + k/2)), one)` for `v = l, h`
+/// (`(0, 0)` where `q = 0`: then `g = 0`, so the dot products are 0). The caller guarantees `|g| < 2^31` per
+/// component, `q < 2^52`, `|l|, |h| < 2^31`, `RSQ` entries below `2^32`
+/// and `|g·v| · RSQ[m]` (plus its rounding half) below `2^63`
+/// (`Shade::lanes_fit`), so every lane operation is exact: 32 × 32 → 64-bit
+/// products, the bit length of `q` from the exponent of the double `q`
+/// (exact below `2^52`), per-lane variable shifts, and the table read by a
+/// gather. `tests/tests/isa.rs` and `shade::tests` compare it with the
+/// scalar steps.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn normalize4(
+    tok: Avx2,
+    g: &[[i64; 4]; 3],
+    l: [i64; 3],
+    h: [i64; 3],
+    rsq: &[u64],
+    r: u32,
+    base: u32,
+    one: u64,
+) -> ([u32; 4], [u32; 4]) {
+    assert!(
+        r < 32 && rsq.len() > 1usize << r,
+        "an RSQ table of 2^r + 1 entries"
+    );
+    // SAFETY: the token proves the CPU has AVX2; the gather reads `rsq` at
+    // indices clamped to `2^r`, within the table (asserted above).
+    unsafe { normalize4_avx2(tok, g, l, h, rsq, r, base, one) }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn normalize4_avx2(
+    _: Avx2,
+    g: &[[i64; 4]; 3],
+    l: [i64; 3],
+    h: [i64; 3],
+    rsq: &[u64],
+    r: u32,
+    base: u32,
+    one: u64,
+) -> ([u32; 4], [u32; 4]) {
+    let ld = |x: &[i64; 4]| {
+        // SAFETY: four i64, read unaligned.
+        unsafe { _mm256_loadu_si256(x.as_ptr().cast()) }
+    };
+    let (g0, g1, g2) = (ld(&g[0]), ld(&g[1]), ld(&g[2]));
+    let q = _mm256_add_epi64(
+        _mm256_add_epi64(_mm256_mul_epi32(g0, g0), _mm256_mul_epi32(g1, g1)),
+        _mm256_mul_epi32(g2, g2),
+    );
+    // The bit length of q: the biased exponent of the double q, exact for
+    // q < 2^52 (2^52 + q as a double, less 2^52), minus 1022.
+    let magic = _mm256_set1_epi64x(0x4330_0000_0000_0000);
+    let dq = _mm256_sub_pd(
+        _mm256_castsi256_pd(_mm256_or_si256(q, magic)),
+        _mm256_castsi256_pd(magic),
+    );
+    let bits = _mm256_sub_epi64(
+        _mm256_srli_epi64(_mm256_castpd_si256(dq), 52),
+        _mm256_set1_epi64x(1022),
+    );
+    // k: the smallest even k ≥ bits − r, at least 0.
+    let t = _mm256_sub_epi64(bits, _mm256_set1_epi64x(r as i64));
+    let t = _mm256_and_si256(t, _mm256_cmpgt_epi64(t, _mm256_setzero_si256()));
+    let k = _mm256_and_si256(
+        _mm256_add_epi64(t, _mm256_set1_epi64x(1)),
+        _mm256_set1_epi64x(!1),
+    );
+    let one_l = _mm256_set1_epi64x(1);
+    // m = round(q / 2^k): (q + (2^k >> 1)) >> k.
+    let half_k = _mm256_srli_epi64(_mm256_sllv_epi64(one_l, k), 1);
+    let m = _mm256_srlv_epi64(_mm256_add_epi64(q, half_k), k);
+    // m ≤ 2^r for every q within the caller's bounds; clamped, so that no
+    // input reads outside the table.
+    let top = _mm256_set1_epi64x(1i64 << r);
+    let out = _mm256_or_si256(
+        _mm256_cmpgt_epi64(m, top),
+        _mm256_cmpgt_epi64(_mm256_setzero_si256(), m),
+    );
+    let m = _mm256_blendv_epi8(m, top, out);
+    // SAFETY: 0 ≤ m ≤ 2^r < rsq.len() (the caller asserted the length).
+    let rv = unsafe { _mm256_i64gather_epi64::<8>(rsq.as_ptr().cast(), m) };
+    let sh = _mm256_add_epi64(_mm256_srli_epi64(k, 1), _mm256_set1_epi64x(base as i64));
+    let half_sh = _mm256_srli_epi64(_mm256_sllv_epi64(one_l, sh), 1);
+    let onev = _mm256_set1_epi64x(one as i64);
+    let norm = |v: [i64; 3]| {
+        let dot = _mm256_add_epi64(
+            _mm256_add_epi64(
+                _mm256_mul_epi32(g0, _mm256_set1_epi64x(v[0])),
+                _mm256_mul_epi32(g1, _mm256_set1_epi64x(v[1])),
+            ),
+            _mm256_mul_epi32(g2, _mm256_set1_epi64x(v[2])),
+        );
+        let neg = _mm256_cmpgt_epi64(_mm256_setzero_si256(), dot);
+        let a = _mm256_sub_epi64(_mm256_xor_si256(dot, neg), neg);
+        // |dot| · RSQ[m] from two 32 × 32 → 64-bit products.
+        let lo = _mm256_mul_epu32(a, rv);
+        let hi = _mm256_mul_epu32(_mm256_srli_epi64(a, 32), rv);
+        let x = _mm256_add_epi64(lo, _mm256_slli_epi64(hi, 32));
+        let n = _mm256_srlv_epi64(_mm256_add_epi64(x, half_sh), sh);
+        let n = _mm256_blendv_epi8(n, onev, _mm256_cmpgt_epi64(n, onev));
+        let mut out = [0i64; 4];
+        // SAFETY: four i64, stored unaligned.
+        unsafe { _mm256_storeu_si256(out.as_mut_ptr().cast(), n) };
+        out.map(|x| x as u32)
+    };
+    (norm(l), norm(h))
+}
