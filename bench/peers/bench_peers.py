@@ -31,8 +31,9 @@ classification, VTK's first-render encodings, cube3's transposed copy and
 beam maxima: `prep_ms` of `cube3 bench`) is reported apart, as its own
 column; cube3's dynamic frames make what they need every frame.
 
-Writes DIR/peers.json (every frame of every run) and DIR/peers.md (the
-table), and prints the table.
+Writes DIR/peers.json (every frame of every run), DIR/peers.md (the
+table) and DIR/NAME-raw.toml (each lit scene reading its raw file, for
+scripts/ab.py), and prints the table.
 """
 import argparse
 import json
@@ -175,6 +176,9 @@ def main() -> int:
         lit.write_text(scene_text(raw, builtin, False))
         mip = out / f"{name}-mip.toml"
         mip.write_text(scene_text(raw, builtin, True))
+        # The same scene reading the raw file (for build-against-build runs
+        # with scripts/ab.py: no generation between frames).
+        (out / f"{name}-raw.toml").write_text(scene_text(raw, None, False))
         dims = [str(N)] * 3
         renderers += [
             (name, "cube3 rtl 2T", lambda s=lit: cube3(s, "rtl", 2)),
