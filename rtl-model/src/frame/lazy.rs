@@ -289,6 +289,12 @@ impl Pipeline {
     /// [`Pipeline::project_shaded`] on the lazy window: every block's
     /// visible slices in order, each after planes `j − 1 ..= j + 1`, blocks
     /// `b − 1 ..= b + 1`, are interpolated past it.
+    ///
+    /// The block loop is written out here and in `project_shaded` rather
+    /// than shared through a closure: a closure inside the AVX2-compiled
+    /// row loop is compiled without those features, and the shared version
+    /// made Marschner–Lobb frames 17 % slower (`scripts/ab.py`, one thread,
+    /// 4 rounds: 1.148–1.213).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn project_lazy(

@@ -204,8 +204,7 @@ unsafe fn bits_at_least_avx2(_: Avx2, m: &[u16; 64], t: u32) -> u64 {
 /// (`Shade::lanes_fit`), so every lane operation is exact: 32 × 32 → 64-bit
 /// products, the bit length of `q` from the exponent of the double `q`
 /// (exact below `2^52`), per-lane variable shifts, and the table read by a
-/// gather. `tests/tests/isa.rs` and `shade::tests` compare it with the
-/// scalar steps.
+/// gather. `tests/tests/isa.rs` compares it with the scalar steps.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn normalize4(
