@@ -6,13 +6,15 @@
 //! rays are exactly opaque; what lies behind is never shaded, and the
 //! samples there are read by no gradient. The eager window
 //! ([`Pipeline::shaded_rows`]) interpolates every picked block of plane
-//! `j + 1` before row `j` is shaded, behind the opaque surface too (on a
-//! dense volume about ten samples interpolated per sample shaded). Here
+//! `j + 1` before row `j` is shaded, behind the opaque surface too (on
+//! Marschner–Lobb about twelve samples interpolated per sample shaded). Here
 //! each plane of the window keeps, per block, how far its slices are
 //! interpolated (`WinPlane::upto`), and shading slice `s` of block `b` of
 //! row `j` first extends planes `j − 1 ..= j + 1`, blocks `b − 1 ..= b + 1`,
 //! to slice `s + 1` (every sample a gradient of slice `s` reads), in steps
-//! of at least [`EXTEND`] slices. The samples written are those the eager
+//! of at least [`EXTEND`] slices; what row `j − 1` read of plane `j` is
+//! interpolated of plane `j + 1` before row `j` starts (`prefill`: rows are
+//! alike, and long runs of blocks are cheaper). The samples written are those the eager
 //! window writes, the same integers; the slices never reached are not read.
 //! Images and every unit count but `trilin` (and `samples_skipped`) are
 //! unchanged (`lazy_window_changes_nothing_but_trilin`).
