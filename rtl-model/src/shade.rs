@@ -208,6 +208,8 @@ pub struct Shade {
     /// these widths (see [`Shade::fits_64`]): the same arithmetic is then
     /// done in `u64`/`i64` instead of 128-bit.
     narrow: bool,
+    /// [`Shade::lanes_fit`], decided once.
+    lanes: bool,
 }
 
 impl Shade {
@@ -252,10 +254,13 @@ impl Shade {
             })
             .collect();
         let narrow = Shade::fits_64(p);
+        let lanes =
+            narrow && Shade::grad_bound_bits(p) <= 25 && p.light_frac <= 20 && p.rsqrt_frac <= 30;
         Ok(Shade {
             params,
             rsq,
             narrow,
+            lanes,
         })
     }
 
@@ -266,9 +271,13 @@ impl Shade {
     /// product times an RSQ entry (`≤ 2^P`), `< 3·2^(G + F_L + P)` with its
     /// rounding half, needs `G + F_L + P + 2 ≤ 63`.
     fn fits_64(p: &Params) -> bool {
-        let g =
-            (p.coef_frac + p.in_bits + 2) as i64 - (p.in_frac + p.coef_frac - p.grad_frac) as i64;
+        let g = Shade::grad_bound_bits(p);
         2 * g + 2 <= 63 && g + (p.light_frac + p.rsqrt_frac) as i64 + 2 <= 63
+    }
+
+    /// `G` of [`Shade::fits_64`]: `|g| ≤ 2^G`.
+    fn grad_bound_bits(p: &Params) -> i64 {
+        (p.coef_frac + p.in_bits + 2) as i64 - (p.in_frac + p.coef_frac - p.grad_frac) as i64
     }
 
     /// Whether steps 2–4 may run four samples at a time in 64-bit vector
@@ -279,10 +288,7 @@ impl Shade {
     /// widths fit for 8-bit data with every gradient method and for 16-bit
     /// data with the 6- and 10-neighbour ones.
     pub fn lanes_fit(&self) -> bool {
-        let p = &self.params;
-        let g =
-            (p.coef_frac + p.in_bits + 2) as i64 - (p.in_frac + p.coef_frac - p.grad_frac) as i64;
-        self.narrow && g <= 25 && p.light_frac <= 20 && p.rsqrt_frac <= 30
+        self.lanes
     }
 
     /// Steps 2–4 of four gradients (`|n·L|`, `|n·H|` each, `A` fraction
