@@ -227,6 +227,7 @@ pub fn warp(
     // walks the base image across the grain).
     use rayon::prelude::*;
     const TILE: usize = 16;
+    const AHEAD: f64 = 16.0;
     let w = size[0].max(1);
     out.data
         .par_chunks_mut(w * TILE)
@@ -241,6 +242,18 @@ pub fn warp(
                         let (cx, cy) = (x as f64 - m[0][2], y as f64 - m[1][2]);
                         let i = inv[0][0] * cx + inv[0][1] * cy;
                         let j = inv[1][0] * cx + inv[1][1] * cy;
+                        // The base pixels a later pixel of the row reads
+                        // (cache misses were most of the warp's time).
+                        let cx = cx + AHEAD;
+                        let (ia, ja) = (
+                            floor_i64(inv[0][0] * cx + inv[0][1] * cy),
+                            floor_i64(inv[1][0] * cx + inv[1][1] * cy),
+                        );
+                        if ia >= 0 && ja >= 0 && (ia as usize) < base_size[0] {
+                            let k = ia + ja * base_size[0] as i64;
+                            crate::prefetch(base, k, 2);
+                            crate::prefetch(base, k + base_size[0] as i64, 2);
+                        }
                         *px = bilinear(base, base_size[0], base_size[1], i, j);
                     }
                 }

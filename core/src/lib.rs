@@ -22,6 +22,31 @@ pub mod volume;
 
 use std::path::{Path, PathBuf};
 
+/// Ask for `d[from..from + len]` (clipped to `d`) to be brought into the
+/// cache ahead of its use (x86-64: `prefetcht0` per cache line; nothing
+/// elsewhere). It reads no value into the program, so no result changes.
+#[inline(always)]
+pub fn prefetch<T>(d: &[T], from: i64, len: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let Ok(from) = usize::try_from(from) else {
+            return;
+        };
+        let end = from.saturating_add(len).min(d.len());
+        let step = (64 / std::mem::size_of::<T>().max(1)).max(1);
+        let mut i = from;
+        while i < end {
+            // SAFETY: `i < d.len()`, so the pointer is inside `d`; a
+            // prefetch neither reads into the program nor faults.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(d.as_ptr().add(i) as *const i8) };
+            i += step;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (d, from, len);
+}
+
 /// Errors of the shared layer; each names the file or key at fault.
 #[derive(Debug, thiserror::Error)]
 pub enum CoreError {

@@ -327,11 +327,11 @@ impl<'a> Geo<'a> {
                 let ahead = a as i64 + next;
                 match self.data {
                     Voxels::Wide(d) => {
-                        prefetch(d, ahead, hi - lo);
+                        cube3_core::prefetch(d, ahead, hi - lo);
                         dst.copy_from_slice(&d[a..a + dst.len()]);
                     }
                     Voxels::Narrow(d) => {
-                        prefetch(d, ahead, hi - lo);
+                        cube3_core::prefetch(d, ahead, hi - lo);
                         for (o, &v) in dst.iter_mut().zip(&d[a..a + hi - lo]) {
                             *o = v as u16;
                         }
@@ -442,29 +442,4 @@ impl<'a> Geo<'a> {
         let v_hi = bv + 1 + b.y as i64;
         u_lo >= 0 && u_hi < n[0] as i64 && v_lo >= 0 && v_hi < n[1] as i64
     }
-}
-
-/// Ask for `d[from..from + len]` (clipped to `d`) in the cache ahead of
-/// its use; nothing on other architectures. Reads no value: the result of
-/// any computation is unchanged.
-#[inline(always)]
-fn prefetch<T>(d: &[T], from: i64, len: usize) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        let Ok(from) = usize::try_from(from) else {
-            return;
-        };
-        let end = from.saturating_add(len).min(d.len());
-        let bytes = std::mem::size_of::<T>();
-        let mut i = from;
-        while i < end {
-            // SAFETY: `i < d.len()`, so the pointer is inside `d`; a
-            // prefetch neither reads into the program nor faults.
-            unsafe { _mm_prefetch::<_MM_HINT_T0>(d.as_ptr().add(i) as *const i8) };
-            i += 64 / bytes;
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = (d, from, len);
 }
