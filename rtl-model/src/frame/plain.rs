@@ -130,26 +130,23 @@ impl Pipeline {
                 _ => (blo, bhi),
             };
             if let Select::Mip { g, cmax, umax } = sel {
-                // Runs of blocks that may raise a running maximum: a sample
-                // is at most its largest voxel × 2^G, so a block whose
-                // voxels stay at or below the smallest running maximum of
-                // its rays (`floor`, kept per block) cannot raise any.
-                let raises = |b: usize, floor: &[u32]| {
-                    let v = cmax[s * nb + b]
-                        .max(cmax[(s + 1) * nb + b])
-                        .max(umax[s * nb + b])
-                        .max(umax[(s + 1) * nb + b]);
-                    ((v as u32) << g) > floor[b]
-                };
-                let mut b = blo;
-                while b < bhi {
-                    if !raises(b, &floor) {
-                        b += 1;
+                // The blocks that may raise a running maximum: a sample is
+                // at most its largest voxel × 2^G, so a block whose voxels
+                // stay at or below the smallest running maximum of its rays
+                // (`floor`, kept per block) cannot raise any. All of a
+                // slice's blocks are compared first (a block's floor
+                // changes only when the block itself is interpolated), as
+                // bits, then their runs are interpolated.
+                let rows = [
+                    &cmax[s * nb..(s + 1) * nb],
+                    &cmax[(s + 1) * nb..(s + 2) * nb],
+                    &umax[s * nb..(s + 1) * nb],
+                    &umax[(s + 1) * nb..(s + 2) * nb],
+                ];
+                raising_bits(rows, &floor, g, &mut pick);
+                for (start, b, picked) in Runs::new(&pick, blo, bhi) {
+                    if !picked {
                         continue;
-                    }
-                    let start = b;
-                    while b < bhi && raises(b, &floor) {
-                        b += 1;
                     }
                     let (a, e) = ((start * BLOCK).max(lo), (b * BLOCK).min(hi));
                     let cb = (cur, up, cols);
@@ -382,5 +379,30 @@ impl Pipeline {
         }
         ops.count("rpc", tree.nodes);
         ops.nodes_skipped += tree.skipped;
+    }
+}
+
+/// Bit `b` of `out` (`⌈nb / 64⌉` words): whether block `b`'s largest voxel
+/// (the largest of `rows[..][b]`) times `2^g` exceeds `floor[b]`, 64
+/// blocks at a time without a branch per block.
+#[inline(always)]
+pub(super) fn raising_bits(rows: [&[u16]; 4], floor: &[u32], g: u32, out: &mut [u64]) {
+    let nb = floor.len();
+    for (w, o) in out.iter_mut().enumerate() {
+        let (lo, hi) = (64 * w, (64 * w + 64).min(nb));
+        let mut b = [0u8; 64];
+        let [r0, r1, r2, r3] = rows.map(|r| &r[lo..hi]);
+        let f = &floor[lo..hi];
+        let it = r0.iter().zip(r1).zip(r2).zip(r3).zip(f);
+        for (x, ((((&a, &b), &c), &d), &f)) in b.iter_mut().zip(it) {
+            let v = a.max(b).max(c).max(d) as u32;
+            *x = ((v << g) > f) as u8;
+        }
+        let mut bits = 0u64;
+        for (k, c) in b.chunks_exact(8).enumerate() {
+            let x = u64::from_le_bytes(c.try_into().expect("8 bytes"));
+            bits |= (x.wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * k);
+        }
+        *o = bits;
     }
 }
