@@ -188,19 +188,31 @@ impl Pipeline {
         let cols = wb + 1;
         let (cur, up) = (&ring_buf[p % RING][..], &ring_buf[(p + 1) % RING][..]);
         let top = limit.iter().copied().max().unwrap_or(0) as usize;
-        let mut pick = vec![0u64; nb.div_ceil(64)];
-        let mut bm = vec![0u32; nb];
-        for s in 0..top.min(nw) {
-            // Blocks picked in slice `s` and below their limit.
-            pick.fill(0);
-            let mut any = false;
-            for (b, &l) in limit.iter().enumerate() {
-                if (s as u32) < l && win.pick[b * words + s / 64] >> (s % 64) & 1 == 1 {
-                    pick[b / 64] |= 1 << (b % 64);
-                    any = true;
+        let top = top.min(nw);
+        // Per slice, the blocks picked in it and below their limit
+        // (`spick[s * bw..][..bw]`): each block's slice bits, cut at its
+        // limit, transposed 64 × 64 at a time.
+        let bw = nb.div_ceil(64);
+        let mut spick = vec![0u64; top.div_ceil(64) * 64 * bw];
+        for g in 0..top.div_ceil(64) {
+            for k in 0..bw {
+                let mut m = [0u64; 64];
+                for (i, x) in m.iter_mut().enumerate().take(nb - k * 64) {
+                    let b = k * 64 + i;
+                    let l = (limit[b] as usize).saturating_sub(64 * g);
+                    let below = if l >= 64 { u64::MAX } else { (1u64 << l) - 1 };
+                    *x = win.pick[b * words + g] & below;
+                }
+                transpose64(&mut m);
+                for (i, &x) in m.iter().enumerate() {
+                    spick[(64 * g + i) * bw + k] = x;
                 }
             }
-            if !any {
+        }
+        let mut bm = vec![0u32; nb];
+        for s in 0..top {
+            let pick = &spick[s * bw..(s + 1) * bw];
+            if pick.iter().all(|&x| x == 0) {
                 continue;
             }
             let (lo, hi) = if geo.rows_live(p, s) {
@@ -210,7 +222,7 @@ impl Pipeline {
             };
             let st = geo.tp.steps.get(s).copied().unwrap_or_default();
             let row = &mut win.samples[s * wb..(s + 1) * wb];
-            for (start, end, picked) in Runs::new(&pick, 0, nb) {
+            for (start, end, picked) in Runs::new(pick, 0, nb) {
                 if !picked {
                     continue;
                 }

@@ -159,13 +159,18 @@ impl Scratch {
                 *o |= h;
             }
         }
-        // Dilate along the slices.
+        // Dilate along the slices: `need[s]` is the OR of `tmp[s − d ..=
+        // s + d]` (clipped), as 2d shifted ORs (no branch per beam).
         self.beam_tmp.copy_from_slice(&self.beam_need);
         let n = self.beam_tmp.len();
-        for (s, o) in self.beam_need.iter_mut().enumerate() {
-            *o = self.beam_tmp[s.saturating_sub(d)..(s + d + 1).min(n)]
-                .iter()
-                .any(|&h| h);
+        for k in 1..=d.min(n) {
+            let (need, tmp) = (&mut self.beam_need, &self.beam_tmp);
+            for (o, &x) in need[..n - k].iter_mut().zip(&tmp[k..]) {
+                *o |= x;
+            }
+            for (o, &x) in need[k..].iter_mut().zip(&tmp[..n - k]) {
+                *o |= x;
+            }
         }
         self.beam_hot
             .copy_from_slice(&self.hot_ring[slot(j as i64)]);
