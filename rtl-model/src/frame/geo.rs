@@ -264,6 +264,20 @@ impl<'a> Geo<'a> {
                     } else {
                         p0 - (nu as i64 - 1)
                     } as usize;
+                    // This beam's row in the next PRP, asked for ahead (as
+                    // in the parallel fetch below).
+                    if let Some(vn) = p.row(s, j as i64 + 1).filter(|&vn| vn >= 0) {
+                        let pn = idx(self.view.voxel_of(0, vn, s as i64));
+                        let an = if stride == 1 {
+                            pn
+                        } else {
+                            pn - (nu as i64 - 1)
+                        };
+                        match self.data {
+                            Voxels::Wide(d) => cube3_core::prefetch(d, an, nu),
+                            Voxels::Narrow(d) => cube3_core::prefetch(d, an, nu),
+                        }
+                    }
                     match (self.data, stride == 1) {
                         (Voxels::Wide(d), true) => gather(dst, cs, &d[a..a + nu], |x| x),
                         (Voxels::Wide(d), false) => gather_rev(dst, cs, &d[a..a + nu], |x| x),
