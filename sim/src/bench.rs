@@ -80,7 +80,7 @@ pub struct BenchRow {
     /// Median arrival of a new volume, ms (dynamic runs; 0 otherwise).
     pub arrival_ms: f64,
     /// The static volume's [`Prepared`] structures, made once before the
-    /// frames (rtl rows of a parallel view with `prepare`), ms; `None`
+    /// frames (rtl rows with `prepare`), ms; `None`
     /// when the row's frames make everything themselves.
     pub prep_ms: Option<f64>,
     /// Median ms per stage (rtl).
@@ -103,8 +103,8 @@ pub fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Time `frames` frames of every run, interleaved, in `pool`. With
-/// `static_vol`, every frame renders it (with `prepare`, the rtl rows of
-/// parallel views read its [`Prepared`] structures, made once and timed
+/// `static_vol`, every frame renders it (with `prepare`, the rtl frames, parallel or perspective,
+/// read its [`Prepared`] structures, made once and timed
 /// apart: `BenchRow::prep_ms`); without, frame `t` renders
 /// `runs[0].scene.volume_at(t mod frames)` (a time series: the runs share
 /// the scene's volume; every frame makes what it needs). `tick` is called
@@ -127,7 +127,7 @@ pub fn run(
     let mut stages: Vec<BTreeMap<String, Vec<f64>>> = vec![BTreeMap::new(); n];
     let mut samples = vec![0u64; n];
     let mut arrivals = Vec::new();
-    let reads_prep = |r: &BenchRun| r.model == Model::Rtl && r.scene.eye_distance.is_none();
+    let reads_prep = |r: &BenchRun| r.model == Model::Rtl;
     let mut prep_ms = None;
     let prep = match static_vol {
         Some(v) if prepare && runs.iter().any(reads_prep) => {

@@ -372,8 +372,8 @@ pub fn render(
 
 /// [`render`] with the rtl frame reading `prep` (made from `vol`: see
 /// [`Prepared`]) instead of making its transposed copy and beam maxima: the
-/// same result, for the frames of a static volume. Perspective views and
-/// the other models ignore it.
+/// same result, for the frames of a static volume, parallel or
+/// perspective. The other models ignore it.
 pub fn render_with(
     scene: &Scene,
     vol: &Volume,
@@ -382,7 +382,7 @@ pub fn render_with(
     prep: Option<&Prepared>,
 ) -> Result<Rendered, SimError> {
     if let Some(l) = scene.eye_distance {
-        return render_perspective(scene, vol, model, opts, l);
+        return render_perspective(scene, vol, model, opts, l, prep);
     }
     let view = scene.view_of(vol)?;
     let t0 = Instant::now();
@@ -524,6 +524,7 @@ fn render_perspective(
     model: Model,
     opts: &RenderOptions,
     l: f64,
+    prep: Option<&Prepared>,
 ) -> Result<Rendered, SimError> {
     let p = scene.perspective_of(vol, l)?;
     let t0 = Instant::now();
@@ -550,7 +551,10 @@ fn render_perspective(
                 precision::precision_warnings(scene, &pl, vol.dims.into_iter().max().unwrap_or(1));
             let frames: Vec<Vec<_>> = passes
                 .iter()
-                .map(|pp| pl.render_perspective(vol, pp))
+                .map(|pp| match prep {
+                    Some(pr) => pl.render_perspective_prepared(vol, pr, pp),
+                    None => pl.render_perspective(vol, pp),
+                })
                 .collect();
             let tw = Instant::now();
             let bases = interleave(&p, k, |pass, ri| frames[pass][ri].base.pixels.clone());

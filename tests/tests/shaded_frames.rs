@@ -524,3 +524,48 @@ fn prepared_volumes_render_the_same_frames() {
         pl.render(&small, &view).base.raw
     );
 }
+
+/// Perspective frames read a [`Prepared`] in every region (each region's
+/// view its own major axis) and give the same frames, counts included.
+#[test]
+fn prepared_volumes_render_the_same_perspective_frames() {
+    use cube3_core::perspective::Perspective;
+    use cube3_sim::Prepared;
+    let (mut checked, mut transposed) = (0, 0);
+    for bits in [8, 16] {
+        let vol = builtin::phantom([40, 36, 32], bits).unwrap();
+        let prep = Prepared::new(&vol, FrameOptions::default().isa);
+        for (rotate, l) in [
+            ([70.0, 45.0, 0.0], 90.0),
+            ([67.2, -28.0, 11.2], 70.0),
+            ([20.0, 90.0, 0.0], 120.0),
+        ] {
+            for unlit in [false, true] {
+                let mut s = lit([40, 36, 32], rotate, Method::N10);
+                s.size = [48, 48];
+                if unlit {
+                    s.lighting = None;
+                }
+                let p = Perspective::new(s.rotate, vol.dims, l).unwrap();
+                let pl = pipeline(&s, &vol, FrameOptions::default()).unwrap();
+                let a = pl.render_perspective(&vol, &p);
+                let b = pl.render_perspective_prepared(&vol, &prep, &p);
+                assert_eq!(a.len(), b.len());
+                for (k, (fa, fb)) in a.iter().zip(&b).enumerate() {
+                    let what = format!("{bits}-bit {rotate:?} {l} unlit {unlit} region {k}");
+                    assert_eq!(fa.base.raw, fb.base.raw, "{what}");
+                    assert_eq!(fa.ops.units, fb.ops.units, "{what}");
+                    for stage in ["transpose", "beams"] {
+                        assert!(!fb.ops.stage_ns.contains_key(stage), "{what}: {stage}");
+                    }
+                    transposed += fa.ops.stage_ns.contains_key("transpose") as usize;
+                    checked += 1;
+                }
+            }
+        }
+    }
+    // Views with more than one region, along more than one axis; without
+    // the prepared copy some regions transpose.
+    assert!(checked >= 18, "{checked} region frames");
+    assert!(transposed > 0);
+}

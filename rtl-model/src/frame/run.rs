@@ -38,13 +38,23 @@ impl Pipeline {
     /// `wb + 1` X rays, `hb + 2` Y rays and `n_w` slices): with every slope
     /// equal it is the parallel frame, bit for bit (tested).
     pub fn render_region_with(&self, vol: &Volume, reg: &Region, pt: PerspTemplate) -> Frame {
+        self.region_frame(vol, reg, pt, None)
+    }
+
+    fn region_frame(
+        &self,
+        vol: &Volume,
+        reg: &Region,
+        pt: PerspTemplate,
+        prep: Option<&Prepared>,
+    ) -> Frame {
         let tp = Template {
             dx_q: 0,
             dy_q: 0,
             offset: pt.offset,
             steps: Vec::new(),
         };
-        self.render_rays(vol, &reg.view, tp, Some((reg, pt)), None)
+        self.render_rays(vol, &reg.view, tp, Some((reg, pt)), prep)
     }
 
     /// Every region of a perspective view, in its order.
@@ -52,6 +62,26 @@ impl Pipeline {
         p.regions
             .iter()
             .map(|r| self.render_region(vol, r))
+            .collect()
+    }
+
+    /// [`Pipeline::render_perspective`] reading `prep` (made from `vol` as
+    /// it is now, as for [`Pipeline::render_prepared`]): the same frames,
+    /// bit for bit, without the `transpose` or `beams` stage in any region.
+    pub fn render_perspective_prepared(
+        &self,
+        vol: &Volume,
+        prep: &Prepared,
+        p: &Perspective,
+    ) -> Vec<Frame> {
+        debug_assert!(
+            !prep.fits(vol) || *prep == Prepared::new(vol, self.options.isa),
+            "a Prepared of another volume"
+        );
+        let prep = prep.fits(vol).then_some(prep);
+        p.regions
+            .iter()
+            .map(|r| self.region_frame(vol, r, self.persp_template_for(r), prep))
             .collect()
     }
 
