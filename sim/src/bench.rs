@@ -80,8 +80,8 @@ pub struct BenchRow {
     /// Median arrival of a new volume, ms (dynamic runs; 0 otherwise).
     pub arrival_ms: f64,
     /// The static volume's [`Prepared`] structures, made once before the
-    /// frames (rtl rows with `prepare`), ms; `None`
-    /// when the row's frames make everything themselves.
+    /// frames (rtl rows with `prepare`), ms; `None` when the row's frames
+    /// make everything themselves.
     pub prep_ms: Option<f64>,
     /// Median ms per stage (rtl).
     pub stages: BTreeMap<String, f64>,
@@ -103,9 +103,9 @@ pub fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Time `frames` frames of every run, interleaved, in `pool`. With
-/// `static_vol`, every frame renders it (with `prepare`, the rtl frames, parallel or perspective,
-/// read its [`Prepared`] structures, made once and timed
-/// apart: `BenchRow::prep_ms`); without, frame `t` renders
+/// `static_vol`, every frame renders it (with `prepare`, the rtl frames,
+/// parallel or perspective, read its [`Prepared`] structures, made once
+/// and timed apart: `BenchRow::prep_ms`); without, frame `t` renders
 /// `runs[0].scene.volume_at(t mod frames)` (a time series: the runs share
 /// the scene's volume; every frame makes what it needs). `tick` is called
 /// after each frame.
