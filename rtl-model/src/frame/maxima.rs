@@ -197,6 +197,13 @@ pub(super) fn bits_at_least(m: &[u16], t: u32) -> u64 {
     for (x, &v) in b.iter_mut().zip(m) {
         *x = (v as u32 >= t) as u8;
     }
+    pack_bytes(&b)
+}
+
+/// Bit `k` of the result: byte `k` of `b` (each 0 or 1), eight bytes at a
+/// time by one multiply (see [`bits_at_least`]).
+#[inline(always)]
+pub(super) fn pack_bytes(b: &[u8; 64]) -> u64 {
     let mut bits = 0u64;
     for (k, c) in b.chunks_exact(8).enumerate() {
         let x = u64::from_le_bytes(c.try_into().expect("8 bytes"));

@@ -398,11 +398,6 @@ pub(super) fn raising_bits(rows: [&[u16]; 4], floor: &[u32], g: u32, out: &mut [
             let v = a.max(b).max(c).max(d) as u32;
             *x = ((v << g) > f) as u8;
         }
-        let mut bits = 0u64;
-        for (k, c) in b.chunks_exact(8).enumerate() {
-            let x = u64::from_le_bytes(c.try_into().expect("8 bytes"));
-            bits |= (x.wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * k);
-        }
-        *o = bits;
+        *o = pack_bytes(&b);
     }
 }
