@@ -32,8 +32,10 @@ beam maxima: `prep_ms` of `cube3 bench`) is reported apart, as its own
 column; cube3's dynamic frames make what they need every frame.
 
 Writes DIR/peers.json (every frame of every run), DIR/peers.md (the
-table) and DIR/NAME-raw.toml (each lit scene reading its raw file, for
-scripts/ab.py), and prints the table.
+table), DIR/NAME-raw.toml, NAME-mip-raw.toml and NAME-persp-raw.toml
+(each lit scene, its MIP and the lit scene in perspective with the eye 600
+voxels from the centre, reading the raw file: for scripts/ab.py), and
+prints the table.
 """
 import argparse
 import json
@@ -50,7 +52,8 @@ SIZE = 256
 ROT = (70.0, 45.0, 0.0)
 
 
-def scene_text(raw: pathlib.Path | None, builtin: str | None, mip: bool) -> str:
+def scene_text(raw: pathlib.Path | None, builtin: str | None, mip: bool,
+               eye: float | None = None) -> str:
     if builtin:
         vol = f'[volume]\nsource = "{builtin}"\ndims = [{N}, {N}, {N}]\nbits = 8\n'
     else:
@@ -58,6 +61,7 @@ def scene_text(raw: pathlib.Path | None, builtin: str | None, mip: bool) -> str:
     body = f"""
 [view]
 rotate = [{ROT[0]}, {ROT[1]}, {ROT[2]}]
+{f'eye_distance = {eye}' if eye else ''}
 
 [image]
 size = [{SIZE}, {SIZE}]
@@ -179,6 +183,8 @@ def main() -> int:
         # The same scene reading the raw file (for build-against-build runs
         # with scripts/ab.py: no generation between frames).
         (out / f"{name}-raw.toml").write_text(scene_text(raw, None, False))
+        (out / f"{name}-mip-raw.toml").write_text(scene_text(raw, None, True))
+        (out / f"{name}-persp-raw.toml").write_text(scene_text(raw, None, False, 600.0))
         dims = [str(N)] * 3
         renderers += [
             (name, "cube3 rtl 2T", lambda s=lit: cube3(s, "rtl", 2)),
