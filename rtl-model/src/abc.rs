@@ -206,6 +206,69 @@ impl Abc {
         }
     }
 
+    /// Whether [`Abc::eval10x16`] runs in 32-bit vector lanes at these
+    /// widths: every lerp `a·(2^W − w) + b·w` of `S`-bit samples fits
+    /// (`S + W ≤ 31`).
+    pub fn lanes_fit(&self) -> bool {
+        self.params.sample_bits + self.params.weight_bits <= 31
+    }
+
+    /// [`Abc::eval10`] of the sixteen adjacent samples `c0 .. c0 + 16` of
+    /// the middle plane of `planes` (below, current, above; rows of `wb`
+    /// samples, the 10-neighbourhood of [`Abc10In`] at offsets `±1`, `±wb`,
+    /// `±wb ∓ 1`): `[du, dv, dr]` of sample `c0 + k` at `[.][k]`. Every
+    /// neighbour must lie in every plane: `c0 > wb` and `c0 + wb + 17 ≤` each
+    /// plane's length (a panic otherwise). AVX2 lanes with `tok` when
+    /// [`Abc::lanes_fit`], else one by one; the same integers either way.
+    pub fn eval10x16(
+        &self,
+        tok: Option<crate::isa::Avx2>,
+        planes: [&[u32]; 3],
+        c0: usize,
+        wb: usize,
+        wu: u32,
+        wv: u32,
+    ) -> [[i32; 16]; 3] {
+        let len = planes.iter().map(|p| p.len()).min().unwrap_or(0);
+        assert!(
+            c0 > wb && c0 + wb + 17 <= len,
+            "sixteen samples inside the planes"
+        );
+        #[cfg(target_arch = "x86_64")]
+        if let Some(tok) = tok.filter(|_| self.lanes_fit()) {
+            let p = &self.params;
+            let m = self.sample.mask() as u32;
+            return crate::isa::x86::abc10_dense16(
+                tok,
+                planes,
+                c0,
+                wb,
+                m,
+                p.weight_bits,
+                [wu, wv],
+                p.quant,
+            );
+        }
+        let _ = tok;
+        let [p0, p1, p2] = planes;
+        let each: [[i32; 3]; 16] = std::array::from_fn(|k| {
+            let c = c0 + k;
+            let o = self.eval10(&Abc10In {
+                rm: p1[c - wb],
+                rp: p1[c + wb],
+                um: [p1[c - 1], p1[c + wb - 1]],
+                up: [p1[c + 1], p1[c - wb + 1]],
+                vm: [p0[c], p0[c + wb]],
+                vp: [p2[c], p2[c - wb]],
+                wu,
+                wv,
+            });
+            // Differences of samples below 2^28: they fit.
+            [o.du as i32, o.dv as i32, o.dr as i32]
+        });
+        std::array::from_fn(|c| std::array::from_fn(|k| each[k][c]))
+    }
+
     /// Fraction bits of the outputs of a method (`6`/`10`: G, `26`: G + 2).
     pub fn out_frac(&self, n26: bool) -> u32 {
         self.params.sample_frac + if n26 { 2 } else { 0 }

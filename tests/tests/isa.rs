@@ -313,3 +313,98 @@ fn isa_shade_normalize4_matches_eval_gradient() {
         }
     }
 }
+
+/// ABC's 10-neighbourhood sixteen samples at a time (`Abc::eval10x16`)
+/// against `Abc::eval10` one sample at a time, at every level: every
+/// rounding mode, the default widths of 8- and 16-bit data, the widest that
+/// fit 32-bit lanes (`S + W = 31`), one that does not (one by one, the same
+/// answers), weights 0, 1, the largest and random, and samples biased to
+/// 0, the width's largest value, values above it (ABC masks them) and
+/// random ones.
+#[test]
+fn isa_abc_eval10x16_matches_eval10() {
+    use cube3_rtl::abc::{Abc, Abc10In, Params as AParams};
+    use cube3_rtl::fx::Quant;
+    let mut r = SplitMix64::new(31);
+    let mut fast = 0;
+    for (sb, wbits, fits) in [
+        (12, 8, true),
+        (20, 8, true),
+        (15, 16, true),
+        (28, 3, true),
+        (24, 8, false),
+        (28, 16, false),
+    ] {
+        for quant in [
+            Quant::Trunc,
+            Quant::TowardZero,
+            Quant::HalfUp,
+            Quant::HalfEven,
+        ] {
+            let abc = Abc::new(AParams {
+                sample_bits: sb,
+                sample_frac: 4.min(sb),
+                weight_bits: wbits,
+                quant,
+            })
+            .unwrap();
+            assert_eq!(abc.lanes_fit(), fits, "S {sb} W {wbits}");
+            let top = (1u64 << sb) - 1;
+            for trial in 0..30 {
+                let wb = 17 + r.bits(6) as usize;
+                let n = 3 * wb + 40;
+                let mode = trial % 5;
+                let plane = |r: &mut SplitMix64| -> Vec<u32> {
+                    (0..n)
+                        .map(|_| match mode {
+                            0 => 0,
+                            1 => top as u32,
+                            2 => r.bits(32) as u32,
+                            3 => r.pick(&[0, 1, top - 1, top, top + 1]) as u32,
+                            _ => r.bits(sb) as u32,
+                        })
+                        .collect()
+                };
+                let planes = [plane(&mut r), plane(&mut r), plane(&mut r)];
+                let pr = [&planes[0][..], &planes[1][..], &planes[2][..]];
+                let wmax = (1u64 << wbits) - 1;
+                let w = |r: &mut SplitMix64| {
+                    let any = r.bits(wbits);
+                    r.pick(&[0, 1, wmax, any]) as u32
+                };
+                let (wu, wv) = (w(&mut r), w(&mut r));
+                let c0 = wb + 1 + r.bits(4) as usize % (n - 2 * wb - 18);
+                let want: Vec<[i64; 3]> = (0..16)
+                    .map(|k| {
+                        let (c, p0, p1, p2) = (c0 + k, pr[0], pr[1], pr[2]);
+                        let o = abc.eval10(&Abc10In {
+                            rm: p1[c - wb],
+                            rp: p1[c + wb],
+                            um: [p1[c - 1], p1[c + wb - 1]],
+                            up: [p1[c + 1], p1[c - wb + 1]],
+                            vm: [p0[c], p0[c + wb]],
+                            vp: [p2[c], p2[c - wb]],
+                            wu,
+                            wv,
+                        });
+                        [o.du, o.dv, o.dr]
+                    })
+                    .collect();
+                for isa in Isa::available() {
+                    let got = abc.eval10x16(isa.avx2(), pr, c0, wb, wu, wv);
+                    fast += (isa.avx2().is_some() && fits) as usize;
+                    for (k, w) in want.iter().enumerate() {
+                        let g = [got[0][k] as i64, got[1][k] as i64, got[2][k] as i64];
+                        assert_eq!(
+                            g, *w,
+                            "{isa} S {sb} W {wbits} {quant:?} sample {k} of c0 {c0}, wb {wb}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+    if Isa::available().contains(&Isa::Avx2) {
+        assert!(fast > 100, "the AVX2 kernel ran {fast} times");
+    }
+}

@@ -278,6 +278,19 @@ impl Pipeline {
         dst.fill([0; 4]);
         let mut any = false;
         let mut m = live;
+        // Away from the plane's edges, ABC runs for the block's sixteen
+        // samples at once in vector lanes; each live ray reads its own.
+        let dense = (rc.dense
+            && s >= 1
+            && s + 1 < nw
+            && r0 >= 1
+            && r0 + BLOCK < wb
+            && bw == BLOCK
+            && planes.iter().all(|p| p.len() >= nw * wb))
+        .then(|| {
+            gs.abc
+                .eval10x16(rc.tok, planes, s * wb + r0, wb, gv.wu, gv.wv)
+        });
         if rc.lanes {
             // Lit, 1D table, widths that fit vector lanes: the gradients and
             // leaves first, then SHADE's steps 2–4 four samples at a time.
@@ -289,7 +302,9 @@ impl Pipeline {
                 let k = m.trailing_zeros() as usize;
                 m &= m - 1;
                 let r = r0 + k;
-                let dd = if s >= 1 && s + 1 < nw && r >= 1 && r + 1 < wb {
+                let dd = if let Some(d) = &dense {
+                    [d[0][k] as i64, d[1][k] as i64, d[2][k] as i64]
+                } else if s >= 1 && s + 1 < nw && r >= 1 && r + 1 < wb {
                     gs.differences(gv, at_inner, s as i64, r as i64)
                 } else {
                     gs.differences(gv, at, s as i64, r as i64)
@@ -322,7 +337,9 @@ impl Pipeline {
             m &= m - 1;
             let (r, x) = (r0 + k, xs[k]);
             n.grads += 1;
-            let dd = if s >= 1 && s + 1 < nw && r >= 1 && r + 1 < wb {
+            let dd = if let Some(d) = &dense {
+                [d[0][k] as i64, d[1][k] as i64, d[2][k] as i64]
+            } else if s >= 1 && s + 1 < nw && r >= 1 && r + 1 < wb {
                 gs.differences(gv, at_inner, s as i64, r as i64)
             } else {
                 gs.differences(gv, at, s as i64, r as i64)
@@ -370,6 +387,10 @@ pub(super) struct RowCtx<'a> {
     /// at a time ([`Shade::normalize4`]: lit, a 1D table, widths that fit).
     pub(super) tok: Option<Avx2>,
     pub(super) lanes: bool,
+    /// ABC runs sixteen samples at a time in vector lanes
+    /// ([`Abc::eval10x16`]: the instruction set's token, the
+    /// 10-neighbourhood, [`Abc::lanes_fit`]).
+    pub(super) dense: bool,
 }
 
 impl<'a> RowCtx<'a> {
@@ -398,6 +419,7 @@ impl<'a> RowCtx<'a> {
             below: classify.transparent_below(),
             tok,
             lanes: gs.lighting.is_some() && !modulated && gs.shade.lanes_fit(),
+            dense: tok.is_some() && gs.method == Method::N10 && gs.abc.lanes_fit(),
         }
     }
 }

@@ -306,3 +306,96 @@ unsafe fn normalize4_avx2(
     };
     (norm(l), norm(h))
 }
+
+/// ABC's 10-neighbourhood (`Abc::eval10`) of sixteen adjacent samples of
+/// the middle plane, `c0 .. c0 + 16` of planes of rows of `wb` samples
+/// (`p0` below, `p1` current, `p2` above), in 32-bit lanes: `[du, dv, dr]`
+/// of sample `c0 + k` at `[.][k]`. The caller guarantees `c0 > wb`,
+/// `c0 + wb + 17 ≤` every plane's length (asserted) and
+/// `sample_bits + wb_bits ≤ 31`, so each lerp `a·(2^W − w) + b·w` of
+/// masked samples fits a lane exactly.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn abc10_dense16(
+    tok: Avx2,
+    [p0, p1, p2]: [&[u32]; 3],
+    c0: usize,
+    wb: usize,
+    mask: u32,
+    w_bits: u32,
+    [wu, wv]: [u32; 2],
+    quant: crate::fx::Quant,
+) -> [[i32; 16]; 3] {
+    let len = p0.len().min(p1.len()).min(p2.len());
+    assert!(c0 > wb && c0 + wb + 17 <= len, "sixteen inner samples");
+    assert!((1..=16).contains(&w_bits), "ABC weights of 1..=16 bits");
+    // SAFETY: the token proves the CPU has AVX2; every read below lies in
+    // `c0 − wb ..= c0 + wb + 16` of each plane (asserted).
+    unsafe { abc10_dense16_avx2(tok, [p0, p1, p2], c0, wb, mask, w_bits, [wu, wv], quant) }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn abc10_dense16_avx2(
+    _: Avx2,
+    [p0, p1, p2]: [&[u32]; 3],
+    c0: usize,
+    wb: usize,
+    mask: u32,
+    w_bits: u32,
+    [wu, wv]: [u32; 2],
+    quant: crate::fx::Quant,
+) -> [[i32; 16]; 3] {
+    use crate::fx::Quant;
+    let m = _mm256_set1_epi32(mask as i32);
+    // SAFETY: the caller's bounds.
+    let ld = |p: &[u32], o: usize| unsafe {
+        _mm256_and_si256(_mm256_loadu_si256(p.as_ptr().add(o).cast()), m)
+    };
+    let wmask = (1u32 << w_bits) - 1;
+    let k = _mm_cvtsi32_si128(w_bits as i32);
+    let low = _mm256_set1_epi32(wmask as i32);
+    let half = _mm256_set1_epi32(1 << (w_bits - 1));
+    let one = _mm256_set1_epi32(1);
+    let resample = |a: __m256i, b: __m256i, w: u32| {
+        let w = w & wmask;
+        let acc = _mm256_add_epi32(
+            _mm256_mullo_epi32(a, _mm256_set1_epi32(((1u32 << w_bits) - w) as i32)),
+            _mm256_mullo_epi32(b, _mm256_set1_epi32(w as i32)),
+        );
+        let t = _mm256_srl_epi32(acc, k);
+        let r = _mm256_and_si256(acc, low);
+        let up = match quant {
+            // Non-negative: towards zero is towards −∞.
+            Quant::Trunc | Quant::TowardZero => _mm256_setzero_si256(),
+            Quant::HalfUp => _mm256_cmpgt_epi32(r, _mm256_sub_epi32(half, one)),
+            Quant::HalfEven => _mm256_or_si256(
+                _mm256_cmpgt_epi32(r, half),
+                _mm256_and_si256(
+                    _mm256_cmpeq_epi32(r, half),
+                    _mm256_cmpeq_epi32(_mm256_and_si256(t, one), one),
+                ),
+            ),
+        };
+        _mm256_sub_epi32(t, up)
+    };
+    let mut out = [[0i32; 16]; 3];
+    for h in 0..2 {
+        let c = c0 + 8 * h;
+        let du = _mm256_sub_epi32(
+            resample(ld(p1, c + 1), ld(p1, c - wb + 1), wu),
+            resample(ld(p1, c - 1), ld(p1, c + wb - 1), wu),
+        );
+        let dv = _mm256_sub_epi32(
+            resample(ld(p2, c), ld(p2, c - wb), wv),
+            resample(ld(p0, c), ld(p0, c + wb), wv),
+        );
+        let dr = _mm256_sub_epi32(ld(p1, c + wb), ld(p1, c - wb));
+        for (o, x) in out.iter_mut().zip([du, dv, dr]) {
+            // SAFETY: eight i32 within the row of sixteen, stored unaligned.
+            unsafe { _mm256_storeu_si256(o.as_mut_ptr().add(8 * h).cast(), x) };
+        }
+    }
+    out
+}
