@@ -97,6 +97,26 @@ pub struct Abc10In {
     pub wv: u32,
 }
 
+impl Abc10In {
+    /// The 10-neighbourhood of sample `c` of the middle plane of `planes`
+    /// (below, current, above; rows of `wb` samples: the next sample of the
+    /// ray is `c + wb`, ray `r + 1` is `c + 1`), with the weights. Every
+    /// neighbour must lie in every plane (a panic otherwise).
+    pub fn from_planes(planes: [&[u32]; 3], c: usize, wb: usize, wu: u32, wv: u32) -> Abc10In {
+        let [p0, p1, p2] = planes;
+        Abc10In {
+            rm: p1[c - wb],
+            rp: p1[c + wb],
+            um: [p1[c - 1], p1[c + wb - 1]],
+            up: [p1[c + 1], p1[c - wb + 1]],
+            vm: [p0[c], p0[c + wb]],
+            vp: [p2[c], p2[c - wb]],
+            wu,
+            wv,
+        }
+    }
+}
+
 /// The three differences, raw signed integers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct AbcOut {
@@ -250,19 +270,8 @@ impl Abc {
             );
         }
         let _ = tok;
-        let [p0, p1, p2] = planes;
         let each: [[i32; 3]; 16] = std::array::from_fn(|k| {
-            let c = c0 + k;
-            let o = self.eval10(&Abc10In {
-                rm: p1[c - wb],
-                rp: p1[c + wb],
-                um: [p1[c - 1], p1[c + wb - 1]],
-                up: [p1[c + 1], p1[c - wb + 1]],
-                vm: [p0[c], p0[c + wb]],
-                vp: [p2[c], p2[c - wb]],
-                wu,
-                wv,
-            });
+            let o = self.eval10(&Abc10In::from_planes(planes, c0 + k, wb, wu, wv));
             // Differences of samples below 2^28: they fit.
             [o.du as i32, o.dv as i32, o.dr as i32]
         });

@@ -376,17 +376,7 @@ fn isa_abc_eval10x16_matches_eval10() {
                 let c0 = wb + 1 + r.bits(4) as usize % (n - 2 * wb - 18);
                 let want: Vec<[i64; 3]> = (0..16)
                     .map(|k| {
-                        let (c, p0, p1, p2) = (c0 + k, pr[0], pr[1], pr[2]);
-                        let o = abc.eval10(&Abc10In {
-                            rm: p1[c - wb],
-                            rp: p1[c + wb],
-                            um: [p1[c - 1], p1[c + wb - 1]],
-                            up: [p1[c + 1], p1[c - wb + 1]],
-                            vm: [p0[c], p0[c + wb]],
-                            vp: [p2[c], p2[c - wb]],
-                            wu,
-                            wv,
-                        });
+                        let o = abc.eval10(&Abc10In::from_planes(pr, c0 + k, wb, wu, wv));
                         [o.du, o.dv, o.dr]
                     })
                     .collect();
