@@ -249,11 +249,7 @@ impl Abc {
         wu: u32,
         wv: u32,
     ) -> [[i32; 16]; 3] {
-        let len = planes.iter().map(|p| p.len()).min().unwrap_or(0);
-        assert!(
-            c0 > wb && c0 + wb + 17 <= len,
-            "sixteen samples inside the planes"
-        );
+        // (The AVX2 kernel checks the same bounds itself.)
         #[cfg(target_arch = "x86_64")]
         if let Some(tok) = tok.filter(|_| self.lanes_fit()) {
             let p = &self.params;
@@ -270,6 +266,11 @@ impl Abc {
             );
         }
         let _ = tok;
+        let len = planes.iter().map(|p| p.len()).min().unwrap_or(0);
+        assert!(
+            c0 > wb && c0 + wb + 17 <= len,
+            "sixteen samples inside the planes"
+        );
         let each: [[i32; 3]; 16] = std::array::from_fn(|k| {
             let o = self.eval10(&Abc10In::from_planes(planes, c0 + k, wb, wu, wv));
             // Differences of samples below 2^28: they fit.

@@ -398,3 +398,35 @@ fn isa_abc_eval10x16_matches_eval10() {
         assert!(fast > 100, "the AVX2 kernel ran {fast} times");
     }
 }
+
+/// `Abc::eval10x16` refuses, at every level, sixteen samples whose
+/// neighbours leave a plane (the first row, the last one), instead of
+/// reading outside it.
+#[test]
+fn isa_abc_eval10x16_refuses_samples_at_the_edges() {
+    use cube3_rtl::abc::{Abc, Params as AParams};
+    use cube3_rtl::fx::Quant;
+    let abc = Abc::new(AParams {
+        sample_bits: 12,
+        sample_frac: 4,
+        weight_bits: 8,
+        quant: Quant::HalfUp,
+    })
+    .unwrap();
+    let (wb, n) = (20usize, 80usize);
+    let plane = vec![7u32; n];
+    let pr = [&plane[..], &plane[..], &plane[..]];
+    for isa in Isa::available() {
+        assert!(
+            std::panic::catch_unwind(|| abc.eval10x16(isa.avx2(), pr, wb + 1, wb, 3, 5)).is_ok()
+        );
+        assert!(
+            std::panic::catch_unwind(|| abc.eval10x16(isa.avx2(), pr, n - wb - 17, wb, 3, 5))
+                .is_ok()
+        );
+        for c0 in [0, wb, n - wb - 16] {
+            let r = std::panic::catch_unwind(|| abc.eval10x16(isa.avx2(), pr, c0, wb, 3, 5));
+            assert!(r.is_err(), "{isa}: c0 {c0} was accepted");
+        }
+    }
+}

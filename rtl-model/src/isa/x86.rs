@@ -310,10 +310,11 @@ unsafe fn normalize4_avx2(
 /// ABC's 10-neighbourhood (`Abc::eval10`) of sixteen adjacent samples of
 /// the middle plane, `c0 .. c0 + 16` of planes of rows of `wb` samples
 /// (`p0` below, `p1` current, `p2` above), in 32-bit lanes: `[du, dv, dr]`
-/// of sample `c0 + k` at `[.][k]`. The caller guarantees `c0 > wb`,
-/// `c0 + wb + 17 ≤` every plane's length (asserted) and
-/// `sample_bits + wb_bits ≤ 31`, so each lerp `a·(2^W − w) + b·w` of
-/// masked samples fits a lane exactly.
+/// of sample `c0 + k` at `[.][k]`. Every read lies in its plane: `c0 > wb`
+/// and `c0 + wb + 17 ≤` every plane's length (asserted). `mask` is
+/// `2^S − 1` for `S`-bit samples and `w_bits` is ABC's `W`; the answers are
+/// `Abc::eval10`'s when `S + W ≤ 31` (`Abc::lanes_fit`), so that each lerp
+/// `a·(2^W − w) + b·w` of masked samples fits a lane exactly.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn abc10_dense16(
