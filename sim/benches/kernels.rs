@@ -5,6 +5,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use cube3_rtl::frame::kernels;
+use cube3_rtl::fx::Quant;
 use cube3_rtl::isa::Isa;
 use cube3_rtl::trilin::{Params, Trilin};
 use std::hint::black_box;
@@ -66,6 +67,32 @@ fn kernels(c: &mut Criterion) {
                     );
                 }
                 black_box(&out);
+            })
+        });
+        // Sixteen Eq. 1 nodes per call, 12-bit nodes, every ray evaluated.
+        let row = |seed: u32| -> [[u32; 4]; 16] {
+            let d = data(64, seed);
+            std::array::from_fn(|k| {
+                let a = u32::from(d[4 * k]) << 4;
+                std::array::from_fn(|c| {
+                    if c == 0 {
+                        a
+                    } else {
+                        u32::from(d[4 * k + c]) % (a + 1)
+                    }
+                })
+            })
+        };
+        let (l0, r0) = (row(11), row(12));
+        g.bench_function(format!("merge16_x4096/{isa}"), |b| {
+            b.iter(|| {
+                let mut acc = 0u32;
+                for _ in 0..4096 {
+                    let mut l = black_box(l0);
+                    let (s, o) = kernels::merge16(isa, &mut l, &r0, 12, Quant::HalfUp);
+                    acc ^= s ^ o ^ l[5][1];
+                }
+                black_box(acc)
             })
         });
     }

@@ -430,3 +430,67 @@ fn isa_abc_eval10x16_refuses_samples_at_the_edges() {
         }
     }
 }
+
+/// Sixteen Eq. 1 nodes (`kernels::merge16`: AVX2 lanes, or the scalar
+/// loop) at every level against the scalar node
+/// (`rpc::composite_node_narrow`) ray by ray, and its masks against their
+/// definitions: every rounding mode, every narrow width (A = 1..=15), rays
+/// biased to the identities the scalar merge skips (left opaque, either
+/// side all zero), to opacities 2^A − 1 and 1, to full channels and to
+/// random ones.
+#[test]
+fn isa_merge16_matches_composite_node_narrow() {
+    use cube3_rtl::fx::Quant;
+    use cube3_rtl::rpc::composite_node_narrow;
+    let mut r = SplitMix64::new(47);
+    let ray = |r: &mut SplitMix64, one: u32| -> [u32; 4] {
+        let al = match r.bits(3) {
+            0 => 0,
+            1 => one,
+            2 => one - 1,
+            3 => 1,
+            _ => r.bits(16) as u32 % (one + 1),
+        };
+        let mut c = || match r.bits(2) {
+            0 => 0,
+            1 => al,
+            _ => r.bits(16) as u32 % (al + 1),
+        };
+        let v = [al, c(), c(), c()];
+        if r.bits(4) == 0 {
+            [0; 4]
+        } else {
+            v
+        }
+    };
+    let mut cases = 0;
+    for isa in Isa::available() {
+        for a in 1..=15u32 {
+            let one = 1u32 << a;
+            for quant in [
+                Quant::Trunc,
+                Quant::TowardZero,
+                Quant::HalfUp,
+                Quant::HalfEven,
+            ] {
+                for _ in 0..100 {
+                    let l: [[u32; 4]; 16] = std::array::from_fn(|_| ray(&mut r, one));
+                    let rr: [[u32; 4]; 16] = std::array::from_fn(|_| ray(&mut r, one));
+                    let mut got = l;
+                    let (skipped, opaque) = kernels::merge16(isa, &mut got, &rr, a, quant);
+                    for k in 0..16 {
+                        let at =
+                            format!("{isa} A={a} {quant:?} ray {k}: {:?} over {:?}", l[k], rr[k]);
+                        let want = composite_node_narrow(l[k], rr[k], a, quant);
+                        assert_eq!(got[k], want, "{at}");
+                        let skip = l[k][0] == one || rr[k] == [0; 4] || l[k] == [0; 4];
+                        assert_eq!(skipped >> k & 1 == 1, skip, "{at}: skipped");
+                        assert_eq!(opaque >> k & 1 == 1, want[0] == one, "{at}: opaque");
+                    }
+                    cases += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(cases, Isa::available().len() * 15 * 4 * 100);
+}

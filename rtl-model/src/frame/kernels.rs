@@ -88,3 +88,34 @@ pub fn row_block_bits(isa: Isa, row: &[u16], t: u32) -> Vec<u64> {
     super::maxima::row_block_bits::<1, 2>(isa.avx2(), row, t, nb, &mut col, &mut out);
     out
 }
+
+/// Sixteen Eq. 1 nodes, one per ray of two rows of a block: `l[k] ←
+/// node(l[k], r[k])` (`rpc::composite_node_narrow`, `1 ≤ a_bits ≤ 15`,
+/// channels below `2^(32 − a_bits)`). Returns `(skipped, opaque)`: the rays
+/// whose node is an identity the scalar merge skips (`l[k]` opaque, or
+/// `r[k]` or `l[k]` all zero), and those whose result is opaque (opacity
+/// exactly `2^a_bits`).
+///
+/// # Panics
+/// When `a_bits` is not in `1..=15`.
+pub fn merge16(
+    isa: Isa,
+    l: &mut [[u32; 4]; BLOCK],
+    r: &[[u32; 4]; BLOCK],
+    a_bits: u32,
+    quant: Quant,
+) -> (u32, u32) {
+    assert!((1..=15).contains(&a_bits), "merge16: 1 ≤ A ≤ 15");
+    #[cfg(target_arch = "x86_64")]
+    if let Some(tok) = isa.avx2() {
+        return crate::isa::x86::merge16(tok, l, r, a_bits, quant);
+    }
+    let one = 1u32 << a_bits;
+    let (mut skipped, mut opaque) = (0, 0);
+    for (k, (x, y)) in l.iter_mut().zip(r).enumerate() {
+        skipped |= ((x[0] == one || *y == [0; 4] || *x == [0; 4]) as u32) << k;
+        *x = crate::rpc::composite_node_narrow(*x, *y, a_bits, quant);
+        opaque |= ((x[0] == one) as u32) << k;
+    }
+    (skipped, opaque)
+}

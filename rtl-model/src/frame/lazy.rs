@@ -346,6 +346,7 @@ impl Pipeline {
                 one: rc.one,
                 a: rc.a,
                 quant,
+                tok: rc.tok,
             };
             level.clear();
             // The tree streams in front to back and stops when every ray of

@@ -244,6 +244,7 @@ impl Pipeline {
                         one,
                         a,
                         quant: *quant,
+                        tok: self.options.isa.avx2(),
                     };
                     let all = (1u32 << bw) - 1;
                     level.clear();

@@ -183,6 +183,7 @@ impl Pipeline {
                 one: rc.one,
                 a: rc.a,
                 quant,
+                tok: rc.tok,
             };
             level.clear();
             // With `skip`, the tree is built as the samples stream in, front

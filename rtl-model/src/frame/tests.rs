@@ -51,12 +51,22 @@ fn stream_tree_equals_the_full_tree() {
         seed ^= seed << 17;
         seed
     };
-    let (a, one) = (12u32, 1u32 << 12);
     for case in 0..400 {
+        let a = [12u32, 15, 1, 8][case / 4 % 4];
+        let one = 1u32 << a;
         let nw = 1 + (next() % 70) as usize;
         let npad = nw.next_power_of_two();
-        let bw = 1 + (next() % BLOCK as u64) as usize;
-        let quant = [Quant::Trunc, Quant::HalfUp, Quant::HalfEven][case % 3];
+        // Whole blocks (the vector merges') half the time.
+        let bw = match case % 2 {
+            0 => BLOCK,
+            _ => 1 + (next() % BLOCK as u64) as usize,
+        };
+        let quant = [
+            Quant::Trunc,
+            Quant::HalfUp,
+            Quant::HalfEven,
+            Quant::TowardZero,
+        ][case % 4];
         // Rows: mostly transparent, some opaque samples, some heavy.
         let rows: Vec<Vec<[u32; 4]>> = (0..nw)
             .map(|_| {
@@ -83,33 +93,50 @@ fn stream_tree_equals_the_full_tree() {
             }
             leaves.push((s, s));
         }
-        let n = NodeArgs { bw, one, a, quant };
+        let n = NodeArgs {
+            bw,
+            one,
+            a,
+            quant,
+            tok: None,
+        };
         let mut t = TreeOps::default();
         let h = reduce_block(&mut store, &mut leaves, npad, n, false, &mut t);
         let h = h.expect("every row stored");
         let want = store[h * BLOCK..h * BLOCK + bw].to_vec();
 
-        let mut store = vec![[0u32; 4]; npad * BLOCK];
-        let mut st = StreamTree::new(npad);
-        let mut t = TreeOps::default();
-        for (s, row) in rows.iter().enumerate() {
-            let done = st.done;
-            let mut any = false;
-            for (k, v) in row.iter().enumerate() {
-                let v = if done >> k & 1 == 1 { [0; 4] } else { *v };
-                any |= v != [0; 4];
-                store[s * BLOCK + k] = v;
+        // The streaming tree with scalar merges, then with vector merges
+        // (`merge_rows_opaque`): the same root and the same counts.
+        let mut counts = Vec::new();
+        for tok in [None, Avx2::new()] {
+            let n = NodeArgs { tok, ..n };
+            let mut store = vec![[0u32; 4]; npad * BLOCK];
+            let mut st = StreamTree::new(npad);
+            let mut t = TreeOps::default();
+            for (s, row) in rows.iter().enumerate() {
+                let done = st.done;
+                let mut any = false;
+                for (k, v) in row.iter().enumerate() {
+                    let v = if done >> k & 1 == 1 { [0; 4] } else { *v };
+                    any |= v != [0; 4];
+                    store[s * BLOCK + k] = v;
+                }
+                if any {
+                    st.push(s, s, &mut store, n, &mut t);
+                }
             }
-            if any {
-                st.push(s, s, &mut store, n, &mut t);
-            }
+            let got = match st.finish(npad, &mut store, n, &mut t) {
+                Some(h) => store[h * BLOCK..h * BLOCK + bw].to_vec(),
+                None => vec![[0; 4]; bw],
+            };
+            assert_eq!(got, want, "case {case}: nw {nw}, bw {bw}, {tok:?}");
+            assert_eq!(t.nodes + t.skipped, ((npad - 1) * bw) as u64, "case {case}");
+            counts.push((t.nodes, t.skipped));
         }
-        let got = match st.finish(npad, &mut store, n, &mut t) {
-            Some(h) => store[h * BLOCK..h * BLOCK + bw].to_vec(),
-            None => vec![[0; 4]; bw],
-        };
-        assert_eq!(got, want, "case {case}: nw {nw}, bw {bw}");
-        assert_eq!(t.nodes + t.skipped, ((npad - 1) * bw) as u64, "case {case}");
+        assert!(
+            counts.windows(2).all(|w| w[0] == w[1]),
+            "case {case}: {counts:?}"
+        );
     }
 }
 

@@ -60,7 +60,9 @@ pub(super) fn merge_rows(
     skip: bool,
     tree: &mut TreeOps,
 ) {
-    let NodeArgs { bw, one, a, quant } = n;
+    let NodeArgs {
+        bw, one, a, quant, ..
+    } = n;
     let (lo, hi) = store.split_at_mut(r * BLOCK);
     let (lrow, rrow) = (&mut lo[l * BLOCK..l * BLOCK + bw], &hi[..bw]);
     for (x, &y) in lrow.iter_mut().zip(rrow) {
@@ -74,6 +76,35 @@ pub(super) fn merge_rows(
             *x = rpc::composite_node(*x, y, a, quant);
         }
     }
+}
+
+/// [`merge_rows`] with skipping, answering [`opaque_rays`] of the merged
+/// row: sixteen rays at once in vector lanes ([`crate::isa::x86::merge16`],
+/// every ray's node computed, the same integers and counts) when the
+/// instruction set has them, the block is whole and the nodes are narrow
+/// (`A ≤ 15`).
+#[inline(always)]
+pub(super) fn merge_rows_opaque(
+    store: &mut [[u32; 4]],
+    l: usize,
+    r: usize,
+    n: NodeArgs,
+    tree: &mut TreeOps,
+) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(tok) = n.tok.filter(|_| n.bw == BLOCK && n.a <= 15) {
+        let (lo, hi) = store.split_at_mut(r * BLOCK);
+        let lrow: &mut [[u32; 4]; BLOCK] =
+            (&mut lo[l * BLOCK..(l + 1) * BLOCK]).try_into().unwrap();
+        let rrow: &[[u32; 4]; BLOCK] = (&hi[..BLOCK]).try_into().unwrap();
+        let (skipped, opaque) = crate::isa::x86::merge16(tok, lrow, rrow, n.a, n.quant);
+        let s = skipped.count_ones() as u64;
+        tree.skipped += s;
+        tree.nodes += BLOCK as u64 - s;
+        return opaque;
+    }
+    merge_rows(store, l, r, n, true, tree);
+    opaque_rays(store, l, n.bw, n.one)
 }
 
 /// The rays (bit `k` for ray `k`) of row `h` of a block whose opacity is
@@ -144,9 +175,8 @@ impl StreamTree {
             let merged = match self.stack.last() {
                 Some(&(llo, ll, lh)) if lo != plo && llo == plo && ll == l => {
                     self.stack.pop();
-                    merge_rows(store, lh, h, n, true, tree);
+                    self.done |= merge_rows_opaque(store, lh, h, n, tree);
                     self.pairs += 1;
-                    self.done |= opaque_rays(store, lh, n.bw, n.one);
                     lh
                 }
                 _ => h,
@@ -195,6 +225,9 @@ pub(super) struct NodeArgs {
     pub(super) one: u32,
     pub(super) a: u32,
     pub(super) quant: Quant,
+    /// The instruction set's token: merges run in vector lanes
+    /// ([`merge_rows_opaque`]).
+    pub(super) tok: Option<Avx2>,
 }
 
 /// Row `s` of a block has been stored (`any`: not transparent in every

@@ -400,3 +400,89 @@ unsafe fn abc10_dense16_avx2(
     }
     out
 }
+
+/// Sixteen Eq. 1 nodes (`rpc::composite_node_narrow`), one per ray of a
+/// block's two rows, in 32-bit lanes (two rays of four channels a
+/// register), every rounding mode: `l[k] ← node(l[k], r[k])` for
+/// `1 ≤ a_bits ≤ 15` (asserted) and channels below `2^(32 − a_bits)` (a
+/// tree's are at most `2^a_bits`). Returns `(skipped, opaque)`: bit `k` of
+/// `skipped` marks a ray whose node is one of the identities the scalar
+/// merge does not evaluate (`l[k]`'s opacity exactly `2^a_bits`, or `r[k]`
+/// or `l[k]` all zero: the node gives that identity's answer, so every ray
+/// is computed and no branch depends on the data), bit `k` of `opaque` a
+/// ray whose result has opacity exactly `2^a_bits`.
+#[inline(always)]
+pub fn merge16(
+    tok: Avx2,
+    l: &mut [[u32; 4]; 16],
+    r: &[[u32; 4]; 16],
+    a_bits: u32,
+    quant: crate::fx::Quant,
+) -> (u32, u32) {
+    assert!((1..=15).contains(&a_bits), "narrow nodes: 1 ≤ A ≤ 15");
+    // SAFETY: the token proves the CPU has AVX2 and BMI2; both rows are
+    // sixteen rays of four u32.
+    unsafe { merge16_avx2(tok, l, r, a_bits, quant) }
+}
+
+#[target_feature(enable = "avx2,bmi2")]
+#[inline]
+unsafe fn merge16_avx2(
+    _: Avx2,
+    l: &mut [[u32; 4]; 16],
+    r: &[[u32; 4]; 16],
+    a_bits: u32,
+    quant: crate::fx::Quant,
+) -> (u32, u32) {
+    use crate::fx::Quant;
+    let one = _mm256_set1_epi32(1 << a_bits);
+    let zero = _mm256_setzero_si256();
+    let k = _mm_cvtsi32_si128(a_bits as i32);
+    let half = _mm256_set1_epi32(1 << (a_bits - 1));
+    let low = _mm256_set1_epi32((1 << a_bits) - 1);
+    let bit = _mm256_set1_epi32(1);
+    // Each register's four masks (a lane per channel), eight bits a
+    // register, sixteen rays of four bits in all.
+    let [mut xo, mut yz, mut xz, mut vo] = [0u64; 4];
+    for i in 0..8 {
+        // SAFETY: rays 2i and 2i + 1 of sixteen (eight u32 of each row),
+        // read and written unaligned.
+        let (pl, pr) = unsafe { (l.as_mut_ptr().add(2 * i), r.as_ptr().add(2 * i)) };
+        // SAFETY: as above.
+        let (x, y) = unsafe { (_mm256_loadu_si256(pl.cast()), _mm256_loadu_si256(pr.cast())) };
+        // Each ray's opacity in its four lanes.
+        let xa = _mm256_shuffle_epi32::<0>(x);
+        let p = _mm256_mullo_epi32(_mm256_sub_epi32(one, xa), y);
+        let q = match quant {
+            Quant::Trunc | Quant::TowardZero => _mm256_srl_epi32(p, k),
+            Quant::HalfUp => _mm256_srl_epi32(_mm256_add_epi32(p, half), k),
+            Quant::HalfEven => {
+                let t = _mm256_srl_epi32(p, k);
+                let rem = _mm256_and_si256(p, low);
+                let odd = _mm256_cmpeq_epi32(_mm256_and_si256(t, bit), bit);
+                let up = _mm256_or_si256(
+                    _mm256_cmpgt_epi32(rem, half),
+                    _mm256_and_si256(_mm256_cmpeq_epi32(rem, half), odd),
+                );
+                _mm256_sub_epi32(t, up)
+            }
+        };
+        let v = _mm256_add_epi32(x, q);
+        // SAFETY: as above.
+        unsafe { _mm256_storeu_si256(pl.cast(), v) };
+        let m = |c: __m256i| _mm256_movemask_ps(_mm256_castsi256_ps(c)) as u64;
+        let s = 8 * i;
+        xo |= m(_mm256_cmpeq_epi32(xa, one)) << s;
+        yz |= m(_mm256_cmpeq_epi32(y, zero)) << s;
+        xz |= m(_mm256_cmpeq_epi32(x, zero)) << s;
+        vo |= m(_mm256_cmpeq_epi32(v, one)) << s;
+    }
+    // Bit 4k: ray k's first lane; `all` keeps it when its four lanes are set.
+    const FIRST: u64 = 0x1111_1111_1111_1111;
+    let all = |m: u64| m & (m >> 1) & (m >> 2) & (m >> 3) & FIRST;
+    let skipped = (xo & FIRST) | all(yz) | all(xz);
+    (
+        _pext_u64(skipped, FIRST) as u32,
+        _pext_u64(vo & FIRST, FIRST) as u32,
+    )
+}
