@@ -497,16 +497,7 @@ impl Shade {
     pub fn gradient(&self, sv: &ShadeView, d: [i64; 3]) -> [i64; 3] {
         let p = &self.params;
         let sh = p.in_frac + p.coef_frac - p.grad_frac;
-        let m = crate::fx::mask(p.in_bits) as i64;
-        let sext = |x: i64| {
-            let x = x & m;
-            if x >> (p.in_bits - 1) & 1 == 1 {
-                x - m - 1
-            } else {
-                x
-            }
-        };
-        let d = [sext(d[0]), sext(d[1]), sext(d[2])];
+        let d = d.map(|x| sign_extend(x, p.in_bits));
         let row = |r: &[i64; 3]| {
             shift_round(r[0] * d[0] + r[1] * d[1] + r[2] * d[2], sh, Quant::HalfUp).0
         };
@@ -669,15 +660,7 @@ impl Shade {
         };
         let mut out = Vec::with_capacity(12);
         let sh = p.in_frac + p.coef_frac - p.grad_frac;
-        let m = crate::fx::mask(p.in_bits) as i64;
-        let dd = d.map(|x| {
-            let x = x & m;
-            if x >> (p.in_bits - 1) & 1 == 1 {
-                x - m - 1
-            } else {
-                x
-            }
-        });
+        let dd = d.map(|x| sign_extend(x, p.in_bits));
         for r in &sv.t {
             let acc = r[0] * dd[0] + r[1] * dd[1] + r[2] * dd[2];
             out.push(("gradient", shift_round(acc, sh, Quant::HalfUp).1));
@@ -881,6 +864,16 @@ impl Shade {
         let ds = dks * spec + h + (phong.specular + dks) * dspec;
         (c * di + alpha * ds + 2.0 * h) * a
     }
+}
+
+/// The low `bits` bits of `x` (`1 ≤ bits ≤ 64`) as a two's-complement
+/// number: how SHADE reads an ABC difference of `in_bits` bits. Shifted up
+/// to the top of the word and arithmetically back, no branch
+/// (`sign_extend_is_the_definition`).
+#[inline(always)]
+pub fn sign_extend(x: i64, bits: u32) -> i64 {
+    let up = 64 - bits;
+    x.wrapping_shl(up).wrapping_shr(up)
 }
 
 #[cfg(test)]

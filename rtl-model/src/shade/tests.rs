@@ -191,3 +191,42 @@ fn magnitude_bins() {
     assert_eq!(Shade::magnitude_bin(4096, &e), 1);
     assert_eq!(Shade::magnitude_bin(70000, &e), 3);
 }
+
+/// `sign_extend` is the definition SHADE's gradient step used before: the
+/// low `bits` bits, minus 2^bits when the top one of them is set; at every
+/// width SHADE takes (2..=32) and 1 and 64, on values at the width's edges,
+/// above it (the bits above are dropped) and negative.
+#[test]
+fn sign_extend_is_the_definition() {
+    let mut x = 0x9e37_79b9_7f4a_7c15u64;
+    for bits in 1..=64u32 {
+        let m = if bits == 64 {
+            u64::MAX
+        } else {
+            (1u64 << bits) - 1
+        };
+        let want = |v: i64| {
+            let v = (v as u64 & m) as i128;
+            let top = v >> (bits - 1) & 1 == 1;
+            (if top { v - (1i128 << bits) } else { v }) as i64
+        };
+        let edges = [
+            0i64,
+            1,
+            -1,
+            (m >> 1) as i64,
+            (m >> 1) as i64 + 1,
+            m as i64,
+            i64::MIN,
+            i64::MAX,
+        ];
+        for v in edges.into_iter().chain((0..200).map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x as i64
+        })) {
+            assert_eq!(sign_extend(v, bits), want(v), "bits {bits}, x {v:#x}");
+        }
+    }
+}
