@@ -420,21 +420,29 @@ pub fn merge16(
     quant: crate::fx::Quant,
 ) -> (u32, u32) {
     assert!((1..=15).contains(&a_bits), "narrow nodes: 1 ≤ A ≤ 15");
+    use crate::fx::Quant;
     // SAFETY: the token proves the CPU has AVX2 and BMI2; both rows are
-    // sixteen rays of four u32.
-    unsafe { merge16_avx2(tok, l, r, a_bits, quant) }
+    // sixteen rays of four u32. One build per rounding mode, so that the
+    // loop over the eight registers has no branch and unrolls.
+    unsafe {
+        match quant {
+            Quant::Trunc | Quant::TowardZero => merge16_avx2::<0>(tok, l, r, a_bits),
+            Quant::HalfUp => merge16_avx2::<1>(tok, l, r, a_bits),
+            Quant::HalfEven => merge16_avx2::<2>(tok, l, r, a_bits),
+        }
+    }
 }
 
+/// `Q`: 0 towards −∞ (the products are non-negative: also towards zero), 1
+/// half up, 2 half to even.
 #[target_feature(enable = "avx2,bmi2")]
 #[inline]
-unsafe fn merge16_avx2(
+unsafe fn merge16_avx2<const Q: u8>(
     _: Avx2,
     l: &mut [[u32; 4]; 16],
     r: &[[u32; 4]; 16],
     a_bits: u32,
-    quant: crate::fx::Quant,
 ) -> (u32, u32) {
-    use crate::fx::Quant;
     let one = _mm256_set1_epi32(1 << a_bits);
     let zero = _mm256_setzero_si256();
     let k = _mm_cvtsi32_si128(a_bits as i32);
@@ -453,10 +461,10 @@ unsafe fn merge16_avx2(
         // Each ray's opacity in its four lanes.
         let xa = _mm256_shuffle_epi32::<0>(x);
         let p = _mm256_mullo_epi32(_mm256_sub_epi32(one, xa), y);
-        let q = match quant {
-            Quant::Trunc | Quant::TowardZero => _mm256_srl_epi32(p, k),
-            Quant::HalfUp => _mm256_srl_epi32(_mm256_add_epi32(p, half), k),
-            Quant::HalfEven => {
+        let q = match Q {
+            0 => _mm256_srl_epi32(p, k),
+            1 => _mm256_srl_epi32(_mm256_add_epi32(p, half), k),
+            _ => {
                 let t = _mm256_srl_epi32(p, k);
                 let rem = _mm256_and_si256(p, low);
                 let odd = _mm256_cmpeq_epi32(_mm256_and_si256(t, bit), bit);
