@@ -215,7 +215,7 @@ fn sign_extend_is_the_definition() {
             1,
             -1,
             (m >> 1) as i64,
-            (m >> 1) as i64 + 1,
+            ((m >> 1) as i64).wrapping_add(1),
             m as i64,
             i64::MIN,
             i64::MAX,
