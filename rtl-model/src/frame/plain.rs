@@ -237,6 +237,7 @@ impl Pipeline {
                 // With `skip` the tree is built as the rows stream in, and the
                 // rays already opaque take transparent samples ([`StreamTree`]).
                 let mut stream = StreamTree::new(npad);
+                let tok = self.options.isa.avx2();
                 for r0 in (0..wb).step_by(BLOCK) {
                     let bw = BLOCK.min(wb - r0);
                     let na = NodeArgs {
@@ -244,7 +245,7 @@ impl Pipeline {
                         one,
                         a,
                         quant: *quant,
-                        tok: self.options.isa.avx2(),
+                        tok,
                     };
                     let all = (1u32 << bw) - 1;
                     level.clear();

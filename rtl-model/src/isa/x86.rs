@@ -420,6 +420,10 @@ pub fn merge16(
     quant: crate::fx::Quant,
 ) -> (u32, u32) {
     assert!((1..=15).contains(&a_bits), "narrow nodes: 1 ≤ A ≤ 15");
+    debug_assert!(
+        r.iter().flatten().all(|&c| c < 1 << (32 - a_bits)),
+        "merge16: channels below 2^(32 - A)"
+    );
     use crate::fx::Quant;
     // SAFETY: the token proves the CPU has AVX2 and BMI2; both rows are
     // sixteen rays of four u32. One build per rounding mode, so that the
