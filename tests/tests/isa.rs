@@ -152,6 +152,41 @@ fn isa_bits_and_block_bits_match_reference() {
 }
 
 #[test]
+fn isa_block_maxima_match_the_windows() {
+    let mut r = SplitMix64::new(29);
+    for case in 0..600 {
+        // Ragged lengths around the eight-block groups (129 columns) and
+        // whole rows of the frames' widths.
+        let n = match case % 4 {
+            0 => 1 + r.bits(8) as usize,
+            1 => 120 + r.bits(5) as usize,
+            2 => 16 * (1 + r.bits(5) as usize) + r.pick(&[0, 1, 2, 15]) as usize,
+            _ => 2 + r.bits(10) as usize,
+        };
+        let t = r.bits(16) as u16;
+        let row = fill(&mut r, case, n, t);
+        let nb = (n - 1).div_ceil(16);
+        let want: Vec<u16> = (0..nb)
+            .map(|b| {
+                row[16 * b..(16 * b + 17).min(n)]
+                    .iter()
+                    .copied()
+                    .max()
+                    .unwrap_or(0)
+            })
+            .collect();
+        for isa in Isa::available() {
+            let got = kernels::block_maxima(isa, &row);
+            assert!(
+                got == want,
+                "block_maxima {isa} n {n}: {}",
+                first_diff(&want, &got)
+            );
+        }
+    }
+}
+
+#[test]
 fn isa_trilin_row_matches_reference() {
     let mut r = SplitMix64::new(14);
     for case in 0..400 {

@@ -89,6 +89,16 @@ pub fn row_block_bits(isa: Isa, row: &[u16], t: u32) -> Vec<u64> {
     out
 }
 
+/// The MIP and unlit selections' block maxima of one buffer row of `wb +
+/// 1` voxels: element `b` of the result (blocks of 16 rays) is the largest
+/// voxel of columns `16b ..= 16b + 16` (columns past the row count as 0).
+pub fn block_maxima(isa: Isa, row: &[u16]) -> Vec<u16> {
+    let nb = wb_blocks(row.len().saturating_sub(1));
+    let mut out = vec![0u16; nb];
+    super::maxima::block_maxima(isa.avx2(), row, (0, 1), 0..nb, &mut out);
+    out
+}
+
 /// Sixteen Eq. 1 nodes, one per ray of two rows of a block: `l[k] ←
 /// node(l[k], r[k])` (`rpc::composite_node_narrow`, `1 ≤ a_bits ≤ 15`,
 /// channels below `2^(32 − a_bits)`). Returns `(skipped, opaque)`: the rays

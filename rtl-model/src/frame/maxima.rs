@@ -32,10 +32,11 @@ macro_rules! hot_rows {
 /// compare with `t` the same way.
 #[inline(always)]
 pub(super) fn row_maxima(
+    tok: Option<Avx2>,
     buf: &[u16],
     geo: &Geo,
     j: usize,
-    (left, right): (usize, usize),
+    reach: (usize, usize),
     hot: Option<&[bool]>,
     out: &mut [u16],
 ) {
@@ -47,31 +48,76 @@ pub(super) fn row_maxima(
         let (b0, b1) = block_span(lo, hi, nb);
         m[..b0].fill(0);
         m[b1..].fill(0);
-        // Whole 16-column chunks reduce in vector registers; the columns
-        // beyond a block's chunk are read one by one.
-        let (chunks, tail) = row.as_chunks::<BLOCK>();
-        let at = |c: usize| row.get(c).copied().unwrap_or(0);
-        for (b, x) in m.iter_mut().enumerate().take(b1).skip(b0) {
-            let mut v = match chunks.get(b) {
-                Some(c) => c.iter().fold(0, |a, &v| a.max(v)),
-                None => tail.iter().fold(0, |a, &v| a.max(v)),
-            };
-            for l in 1..=left.min(b * BLOCK) {
-                v = v.max(at(b * BLOCK - l));
-            }
-            for r in 0..right {
-                v = v.max(at((b + 1) * BLOCK + r));
-            }
-            *x = v;
-        }
+        block_maxima(tok, row, reach, b0..b1, m);
     });
+}
+
+/// `out[b]` for the blocks `b` of `blocks`: the largest voxel of columns
+/// `16b − left ..= 16b + 15 + right` of `row` (columns outside it count as
+/// 0). With AVX2 and the reach `(0, 1)` of [`beam_maxima`], eight blocks
+/// at a time ([`crate::isa::x86::block_maxima8`]) where their windows lie
+/// in `row`, the last eight overlapping the ones before when the blocks
+/// are not a multiple of eight; the other blocks one by one.
+#[inline(always)]
+pub(super) fn block_maxima(
+    tok: Option<Avx2>,
+    row: &[u16],
+    (left, right): (usize, usize),
+    blocks: std::ops::Range<usize>,
+    out: &mut [u16],
+) {
+    let mut b = blocks.start;
+    #[cfg(target_arch = "x86_64")]
+    if let (Some(tok), (0, 1)) = (tok, (left, right)) {
+        // Blocks `..fit` have all 17 columns of their window in `row`.
+        let fit = (row.len().saturating_sub(1) / BLOCK).min(blocks.end);
+        let group = |b: usize| <&[u16; 129]>::try_from(&row[BLOCK * b..BLOCK * b + 129]).ok();
+        while b + 8 <= fit {
+            if let Some(w) = group(b) {
+                out[b..b + 8].copy_from_slice(&crate::isa::x86::block_maxima8(tok, w));
+            }
+            b += 8;
+        }
+        if b < fit && fit >= blocks.start + 8 {
+            if let Some(w) = group(fit - 8) {
+                out[fit - 8..fit].copy_from_slice(&crate::isa::x86::block_maxima8(tok, w));
+            }
+            b = fit;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = tok;
+    // Whole 16-column chunks reduce in vector registers; the columns
+    // beyond a block's chunk are read one by one.
+    let (chunks, tail) = row.as_chunks::<BLOCK>();
+    let at = |c: usize| row.get(c).copied().unwrap_or(0);
+    for (b, x) in out.iter_mut().enumerate().take(blocks.end).skip(b) {
+        let mut v = match chunks.get(b) {
+            Some(c) => c.iter().fold(0, |a, &v| a.max(v)),
+            None => tail.iter().fold(0, |a, &v| a.max(v)),
+        };
+        for l in 1..=left.min(b * BLOCK) {
+            v = v.max(at(b * BLOCK - l));
+        }
+        for r in 0..right {
+            v = v.max(at((b + 1) * BLOCK + r));
+        }
+        *x = v;
+    }
 }
 
 /// Largest voxel of columns `16b ..= 16b + 16` (the voxels the samples of
 /// block `b` read) of every buffer row (`hot`: see [`row_maxima`]).
 #[inline(always)]
-pub(super) fn beam_maxima(buf: &[u16], geo: &Geo, j: usize, hot: Option<&[bool]>, out: &mut [u16]) {
-    row_maxima(buf, geo, j, (0, 1), hot, out);
+pub(super) fn beam_maxima(
+    tok: Option<Avx2>,
+    buf: &[u16],
+    geo: &Geo,
+    j: usize,
+    hot: Option<&[bool]>,
+    out: &mut [u16],
+) {
+    row_maxima(tok, buf, geo, j, (0, 1), hot, out);
 }
 
 /// The blocks `b0..b1` (of `nb`) whose windows, columns `16b − 1 ..=

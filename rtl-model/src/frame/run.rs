@@ -286,7 +286,7 @@ impl Pipeline {
                     // SAFETY: the token proves the CPU has the features.
                     return unsafe { self.plain_rows_avx2(tok, &geo, rows, sc, vis, npad) };
                 }
-                self.plain_rows(&geo, rows, sc, vis, npad)
+                self.plain_rows(None, &geo, rows, sc, vis, npad)
             },
         );
         timing.lap("rows", t);
@@ -335,6 +335,7 @@ impl Pipeline {
     #[inline(always)]
     pub(super) fn plain_rows(
         &self,
+        tok: Option<Avx2>,
         geo: &Geo,
         rows: std::ops::Range<usize>,
         sc: &mut Scratch,
@@ -353,6 +354,7 @@ impl Pipeline {
         let t = ops.lap_to("fetch", t);
         if vis.is_some() || mip {
             beam_maxima(
+                tok,
                 &sc.cur,
                 geo,
                 rows.start,
@@ -369,7 +371,14 @@ impl Pipeline {
             geo.fetch(j + 1, &mut sc.up, planned.then_some(need), &mut ops);
             let t = ops.lap_to("fetch", t);
             if vis.is_some() || mip {
-                beam_maxima(&sc.up, geo, j + 1, planned.then_some(hot), &mut sc.up_max);
+                beam_maxima(
+                    tok,
+                    &sc.up,
+                    geo,
+                    j + 1,
+                    planned.then_some(hot),
+                    &mut sc.up_max,
+                );
                 ops.lap("maxima", t);
             }
             let sel = match vis {
@@ -442,14 +451,14 @@ impl Pipeline {
     #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")]
     pub(super) fn plain_rows_avx2(
         &self,
-        _: Avx2,
+        tok: Avx2,
         geo: &Geo,
         rows: std::ops::Range<usize>,
         sc: &mut Scratch,
         vis: Option<u32>,
         npad: usize,
     ) -> (Vec<[u64; 4]>, Ops) {
-        self.plain_rows(geo, rows, sc, vis, npad)
+        self.plain_rows(Some(tok), geo, rows, sc, vis, npad)
     }
 
     /// [`Pipeline::shaded_rows`] compiled for AVX2.

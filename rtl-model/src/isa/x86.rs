@@ -195,6 +195,58 @@ unsafe fn bits_at_least_avx2(_: Avx2, m: &[u16; 64], t: u32) -> u64 {
     lo | hi << 32
 }
 
+/// The largest voxel of each of eight blocks' windows: `out[k] = max w[16k
+/// ..= 16k + 16]` (the columns the samples of block `k` read, seventeen of
+/// `w`'s 129). Each block's sixteen lanes are the larger of two loads one
+/// column apart, and the eight registers reduce together, halving their
+/// lanes at each of four interleave-and-max steps (16-, 32-, 64- and
+/// 128-bit), instead of one horizontal reduction per block.
+#[inline(always)]
+pub fn block_maxima8(tok: Avx2, w: &[u16; 129]) -> [u16; 8] {
+    // SAFETY: the token proves the CPU has AVX2.
+    unsafe { block_maxima8_avx2(tok, w) }
+}
+
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn block_maxima8_avx2(_: Avx2, w: &[u16; 129]) -> [u16; 8] {
+    let v = |k: usize| {
+        // SAFETY: columns `16k ..= 16k + 16` (k < 8) of the 129; unaligned
+        // loads.
+        let (a, b) = unsafe {
+            let p = w.as_ptr().add(16 * k);
+            (
+                _mm256_loadu_si256(p.cast()),
+                _mm256_loadu_si256(p.add(1).cast()),
+            )
+        };
+        _mm256_max_epu16(a, b)
+    };
+    // Within each 128-bit half: after the 16-bit step, 32-bit unit `i` of
+    // `l1(a, b)` holds (a, b) over lanes {i, i + 4}; after the 32-bit step,
+    // 64-bit unit `j` holds the four blocks over lanes {j, j + 2, j + 4, j +
+    // 6}; after the 64-bit step each half holds the eight blocks in order,
+    // reduced over its eight lanes; the last step joins the halves.
+    let l1 = |a, b| _mm256_max_epu16(_mm256_unpacklo_epi16(a, b), _mm256_unpackhi_epi16(a, b));
+    let l2 = |a, b| _mm256_max_epu16(_mm256_unpacklo_epi32(a, b), _mm256_unpackhi_epi32(a, b));
+    let (a01, a23, a45, a67) = (
+        l1(v(0), v(1)),
+        l1(v(2), v(3)),
+        l1(v(4), v(5)),
+        l1(v(6), v(7)),
+    );
+    let (b03, b47) = (l2(a01, a23), l2(a45, a67));
+    let c = _mm256_max_epu16(
+        _mm256_unpacklo_epi64(b03, b47),
+        _mm256_unpackhi_epi64(b03, b47),
+    );
+    let m = _mm_max_epu16(_mm256_castsi256_si128(c), _mm256_extracti128_si256::<1>(c));
+    let mut out = [0u16; 8];
+    // SAFETY: eight u16 are 128 bits; unaligned store.
+    unsafe { _mm_storeu_si128(out.as_mut_ptr().cast(), m) };
+    out
+}
+
 /// SHADE steps 2–4 (`Shade::normalize_64`) for four gradients in 64-bit
 /// lanes: `q = |g|²`, the RSQ index `m` and half shift `k/2` of `q`, and
 /// `min(round(|g·v| · RSQ[m] / 2^(base + k/2)), one)` for `v = l, h`
