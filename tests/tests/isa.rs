@@ -187,6 +187,51 @@ fn isa_block_maxima_match_the_windows() {
 }
 
 #[test]
+fn isa_raising_bits_match_the_comparison() {
+    let mut r = SplitMix64::new(30);
+    for case in 0..600 {
+        // Block counts around the 16-block groups and the 64-bit words.
+        let nb = match case % 3 {
+            0 => 1 + r.bits(5) as usize,
+            1 => 16 * (1 + r.bits(2) as usize) + r.pick(&[0, 1, 15]) as usize,
+            _ => 1 + r.bits(8) as usize,
+        };
+        let g = r.pick(&[0, 1, 4, 8, 16, 17, 31]) as u32;
+        let top = r.bits(16) as u16;
+        let rows: Vec<Vec<u16>> = (0..4)
+            .map(|k| fill(&mut r, 4 * case + k, nb, top))
+            .collect();
+        // Floors near the shifted maxima, so that both sides of each
+        // compare (and the unsigned range above 2^31) are hit.
+        let floor: Vec<u32> = (0..nb)
+            .map(|b| {
+                let v = (rows.iter().map(|x| x[b]).max().unwrap() as u32) << g;
+                match r.bits(3) {
+                    0 => v,
+                    1 => v.wrapping_sub(1),
+                    2 => v.wrapping_add(1),
+                    3 => u32::MAX - r.bits(4) as u32,
+                    _ => r.bits(32) as u32,
+                }
+            })
+            .collect();
+        let mut want = vec![0u64; nb.div_ceil(64)];
+        for b in 0..nb {
+            let v = (rows.iter().map(|x| x[b]).max().unwrap() as u32) << g;
+            want[b / 64] |= u64::from(v > floor[b]) << (b % 64);
+        }
+        let rs = [&rows[0][..], &rows[1][..], &rows[2][..], &rows[3][..]];
+        for isa in Isa::available() {
+            let got = kernels::raising_bits(isa, rs, &floor, g);
+            assert!(
+                got == want,
+                "raising_bits {isa} nb {nb} g {g}: {got:x?} != {want:x?}"
+            );
+        }
+    }
+}
+
+#[test]
 fn isa_trilin_row_matches_reference() {
     let mut r = SplitMix64::new(14);
     for case in 0..400 {

@@ -99,6 +99,23 @@ pub fn block_maxima(isa: Isa, row: &[u16]) -> Vec<u16> {
     out
 }
 
+/// MIP's raising blocks of one slice: bit `b` of the result (`⌈nb / 64⌉`
+/// words, `nb = floor.len()`) is whether the largest of `rows[..][b]`
+/// times `2^g` (32 bits) is above `floor[b]`.
+///
+/// # Panics
+/// When a row is not `nb` long or `g ≥ 32`.
+pub fn raising_bits(isa: Isa, rows: [&[u16]; 4], floor: &[u32], g: u32) -> Vec<u64> {
+    assert!(
+        rows.iter().all(|r| r.len() == floor.len()),
+        "raising_bits: rows of nb blocks"
+    );
+    assert!(g < 32, "raising_bits: g < 32");
+    let mut out = vec![0u64; floor.len().div_ceil(64)];
+    super::plain::raising_bits(isa.avx2(), rows, floor, g, &mut out);
+    out
+}
+
 /// Sixteen Eq. 1 nodes, one per ray of two rows of a block: `l[k] ←
 /// node(l[k], r[k])` (`rpc::composite_node_narrow`, `1 ≤ a_bits ≤ 15`,
 /// channels below `2^(32 − a_bits)`). Returns `(skipped, opaque)`: the rays

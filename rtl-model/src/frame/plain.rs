@@ -129,7 +129,7 @@ impl Pipeline {
                 Select::Needed { .. } => (0, nb),
                 _ => (blo, bhi),
             };
-            if let Select::Mip { g, cmax, umax } = sel {
+            if let Select::Mip { tok, g, cmax, umax } = sel {
                 // The blocks that may raise a running maximum: a sample is
                 // at most its largest voxel × 2^G, so a block whose voxels
                 // stay at or below the smallest running maximum of its rays
@@ -143,7 +143,7 @@ impl Pipeline {
                     &umax[s * nb..(s + 1) * nb],
                     &umax[(s + 1) * nb..(s + 2) * nb],
                 ];
-                raising_bits(rows, &floor, g, &mut pick);
+                raising_bits(tok, rows, &floor, g, &mut pick);
                 for (start, b, picked) in Runs::new(&pick, blo, bhi) {
                     if !picked {
                         continue;
@@ -385,13 +385,36 @@ impl Pipeline {
 }
 
 /// Bit `b` of `out` (`⌈nb / 64⌉` words): whether block `b`'s largest voxel
-/// (the largest of `rows[..][b]`) times `2^g` exceeds `floor[b]`, 64
-/// blocks at a time without a branch per block.
+/// (the largest of `rows[..][b]`) times `2^g` exceeds `floor[b]` (`g <
+/// 32`), 64 blocks at a time without a branch per block. With AVX2, a
+/// word of at least 16 blocks goes 16 at a time
+/// ([`crate::isa::x86::raising_bits16`]), the last 16 overlapping the
+/// ones before when its blocks are not a multiple of 16.
 #[inline(always)]
-pub(super) fn raising_bits(rows: [&[u16]; 4], floor: &[u32], g: u32, out: &mut [u64]) {
+pub(super) fn raising_bits(
+    tok: Option<Avx2>,
+    rows: [&[u16]; 4],
+    floor: &[u32],
+    g: u32,
+    out: &mut [u64],
+) {
     let nb = floor.len();
     for (w, o) in out.iter_mut().enumerate() {
         let (lo, hi) = (64 * w, (64 * w + 64).min(nb));
+        #[cfg(target_arch = "x86_64")]
+        if let Some(tok) = tok.filter(|_| hi - lo >= 16) {
+            let mut bits = 0u64;
+            let mut k = lo;
+            while k < hi {
+                let k0 = k.min(hi - 16);
+                let r = rows.map(|r| <&[u16; 16]>::try_from(&r[k0..k0 + 16]).expect("16 blocks"));
+                let f = <&[u32; 16]>::try_from(&floor[k0..k0 + 16]).expect("16 blocks");
+                bits |= u64::from(crate::isa::x86::raising_bits16(tok, r, f, g)) << (k0 - lo);
+                k += 16;
+            }
+            *o = bits;
+            continue;
+        }
         let mut b = [0u8; 64];
         let [r0, r1, r2, r3] = rows.map(|r| &r[lo..hi]);
         let f = &floor[lo..hi];

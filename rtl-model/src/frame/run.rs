@@ -388,6 +388,7 @@ impl Pipeline {
                     umax: &sc.up_max,
                 },
                 None if mip => Select::Mip {
+                    tok,
                     g: self.trilin.params().guard_bits,
                     cmax: &sc.cur_max,
                     umax: &sc.up_max,

@@ -28,7 +28,9 @@ pub(super) enum Select<'a> {
     /// the largest of its eight voxels times `2^g`, so a block whose voxels
     /// times `2^g` do not exceed the smallest running maximum of its rays
     /// changes no maximum and is not interpolated.
+    /// (`tok`: AVX2 for the comparison, see [`raising_bits`].)
     Mip {
+        tok: Option<Avx2>,
         g: u32,
         cmax: &'a [u16],
         umax: &'a [u16],

@@ -195,6 +195,51 @@ unsafe fn bits_at_least_avx2(_: Avx2, m: &[u16; 64], t: u32) -> u64 {
     lo | hi << 32
 }
 
+/// MIP's raising blocks, sixteen at a time: bit `k` of the result is
+/// whether `max(r[0][k], r[1][k], r[2][k], r[3][k]) · 2^g`, in 32 bits, is
+/// above `floor[k]` (unsigned; `g < 32`, the shift wrapping as `u32 << g`
+/// does). The four rows' maximum is one 16-lane max; its two halves widen
+/// to 32 bits, shift, and compare with the floors after both sides are
+/// offset by `2^31` (AVX2 compares signed), each half's eight sign bits
+/// gathered by one `movmskps`.
+#[inline(always)]
+pub fn raising_bits16(tok: Avx2, r: [&[u16; 16]; 4], floor: &[u32; 16], g: u32) -> u32 {
+    debug_assert!(g < 32, "raising_bits16: g = {g}");
+    // SAFETY: the token proves the CPU has AVX2.
+    unsafe { raising_bits16_avx2(tok, r, floor, g) }
+}
+
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn raising_bits16_avx2(_: Avx2, r: [&[u16; 16]; 4], floor: &[u32; 16], g: u32) -> u32 {
+    // SAFETY: 16 u16 are 256 bits and 16 u32 two loads of 256; unaligned.
+    let ld = |p: &[u16; 16]| unsafe { _mm256_loadu_si256(p.as_ptr().cast()) };
+    let (f0, f1) = unsafe {
+        let p = floor.as_ptr();
+        (
+            _mm256_loadu_si256(p.cast()),
+            _mm256_loadu_si256(p.add(8).cast()),
+        )
+    };
+    let m = _mm256_max_epu16(
+        _mm256_max_epu16(ld(r[0]), ld(r[1])),
+        _mm256_max_epu16(ld(r[2]), ld(r[3])),
+    );
+    let (lo, hi) = (
+        _mm256_cvtepu16_epi32(_mm256_castsi256_si128(m)),
+        _mm256_cvtepu16_epi32(_mm256_extracti128_si256::<1>(m)),
+    );
+    let (n, bias) = (_mm_cvtsi32_si128(g as i32), _mm256_set1_epi32(i32::MIN));
+    let above = |v, f| {
+        let v = _mm256_xor_si256(_mm256_sll_epi32(v, n), bias);
+        _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(
+            v,
+            _mm256_xor_si256(f, bias),
+        )))
+    };
+    (above(lo, f0) as u32) | (above(hi, f1) as u32) << 8
+}
+
 /// The largest voxel of each of eight blocks' windows: `out[k] = max w[16k
 /// ..= 16k + 16]` (the columns the samples of block `k` read, seventeen of
 /// `w`'s 129). Each block's sixteen lanes are the larger of two loads one
