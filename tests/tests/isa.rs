@@ -187,6 +187,38 @@ fn isa_block_maxima_match_the_windows() {
 }
 
 #[test]
+fn window_or_is_the_clipped_or_of_four_rows() {
+    let mut r = SplitMix64::new(31);
+    for case in 0..300 {
+        let words = 1 + (case % 3);
+        let nw = r.bits(6) as usize;
+        let rows: Vec<u64> = (0..(nw + 1) * words)
+            .map(|_| {
+                if r.bits(2) == 0 {
+                    r.bits(64)
+                } else {
+                    1u64 << r.bits(6)
+                }
+            })
+            .collect();
+        let mut want = vec![0u64; nw * words];
+        for s in 0..nw {
+            for q in s.saturating_sub(1)..=(s + 2).min(nw) {
+                for w in 0..words {
+                    want[s * words + w] |= rows[q * words + w];
+                }
+            }
+        }
+        let got = kernels::window_or(&rows, words, nw);
+        assert!(
+            got == want,
+            "window_or words {words} nw {nw}: {}",
+            first_diff(&want, &got)
+        );
+    }
+}
+
+#[test]
 fn isa_raising_bits_match_the_comparison() {
     let mut r = SplitMix64::new(30);
     for case in 0..600 {

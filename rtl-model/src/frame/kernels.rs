@@ -99,6 +99,22 @@ pub fn block_maxima(isa: Isa, row: &[u16]) -> Vec<u16> {
     out
 }
 
+/// The gradient selection's slice window over rows of block bits: row `s
+/// < nw` of the result (`words` words a row) is the OR of rows `s − 1 ..=
+/// s + 2` of `rows` (`nw + 1` rows of `words`, the window clipped).
+///
+/// # Panics
+/// When `rows` is not `(nw + 1) · words` long or `words` is 0.
+pub fn window_or(rows: &[u64], words: usize, nw: usize) -> Vec<u64> {
+    assert!(
+        words > 0 && rows.len() == (nw + 1) * words,
+        "window_or: (nw + 1) rows of words"
+    );
+    let mut out = vec![0u64; nw * words];
+    super::maxima::window_or(rows, words, nw, &mut out);
+    out
+}
+
 /// MIP's raising blocks of one slice: bit `b` of the result (`⌈nb / 64⌉`
 /// words, `nb = floor.len()`) is whether the largest of `rows[..][b]`
 /// times `2^g` (32 bits) is above `floor[b]`.

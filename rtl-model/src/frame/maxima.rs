@@ -160,11 +160,29 @@ pub(super) fn dilated_bits(
     hot_rows!(buf, cols, row_bits, words, hot, |_s, row, w| {
         row_block_bits::<1, 2>(tok, row, t, nb, col_bits, w)
     });
+    window_or(row_bits, words, nw, out);
+}
+
+/// Row `s < nw` of `out` (`words` words a row): the OR of rows `s − 1 ..=
+/// s + 2` of `rows` (`nw + 1` rows, the window clipped to them).
+#[inline(always)]
+pub(super) fn window_or(rows: &[u64], words: usize, nw: usize, out: &mut [u64]) {
+    if words == 1 {
+        // At most 64 blocks (images up to 1024 rays wide): one word a
+        // row, ORed four at a time without the per-word loops.
+        let rb = &rows[..=nw];
+        let at = |r: usize| rb.get(r).copied().unwrap_or(0);
+        for (s, o) in out[..nw].iter_mut().enumerate() {
+            let prev = if s == 0 { 0 } else { rb[s - 1] };
+            *o = prev | rb[s] | rb[s + 1] | at(s + 2);
+        }
+        return;
+    }
     for (s, o) in out.chunks_exact_mut(words).enumerate().take(nw) {
         let (r0, r1) = (s.saturating_sub(1), (s + 2).min(nw));
         o.fill(0);
         for r in r0..=r1 {
-            for (x, &y) in o.iter_mut().zip(&row_bits[r * words..(r + 1) * words]) {
+            for (x, &y) in o.iter_mut().zip(&rows[r * words..(r + 1) * words]) {
                 *x |= y;
             }
         }
