@@ -212,8 +212,9 @@ pub fn raising_bits16(tok: Avx2, r: [&[u16; 16]; 4], floor: &[u32; 16], g: u32) 
 #[target_feature(enable = "avx2")]
 #[inline]
 unsafe fn raising_bits16_avx2(_: Avx2, r: [&[u16; 16]; 4], floor: &[u32; 16], g: u32) -> u32 {
-    // SAFETY: 16 u16 are 256 bits and 16 u32 two loads of 256; unaligned.
+    // SAFETY: 16 u16 are 256 bits; unaligned load.
     let ld = |p: &[u16; 16]| unsafe { _mm256_loadu_si256(p.as_ptr().cast()) };
+    // SAFETY: 16 u32 are two loads of 256 bits; unaligned.
     let (f0, f1) = unsafe {
         let p = floor.as_ptr();
         (
