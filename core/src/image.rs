@@ -182,9 +182,25 @@ fn floor_i64(x: f64) -> i64 {
 
 /// Bilinear sample of a base-plane image (`w × h`, row-major) at continuous
 /// index `(i, j)`; outside is black.
+#[inline(always)]
 pub(crate) fn bilinear(base: &[[f64; 3]], w: usize, h: usize, i: f64, j: f64) -> [f64; 3] {
     let (i0, j0) = (floor_i64(i), floor_i64(j));
     let (fi, fj) = (i - i0 as f64, j - j0 as f64);
+    let lerp = |p00: [f64; 3], p10: [f64; 3], p01: [f64; 3], p11: [f64; 3]| {
+        std::array::from_fn(|c| {
+            let a = p00[c] + fi * (p10[c] - p00[c]);
+            let b = p01[c] + fi * (p11[c] - p01[c]);
+            a + fj * (b - a)
+        })
+    };
+    // All four pixels inside (most of an image): one bounds check for
+    // the pair of rows, none per pixel.
+    if i0 >= 0 && j0 >= 0 && (i0 as usize) + 1 < w && (j0 as usize) + 1 < h {
+        let k = i0 as usize + w * j0 as usize;
+        if let (Some(r0), Some(r1)) = (base.get(k..k + 2), base.get(k + w..k + w + 2)) {
+            return lerp(r0[0], r0[1], r1[0], r1[1]);
+        }
+    }
     let px = |a: i64, b: i64| {
         if a < 0 || b < 0 || a >= w as i64 || b >= h as i64 {
             [0.0; 3]
@@ -192,17 +208,12 @@ pub(crate) fn bilinear(base: &[[f64; 3]], w: usize, h: usize, i: f64, j: f64) ->
             base[a as usize + w * b as usize]
         }
     };
-    let (p00, p10, p01, p11) = (
+    lerp(
         px(i0, j0),
         px(i0 + 1, j0),
         px(i0, j0 + 1),
         px(i0 + 1, j0 + 1),
-    );
-    std::array::from_fn(|c| {
-        let a = p00[c] + fi * (p10[c] - p00[c]);
-        let b = p01[c] + fi * (p11[c] - p01[c]);
-        a + fj * (b - a)
-    })
+    )
 }
 
 /// The host-side warp (§2, §5): resample a base-plane image of the view onto
