@@ -156,7 +156,12 @@ impl Pipeline {
                     }
                     for (bb, f) in floor.iter_mut().enumerate().take(b).skip(start) {
                         let rays = &mip[bb * BLOCK..((bb + 1) * BLOCK).min(wb)];
-                        *f = rays.iter().fold(u32::MAX, |x, &y| x.min(y));
+                        // A whole block as a fixed-size array: the fold
+                        // becomes a vector min without a loop.
+                        *f = match <&[u32; BLOCK]>::try_from(rays) {
+                            Ok(r) => r.iter().fold(u32::MAX, |x, &y| x.min(y)),
+                            Err(_) => rays.iter().fold(u32::MAX, |x, &y| x.min(y)),
+                        };
                     }
                 }
                 continue;
