@@ -614,20 +614,35 @@ impl Trilin {
         let (wz, wx, wy) = (wz as i32, wx as i32, wy as i32);
         let n = out.len();
         let (f0, f1, b0, b1) = (&f0[..n + 1], &f1[..n + 1], &b0[..n + 1], &b1[..n + 1]);
-        for r in 0..n {
-            let lz = |a: u16, b: u16| {
-                let (a, b) = (a as i32, b as i32);
-                round_fast::<Q>((a << wbu) + wz * (b - a), zl, zr, zh, zm)
-            };
-            let lx =
-                |a: i32, b: i32, w: i32| round_fast::<Q>((a << wbu) + w * (b - a), xl, xr, xh, xm);
-            let z00 = lz(f0[r], b0[r]);
-            let z10 = lz(f0[r + 1], b0[r + 1]);
-            let z01 = lz(f1[r], b1[r]);
-            let z11 = lz(f1[r + 1], b1[r + 1]);
-            let x0 = lx(z00, z10, wx);
-            let x1 = lx(z01, z11, wx);
-            out[r] = lx(x0, x1, wy) as u32;
+        let lz = |a: u16, b: u16| {
+            let (a, b) = (a as i32, b as i32);
+            round_fast::<Q>((a << wbu) + wz * (b - a), zl, zr, zh, zm)
+        };
+        let lx = |a: i32, b: i32, w: i32| round_fast::<Q>((a << wbu) + w * (b - a), xl, xr, xh, xm);
+        // Ray `r` reads columns `r` and `r + 1`, and so does ray `r + 1`
+        // with `r + 1` and `r + 2`: each column's two Z lerps (front and
+        // back face of the PRP pair) are made once, `C` rays at a time
+        // into registers' worth of stack, then the X and Y stages read
+        // them pairwise — two Z lerps a sample instead of four, the same
+        // integer operations on the same operands.
+        const C: usize = 64;
+        let (mut z0, mut z1) = ([0i32; C + 1], [0i32; C + 1]);
+        for (k, o) in out.chunks_mut(C).enumerate() {
+            let (c0, m) = (k * C, o.len());
+            let cols = c0..c0 + m + 1;
+            let faces = f0[cols.clone()].iter().zip(&b0[cols.clone()]);
+            for (z, (&a, &b)) in z0[..=m].iter_mut().zip(faces) {
+                *z = lz(a, b);
+            }
+            let faces = f1[cols.clone()].iter().zip(&b1[cols]);
+            for (z, (&a, &b)) in z1[..=m].iter_mut().zip(faces) {
+                *z = lz(a, b);
+            }
+            let pairs = z0.windows(2).zip(z1.windows(2));
+            for (o, (p0, p1)) in o.iter_mut().zip(pairs) {
+                let (x0, x1) = (lx(p0[0], p0[1], wx), lx(p1[0], p1[1], wx));
+                *o = lx(x0, x1, wy) as u32;
+            }
         }
     }
 

@@ -279,7 +279,8 @@ fn isa_trilin_row_matches_reference() {
             y_quant: q,
         })
         .unwrap();
-        let n = 1 + r.bits(6) as usize;
+        // Rows across the kernel's 64-ray chunks, too.
+        let n = 1 + r.bits(if case % 2 == 0 { 6 } else { 8 }) as usize;
         let vm = (1u32 << v) - 1;
         let rows: Vec<Vec<u16>> = (0..4)
             .map(|k| {
@@ -303,6 +304,28 @@ fn isa_trilin_row_matches_reference() {
             ws[2],
             &mut want,
         );
+        // Every sample as the unit computes it on its own.
+        for (k, &w) in want.iter().enumerate() {
+            let i = cube3_rtl::trilin::TrilinIn {
+                p000: rows[0][k] as u32,
+                p100: rows[0][k + 1] as u32,
+                p010: rows[1][k] as u32,
+                p110: rows[1][k + 1] as u32,
+                p001: rows[2][k] as u32,
+                p101: rows[2][k + 1] as u32,
+                p011: rows[3][k] as u32,
+                p111: rows[3][k + 1] as u32,
+                wz: ws[0],
+                wx: ws[1],
+                wy: ws[2],
+            };
+            assert_eq!(
+                w,
+                t.eval(&i).sample,
+                "trilin eval_row {:?} ray {k} of {n}",
+                t.params()
+            );
+        }
         for isa in Isa::available() {
             let mut got = vec![0u32; n];
             t.eval_row(
