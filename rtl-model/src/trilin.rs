@@ -772,21 +772,31 @@ impl Trilin {
         let n = out.len();
         let (f0, f1, b0, b1) = (&f0[..n + 1], &f1[..n + 1], &b0[..n + 1], &b1[..n + 1]);
         let wx = &wx[..n];
-        for r in 0..n {
-            let lz = |a: u16, b: u16| {
-                let (a, b) = (a as i32, b as i32);
-                round_fast::<Q>((a << wbu) + wz * (b - a), zl, zr, zh, zm)
-            };
-            let lx =
-                |a: i32, b: i32, w: i32| round_fast::<Q>((a << wbu) + w * (b - a), xl, xr, xh, xm);
-            let w = wx[r] as i32;
-            let z00 = lz(f0[r], b0[r]);
-            let z10 = lz(f0[r + 1], b0[r + 1]);
-            let z01 = lz(f1[r], b1[r]);
-            let z11 = lz(f1[r + 1], b1[r + 1]);
-            let x0 = lx(z00, z10, w);
-            let x1 = lx(z01, z11, w);
-            out[r] = lx(x0, x1, wy) as u32;
+        let lz = |a: u16, b: u16| {
+            let (a, b) = (a as i32, b as i32);
+            round_fast::<Q>((a << wbu) + wz * (b - a), zl, zr, zh, zm)
+        };
+        let lx = |a: i32, b: i32, w: i32| round_fast::<Q>((a << wbu) + w * (b - a), xl, xr, xh, xm);
+        // Each column's Z lerps once, as in `row_fast`.
+        const C: usize = 64;
+        let (mut z0, mut z1) = ([0i32; C + 1], [0i32; C + 1]);
+        for (k, (o, wx)) in out.chunks_mut(C).zip(wx.chunks(C)).enumerate() {
+            let (c0, m) = (k * C, o.len());
+            let cols = c0..c0 + m + 1;
+            let faces = f0[cols.clone()].iter().zip(&b0[cols.clone()]);
+            for (z, (&a, &b)) in z0[..=m].iter_mut().zip(faces) {
+                *z = lz(a, b);
+            }
+            let faces = f1[cols.clone()].iter().zip(&b1[cols]);
+            for (z, (&a, &b)) in z1[..=m].iter_mut().zip(faces) {
+                *z = lz(a, b);
+            }
+            let pairs = z0.windows(2).zip(z1.windows(2));
+            for ((o, &w), (p0, p1)) in o.iter_mut().zip(wx).zip(pairs) {
+                let w = w as i32;
+                let (x0, x1) = (lx(p0[0], p0[1], w), lx(p1[0], p1[1], w));
+                *o = lx(x0, x1, wy) as u32;
+            }
         }
     }
 

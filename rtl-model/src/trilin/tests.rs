@@ -113,17 +113,18 @@ fn trilin_eval_row_wx_matches_eval() {
                 })
                 .unwrap();
                 let (vm, wm) = ((1u32 << v) - 1, (1u32 << w) - 1);
+                // 140 rays: across the kernel's 64-ray chunks.
                 let rows: Vec<Vec<u16>> = (0..4)
-                    .map(|_| (0..41).map(|_| next(vm) as u16).collect())
+                    .map(|_| (0..141).map(|_| next(vm) as u16).collect())
                     .collect();
-                let wx: Vec<u32> = (0..40).map(|_| next(wm)).collect();
+                let wx: Vec<u32> = (0..140).map(|_| next(wm)).collect();
                 let (wz, wy) = (next(wm), next(wm));
                 for isa in Isa::available() {
-                    let mut o = vec![0u32; 40];
+                    let mut o = vec![0u32; 140];
                     t.eval_row_wx(
                         isa, &rows[0], &rows[1], &rows[2], &rows[3], wz, &wx, wy, &mut o,
                     );
-                    for k in 0..40 {
+                    for k in 0..140 {
                         let i = TrilinIn {
                             p000: rows[0][k] as u32,
                             p100: rows[0][k + 1] as u32,
