@@ -206,6 +206,27 @@ pub struct TrilinIn {
 }
 
 impl TrilinIn {
+    /// Ray `r`'s inputs in a row of one PRP pair, as [`Trilin::eval_row`]
+    /// feeds the unit: `rows = [f0, f1, b0, b1]` (the front plane's row
+    /// and its neighbour's, then the back plane's), `p000 = f0[r], p100 =
+    /// f0[r + 1], p010 = f1[r], …`, with the weights `[wz, wx, wy]`.
+    pub fn of_row(rows: [&[u16]; 4], r: usize, [wz, wx, wy]: [u32; 3]) -> TrilinIn {
+        let [f0, f1, b0, b1] = rows.map(|x| [x[r] as u32, x[r + 1] as u32]);
+        TrilinIn {
+            p000: f0[0],
+            p100: f0[1],
+            p010: f1[0],
+            p110: f1[1],
+            p001: b0[0],
+            p101: b0[1],
+            p011: b1[0],
+            p111: b1[1],
+            wz,
+            wx,
+            wy,
+        }
+    }
+
     /// The eight voxels in port order `p000 p100 p010 p110 p001 p101 p011 p111`
     /// (index `i + 2j + 4k`).
     pub fn voxels(&self) -> [u32; 8] {
@@ -600,6 +621,27 @@ impl Trilin {
         wy: u32,
         out: &mut [u32],
     ) {
+        self.row_z_once::<Q, false>([f0, f1, b0, b1], wz, (wx, &[]), wy, out)
+    }
+
+    /// [`Trilin::row_fast`] and [`Trilin::row_wx`]: with `PER_RAY` ray `r`'s
+    /// X weight is `wx.1[r]`, otherwise `wx.0` for every ray.
+    ///
+    /// Ray `r` reads columns `r` and `r + 1`, and so does ray `r + 1` with
+    /// `r + 1` and `r + 2`: each column's two Z lerps (front and back face
+    /// of the PRP pair) are made once, `C` rays at a time into stack
+    /// arrays, then the X and Y stages read them pairwise — two Z lerps a
+    /// sample instead of four, the same integer operations on the same
+    /// operands.
+    #[inline(always)]
+    fn row_z_once<const Q: u32, const PER_RAY: bool>(
+        &self,
+        [f0, f1, b0, b1]: [&[u16]; 4],
+        wz: u32,
+        wx: (u32, &[u32]),
+        wy: u32,
+        out: &mut [u32],
+    ) {
         let p = &self.params;
         let (wb, g) = (p.weight_bits as i32, p.guard_bits as i32);
         let stage = |k: i32| {
@@ -611,20 +653,19 @@ impl Trilin {
         let (zl, zr, zh, zm) = stage(wb - g);
         let (xl, xr, xh, xm) = stage(wb);
         let wbu = wb as u32;
-        let (wz, wx, wy) = (wz as i32, wx as i32, wy as i32);
+        let (wz, wy, wxc) = (wz as i32, wy as i32, wx.0 as i32);
         let n = out.len();
         let (f0, f1, b0, b1) = (&f0[..n + 1], &f1[..n + 1], &b0[..n + 1], &b1[..n + 1]);
+        let wxs = if PER_RAY { &wx.1[..n] } else { &[][..] };
         let lz = |a: u16, b: u16| {
             let (a, b) = (a as i32, b as i32);
             round_fast::<Q>((a << wbu) + wz * (b - a), zl, zr, zh, zm)
         };
         let lx = |a: i32, b: i32, w: i32| round_fast::<Q>((a << wbu) + w * (b - a), xl, xr, xh, xm);
-        // Ray `r` reads columns `r` and `r + 1`, and so does ray `r + 1`
-        // with `r + 1` and `r + 2`: each column's two Z lerps (front and
-        // back face of the PRP pair) are made once, `C` rays at a time
-        // into registers' worth of stack, then the X and Y stages read
-        // them pairwise — two Z lerps a sample instead of four, the same
-        // integer operations on the same operands.
+        let xy = |p0: &[i32], p1: &[i32], w: i32| {
+            let (x0, x1) = (lx(p0[0], p0[1], w), lx(p1[0], p1[1], w));
+            lx(x0, x1, wy) as u32
+        };
         const C: usize = 64;
         let (mut z0, mut z1) = ([0i32; C + 1], [0i32; C + 1]);
         for (k, o) in out.chunks_mut(C).enumerate() {
@@ -639,9 +680,15 @@ impl Trilin {
                 *z = lz(a, b);
             }
             let pairs = z0.windows(2).zip(z1.windows(2));
-            for (o, (p0, p1)) in o.iter_mut().zip(pairs) {
-                let (x0, x1) = (lx(p0[0], p0[1], wx), lx(p1[0], p1[1], wx));
-                *o = lx(x0, x1, wy) as u32;
+            if PER_RAY {
+                let ws = &wxs[c0..c0 + m];
+                for ((o, &w), (p0, p1)) in o.iter_mut().zip(ws).zip(pairs) {
+                    *o = xy(p0, p1, w as i32);
+                }
+            } else {
+                for (o, (p0, p1)) in o.iter_mut().zip(pairs) {
+                    *o = xy(p0, p1, wxc);
+                }
             }
         }
     }
@@ -757,47 +804,7 @@ impl Trilin {
         wy: u32,
         out: &mut [u32],
     ) {
-        let p = &self.params;
-        let (wb, g) = (p.weight_bits as i32, p.guard_bits as i32);
-        let stage = |k: i32| {
-            let (sl, sr) = ((-k).max(0) as u32, k.max(0) as u32);
-            let half = if sr > 0 { 1i32 << (sr - 1) } else { 0 };
-            let mask = if sr > 0 { (1i32 << sr) - 1 } else { 0 };
-            (sl, sr, half, mask)
-        };
-        let (zl, zr, zh, zm) = stage(wb - g);
-        let (xl, xr, xh, xm) = stage(wb);
-        let wbu = wb as u32;
-        let (wz, wy) = (wz as i32, wy as i32);
-        let n = out.len();
-        let (f0, f1, b0, b1) = (&f0[..n + 1], &f1[..n + 1], &b0[..n + 1], &b1[..n + 1]);
-        let wx = &wx[..n];
-        let lz = |a: u16, b: u16| {
-            let (a, b) = (a as i32, b as i32);
-            round_fast::<Q>((a << wbu) + wz * (b - a), zl, zr, zh, zm)
-        };
-        let lx = |a: i32, b: i32, w: i32| round_fast::<Q>((a << wbu) + w * (b - a), xl, xr, xh, xm);
-        // Each column's Z lerps once, as in `row_fast`.
-        const C: usize = 64;
-        let (mut z0, mut z1) = ([0i32; C + 1], [0i32; C + 1]);
-        for (k, (o, wx)) in out.chunks_mut(C).zip(wx.chunks(C)).enumerate() {
-            let (c0, m) = (k * C, o.len());
-            let cols = c0..c0 + m + 1;
-            let faces = f0[cols.clone()].iter().zip(&b0[cols.clone()]);
-            for (z, (&a, &b)) in z0[..=m].iter_mut().zip(faces) {
-                *z = lz(a, b);
-            }
-            let faces = f1[cols.clone()].iter().zip(&b1[cols]);
-            for (z, (&a, &b)) in z1[..=m].iter_mut().zip(faces) {
-                *z = lz(a, b);
-            }
-            let pairs = z0.windows(2).zip(z1.windows(2));
-            for ((o, &w), (p0, p1)) in o.iter_mut().zip(wx).zip(pairs) {
-                let w = w as i32;
-                let (x0, x1) = (lx(p0[0], p0[1], w), lx(p1[0], p1[1], w));
-                *o = lx(x0, x1, wy) as u32;
-            }
-        }
+        self.row_z_once::<Q, true>([f0, f1, b0, b1], wz, (0, wx), wy, out)
     }
 
     /// Evaluate a row of samples of one projection-ray-plane pair, as the

@@ -306,19 +306,8 @@ fn isa_trilin_row_matches_reference() {
         );
         // Every sample as the unit computes it on its own.
         for (k, &w) in want.iter().enumerate() {
-            let i = cube3_rtl::trilin::TrilinIn {
-                p000: rows[0][k] as u32,
-                p100: rows[0][k + 1] as u32,
-                p010: rows[1][k] as u32,
-                p110: rows[1][k + 1] as u32,
-                p001: rows[2][k] as u32,
-                p101: rows[2][k + 1] as u32,
-                p011: rows[3][k] as u32,
-                p111: rows[3][k + 1] as u32,
-                wz: ws[0],
-                wx: ws[1],
-                wy: ws[2],
-            };
+            let rs = [&rows[0][..], &rows[1][..], &rows[2][..], &rows[3][..]];
+            let i = cube3_rtl::trilin::TrilinIn::of_row(rs, k, ws);
             assert_eq!(
                 w,
                 t.eval(&i).sample,

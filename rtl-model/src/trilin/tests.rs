@@ -125,19 +125,8 @@ fn trilin_eval_row_wx_matches_eval() {
                         isa, &rows[0], &rows[1], &rows[2], &rows[3], wz, &wx, wy, &mut o,
                     );
                     for k in 0..140 {
-                        let i = TrilinIn {
-                            p000: rows[0][k] as u32,
-                            p100: rows[0][k + 1] as u32,
-                            p010: rows[1][k] as u32,
-                            p110: rows[1][k + 1] as u32,
-                            p001: rows[2][k] as u32,
-                            p101: rows[2][k + 1] as u32,
-                            p011: rows[3][k] as u32,
-                            p111: rows[3][k + 1] as u32,
-                            wz,
-                            wx: wx[k],
-                            wy,
-                        };
+                        let rs = [&rows[0][..], &rows[1][..], &rows[2][..], &rows[3][..]];
+                        let i = TrilinIn::of_row(rs, k, [wz, wx[k], wy]);
                         assert_eq!(
                             o[k],
                             t.eval(&i).sample,
@@ -223,21 +212,10 @@ fn trilin_eval_row_matches_eval() {
                 // y stage is half-even too only for this q; compare when the modes agree.
                 assert_eq!(out, out2, "{}", t.params().tag());
             }
-            for k in 0..32 {
-                let i = TrilinIn {
-                    p000: rows[0][k] as u32,
-                    p100: rows[0][k + 1] as u32,
-                    p010: rows[1][k] as u32,
-                    p110: rows[1][k + 1] as u32,
-                    p001: rows[2][k] as u32,
-                    p101: rows[2][k + 1] as u32,
-                    p011: rows[3][k] as u32,
-                    p111: rows[3][k + 1] as u32,
-                    wz,
-                    wx,
-                    wy,
-                };
-                assert_eq!(out[k], t.eval(&i).sample, "{} k={k}", t.params().tag());
+            let rs = [&rows[0][..], &rows[1][..], &rows[2][..], &rows[3][..]];
+            for (k, &o) in out.iter().enumerate() {
+                let i = TrilinIn::of_row(rs, k, [wz, wx, wy]);
+                assert_eq!(o, t.eval(&i).sample, "{} k={k}", t.params().tag());
             }
         }
     }
