@@ -18,7 +18,10 @@ the view rotate = [70, 45, 0] (the paper's); MIP rows are unlit.
 Renderers, each a separate process that loads the volume (excluded) and
 renders F frames; the table's value is the median of every frame of every
 round, the spread the range of the per-round medians. Rounds interleave
-every renderer on every volume, so the machine's drift falls on all.
+every renderer on every volume, so the machine's drift falls on all. A
+second table pairs the ratios round by round (each round's median over
+cube3's median in the same round) and gives their median and range: the
+spread of a ratio, not of either side.
   cube3 rtl, 2 threads / 1 thread     `cube3 bench --models rtl --threads T`
   cube3 rtl MIP, 2 threads            `--models rtl-mip`
   cube3 rtl dynamic, 2 threads        `--dynamic` (built-in volumes only: a new
@@ -224,6 +227,13 @@ def main() -> int:
         prep = statistics.median(x["prep_ms"] for x in runs)
         return statistics.median(allf), min(per), max(per), prep
 
+    def paired(vol, who, ref):
+        # Per-round ratios of round medians: who's over ref's.
+        a, b = results.get((vol, who)), results.get((vol, ref))
+        if not a or not b:
+            return []
+        return [statistics.median(x["frame_ms"]) / statistics.median(y["frame_ms"]) for x, y in zip(a, b)]
+
     cols = ["cube3 rtl 2T", "cube3 rtl 1T", "VolPack octree 1T", "VolPack preclassified 1T", "VTK 2T",
             "cube3 MIP 2T", "VTK MIP 2T", "cube3 rtl dynamic 2T"]
     lines = []
@@ -247,6 +257,24 @@ def main() -> int:
             if c not in ("cube3 rtl 2T", "cube3 MIP 2T"):
                 s += f" {m[0] / ref[0]:.2f}x" if "cube3" not in c else f" {m[0] / ref[0]:.2f} of 2T"
             cells.append(s)
+        lines.append(f"| {vol} | " + " | ".join(cells) + " |")
+    lines.append("")
+    lines.append("The same ratios paired round by round (each round's median over cube3's in the same round, "
+                 "seconds apart): median (range) over the rounds; the machine's drift from minute to minute "
+                 "falls on both sides of each ratio")
+    lines.append("")
+    rcols = [c for c in cols if c not in ("cube3 rtl 2T", "cube3 MIP 2T")]
+    lines.append("| volume | " + " | ".join(rcols) + " |")
+    lines.append("|---" * (len(rcols) + 1) + "|")
+    for vol in vols:
+        cells = []
+        for c in rcols:
+            ratios = paired(vol, c, "cube3 MIP 2T" if "MIP" in c else "cube3 rtl 2T")
+            if not ratios:
+                cells.append("—")
+                continue
+            unit = " of 2T" if "cube3" in c else "x"
+            cells.append(f"{statistics.median(ratios):.2f}{unit} ({min(ratios):.2f}–{max(ratios):.2f})")
         lines.append(f"| {vol} | " + " | ".join(cells) + " |")
     lines.append("")
     lines.append("Per-volume preparation, ms (median): its own column, paid once per static volume and every "
