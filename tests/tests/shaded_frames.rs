@@ -569,3 +569,62 @@ fn prepared_volumes_render_the_same_perspective_frames() {
     assert!(checked >= 18, "{checked} region frames");
     assert!(transposed > 0);
 }
+
+/// The chunks of a shaded frame run heaviest first, each drawn by the next
+/// free worker (`Pipeline::run_chunks` with `Geo::chunk_order`): a volume
+/// whose content sits in a few chunks away from the first (a phantom in the
+/// far end of a tall volume, then one in the middle) gives the same roots
+/// and unit counts at one thread (index order) as at two and three, static
+/// (prepared) or not, in a parallel view whose major axis is z and one
+/// whose major axis is x.
+#[test]
+fn shaded_chunk_schedule_changes_nothing() {
+    use cube3_sim::Prepared;
+    let dims = [24, 200, 20];
+    let small = builtin::phantom([24, 40, 20], 8).unwrap();
+    let mut checked = 0;
+    for at in [150usize, 80] {
+        let mut vol = Volume::zeros(dims, 8).unwrap();
+        let [nx, ny, _] = dims;
+        for (i, v) in vol.data.iter_mut().enumerate() {
+            let (x, y, z) = (i % nx, i / nx % ny, i / (nx * ny));
+            if (at..at + 40).contains(&y) {
+                *v = small.data[x + nx * ((y - at) + 40 * z)];
+            }
+        }
+        let prep = Prepared::new(&vol, FrameOptions::default().isa);
+        for rotate in [[10.0, 5.0, 0.0], [0.0, 80.0, 0.0]] {
+            let mut s = lit(dims, rotate, Method::N10);
+            s.size = [48, 48];
+            let view = View::new(s.rotate, vol.dims).unwrap();
+            assert!(
+                view.base_size()[1] > 3 * 32 || view.axes[0] == 1,
+                "{rotate:?}"
+            );
+            let pl = pipeline(&s, &vol, FrameOptions::default()).unwrap();
+            let frames = |n: usize| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build()
+                    .unwrap();
+                pool.install(|| {
+                    (
+                        pl.render(&vol, &view),
+                        pl.render_prepared(&vol, &prep, &view),
+                    )
+                })
+            };
+            let (a, ap) = frames(1);
+            assert!(a.ops.units["shade"] > 0, "{rotate:?}: nothing visible");
+            for n in [2, 3] {
+                let (b, bp) = frames(n);
+                for (x, y) in [(&a, &b), (&a, &bp), (&ap, &bp)] {
+                    assert_eq!(x.base.raw, y.base.raw, "at {at} {rotate:?} {n} threads");
+                    assert_eq!(x.ops.units, y.ops.units, "at {at} {rotate:?} {n} threads");
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 8);
+}

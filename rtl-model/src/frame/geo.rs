@@ -199,6 +199,35 @@ impl<'a> Geo<'a> {
         }
     }
 
+    /// The chunks of `chunk` base rows of a frame of `hb` rows, heaviest
+    /// first by an estimate of their work (ties in index order): the beams
+    /// that may hold a voxel of at least `t` ([`Geo::hot_beams`]) among
+    /// every fourth PRP and every second slice of the chunk. Index order
+    /// without the beam maxima. Only the schedule follows it
+    /// ([`Pipeline::run_chunks`]); every chunk's result is the same.
+    pub(super) fn chunk_order(&self, hb: usize, chunk: usize, t: u32) -> Vec<usize> {
+        let nc = hb.div_ceil(chunk.max(1));
+        let Some(bm) = self.beams else {
+            return (0..nc).collect();
+        };
+        let nv = self.view.n[1] as i64;
+        let mut cost: Vec<(usize, usize)> = (0..nc)
+            .map(|c| {
+                let rows = (c * chunk..((c + 1) * chunk).min(hb)).step_by(4);
+                let hot = rows
+                    .flat_map(|j| (0..self.nw).step_by(2).map(move |s| (j, s)))
+                    .filter(|&(j, s)| {
+                        let v = self.beam_v(j as i64, s).unwrap_or(-1);
+                        v >= 0 && v < nv && bm[self.beam_row(v, s)] as u32 >= t
+                    })
+                    .count();
+                (hot, c)
+            })
+            .collect();
+        cost.sort_by_key(|&(hot, c)| (std::cmp::Reverse(hot), c));
+        cost.into_iter().map(|(_, c)| c).collect()
+    }
+
     /// The row of `beams` (the contiguous row of `data`) that holds beam
     /// `s` at `v` (inside the volume).
     #[inline(always)]

@@ -3,6 +3,12 @@
 //! row loops, and the frame's result.
 
 use super::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, OnceLock};
+
+/// Base rows per chunk of a frame with a gradient (each chunk restarts the
+/// three-plane window: two planes more than its rows).
+const SHADED_CHUNK: usize = 32;
 
 impl Pipeline {
     /// Render the base-plane image of `vol` for `view`.
@@ -257,8 +263,14 @@ impl Pipeline {
             // gradient neighbour of one (`Select::Needed`).
             let gv = gs.setup(view);
             let t = Instant::now();
-            let (raw, pixels, results) =
-                self.run_chunks(vol, [wb, hb], 32, ([nw, wb, npad, nb], true), |rows, sc| {
+            let order = vis.map(|th| geo.chunk_order(hb, SHADED_CHUNK, th));
+            let (raw, pixels, results) = self.run_chunks(
+                vol,
+                [wb, hb],
+                SHADED_CHUNK,
+                ([nw, wb, npad, nb], true),
+                order,
+                |rows, sc| {
                     #[cfg(target_arch = "x86_64")]
                     if let Some(tok) = isa.avx2() {
                         // SAFETY: the token proves the CPU has the features.
@@ -269,7 +281,8 @@ impl Pipeline {
                         };
                     }
                     self.shaded_rows(None, &geo, gs, classify, quant, &gv, rows, hb, sc, npad)
-                });
+                },
+            );
             timing.lap("rows", t);
             let pt = persp.map(|p| p.1);
             return self.finish(raw, pixels, results, timing, [wb, hb], (tp, pt), guard);
@@ -280,6 +293,7 @@ impl Pipeline {
             [wb, hb],
             chunk,
             ([nw, wb, npad, nb], false),
+            None,
             |rows, sc| {
                 #[cfg(target_arch = "x86_64")]
                 if let Some(tok) = isa.avx2() {
@@ -298,12 +312,21 @@ impl Pipeline {
     /// with its worker's [`Scratch`] for `key`), and write each chunk's
     /// roots, and their pixels, into its part of the frame's roots and base
     /// image: the workers do it while the roots are in their cache.
+    ///
+    /// With `order` (a permutation of the chunks, heaviest first:
+    /// [`Geo::chunk_order`]) and more than one worker, each worker draws the
+    /// next chunk of `order` when it is free (longest first, the greedy
+    /// schedule), so that a volume whose content sits in a few middle
+    /// chunks keeps every worker busy; otherwise rayon splits the chunks in
+    /// index order. Each chunk writes only its own rows, so the frame is
+    /// the same bit for bit whichever worker runs a chunk, and when.
     pub(super) fn run_chunks(
         &self,
         vol: &Volume,
         [wb, hb]: [usize; 2],
         chunk: usize,
         (key, window): ([usize; 4], bool),
+        order: Option<Vec<usize>>,
         rows: impl Fn(std::ops::Range<usize>, &mut Scratch) -> (Vec<[u64; 4]>, Ops) + Sync,
     ) -> (Vec<[u64; 4]>, Vec<[f64; 3]>, Vec<Ops>) {
         let n = wb * hb;
@@ -312,20 +335,53 @@ impl Pipeline {
         pixels.par_extend(rayon::iter::repeat_n([0.0f64; 3], n));
         let to_rgb = self.to_rgb(vol, key[0]);
         let step = (chunk * wb).max(1);
-        let ops = raw
-            .par_chunks_mut(step)
-            .zip(pixels.par_chunks_mut(step))
-            .enumerate()
-            .map(|(c, (r, p))| {
-                with_scratch(key, window, |sc| {
-                    let (roots, ops) = rows(c * chunk..((c + 1) * chunk).min(hb), sc);
-                    r.copy_from_slice(&roots);
-                    for (x, v) in p.iter_mut().zip(&roots) {
-                        *x = to_rgb(v);
-                    }
-                    ops
-                })
+        let one = |c: usize, r: &mut [[u64; 4]], p: &mut [[f64; 3]]| {
+            with_scratch(key, window, |sc| {
+                let (roots, ops) = rows(c * chunk..((c + 1) * chunk).min(hb), sc);
+                r.copy_from_slice(&roots);
+                for (x, v) in p.iter_mut().zip(&roots) {
+                    *x = to_rgb(v);
+                }
+                ops
             })
+        };
+        let workers = rayon::current_num_threads().min(hb.div_ceil(chunk.max(1)));
+        let Some(order) = order.filter(|_| workers > 1) else {
+            let ops = raw
+                .par_chunks_mut(step)
+                .zip(pixels.par_chunks_mut(step))
+                .enumerate()
+                .map(|(c, (r, p))| one(c, r, p))
+                .collect();
+            return (raw, pixels, ops);
+        };
+        // Each chunk's rows of the roots and the base image, taken by the
+        // worker that draws the chunk.
+        type Part<'a> = Mutex<Option<(&'a mut [[u64; 4]], &'a mut [[f64; 3]])>>;
+        let parts: Vec<Part> = raw
+            .chunks_mut(step)
+            .zip(pixels.chunks_mut(step))
+            .map(|p| Mutex::new(Some(p)))
+            .collect();
+        let done: Vec<OnceLock<Ops>> = parts.iter().map(|_| OnceLock::new()).collect();
+        debug_assert!({
+            let mut o = order.clone();
+            o.sort_unstable();
+            o == (0..parts.len()).collect::<Vec<_>>()
+        });
+        let next = AtomicUsize::new(0);
+        (0..workers).into_par_iter().for_each(|_| {
+            while let Some(&c) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                let part = parts[c].lock().ok().and_then(|mut g| g.take());
+                if let Some((r, p)) = part {
+                    let _ = done[c].set(one(c, r, p));
+                }
+            }
+        });
+        drop(parts);
+        let ops = done
+            .into_iter()
+            .map(|o| o.into_inner().unwrap_or_default())
             .collect();
         (raw, pixels, ops)
     }

@@ -376,3 +376,49 @@ fn transpose64_is_the_transpose() {
         }
     }
 }
+
+/// A frame's chunks of base rows are scheduled heaviest first by the hot
+/// beams of every fourth PRP and second slice (`Geo::chunk_order`): content
+/// in rows 100..128 (chunk 3 of 32-row chunks) outweighs that in rows 40..50
+/// (chunk 1); the empty chunks follow in index order; without beam maxima,
+/// or with a threshold no voxel reaches, the order is the index order. Every
+/// order is a permutation of the chunks.
+#[test]
+fn chunk_order_puts_the_heaviest_chunks_first() {
+    let dims = [16, 160, 8];
+    let mut vol = Volume::zeros(dims, 8).unwrap();
+    let [nx, ny, _] = dims;
+    for (i, v) in vol.data.iter_mut().enumerate() {
+        let y = i / nx % ny;
+        if (100..128).contains(&y) || (40..50).contains(&y) {
+            *v = 200;
+        }
+    }
+    let mut rows = Vec::new();
+    row_beams(&vol.data, nx, &mut rows);
+    let view = View::new([0.0, 0.0, 0.0], dims).unwrap();
+    assert_eq!(view.axes, [0, 1, 2]);
+    let [_, hb] = view.base_size();
+    assert_eq!(hb, 160);
+    let tp = Template {
+        dx_q: 0,
+        dy_q: 0,
+        offset: 0,
+        steps: vec![Default::default(); dims[2] + 1],
+    };
+    let strides = [1, nx as i64, (nx * ny) as i64];
+    let mut geo = Geo::new(Voxels::Wide(&vol.data), strides, &view, &tp);
+    assert_eq!(geo.chunk_order(hb, 32, 100), vec![0, 1, 2, 3, 4]);
+    geo.beams = Some(&rows);
+    assert_eq!(geo.chunk_order(hb, 32, 100), vec![3, 1, 0, 2, 4]);
+    assert_eq!(geo.chunk_order(hb, 32, 201), vec![0, 1, 2, 3, 4]);
+    // A last chunk of fewer rows, and chunks of one row.
+    let mut o = geo.chunk_order(150, 32, 100);
+    assert_eq!(o[..2], [3, 1]);
+    o.sort_unstable();
+    assert_eq!(o, (0..5).collect::<Vec<_>>());
+    let o = geo.chunk_order(hb, 1, 100);
+    assert_eq!(o.len(), hb);
+    let content: Vec<usize> = (40..50).chain(100..128).collect();
+    assert_eq!(o[..content.len()], content[..]);
+}
