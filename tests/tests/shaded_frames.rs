@@ -573,34 +573,33 @@ fn prepared_volumes_render_the_same_perspective_frames() {
 /// The chunks of a shaded frame run heaviest first, each drawn by the next
 /// free worker (`Pipeline::run_chunks` with `Geo::chunk_order`): a volume
 /// whose content sits in a few chunks away from the first (a phantom in the
-/// far end of a tall volume, then one in the middle) gives the same roots
+/// far corner of a volume, then one nearer the middle) gives the same roots
 /// and unit counts at one thread (index order) as at two and three, static
-/// (prepared) or not, in a parallel view whose major axis is z and one
-/// whose major axis is x.
+/// (prepared) or not, in a parallel view whose major axis is z (base rows
+/// along y) and one whose major axis is x (transposed; base rows along z),
+/// each with at least four chunks of 32 base rows.
 #[test]
 fn shaded_chunk_schedule_changes_nothing() {
     use cube3_sim::Prepared;
-    let dims = [24, 200, 20];
-    let small = builtin::phantom([24, 40, 20], 8).unwrap();
+    let dims = [20, 160, 120];
+    let small = builtin::phantom([20, 40, 40], 8).unwrap();
     let mut checked = 0;
-    for at in [150usize, 80] {
+    for (at, zat) in [(110usize, 75usize), (60, 40)] {
         let mut vol = Volume::zeros(dims, 8).unwrap();
         let [nx, ny, _] = dims;
         for (i, v) in vol.data.iter_mut().enumerate() {
             let (x, y, z) = (i % nx, i / nx % ny, i / (nx * ny));
-            if (at..at + 40).contains(&y) {
-                *v = small.data[x + nx * ((y - at) + 40 * z)];
+            if (at..at + 40).contains(&y) && (zat..zat + 40).contains(&z) {
+                *v = small.data[x + nx * ((y - at) + 40 * (z - zat))];
             }
         }
         let prep = Prepared::new(&vol, FrameOptions::default().isa);
-        for rotate in [[10.0, 5.0, 0.0], [0.0, 80.0, 0.0]] {
+        for (rotate, transposed) in [([10.0, 5.0, 0.0], false), ([0.0, 80.0, 0.0], true)] {
             let mut s = lit(dims, rotate, Method::N10);
             s.size = [48, 48];
             let view = View::new(s.rotate, vol.dims).unwrap();
-            assert!(
-                view.base_size()[1] > 3 * 32 || view.axes[0] == 1,
-                "{rotate:?}"
-            );
+            assert_eq!(view.axes[0] == 1, transposed, "{rotate:?}");
+            assert!(view.base_size()[1] > 3 * 32, "{rotate:?}");
             let pl = pipeline(&s, &vol, FrameOptions::default()).unwrap();
             let frames = |n: usize| {
                 let pool = rayon::ThreadPoolBuilder::new()

@@ -370,13 +370,19 @@ impl Pipeline {
             o == (0..parts.len()).collect::<Vec<_>>()
         });
         let next = AtomicUsize::new(0);
+        let draw = |c: usize| {
+            let part = parts.get(c)?.lock().ok()?.take();
+            part.map(|(r, p)| done[c].set(one(c, r, p)))
+        };
         (0..workers).into_par_iter().for_each(|_| {
             while let Some(&c) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
-                let part = parts[c].lock().ok().and_then(|mut g| g.take());
-                if let Some((r, p)) = part {
-                    let _ = done[c].set(one(c, r, p));
-                }
+                draw(c);
             }
+        });
+        // `order` only schedules: a chunk it left out (or named twice) is
+        // run here, so every chunk runs exactly once whatever it holds.
+        (0..parts.len()).into_par_iter().for_each(|c| {
+            draw(c);
         });
         drop(parts);
         let ops = done
