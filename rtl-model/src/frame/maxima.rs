@@ -71,18 +71,19 @@ pub(super) fn block_maxima(
     if let (Some(tok), (0, 1)) = (tok, (left, right)) {
         // Blocks `..fit` have all 17 columns of their window in `row`.
         let fit = (row.len().saturating_sub(1) / BLOCK).min(blocks.end);
-        let group = |b: usize| <&[u16; 129]>::try_from(&row[BLOCK * b..BLOCK * b + 129]).ok();
+        // A group's 129 columns (always there below `fit`; should one not
+        // be, its blocks are left to the loop below, never unwritten).
+        let group = |b: usize| row.get(BLOCK * b..)?.first_chunk::<129>();
         while b + 8 <= fit {
-            if let Some(w) = group(b) {
-                out[b..b + 8].copy_from_slice(&crate::isa::x86::block_maxima8(tok, w));
-            }
+            let Some(w) = group(b) else { break };
+            out[b..b + 8].copy_from_slice(&crate::isa::x86::block_maxima8(tok, w));
             b += 8;
         }
         if b < fit && fit >= blocks.start + 8 {
             if let Some(w) = group(fit - 8) {
                 out[fit - 8..fit].copy_from_slice(&crate::isa::x86::block_maxima8(tok, w));
+                b = fit;
             }
-            b = fit;
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
