@@ -199,6 +199,43 @@ pub struct ShadeTrace {
     pub out: Rgba,
 }
 
+/// SHADE of sixteen samples at a time in vector lanes, for one view
+/// ([`Shade::lanes16`]).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub struct Lanes16<'a> {
+    tok: crate::isa::Avx2,
+    c: crate::isa::x86::Shade16<'a>,
+}
+
+/// (Off x86-64 there are no lanes: [`Shade::lanes16`] is `None`.)
+#[cfg(not(target_arch = "x86_64"))]
+#[derive(Clone, Copy)]
+pub struct Lanes16<'a>(std::marker::PhantomData<&'a ()>, std::convert::Infallible);
+
+impl Lanes16<'_> {
+    /// For each `k` with bit `k` of `live`, `dst[k]` is
+    /// [`Shade::eval`]`(sv, d[.][k], leaves[k]).out` (with `d[.][k]` as
+    /// `i64`) shifted left by `widen`; the others are `[0; 4]`. Whether any
+    /// live sample's colour is not `[0; 4]`.
+    #[inline(always)]
+    pub fn shade(
+        &self,
+        d: &[[i32; 16]; 3],
+        leaves: &[Rgba; 16],
+        live: u32,
+        dst: &mut [[u32; 4]; 16],
+    ) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        return crate::isa::x86::shade16(self.tok, &self.c, d, leaves, live, dst);
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (d, leaves, live, dst);
+            match self.1 {}
+        }
+    }
+}
+
 /// The SHADE unit with its rsqrt table.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Shade {
@@ -329,6 +366,57 @@ impl Shade {
             (diff[k], nh[k]) = (d, n);
         }
         (diff, nh)
+    }
+
+    /// Whether [`Shade::shade16`] runs in vector lanes for view `sv`:
+    /// [`Shade::lanes_fit`], every coefficient of `T` below `2^(F_T + 1)` in
+    /// magnitude (as [`Shade::view`] makes them; the bound of
+    /// [`Shade::lanes_fit`] assumes it), a step-1 shift of at most 32 and
+    /// the specular table of `2^A + 1` entries.
+    pub fn lanes16_fit(&self, sv: &ShadeView) -> bool {
+        let p = &self.params;
+        self.lanes
+            && p.in_frac + p.coef_frac - p.grad_frac <= 32
+            && sv
+                .t
+                .iter()
+                .flatten()
+                .all(|&c| c.unsigned_abs() < 1 << (p.coef_frac + 1))
+            && sv.spc.len() > 1 << p.alpha_bits
+    }
+
+    /// SHADE, steps 1–6, sixteen samples at a time in AVX2 lanes for view
+    /// `sv` with tree nodes `widen` bits wider than leaves: `None` without
+    /// `tok`, unless [`Shade::lanes16_fit`], or off x86-64 (the caller shades
+    /// one by one); see [`Lanes16::shade`].
+    #[inline]
+    pub fn lanes16<'a>(
+        &'a self,
+        tok: Option<crate::isa::Avx2>,
+        sv: &'a ShadeView,
+        widen: u32,
+    ) -> Option<Lanes16<'a>> {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(tok) = tok.filter(|_| self.lanes16_fit(sv)) {
+            let p = &self.params;
+            let c = crate::isa::x86::Shade16::new(crate::isa::x86::Shade16Params {
+                t: sv.t,
+                l: sv.l,
+                h: sv.h,
+                k: sv.k,
+                spc: &sv.spc,
+                rsq: &self.rsq,
+                in_bits: p.in_bits,
+                grad_shift: p.in_frac + p.coef_frac - p.grad_frac,
+                rsqrt_bits: p.rsqrt_bits,
+                base: p.light_frac + p.rsqrt_frac - p.alpha_bits,
+                alpha_bits: p.alpha_bits,
+                widen,
+            })?;
+            return Some(Lanes16 { tok, c });
+        }
+        let _ = (tok, sv, widen);
+        None
     }
 
     /// Steps 5–6 alone: the shaded sample of `leaf` from `|n·L|` and `|n·H|`

@@ -438,6 +438,117 @@ fn isa_shade_normalize4_matches_eval_gradient() {
     }
 }
 
+/// SHADE's six steps sixteen samples at a time (`Shade::lanes16`) against
+/// `Shade::eval` one sample at a time: the default widths of 8- and 16-bit
+/// data, the narrowest and widest RSQ tables, colours of 1 to 15 bits, a
+/// step-1 shift of 0 and of 14, views of random transforms, lights and
+/// Phong coefficients, ABC differences biased to 0, ±1, the extremes of
+/// their width and bits above it (the unit sign-extends from its width),
+/// leaves up to 1.0, every live mask from none to all and widening shifts.
+/// Widths outside the lanes (16-bit data with 26-neighbour gradients) get
+/// no lanes; the frame shades those one by one.
+#[test]
+fn isa_shade_lanes16_matches_eval() {
+    use cube3_rtl::shade::{Params as SParams, Phong, Shade};
+    let mut r = SplitMix64::new(37);
+    let mut fast = 0;
+    // (in_bits, in_frac, grad_frac, rsqrt_bits, rsqrt_frac, alpha_bits, lanes)
+    for (in_bits, in_frac, grad_frac, rb, rf, a, fits) in [
+        (13, 4, 6, 12, 18, 12, true),
+        (17, 4, 6, 12, 18, 12, true),
+        (21, 4, 6, 12, 18, 12, true),
+        (13, 4, 6, 2, 2, 12, true),
+        (13, 4, 6, 16, 30, 15, true),
+        (13, 4, 6, 12, 18, 1, true),
+        (21, 4, 6, 16, 18, 8, true),
+        (8, 0, 14, 12, 18, 12, true),
+        (25, 4, 6, 12, 18, 12, false),
+    ] {
+        let mut p = SParams::new(in_bits, in_frac, a);
+        p.grad_frac = grad_frac;
+        p.rsqrt_bits = rb;
+        p.rsqrt_frac = rf;
+        let sh = Shade::new(p).unwrap();
+        for _ in 0..30 {
+            let unit = |r: &mut SplitMix64| {
+                let v: [f64; 3] = std::array::from_fn(|_| r.bits(20) as f64 / 524288.0 - 1.0);
+                let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-9);
+                v.map(|x| x / n)
+            };
+            let t: [[f64; 3]; 3] = std::array::from_fn(|_| {
+                std::array::from_fn(|_| r.bits(20) as f64 / 524288.0 * 1.9 - 1.9)
+            });
+            let coef = |r: &mut SplitMix64| {
+                let x = r.bits(16) as f64 / 65535.0;
+                r.pick(&[0.0, 1.0, x])
+            };
+            let phong = Phong {
+                ambient: coef(&mut r),
+                diffuse: coef(&mut r),
+                specular: coef(&mut r),
+                shininess: 1 + r.bits(7) as u32,
+            };
+            let Ok(sv) = sh.view(t, unit(&mut r), unit(&mut r), phong) else {
+                continue;
+            };
+            let widen = r.below(17 - a as u64) as u32;
+            for isa in Isa::available() {
+                let l16 = sh.lanes16(isa.avx2(), &sv, widen);
+                assert_eq!(
+                    l16.is_some(),
+                    fits && isa.avx2().is_some(),
+                    "{isa} {p:?}: lanes"
+                );
+            }
+            let Some(l16) = sh.lanes16(Isa::Avx2.avx2(), &sv, widen) else {
+                continue;
+            };
+            for _ in 0..40 {
+                let top = 1i64 << (in_bits - 1);
+                let d: [[i32; 16]; 3] = std::array::from_fn(|_| {
+                    std::array::from_fn(|_| {
+                        let any = r.bits(in_bits) as i64 - top;
+                        let x = r.pick(&[0, 1, -1, top - 1, -top, any]);
+                        // Bits above the width, which the unit drops.
+                        let high = r.bits(32) as i64;
+                        let junk = r.pick(&[0, high]) << in_bits;
+                        (x ^ junk) as i32
+                    })
+                });
+                let one = 1u32 << a;
+                let leaves: [[u32; 4]; 16] = std::array::from_fn(|_| {
+                    let x = r.below(one as u64 + 1) as u32;
+                    let al = r.pick(&[0, one, x]);
+                    let mut c = [al, 0, 0, 0];
+                    for x in &mut c[1..] {
+                        let y = r.below(one as u64 + 1) as u32;
+                        *x = r.pick(&[0, al, one, y]);
+                    }
+                    c
+                });
+                let x = r.bits(16) as u32;
+                let live = r.pick(&[0, 0xffff, 1, 0x8000, x]);
+                let mut want = [[0u32; 4]; 16];
+                let mut want_any = false;
+                for k in (0..16).filter(|&k| live >> k & 1 == 1) {
+                    let dd = [0, 1, 2].map(|c| d[c][k] as i64);
+                    let v = sh.eval(&sv, dd, leaves[k]).out;
+                    want_any |= v != [0; 4];
+                    want[k] = v.map(|c| c << widen);
+                }
+                let mut got = [[u32::MAX; 4]; 16];
+                let any = l16.shade(&d, &leaves, live, &mut got);
+                fast += 1;
+                assert_eq!(got, want, "{p:?} live {live:#x} d {d:?} leaves {leaves:?}");
+                assert_eq!(any, want_any, "{p:?} live {live:#x}");
+            }
+        }
+    }
+    if Isa::available().contains(&Isa::Avx2) {
+        assert!(fast > 1000, "the AVX2 kernel ran {fast} times");
+    }
+}
+
 /// ABC's 10-neighbourhood sixteen samples at a time (`Abc::eval10x16`)
 /// against `Abc::eval10` one sample at a time, at every level: every
 /// rounding mode, the default widths of 8- and 16-bit data, the widest that

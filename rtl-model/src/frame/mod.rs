@@ -30,7 +30,7 @@ use crate::fx::Quant;
 use crate::isa::{Avx2, Isa};
 use crate::persp_template::{PerspTemplate, PerspTemplateUnit};
 use crate::rpc::{self, TreeOps};
-use crate::shade::{Phong, Shade, ShadeView};
+use crate::shade::{Lanes16, Phong, Shade, ShadeView};
 use crate::template::{Template, TemplateUnit};
 use crate::trilin::{Trilin, TrilinIn};
 use cube3_core::gradient::{self, Method, Stencil};

@@ -276,9 +276,6 @@ impl Pipeline {
                 return None;
             }
         }
-        dst.fill([0; 4]);
-        let mut any = false;
-        let mut m = live;
         // Away from the plane's edges, ABC runs for the block's sixteen
         // samples at once in vector lanes; each live ray reads its own.
         let dense = (rc.dense
@@ -292,6 +289,24 @@ impl Pipeline {
             gs.abc
                 .eval10x16(rc.tok, planes, s * wb + r0, wb, gv.wu, gv.wv)
         });
+        if let (Some(l16), Some(d), Ok(xs), Ok(dst)) = (
+            &rc.lanes16,
+            &dense,
+            <&[u32; BLOCK]>::try_from(xs),
+            <&mut [[u32; 4]; BLOCK]>::try_from(&mut *dst),
+        ) {
+            // Lit, 1D table, widths that fit: the sixteen samples' SHADE in
+            // vector lanes, whichever are live (about half, on dense data).
+            let leaves = std::array::from_fn(|k| classify.eval(xs[k]));
+            let live_n = live.count_ones() as u64;
+            n.grads += live_n;
+            n.lookups += live_n;
+            n.shaded += live_n;
+            return Some(l16.shade(d, &leaves, live, dst));
+        }
+        dst.fill([0; 4]);
+        let mut any = false;
+        let mut m = live;
         if rc.lanes {
             // Lit, 1D table, widths that fit vector lanes: the gradients and
             // leaves first, then SHADE's steps 2–4 four samples at a time.
@@ -388,6 +403,9 @@ pub(super) struct RowCtx<'a> {
     /// at a time ([`Shade::normalize4`]: lit, a 1D table, widths that fit).
     pub(super) tok: Option<Avx2>,
     pub(super) lanes: bool,
+    /// SHADE sixteen samples at a time ([`Shade::lanes16`]; with `dense`
+    /// and `lanes`).
+    pub(super) lanes16: Option<Lanes16<'a>>,
     /// ABC runs sixteen samples at a time in vector lanes
     /// ([`Abc::eval10x16`]: the instruction set's token, the
     /// 10-neighbourhood, [`Abc::lanes_fit`]).
@@ -406,6 +424,9 @@ impl<'a> RowCtx<'a> {
     ) -> RowCtx<'a> {
         let a = pl.tree_bits();
         let modulated = gs.mag_edges.is_some();
+        let widen = a - classify.params().alpha_bits;
+        let lanes = gs.lighting.is_some() && !modulated && gs.shade.lanes_fit();
+        let dense = tok.is_some() && gs.method == Method::N10 && gs.abc.lanes_fit();
         RowCtx {
             gs,
             classify,
@@ -414,13 +435,16 @@ impl<'a> RowCtx<'a> {
             nw: geo.nw,
             a,
             one: 1u32 << a,
-            widen: a - classify.params().alpha_bits,
+            widen,
             skip: pl.options.skip,
             modulated,
             below: classify.transparent_below(),
             tok,
-            lanes: gs.lighting.is_some() && !modulated && gs.shade.lanes_fit(),
-            dense: tok.is_some() && gs.method == Method::N10 && gs.abc.lanes_fit(),
+            lanes,
+            dense,
+            lanes16: (lanes && dense)
+                .then(|| gs.shade.lanes16(tok, &gv.sv, widen))
+                .flatten(),
         }
     }
 }

@@ -341,7 +341,39 @@ unsafe fn normalize4_avx2(
         // SAFETY: four i64, read unaligned.
         unsafe { _mm256_loadu_si256(x.as_ptr().cast()) }
     };
-    let (g0, g1, g2) = (ld(&g[0]), ld(&g[1]), ld(&g[2]));
+    // SAFETY: the caller's (the table's length was asserted).
+    let (dl, dh) =
+        unsafe { normalize_lanes(ld(&g[0]), ld(&g[1]), ld(&g[2]), l, h, rsq, r, base, one) };
+    let out = |n: __m256i| {
+        let mut out = [0i64; 4];
+        // SAFETY: four i64, stored unaligned.
+        unsafe { _mm256_storeu_si256(out.as_mut_ptr().cast(), n) };
+        out.map(|x| x as u32)
+    };
+    (out(dl), out(dh))
+}
+
+/// [`normalize4`] on gradients held in registers: the low 32 bits of each
+/// 64-bit lane of `g0, g1, g2` as a signed component (the high halves are
+/// not read); `|n·L|` and `|n·H|` in 64-bit lanes.
+///
+/// # Safety
+/// `rsq.len() > 2^r`, `r < 32` (the gather reads `rsq` at indices clamped
+/// to `2^r`).
+#[allow(clippy::too_many_arguments)]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn normalize_lanes(
+    g0: __m256i,
+    g1: __m256i,
+    g2: __m256i,
+    l: [i64; 3],
+    h: [i64; 3],
+    rsq: &[u64],
+    r: u32,
+    base: u32,
+    one: u64,
+) -> (__m256i, __m256i) {
     let q = _mm256_add_epi64(
         _mm256_add_epi64(_mm256_mul_epi32(g0, g0), _mm256_mul_epi32(g1, g1)),
         _mm256_mul_epi32(g2, g2),
@@ -376,7 +408,7 @@ unsafe fn normalize4_avx2(
         _mm256_cmpgt_epi64(_mm256_setzero_si256(), m),
     );
     let m = _mm256_blendv_epi8(m, top, out);
-    // SAFETY: 0 ≤ m ≤ 2^r < rsq.len() (the caller asserted the length).
+    // SAFETY: 0 ≤ m ≤ 2^r < rsq.len() (the caller's).
     let rv = unsafe { _mm256_i64gather_epi64::<8>(rsq.as_ptr().cast(), m) };
     let sh = _mm256_add_epi64(_mm256_srli_epi64(k, 1), _mm256_set1_epi64x(base as i64));
     let half_sh = _mm256_srli_epi64(_mm256_sllv_epi64(one_l, sh), 1);
@@ -396,13 +428,213 @@ unsafe fn normalize4_avx2(
         let hi = _mm256_mul_epu32(_mm256_srli_epi64(a, 32), rv);
         let x = _mm256_add_epi64(lo, _mm256_slli_epi64(hi, 32));
         let n = _mm256_srlv_epi64(_mm256_add_epi64(x, half_sh), sh);
-        let n = _mm256_blendv_epi8(n, onev, _mm256_cmpgt_epi64(n, onev));
-        let mut out = [0i64; 4];
-        // SAFETY: four i64, stored unaligned.
-        unsafe { _mm256_storeu_si256(out.as_mut_ptr().cast(), n) };
-        out.map(|x| x as u32)
+        _mm256_blendv_epi8(n, onev, _mm256_cmpgt_epi64(n, onev))
     };
     (norm(l), norm(h))
+}
+
+/// What [`shade16`] reads besides its samples: one view's SHADE constants
+/// (`ShadeView`'s `t`, `l`, `h`, `k`, `spc`), the RSQ table and the widths.
+#[derive(Clone, Copy)]
+pub struct Shade16Params<'a> {
+    /// The transform, each coefficient below `2^31` in magnitude.
+    pub t: [[i64; 3]; 3],
+    /// `L`, below `2^31` in magnitude.
+    pub l: [i64; 3],
+    /// `H`, below `2^31` in magnitude.
+    pub h: [i64; 3],
+    /// `ka, kd, ks`.
+    pub k: [u32; 3],
+    /// The specular table, more than `2^alpha_bits` entries.
+    pub spc: &'a [u32],
+    /// The RSQ table, more than `2^rsqrt_bits` entries.
+    pub rsq: &'a [u64],
+    /// ABC's width (the differences are sign-extended from it), 1..=32.
+    pub in_bits: u32,
+    /// Step 1's rounding shift `in_frac + coef_frac − grad_frac`, 0..=32.
+    pub grad_shift: u32,
+    /// R.
+    pub rsqrt_bits: u32,
+    /// Step 4's shift before the half shift, `F_L + P − A`.
+    pub base: u32,
+    /// A, 1..=31.
+    pub alpha_bits: u32,
+    /// The shift from leaves to tree nodes, below 32.
+    pub widen: u32,
+}
+
+/// SHADE (steps 1–6) of sixteen classified samples from their ABC
+/// differences, in AVX2 lanes: `Shade::gradient`, `Shade::normalize4` and
+/// `Shade::colour_out` of each sample `k` of `d[.][k]` and `leaves[k]`,
+/// shifted left by `widen` into `dst[k]` where bit `k` of `live` is set,
+/// `[0; 4]` elsewhere; whether any live sample's colour is not `[0; 4]`.
+/// Four samples with no live one among them are not evaluated.
+///
+/// The same integers as the scalar steps under [`normalize4`]'s bounds
+/// (`Shade::lanes_fit`, `|t| < 2^(F_T + 1)`) and a step-1 shift of at most
+/// 32: step 1's products are 32 × 32 → 64-bit, its round half up is
+/// `(x + 2^(s−1)) >> s`, whose low 32 bits (all that steps 2–4 read, the
+/// gradient being below `2^31`) a logical shift gives as well; steps 5–6
+/// are 32 × 32 → 64-bit products of `u32` operands (the low 32 bits of
+/// each lane, as the scalar `as u32` truncations), sums taken modulo
+/// `2^32` where the scalar adds `u32`, and the specular table read by a
+/// 32-bit gather. `tests/tests/isa.rs` compares it with the scalar steps.
+pub fn shade16(
+    tok: Avx2,
+    c: &Shade16,
+    d: &[[i32; 16]; 3],
+    leaves: &[[u32; 4]; 16],
+    live: u32,
+    dst: &mut [[u32; 4]; 16],
+) -> bool {
+    // SAFETY: the token proves the CPU has AVX2; the gathers read `rsq` at
+    // indices clamped to `2^r` and `spc` at `|n·H|` clamped to `2^A`, within
+    // the tables (checked by `Shade16::new`).
+    unsafe { shade16_avx2(tok, &c.0, d, leaves, live, dst) }
+}
+
+/// [`Shade16Params`] checked once (a view's frame calls [`shade16`] for
+/// every block of rays): the tables hold every index the gathers can
+/// form, and every width and coefficient fits the lanes.
+#[derive(Clone, Copy)]
+pub struct Shade16<'a>(Shade16Params<'a>);
+
+impl<'a> Shade16<'a> {
+    /// `None` unless `rsqrt_bits < 32` with more than `2^rsqrt_bits` RSQ
+    /// entries, `alpha_bits` in `1..32` with more than `2^alpha_bits`
+    /// specular entries, `in_bits` in `1..=32`, `grad_shift ≤ 32`,
+    /// `widen < 32`, and `T`, `L`, `H` below `2^31` in magnitude.
+    pub fn new(c: Shade16Params<'a>) -> Option<Shade16<'a>> {
+        let ok = c.rsqrt_bits < 32
+            && c.rsq.len() > 1usize << c.rsqrt_bits
+            && (1..32).contains(&c.alpha_bits)
+            && c.spc.len() > 1usize << c.alpha_bits
+            && (1..=32).contains(&c.in_bits)
+            && c.grad_shift <= 32
+            && c.widen < 32
+            && c.t
+                .iter()
+                .flatten()
+                .chain(&c.l)
+                .chain(&c.h)
+                .all(|&x| x.unsigned_abs() < 1 << 31);
+        ok.then_some(Shade16(c))
+    }
+}
+
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn shade16_avx2(
+    _: Avx2,
+    c: &Shade16Params,
+    d: &[[i32; 16]; 3],
+    leaves: &[[u32; 4]; 16],
+    live: u32,
+    dst: &mut [[u32; 4]; 16],
+) -> bool {
+    let a = c.alpha_bits;
+    let one = 1u64 << a;
+    let ext = 32 - c.in_bits as i32;
+    let (ext_c, gs_c, a_c, w_c) = (
+        _mm_cvtsi32_si128(ext),
+        _mm_cvtsi64_si128(c.grad_shift as i64),
+        _mm_cvtsi64_si128(a as i64),
+        _mm_cvtsi32_si128(c.widen as i32),
+    );
+    let g_half = _mm256_set1_epi64x(if c.grad_shift == 0 {
+        0
+    } else {
+        1i64 << (c.grad_shift - 1)
+    });
+    let a_half = _mm256_set1_epi64x(1i64 << (a - 1));
+    let low32 = _mm256_set1_epi64x(u32::MAX as i64);
+    let t = c.t.map(|r| r.map(|x| _mm256_set1_epi64x(x)));
+    let kv = c.k.map(|x| _mm256_set1_epi64x(x as i64));
+    let round = |x: __m256i| _mm256_srl_epi64(_mm256_add_epi64(x, a_half), a_c);
+    let mut any = _mm_setzero_si128();
+    for j in 0..4 {
+        if (live >> (4 * j)) & 0xf == 0 {
+            // No live sample among these four: `[0; 4]` each.
+            dst[4 * j..4 * j + 4].fill([0; 4]);
+            continue;
+        }
+        // Step 1: the ABC differences sign-extended from `in_bits`, in
+        // 64-bit lanes, and the gradient `round(T·D / 2^s)`.
+        let dv: [__m256i; 3] = std::array::from_fn(|i| {
+            // SAFETY: four i32 of `d[i]` from lane 4j on (j < 4).
+            let x = unsafe { _mm_loadu_si128(d[i].as_ptr().add(4 * j).cast()) };
+            _mm256_cvtepi32_epi64(_mm_sra_epi32(_mm_sll_epi32(x, ext_c), ext_c))
+        });
+        let g: [__m256i; 3] = std::array::from_fn(|r| {
+            let x = _mm256_add_epi64(
+                _mm256_add_epi64(
+                    _mm256_mul_epi32(t[r][0], dv[0]),
+                    _mm256_mul_epi32(t[r][1], dv[1]),
+                ),
+                _mm256_mul_epi32(t[r][2], dv[2]),
+            );
+            _mm256_srl_epi64(_mm256_add_epi64(x, g_half), gs_c)
+        });
+        // Steps 2–4.
+        // SAFETY: the table lengths were asserted by `shade16`.
+        let (diff, nh) = unsafe {
+            normalize_lanes(g[0], g[1], g[2], c.l, c.h, c.rsq, c.rsqrt_bits, c.base, one)
+        };
+        // Steps 5–6 (`Shade::colour`): the leaves' channels in 64-bit lanes.
+        // SAFETY: four rows of four u32 (j < 4).
+        let rows: [__m128i; 4] =
+            std::array::from_fn(|i| unsafe { _mm_loadu_si128(leaves[4 * j + i].as_ptr().cast()) });
+        let ch = transpose4x32(rows).map(|x| _mm256_cvtepu32_epi64(x));
+        // SAFETY: |n·H| ≤ 2^A < spc.len() (asserted by `shade16`).
+        let spec = _mm256_cvtepu32_epi64(unsafe {
+            _mm256_i64gather_epi32::<4>(c.spc.as_ptr().cast(), nh)
+        });
+        let i = _mm256_add_epi64(kv[0], round(_mm256_mul_epu32(kv[1], diff)));
+        let s = round(_mm256_mul_epu32(kv[2], spec));
+        let alpha = ch[0];
+        let hl = round(_mm256_mul_epu32(alpha, s));
+        let col = |x: __m256i| {
+            let v = _mm256_and_si256(_mm256_add_epi64(round(_mm256_mul_epu32(x, i)), hl), low32);
+            _mm256_blendv_epi8(v, alpha, _mm256_cmpgt_epi64(v, alpha))
+        };
+        let out = [alpha, col(ch[1]), col(ch[2]), col(ch[3])].map(|v| {
+            // The low halves of the four lanes.
+            let p = _mm256_permutevar8x32_epi32(v, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6));
+            _mm256_castsi256_si128(p)
+        });
+        let px = transpose4x32(out);
+        for (i, &v) in px.iter().enumerate() {
+            let k = 4 * j + i;
+            let m = _mm_set1_epi32(-(((live >> k) & 1) as i32));
+            let v = _mm_and_si128(v, m);
+            any = _mm_or_si128(any, v);
+            // SAFETY: four u32 of `dst[k]` (k < 16).
+            unsafe { _mm_storeu_si128(dst[k].as_mut_ptr().cast(), _mm_sll_epi32(v, w_c)) };
+        }
+    }
+    _mm_testz_si128(any, any) == 0
+}
+
+/// The transpose of four rows of four 32-bit lanes (SSE2).
+#[inline(always)]
+fn transpose4x32(r: [__m128i; 4]) -> [__m128i; 4] {
+    // SAFETY: SSE2 is part of x86-64; register operations only.
+    unsafe {
+        let (t0, t1) = (
+            _mm_unpacklo_epi32(r[0], r[1]),
+            _mm_unpacklo_epi32(r[2], r[3]),
+        );
+        let (t2, t3) = (
+            _mm_unpackhi_epi32(r[0], r[1]),
+            _mm_unpackhi_epi32(r[2], r[3]),
+        );
+        [
+            _mm_unpacklo_epi64(t0, t1),
+            _mm_unpackhi_epi64(t0, t1),
+            _mm_unpacklo_epi64(t2, t3),
+            _mm_unpackhi_epi64(t2, t3),
+        ]
+    }
 }
 
 /// ABC's 10-neighbourhood (`Abc::eval10`) of sixteen adjacent samples of
