@@ -552,10 +552,12 @@ unsafe fn shade16_avx2(
     let kv = c.k.map(|x| _mm256_set1_epi64x(x as i64));
     let round = |x: __m256i| _mm256_srl_epi64(_mm256_add_epi64(x, a_half), a_c);
     let mut any = _mm_setzero_si128();
-    for j in 0..4 {
-        if (live >> (4 * j)) & 0xf == 0 {
-            // No live sample among these four: `[0; 4]` each.
-            dst[4 * j..4 * j + 4].fill([0; 4]);
+    let dead = |j: usize| (live >> (4 * j)) & 0xf == 0;
+    // Steps 1–4 of every four with a live sample first, then steps 5–6:
+    // the fours' chains (each through two table reads) are independent.
+    let mut dn = [(_mm256_setzero_si256(), _mm256_setzero_si256()); 4];
+    for (j, dn) in dn.iter_mut().enumerate() {
+        if dead(j) {
             continue;
         }
         // Step 1: the ABC differences sign-extended from `in_bits`, in
@@ -576,16 +578,23 @@ unsafe fn shade16_avx2(
             _mm256_srl_epi64(_mm256_add_epi64(x, g_half), gs_c)
         });
         // Steps 2–4.
-        // SAFETY: the table lengths were asserted by `shade16`.
-        let (diff, nh) = unsafe {
+        // SAFETY: the table lengths were checked by `Shade16::new`.
+        *dn = unsafe {
             normalize_lanes(g[0], g[1], g[2], c.l, c.h, c.rsq, c.rsqrt_bits, c.base, one)
         };
+    }
+    for (j, &(diff, nh)) in dn.iter().enumerate() {
+        if dead(j) {
+            // No live sample among these four: `[0; 4]` each.
+            dst[4 * j..4 * j + 4].fill([0; 4]);
+            continue;
+        }
         // Steps 5–6 (`Shade::colour`): the leaves' channels in 64-bit lanes.
         // SAFETY: four rows of four u32 (j < 4).
         let rows: [__m128i; 4] =
             std::array::from_fn(|i| unsafe { _mm_loadu_si128(leaves[4 * j + i].as_ptr().cast()) });
         let ch = transpose4x32(rows).map(|x| _mm256_cvtepu32_epi64(x));
-        // SAFETY: |n·H| ≤ 2^A < spc.len() (asserted by `shade16`).
+        // SAFETY: |n·H| ≤ 2^A < spc.len() (checked by `Shade16::new`).
         let spec = _mm256_cvtepu32_epi64(unsafe {
             _mm256_i64gather_epi32::<4>(c.spc.as_ptr().cast(), nh)
         });
