@@ -330,6 +330,20 @@ fn isa_trilin_row_matches_reference() {
     }
 }
 
+/// A random SHADE view: a transform of coefficients in `[−1.9, 1.9)` and
+/// two unit vectors (the light and the half vector).
+type RandomView = ([[f64; 3]; 3], [f64; 3], [f64; 3]);
+fn random_view(r: &mut SplitMix64) -> RandomView {
+    let unit = |r: &mut SplitMix64| {
+        let v: [f64; 3] = std::array::from_fn(|_| r.bits(20) as f64 / 524288.0 - 1.0);
+        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-9);
+        v.map(|x| x / n)
+    };
+    let t: [[f64; 3]; 3] =
+        std::array::from_fn(|_| std::array::from_fn(|_| r.bits(20) as f64 / 524288.0 * 1.9 - 1.9));
+    (t, unit(r), unit(r))
+}
+
 /// SHADE's steps 2–4 four samples at a time (`Shade::normalize4`) against
 /// the one-sample evaluation, at every level: the default widths of 8- and
 /// 16-bit data (10- and 26-neighbour gradients), the narrowest and widest
@@ -362,21 +376,14 @@ fn isa_shade_normalize4_matches_eval_gradient() {
         let gmax =
             (p.coef_frac + p.in_bits + 2) as i64 - (p.in_frac + p.coef_frac - p.grad_frac) as i64;
         for _ in 0..40 {
-            let unit = |r: &mut SplitMix64| {
-                let v: [f64; 3] = std::array::from_fn(|_| r.bits(20) as f64 / 524288.0 - 1.0);
-                let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-9);
-                v.map(|x| x / n)
-            };
-            let t: [[f64; 3]; 3] = std::array::from_fn(|_| {
-                std::array::from_fn(|_| r.bits(20) as f64 / 524288.0 * 1.9 - 1.9)
-            });
+            let (t, light, half) = random_view(&mut r);
             let phong = Phong {
                 ambient: 0.2,
                 diffuse: 0.7,
                 specular: 0.3,
                 shininess: 1 + r.bits(5) as u32,
             };
-            let Ok(sv) = sh.view(t, unit(&mut r), unit(&mut r), phong) else {
+            let Ok(sv) = sh.view(t, light, half, phong) else {
                 continue;
             };
             for _ in 0..50 {
@@ -470,14 +477,7 @@ fn isa_shade_lanes16_matches_eval() {
         p.rsqrt_frac = rf;
         let sh = Shade::new(p).unwrap();
         for _ in 0..30 {
-            let unit = |r: &mut SplitMix64| {
-                let v: [f64; 3] = std::array::from_fn(|_| r.bits(20) as f64 / 524288.0 - 1.0);
-                let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt().max(1e-9);
-                v.map(|x| x / n)
-            };
-            let t: [[f64; 3]; 3] = std::array::from_fn(|_| {
-                std::array::from_fn(|_| r.bits(20) as f64 / 524288.0 * 1.9 - 1.9)
-            });
+            let (t, light, half) = random_view(&mut r);
             let coef = |r: &mut SplitMix64| {
                 let x = r.bits(16) as f64 / 65535.0;
                 r.pick(&[0.0, 1.0, x])
@@ -488,7 +488,7 @@ fn isa_shade_lanes16_matches_eval() {
                 specular: coef(&mut r),
                 shininess: 1 + r.bits(7) as u32,
             };
-            let Ok(sv) = sh.view(t, unit(&mut r), unit(&mut r), phong) else {
+            let Ok(sv) = sh.view(t, light, half, phong) else {
                 continue;
             };
             let widen = r.below(17 - a as u64) as u32;
