@@ -208,10 +208,11 @@ pub struct Lanes16<'a> {
     c: crate::isa::x86::Shade16<'a>,
 }
 
-/// (Off x86-64 there are no lanes: [`Shade::lanes16`] is `None`.)
+/// (Off x86-64 there are no lanes: [`Shade::lanes16`] is `None`, and
+/// nothing else makes one.)
 #[cfg(not(target_arch = "x86_64"))]
 #[derive(Clone, Copy)]
-pub struct Lanes16<'a>(std::marker::PhantomData<&'a ()>, std::convert::Infallible);
+pub struct Lanes16<'a>(std::marker::PhantomData<&'a ()>);
 
 impl Lanes16<'_> {
     /// For each `k` with bit `k` of `live`, `dst[k]` is
@@ -231,7 +232,7 @@ impl Lanes16<'_> {
         #[cfg(not(target_arch = "x86_64"))]
         {
             let _ = (d, leaves, live, dst);
-            match self.1 {}
+            unreachable!("Shade::lanes16 makes no Lanes16 off x86-64")
         }
     }
 }

@@ -296,7 +296,7 @@ impl Pipeline {
             <&mut [[u32; 4]; BLOCK]>::try_from(&mut *dst),
         ) {
             // Lit, 1D table, widths that fit: the sixteen samples' SHADE in
-            // vector lanes, whichever are live (about half, on dense data).
+            // vector lanes, whichever are live.
             let leaves = std::array::from_fn(|k| classify.eval(xs[k]));
             let live_n = live.count_ones() as u64;
             n.grads += live_n;
