@@ -322,7 +322,7 @@ pub fn load_dicom_series(dir: &Path) -> Result<Volume, CoreError> {
     Ok(Volume {
         dims,
         bits: first.bits as u32,
-        data,
+        data: crate::volume::Voxels::from_words(data, first.bits as u32),
         map,
         spacing,
     })
@@ -426,7 +426,8 @@ pub fn write_dicom_series(dir: &Path, v: &Volume, series_uid: &str) -> Result<()
             VR::DS,
             s(&format!("{}", v.map.slope)),
         ));
-        let plane = &v.data[z * nx * ny..(z + 1) * nx * ny];
+        let words = v.data.words();
+        let plane = &words[z * nx * ny..(z + 1) * nx * ny];
         let px: Vec<u8> = if v.bits == 8 {
             plane.iter().map(|&w| w as u8).collect()
         } else {

@@ -181,7 +181,7 @@ fn read_payload(path: &Path, p: &Payload, dims: [usize; 3], e: Elem) -> Result<V
     Ok(Volume {
         dims,
         bits,
-        data,
+        data: crate::volume::Voxels::from_words(data, bits),
         map,
         spacing: [1.0; 3],
     })
@@ -570,7 +570,7 @@ fn voxel_bytes(v: &Volume, big: bool) -> Vec<u8> {
         128 => 0x80,
         _ => 0,
     };
-    for x in v.data.iter().map(|&x| x ^ flip) {
+    for x in v.data.iter().map(|x| x ^ flip) {
         if v.bits == 8 {
             out.push(x as u8);
         } else if big {
@@ -735,7 +735,7 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         let mut v = builtin::sphere([6, 5, 4], 16).unwrap();
         // Signed files below hold these too: keep them below 2^15.
-        v.data.iter_mut().for_each(|x| *x >>= 1);
+        v.data.update(|_, x| x >> 1);
         let be: Vec<u8> = v.data.iter().flat_map(|x| x.to_be_bytes()).collect();
         let p = d.path().join("a.nrrd");
         let mut b = b"NRRD0005\n# Complete NRRD file format specification at:\ntype: short\ndimension: 3\nspace: left-posterior-superior\nsizes: 6 5 4\nspace directions: (0.5,0,0) (0,0.5,0) (0,0,0.5)\nkinds: domain domain domain\nendian: big\nencoding: raw\nspace origin: (0,0,0)\nmodality:=CT\n\n".to_vec();
@@ -743,7 +743,7 @@ mod tests {
         std::fs::write(&p, &b).unwrap();
         // Signed: words are stored + 32768, and the map says so.
         let mut signed = v.clone();
-        signed.data.iter_mut().for_each(|x| *x += 32768);
+        signed.data.update(|_, x| x + 32768);
         signed.map.offset = 32768;
         signed.spacing = [0.5; 3];
         assert_eq!(load_nrrd(&p).unwrap(), signed);
@@ -769,7 +769,7 @@ mod tests {
             load_nrrd(&p).unwrap_err().to_string()
         };
         let ok = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 6 5 4\nencoding: raw\n\n";
-        let data = v.data.iter().map(|&x| x as u8).collect::<Vec<u8>>();
+        let data = v.data.iter().map(|x| x as u8).collect::<Vec<u8>>();
         for (head, body, want) in [
             (ok, &data[..50], "truncated"),
             (ok, &[data.clone(), vec![1]].concat()[..], "wrong sizes or type"),
@@ -826,7 +826,10 @@ mod tests {
         b.extend_from_slice(&7i16.to_le_bytes());
         std::fs::write(&p, &b).unwrap();
         let v = load_metaimage(&p).unwrap();
-        assert_eq!((v.data, v.map.offset), (vec![32763, 32775], 32768));
+        assert_eq!(
+            (v.data.into_words(), v.map.offset),
+            (vec![32763, 32775], 32768)
+        );
         assert_eq!(v.map.value(32763.0), -5.0);
     }
 }

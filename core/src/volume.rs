@@ -20,8 +20,9 @@ pub struct Volume {
     pub dims: [usize; 3],
     /// Bits per voxel of the data: 8 or 16 (values `0..2^bits`).
     pub bits: u32,
-    /// Voxels, x fastest.
-    pub data: Vec<u16>,
+    /// Voxels, x fastest: one byte each when `bits` ≤ 8 (half the memory
+    /// and the memory traffic of a frame that reads them), two otherwise.
+    pub data: Voxels,
     /// How the unsigned voxel words the hardware sees relate to the file's
     /// values (identity for unsigned data without scaling).
     pub map: ValueMap,
@@ -30,6 +31,214 @@ pub struct Volume {
     /// ratios matter to a render (`cube3_core::view::normalized_scale`).
     pub spacing: [f64; 3],
 }
+
+/// A volume's voxel words, x fastest, in the narrowest storage that holds
+/// them: [`Voxels::U8`] for 8-bit volumes, [`Voxels::U16`] otherwise. Two
+/// are equal when they hold the same words, whatever their storage.
+#[derive(Debug, Clone)]
+pub enum Voxels {
+    /// One byte a voxel.
+    U8(Vec<u8>),
+    /// Two bytes a voxel.
+    U16(Vec<u16>),
+}
+
+impl PartialEq for Voxels {
+    fn eq(&self, other: &Voxels) -> bool {
+        match (self, other) {
+            (Voxels::U8(a), Voxels::U8(b)) => a == b,
+            (Voxels::U16(a), Voxels::U16(b)) => a == b,
+            _ => self.len() == other.len() && self.iter().eq(other.iter()),
+        }
+    }
+}
+
+impl PartialEq<[u16]> for Voxels {
+    fn eq(&self, other: &[u16]) -> bool {
+        self.len() == other.len() && self.iter().eq(other.iter().copied())
+    }
+}
+
+impl PartialEq<Vec<u16>> for Voxels {
+    fn eq(&self, other: &Vec<u16>) -> bool {
+        *self == other[..]
+    }
+}
+
+impl Voxels {
+    /// `n` zero words, in bytes when `bits` ≤ 8.
+    pub fn zeros(n: usize, bits: u32) -> Voxels {
+        if bits <= 8 {
+            Voxels::U8(vec![0; n])
+        } else {
+            Voxels::U16(vec![0; n])
+        }
+    }
+
+    /// `words`, in bytes when `bits` ≤ 8 and every word fits one.
+    pub fn from_words(words: Vec<u16>, bits: u32) -> Voxels {
+        if bits <= 8 && words.iter().all(|&w| w <= u8::MAX as u16) {
+            Voxels::U8(words.into_iter().map(|w| w as u8).collect())
+        } else {
+            Voxels::U16(words)
+        }
+    }
+
+    /// Number of voxels.
+    pub fn len(&self) -> usize {
+        match self {
+            Voxels::U8(d) => d.len(),
+            Voxels::U16(d) => d.len(),
+        }
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Word `i`.
+    ///
+    /// # Panics
+    /// When `i` is out of range.
+    #[inline]
+    pub fn get(&self, i: usize) -> u16 {
+        match self {
+            Voxels::U8(d) => d[i] as u16,
+            Voxels::U16(d) => d[i],
+        }
+    }
+
+    /// Set word `i` to `w`, widening the storage to 16 bits should `w` not
+    /// fit a byte.
+    ///
+    /// # Panics
+    /// When `i` is out of range.
+    pub fn set(&mut self, i: usize, w: u16) {
+        if let Voxels::U8(d) = self {
+            if w <= u8::MAX as u16 {
+                d[i] = w as u8;
+                return;
+            }
+            *self = Voxels::U16(d.iter().map(|&x| x as u16).collect());
+        }
+        if let Voxels::U16(d) = self {
+            d[i] = w;
+        }
+    }
+
+    /// The words in order.
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = u16> + '_ {
+        let (a, b): (&[u8], &[u16]) = match self {
+            Voxels::U8(d) => (d, &[]),
+            Voxels::U16(d) => (&[], d),
+        };
+        WordIter {
+            a: a.iter(),
+            b: b.iter(),
+        }
+    }
+
+    /// The words as 16-bit words (borrowed when stored so).
+    pub fn words(&self) -> std::borrow::Cow<'_, [u16]> {
+        match self {
+            Voxels::U8(d) => std::borrow::Cow::Owned(d.iter().map(|&x| x as u16).collect()),
+            Voxels::U16(d) => std::borrow::Cow::Borrowed(d),
+        }
+    }
+
+    /// The words, by value.
+    pub fn into_words(self) -> Vec<u16> {
+        match self {
+            Voxels::U8(d) => d.into_iter().map(|x| x as u16).collect(),
+            Voxels::U16(d) => d,
+        }
+    }
+
+    /// The largest word (0 when empty).
+    pub fn max(&self) -> u16 {
+        match self {
+            Voxels::U8(d) => d.iter().copied().max().unwrap_or(0) as u16,
+            Voxels::U16(d) => d.iter().copied().max().unwrap_or(0),
+        }
+    }
+
+    /// Every word set to `w` (the storage becomes 16-bit should `w` not fit
+    /// a byte).
+    pub fn fill(&mut self, w: u16) {
+        match self {
+            Voxels::U8(d) if w <= u8::MAX as u16 => d.fill(w as u8),
+            Voxels::U8(d) => *self = Voxels::U16(vec![w; d.len()]),
+            Voxels::U16(d) => d.fill(w),
+        }
+    }
+
+    /// Every word `i` set to `f(i)`, in parallel (bytes stay bytes when
+    /// every result fits one; otherwise the storage becomes 16-bit).
+    pub fn fill_with(&mut self, f: impl Fn(usize) -> u16 + Sync) {
+        if let Voxels::U8(d) = self {
+            let fits = d
+                .par_iter_mut()
+                .enumerate()
+                .map(|(i, x)| {
+                    let w = f(i);
+                    *x = w as u8;
+                    w <= u8::MAX as u16
+                })
+                .reduce(|| true, |a, b| a & b);
+            if fits {
+                return;
+            }
+            *self = Voxels::U16(vec![0; d.len()]);
+        }
+        if let Voxels::U16(d) = self {
+            d.par_iter_mut().enumerate().for_each(|(i, x)| *x = f(i));
+        }
+    }
+
+    /// Every word `i` set to `f(i, word)`, in parallel (bytes stay bytes
+    /// when every result fits one; otherwise the storage becomes 16-bit).
+    pub fn update(&mut self, f: impl Fn(usize, u16) -> u16 + Sync) {
+        match self {
+            Voxels::U16(d) => d
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(i, x)| *x = f(i, *x)),
+            Voxels::U8(d) => {
+                let w: Vec<u16> = d
+                    .par_iter()
+                    .enumerate()
+                    .map(|(i, &x)| f(i, x as u16))
+                    .collect();
+                *self = Voxels::from_words(w, 8);
+            }
+        }
+    }
+}
+
+struct WordIter<'a> {
+    a: std::slice::Iter<'a, u8>,
+    b: std::slice::Iter<'a, u16>,
+}
+
+impl Iterator for WordIter<'_> {
+    type Item = u16;
+
+    #[inline]
+    fn next(&mut self) -> Option<u16> {
+        match self.a.next() {
+            Some(&x) => Some(x as u16),
+            None => self.b.next().copied(),
+        }
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let n = self.a.len() + self.b.len();
+        (n, Some(n))
+    }
+}
+
+impl ExactSizeIterator for WordIter<'_> {}
 
 /// The file's values from the voxel words: `value = slope · (word −
 /// offset) + inter`. Signed 16-bit data is stored as `word = stored +
@@ -190,7 +399,7 @@ impl Volume {
         Ok(Volume {
             dims,
             bits,
-            data: vec![0; dims[0] * dims[1] * dims[2]],
+            data: Voxels::zeros(dims[0] * dims[1] * dims[2], bits),
             map: ValueMap::IDENTITY,
             spacing: [1.0; 3],
         })
@@ -208,7 +417,23 @@ impl Volume {
         if x < 0 || y < 0 || z < 0 || x >= nx as i64 || y >= ny as i64 || z >= nz as i64 {
             return 0;
         }
-        self.data[x as usize + nx * (y as usize + ny * z as usize)]
+        self.data
+            .get(x as usize + nx * (y as usize + ny * z as usize))
+    }
+
+    /// A volume of `dims` holding `words` (x fastest; byte storage when
+    /// `bits` ≤ 8), identity map, unit spacing.
+    pub fn from_words(dims: [usize; 3], bits: u32, words: Vec<u16>) -> Result<Volume, CoreError> {
+        let mut v = Volume::zeros(dims, bits)?;
+        if words.len() != v.data.len() {
+            return Err(CoreError::Volume(format!(
+                "dims {dims:?} need {} voxels, got {}",
+                v.data.len(),
+                words.len()
+            )));
+        }
+        v.data = Voxels::from_words(words, bits);
+        Ok(v)
     }
 
     /// Fill from a function of the voxel centre `(x, y, z)` returning a value
@@ -222,9 +447,9 @@ impl Volume {
         let max = v.max_value() as f64;
         let [nx, ny, _] = dims;
         // In parallel: each voxel is a function of its position only.
-        v.data.par_iter_mut().enumerate().for_each(|(i, out)| {
+        v.data.fill_with(|i| {
             let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
-            *out = (f(x as f64, y as f64, z as f64).clamp(0.0, 1.0) * max).round() as u16;
+            (f(x as f64, y as f64, z as f64).clamp(0.0, 1.0) * max).round() as u16
         });
         Ok(v)
     }
@@ -290,11 +515,11 @@ pub mod builtin {
     /// ([`ValueMap`](super::ValueMap)).
     pub fn ct_sphere(dims: [usize; 3]) -> Result<Volume, CoreError> {
         let mut v = sphere(dims, 16)?;
-        for x in v.data.iter_mut() {
-            let hu = -1000.0 + 2000.0 * (*x as f64 / 65535.0);
+        v.data.update(|_, x| {
+            let hu = -1000.0 + 2000.0 * (x as f64 / 65535.0);
             let stored = hu.round() as i32 + 1024;
-            *x = (stored + 32768) as u16;
-        }
+            (stored + 32768) as u16
+        });
         v.map = super::ValueMap {
             offset: 32768,
             slope: 1.0,
@@ -330,7 +555,7 @@ pub mod builtin {
                 <= 1.0
         };
         // In parallel: each voxel is a function of its position only.
-        v.data.par_iter_mut().enumerate().for_each(|(i, out)| {
+        v.data.fill_with(|i| {
             let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
             let p = [
                 (x as f64 - c[0]) / h[0],
@@ -360,7 +585,7 @@ pub mod builtin {
             if inside(p, [ix, 0.7, -0.6], [0.08, 0.08, 0.08]) {
                 val = 220.0; // a dense insert
             }
-            *out = (val * scale).min(max) as u16;
+            (val * scale).min(max) as u16
         });
         Ok(v)
     }
@@ -438,7 +663,10 @@ pub fn load_raw(path: &Path, dims: [usize; 3], t: RawType) -> Result<Volume, Cor
     Ok(Volume {
         dims,
         bits: if t == RawType::U8 { 8 } else { 16 },
-        data: decode(&bytes, t),
+        data: match t {
+            RawType::U8 => Voxels::U8(bytes),
+            _ => Voxels::U16(decode(&bytes, t)),
+        },
         map: ValueMap::IDENTITY,
         spacing: [1.0; 3],
     })

@@ -114,7 +114,7 @@ fn slab_scene(x: f64, n: usize) -> (Volume, Scene) {
     let vol = Volume {
         dims: [64, 64, n],
         bits: 8,
-        data: vec![100; 64 * 64 * n],
+        data: cube3_core::volume::Voxels::U8(vec![100; 64 * 64 * n]),
         map: Default::default(),
         spacing: [1.0; 3],
     };
@@ -435,7 +435,7 @@ fn mip_max_row(v: &Volume, rot: [f64; 3], case: String) -> Result<CaseRow, SimEr
     let g = p.trilin.params().guard_bits;
     let f = p.render(v, &view);
     let top = f.base.raw.iter().map(|r| r[0]).max().unwrap_or(0);
-    let want = (v.data.iter().copied().max().unwrap_or(0) as u64) << g;
+    let want = (v.data.max() as u64) << g;
     Ok(row(
         case,
         "rtl MIP / the maximum",
@@ -450,11 +450,8 @@ fn mip_max_row(v: &Volume, rot: [f64; 3], case: String) -> Result<CaseRow, SimEr
 fn step_16bit() -> Result<Vec<CaseRow>, SimError> {
     let dims = [32, 24, 20];
     let mut v = Volume::zeros(dims, 16)?;
-    for (i, d) in v.data.iter_mut().enumerate() {
-        if i % dims[0] >= dims[0] / 2 {
-            *d = 65535;
-        }
-    }
+    v.data
+        .fill_with(|i| if i % dims[0] >= dims[0] / 2 { 65535 } else { 0 });
     let mut out = Vec::new();
     for rot in [[0.0, 30.0, 0.0], [70.0, 45.0, 0.0]] {
         out.push(mip_max_row(&v, rot, format!("0 | 65535, rotate {rot:?}"))?);

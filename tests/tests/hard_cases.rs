@@ -175,7 +175,7 @@ fn slab_warning_and_the_width_it_suggests() {
     let vol = Volume {
         dims: [64, 64, 512],
         bits: 8,
-        data: vec![100; 64 * 64 * 512],
+        data: cube3_core::volume::Voxels::U8(vec![100; 64 * 64 * 512]),
         map: Default::default(),
         spacing: [1.0; 3],
     };

@@ -346,7 +346,7 @@ fn cube_front_back_ratio() {
         for y in 0..40 {
             for x in 0..40 {
                 let q = r.view.voxel_of(x, y, w);
-                v.data[(q[0] + 40 * (q[1] + 40 * q[2])) as usize] = 255;
+                v.data.set((q[0] + 40 * (q[1] + 40 * q[2])) as usize, 255);
             }
         }
         v

@@ -38,10 +38,10 @@ fn real_scan_reads_as_nibabel_does() {
         .map(|c| (i16::from_le_bytes([c[0], c[1]]) as i32 + 32768) as u16)
         .collect();
     assert_eq!(v.dims, [33, 41, 25]);
-    assert_eq!(v.data, want);
+    assert!(v.data == want);
     assert_eq!(v.map.offset, 32768);
     assert!(
-        v.data.iter().any(|&w| w < 32768),
+        v.data.iter().any(|w| w < 32768),
         "the scan has negative voxels"
     );
     // Its orientation as nibabel reads it (aff2axcodes of the affine).
@@ -70,7 +70,7 @@ fn real_float32_scan_within_half_a_step() {
     assert_eq!(v.dims, [21, 26, 22]);
     assert_eq!(v.data.len(), want.len());
     let step = v.map.slope;
-    for (&w, &x) in v.data.iter().zip(&want) {
+    for (w, &x) in v.data.iter().zip(&want) {
         assert!((v.map.value(w as f64) - x).abs() <= step / 2.0 * (1.0 + 1e-9) + 1e-9);
     }
 }

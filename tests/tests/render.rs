@@ -158,7 +158,10 @@ fn render_90_degrees_is_a_permutation() {
     for s in 0..n {
         for y in 0..n {
             for x in 0..n {
-                v2.data[x + n * (y + n * s)] = v.get((n - 1 - s) as i64, x as i64, y as i64);
+                v2.data.set(
+                    x + n * (y + n * s),
+                    v.get((n - 1 - s) as i64, x as i64, y as i64),
+                );
             }
         }
     }
@@ -217,7 +220,7 @@ fn render_constant_volume_known_opacity() {
 #[test]
 fn render_one_voxel_every_projection_by_hand() {
     let mut v = Volume::zeros([1, 1, 1], 8).unwrap();
-    v.data[0] = 200;
+    v.data.set(0, 200);
     let view = View::new([0.0; 3], [1, 1, 1]).unwrap();
     // V = 8, W = 8, G = 4, half-up. o_q = floor(o·256); the Z-lerp is
     // 200·256 − o_q·200 with 8 − 4 = 4 bits dropped; X and Y weights are 0.
@@ -267,7 +270,7 @@ fn render_two_cubed_every_projection_by_hand() {
     let v = Volume {
         dims: [2, 2, 2],
         bits: 8,
-        data: vals.to_vec(),
+        data: cube3_core::volume::Voxels::from_words(vals.to_vec(), 8),
         map: Default::default(),
         spacing: [1.0; 3],
     };
@@ -516,7 +519,7 @@ fn golden_shortcuts_change_nothing() {
             // Also the phantom inverted: dense at the volume's faces, where
             // the slices a ray walks begin and end.
             let mut inv = vol.clone();
-            inv.data.iter_mut().for_each(|v| *v = 255 - *v);
+            inv.data.update(|_, v| 255 - v);
             for (vol, name) in [(&vol, "phantom"), (&inv, "inverted")] {
                 for m in [Model::VolRen, Model::True3D, Model::ShearedF64] {
                     let a = render(&s, vol, m, &RenderOptions::default()).unwrap();
@@ -565,7 +568,7 @@ fn eight_bit_copy_falls_back_when_a_voxel_does_not_fit() {
     let mut wide = vol.clone();
     wide.bits = 16;
     let mut odd = vol.clone();
-    odd.data[5 + 40 * (7 + 36 * 11)] = 300;
+    odd.data.set(5 + 40 * (7 + 36 * 11), 300);
     let mut odd_wide = odd.clone();
     odd_wide.bits = 16;
     let p8 = pipeline(&s, &vol, FrameOptions::default()).unwrap();

@@ -255,9 +255,8 @@ fn shaded_hard_constant_volume() {
 fn shaded_hard_full_scale_16_bit_edges() {
     let dims = [16, 16, 16];
     let mut vol = Volume::zeros(dims, 16).unwrap();
-    for (i, v) in vol.data.iter_mut().enumerate() {
-        *v = if (i / 256 + i % 16) % 5 < 2 { 65535 } else { 0 };
-    }
+    vol.data
+        .fill_with(|i| if (i / 256 + i % 16) % 5 < 2 { 65535 } else { 0 });
     for m in Method::ALL {
         let mut s = lit(dims, [70.0, 30.0, 0.0], m);
         s.volume = VolumeSource::Phantom { dims, bits: 16 };
@@ -472,7 +471,7 @@ fn prepared_volumes_render_the_same_frames() {
         vols.push(builtin::phantom([40, 36, 32], bits).unwrap());
     }
     let mut odd = builtin::phantom([40, 36, 32], 8).unwrap();
-    odd.data[7] = 300;
+    odd.data.set(7, 300);
     vols.push(odd);
     vols.push(builtin::phantom([1, 36, 32], 8).unwrap());
     let mut checked = 0;
@@ -587,12 +586,14 @@ fn shaded_chunk_schedule_changes_nothing() {
     for (at, zat) in [(110usize, 75usize), (60, 40)] {
         let mut vol = Volume::zeros(dims, 8).unwrap();
         let [nx, ny, _] = dims;
-        for (i, v) in vol.data.iter_mut().enumerate() {
+        vol.data.fill_with(|i| {
             let (x, y, z) = (i % nx, i / nx % ny, i / (nx * ny));
             if (at..at + 40).contains(&y) && (zat..zat + 40).contains(&z) {
-                *v = small.data[x + nx * ((y - at) + 40 * (z - zat))];
+                small.data.get(x + nx * ((y - at) + 40 * (z - zat)))
+            } else {
+                0
             }
-        }
+        });
         let prep = Prepared::new(&vol, FrameOptions::default().isa);
         for (rotate, transposed) in [([10.0, 5.0, 0.0], false), ([0.0, 80.0, 0.0], true)] {
             let mut s = lit(dims, rotate, Method::N10);

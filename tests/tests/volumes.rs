@@ -181,7 +181,7 @@ fn int8_and_float32_formats() {
             let got = VolumeSource::from_path(f).unwrap().load().unwrap();
             assert_eq!((got.bits, got.dims), (16, [6, 5, 4]), "{}", f.display());
             assert!((got.map.slope - step).abs() < 1e-12 * step.abs().max(1.0));
-            for (&w, &x) in got.data.iter().zip(&xs) {
+            for (w, &x) in got.data.iter().zip(&xs) {
                 let e = (got.map.value(w as f64) - x as f64).abs();
                 assert!(
                     e <= step / 2.0 * (1.0 + 1e-9) + 1e-12,

@@ -72,7 +72,7 @@ fn wide_tree_is_closer_to_exact_on_a_translucent_slab() {
     let vol = Volume {
         dims: [32, 32, n],
         bits: 8,
-        data: vec![100; 32 * 32 * n],
+        data: cube3_core::volume::Voxels::U8(vec![100; 32 * 32 * n]),
         map: Default::default(),
         spacing: [1.0; 3],
     };

@@ -16,7 +16,7 @@ pub(crate) fn cmd_export_volume(scene: &Option<PathBuf>, out: &Path) -> Result<(
         cube3_core::formats::write_metaimage(out, &v, false, ext(".mhd"))?;
     } else if ext(".raw") {
         let bytes: Vec<u8> = if v.bits == 8 {
-            v.data.iter().map(|&x| x as u8).collect()
+            v.data.iter().map(|x| x as u8).collect()
         } else {
             v.data.iter().flat_map(|x| x.to_le_bytes()).collect()
         };

@@ -168,7 +168,7 @@ fn nifti_frame(path: &Path, t: usize) -> Result<(Volume, usize), CoreError> {
         Volume {
             dims: h.dims,
             bits: if h.bytes == 1 { 8 } else { 16 },
-            data,
+            data: super::Voxels::from_words(data, if h.bytes == 1 { 8 } else { 16 }),
             map,
             spacing: h.spacing,
         },
@@ -208,7 +208,7 @@ fn float_volume(name: &str, h: &NiftiHead, body: &[u8]) -> Result<(Volume, usize
         Volume {
             dims: h.dims,
             bits: 16,
-            data,
+            data: super::Voxels::U16(data),
             map,
             spacing: h.spacing,
         },
@@ -332,7 +332,7 @@ fn push_voxels(h: &mut Vec<u8>, v: &Volume) {
         128 => 0x80,
         _ => 0,
     };
-    for &x in &v.data {
+    for x in v.data.iter() {
         if v.bits == 8 {
             h.push((x ^ flip) as u8);
         } else {

@@ -56,8 +56,8 @@ fn volume_rejects_absurd_dims() {
 fn phantom_has_bone_and_air() {
     let v = builtin::phantom([64, 64, 56], 8).unwrap();
     assert_eq!(v.get(0, 0, 0), 0);
-    assert!(v.data.iter().any(|&x| x > 100));
-    assert!(v.data.iter().any(|&x| x > 0 && x < 80));
+    assert!(v.data.iter().any(|x| x > 100));
+    assert!(v.data.iter().any(|x| x > 0 && x < 80));
 }
 
 #[test]
@@ -269,10 +269,13 @@ fn nifti_float32_quantized_to_words() {
     let got = load_nifti(&p).unwrap();
     let step = got.map.slope;
     assert!((step - (xs[xs.len() - 1] - xs[0]) as f64 / 65535.0).abs() < 1e-12);
-    for (&w, &x) in got.data.iter().zip(&xs) {
+    for (w, &x) in got.data.iter().zip(&xs) {
         assert!((got.map.value(w as f64) - x as f64).abs() <= step / 2.0 + 1e-9);
     }
-    assert_eq!((got.data[0], *got.data.last().unwrap()), (0, 65535));
+    assert_eq!(
+        (got.data.get(0), got.data.get(got.data.len() - 1)),
+        (0, 65535)
+    );
     let mut bad = xs.clone();
     bad[7] = f32::NAN;
     with(&bad);
@@ -280,4 +283,78 @@ fn nifti_float32_quantized_to_words() {
         .unwrap_err()
         .to_string()
         .contains("float32 voxel 7"));
+}
+
+/// 8-bit volumes are stored in bytes, 16-bit ones in words; the storage
+/// never changes a word: equality, `get`, `iter`, `words` and the loaders
+/// agree whatever it is, and a word above 255 widens byte storage instead
+/// of losing its high byte.
+#[test]
+fn voxel_storage_is_the_narrowest_that_holds_the_words() {
+    let v8 = builtin::phantom([12, 10, 8], 8).unwrap();
+    let v16 = builtin::phantom([12, 10, 8], 16).unwrap();
+    assert!(matches!(v8.data, Voxels::U8(_)));
+    assert!(matches!(v16.data, Voxels::U16(_)));
+    let words: Vec<u16> = v8.data.iter().collect();
+    assert_eq!(words.len(), v8.data.len());
+    assert!(words.iter().any(|&w| w > 100));
+    // The same words in the other storage are equal.
+    let wide = Voxels::U16(words.clone());
+    assert_eq!(v8.data, wide);
+    assert!(v8.data == words);
+    assert_eq!(&*v8.data.words(), &words[..]);
+    assert_eq!(v8.data.max(), *words.iter().max().unwrap());
+    let mut other = wide.clone();
+    other.set(3, other.get(3) ^ 1);
+    assert_ne!(v8.data, other);
+    // from_words narrows only what fits.
+    assert!(matches!(
+        Voxels::from_words(words.clone(), 8),
+        Voxels::U8(_)
+    ));
+    assert!(matches!(
+        Voxels::from_words(words.clone(), 16),
+        Voxels::U16(_)
+    ));
+    let mut over = words.clone();
+    over[5] = 256;
+    assert!(matches!(
+        Voxels::from_words(over.clone(), 8),
+        Voxels::U16(_)
+    ));
+    assert!(Voxels::from_words(over.clone(), 8) == over);
+    // Writes above 255 widen byte storage, keeping every other word.
+    for k in 0..3 {
+        let mut d = v8.data.clone();
+        match k {
+            0 => d.set(7, 300),
+            1 => d.update(|i, w| if i == 7 { 300 } else { w }),
+            _ => d.fill_with(|i| if i == 7 { 300 } else { words[i] }),
+        }
+        assert!(matches!(d, Voxels::U16(_)), "{k}");
+        let mut want = words.clone();
+        want[7] = 300;
+        assert!(d == want, "{k}");
+    }
+    let mut d = v8.data.clone();
+    d.fill(9);
+    assert!(matches!(d, Voxels::U8(_)) && d.iter().all(|w| w == 9));
+    d.fill(999);
+    assert!(matches!(d, Voxels::U16(_)) && d.iter().all(|w| w == 999));
+    // A raw u8 file is read into bytes, a u16 one into words.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("v.raw");
+    let bytes: Vec<u8> = words.iter().map(|&w| w as u8).collect();
+    std::fs::write(&p, &bytes).unwrap();
+    let got = load_raw(&p, [12, 10, 8], RawType::U8).unwrap();
+    assert!(matches!(got.data, Voxels::U8(_)));
+    assert_eq!(got, v8);
+    let le: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+    std::fs::write(&p, &le).unwrap();
+    let got = load_raw(&p, [12, 10, 8], RawType::U16Le).unwrap();
+    assert!(matches!(got.data, Voxels::U16(_)));
+    assert!(got.data == words && got.bits == 16);
+    // from_words checks the count.
+    let err = Volume::from_words([12, 10, 8], 8, vec![0; 5]).unwrap_err();
+    assert!(err.to_string().contains("need 960 voxels, got 5"), "{err}");
 }

@@ -1,6 +1,7 @@
 //! Clear cells: the exact transparent-skip table of the golden models (levels of nested erosions) and its view in a model's permuted axes.
 
 use super::*;
+use cube3_core::volume::Voxels;
 
 /// Where a compositing sample is exactly transparent, known without
 /// interpolating it: the transfer function's opacity is 0 up to `d0`, and a
@@ -118,9 +119,18 @@ impl Clear {
                 m.fill(0);
                 for z in 2 * cz..(2 * cz + 2).min(nz) {
                     for y in 2 * cy..(2 * cy + 2).min(ny) {
-                        let row = &vol.data[nx * (y + ny * z)..nx * (y + ny * z + 1)];
-                        for (a, &v) in m.iter_mut().zip(row) {
-                            *a = (*a).max(v);
+                        let r = nx * (y + ny * z)..nx * (y + ny * z + 1);
+                        match &vol.data {
+                            Voxels::U8(d) => {
+                                for (a, &v) in m.iter_mut().zip(&d[r]) {
+                                    *a = (*a).max(v as u16);
+                                }
+                            }
+                            Voxels::U16(d) => {
+                                for (a, &v) in m.iter_mut().zip(&d[r]) {
+                                    *a = (*a).max(v);
+                                }
+                            }
                         }
                     }
                 }

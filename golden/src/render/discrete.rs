@@ -6,7 +6,7 @@ use super::*;
 /// is `c0 + s·(u, v, w)` (the axis permutation and flips folded into signed
 /// strides, the same voxel as `View::voxel_of`); 0 outside.
 pub(super) struct Perm<'a> {
-    data: &'a [u16],
+    data: &'a cube3_core::volume::Voxels,
     c0: i64,
     s: [i64; 3],
     n: [i64; 3],
@@ -45,7 +45,7 @@ impl<'a> Perm<'a> {
         if u < 0 || v < 0 || w < 0 || u >= self.n[0] || v >= self.n[1] || w >= self.n[2] {
             0.0
         } else {
-            self.data[self.index(u, v, w) as usize] as f64
+            self.data.get(self.index(u, v, w) as usize) as f64
         }
     }
 }
@@ -97,7 +97,7 @@ pub(super) fn sheared_at(
         let j = pv.index(bu + b.x, bv + b.y, s + 1) as usize;
         let (su, sv) = (pv.s[0] as isize, pv.s[1] as isize);
         let q = |c: usize| {
-            let r = |d: isize| pv.data[c.wrapping_add_signed(d)] as f64;
+            let r = |d: isize| pv.data.get(c.wrapping_add_signed(d)) as f64;
             [r(0), r(su), r(sv), r(su + sv)]
         };
         (q(i), q(j))

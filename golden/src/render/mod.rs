@@ -203,7 +203,7 @@ pub fn trilinear(vol: &Volume, p: DVec3) -> (f64, bool) {
     let g: [f64; 8] = if inside {
         let i = (x + nx * (y + ny * z)) as usize;
         let (sy, sz) = (nx as usize, (nx * ny) as usize);
-        let r = |j: usize| vol.data[j] as f64;
+        let r = |j: usize| vol.data.get(j) as f64;
         let (y1, z1, yz) = (i + sy, i + sz, i + sz + sy);
         [
             r(i),

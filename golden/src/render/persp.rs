@@ -16,7 +16,8 @@ fn voxel(vol: &Volume, view: &View, u: i64, v: i64, w: i64) -> f64 {
     }
     let p = view.voxel_of(u, v, w);
     let [nx, ny, _] = vol.dims;
-    vol.data[p[0] as usize + nx * (p[1] as usize + ny * p[2] as usize)] as f64
+    vol.data
+        .get(p[0] as usize + nx * (p[1] as usize + ny * p[2] as usize)) as f64
 }
 
 /// The rays of a perspective region as the golden models take them: the

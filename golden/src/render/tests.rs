@@ -92,7 +92,7 @@ fn clear_table_is_sound_and_fires() {
 fn clear_levels_are_exact_erosions() {
     let mut vol = Volume::zeros([40, 36, 30], 8).unwrap();
     for (x, y, z) in [(20, 18, 15), (0, 10, 3), (39, 35, 29), (7, 30, 22)] {
-        vol.data[x + 40 * (y + 36 * z)] = 200;
+        vol.data.set(x + 40 * (y + 36 * z), 200);
     }
     let transfer = Transfer::paper(255.0);
     let sh = unlit(&transfer);

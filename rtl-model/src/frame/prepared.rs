@@ -40,7 +40,7 @@ impl Prepared {
             (Transposed::Wide(t), beams)
         });
         let mut rows = Vec::new();
-        row_beams(&vol.data, nx.max(1), &mut rows);
+        row_beams(Voxels::of(vol), nx.max(1), &mut rows);
         Prepared {
             dims: vol.dims,
             bits: vol.bits,

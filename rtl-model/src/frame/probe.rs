@@ -13,12 +13,7 @@ impl Pipeline {
         let tp = self.template_for(view);
         let [wb, _] = view.base_size();
         let [nx, ny, _] = vol.dims;
-        let geo = Geo::new(
-            Voxels::Wide(&vol.data),
-            [1, nx as i64, (nx * ny) as i64],
-            view,
-            &tp,
-        );
+        let geo = Geo::new(Voxels::of(vol), [1, nx as i64, (nx * ny) as i64], view, &tp);
         let mut buf = vec![0u16; (view.n[2] + 1) * (wb + 1)];
         geo.fetch(j, &mut buf, None, &mut Ops::default());
         buf
@@ -79,7 +74,7 @@ impl Pipeline {
         let [wb, _] = cast.size;
         let nw = cast.nw();
         let [nx, ny, _] = vol.dims;
-        let geo = cast.geo(Voxels::Wide(&vol.data), [1, nx as i64, (nx * ny) as i64]);
+        let geo = cast.geo(Voxels::of(vol), [1, nx as i64, (nx * ny) as i64]);
         let npad = nw.next_power_of_two();
         let mut sc = Scratch::new(nw, wb, npad, wb_blocks(wb));
         let mut ops = Ops::default();
@@ -184,7 +179,7 @@ impl Pipeline {
     /// [`Pipeline::prp_buffer`] for a [`Cast`].
     pub fn cast_prp_buffer(&self, vol: &Volume, cast: &Cast, j: usize) -> Vec<u16> {
         let [nx, ny, _] = vol.dims;
-        let geo = cast.geo(Voxels::Wide(&vol.data), [1, nx as i64, (nx * ny) as i64]);
+        let geo = cast.geo(Voxels::of(vol), [1, nx as i64, (nx * ny) as i64]);
         let mut buf = vec![0u16; (cast.nw() + 1) * (cast.size[0] + 1)];
         geo.fetch(j, &mut buf, None, &mut Ops::default());
         buf

@@ -218,10 +218,10 @@ impl Pipeline {
             (data, [ny as i64, 1, (nx * ny) as i64])
         } else {
             if skip_beams && prep.is_none() {
-                row_beams(&vol.data, nx, &mut beams);
+                row_beams(Voxels::of(vol), nx, &mut beams);
                 timing.lap("beams", t);
             }
-            (Voxels::Wide(&vol.data), [1, nx as i64, (nx * ny) as i64])
+            (Voxels::of(vol), [1, nx as i64, (nx * ny) as i64])
         };
         let beams: &[u16] = match (prep, prepared_xy) {
             (_, Some((_, b))) => b,

@@ -233,27 +233,48 @@ fn transpose_xy_matches_the_definition_at_ragged_sizes() {
     ] {
         let mut vol = Volume::zeros(dims, 16).unwrap();
         let sparse = dims[2] > 32;
-        for (i, v) in vol.data.iter_mut().enumerate() {
-            *v = (i * 7919 % 65521) as u16;
+        vol.data.fill_with(|i| {
+            let v = (i * 7919 % 65521) as u16;
             if sparse && i % 997 != 0 {
-                *v %= 1000;
+                v % 1000
+            } else {
+                v
             }
-        }
+        });
         let (mut t, mut beams, mut rows) = (Vec::<u16>::new(), vec![7; 3], Vec::new());
         transpose_xy(Isa::Scalar, &vol, &mut t, &mut beams, None, 0);
-        // 8-bit voxels in 8-bit cells, in both builds.
+        // 8-bit voxels in 8-bit cells, in both builds, from 16-bit storage
+        // and from byte storage.
         let mut vol8 = vol.clone();
-        vol8.data.iter_mut().for_each(|v| *v &= 0xff);
+        vol8.data.update(|_, v| v & 0xff);
+        assert!(matches!(vol8.data, cube3_core::volume::Voxels::U16(_)));
+        let bytes = Volume::from_words(dims, 8, vol8.data.words().into_owned()).unwrap();
+        assert!(matches!(bytes.data, cube3_core::volume::Voxels::U8(_)));
         let (mut t16, mut b16) = (Vec::<u16>::new(), Vec::new());
         transpose_xy(Isa::Scalar, &vol8, &mut t16, &mut b16, None, 0);
         for isa in Isa::available() {
-            let (mut t8, mut b8) = (Vec::<u8>::new(), Vec::new());
-            transpose_xy(isa, &vol8, &mut t8, &mut b8, None, 0);
-            assert!(
-                t8.iter().map(|&v| v as u16).eq(t16.iter().copied()),
-                "{dims:?}"
-            );
-            assert_eq!(b8, b16, "{dims:?}");
+            for src in [&vol8, &bytes] {
+                let (mut t8, mut b8) = (Vec::<u8>::new(), Vec::new());
+                transpose_xy(isa, src, &mut t8, &mut b8, None, 0);
+                assert!(
+                    t8.iter().map(|&v| v as u16).eq(t16.iter().copied()),
+                    "{dims:?}"
+                );
+                assert_eq!(b8, b16, "{dims:?}");
+                let (mut tw, mut bw) = (Vec::<u16>::new(), Vec::new());
+                transpose_xy(isa, src, &mut tw, &mut bw, None, 0);
+                assert!(tw == t16 && bw == b16, "{dims:?}");
+                // Skipping: the same maxima and needed rows from either.
+                let (mut s8, mut sb8) = (vec![3u8; t16.len()], Vec::new());
+                let (mut s16, mut sb16) = (vec![3u8; t16.len()], Vec::new());
+                transpose_xy(isa, src, &mut s8, &mut sb8, Some((100, 1, 2)), 7);
+                transpose_xy(isa, &vol8, &mut s16, &mut sb16, Some((100, 1, 2)), 7);
+                assert!(s8 == s16 && sb8 == sb16, "{dims:?}");
+            }
+            let (mut rb, mut rw) = (Vec::new(), Vec::new());
+            row_beams(Voxels::of(&bytes), dims[0], &mut rb);
+            row_beams(Voxels::of(&vol8), dims[0], &mut rw);
+            assert_eq!(rb, rw, "{dims:?}");
         }
         let [nx, ny, nz] = dims;
         for z in 0..nz {
@@ -261,7 +282,7 @@ fn transpose_xy_matches_the_definition_at_ragged_sizes() {
                 for x in 0..nx {
                     assert_eq!(
                         t[y + ny * (x + nx * z)],
-                        vol.data[x + nx * (y + ny * z)],
+                        vol.data.get(x + nx * (y + ny * z)),
                         "{dims:?}"
                     );
                 }
@@ -317,12 +338,12 @@ fn transpose_xy_matches_the_definition_at_ragged_sizes() {
         }
         // The beam maxima are the maxima of the transposed rows, and
         // those of the untransposed volume's rows are the other axis's.
-        row_beams(&t, ny, &mut rows);
+        row_beams(Voxels::Wide(&t), ny, &mut rows);
         assert_eq!(beams, rows, "{dims:?}");
-        row_beams(&vol.data, nx, &mut rows);
+        row_beams(Voxels::of(&vol), nx, &mut rows);
         for z in 0..nz {
             for y in 0..ny {
-                let m = (0..nx).map(|x| vol.data[x + nx * (y + ny * z)]).max();
+                let m = (0..nx).map(|x| vol.data.get(x + nx * (y + ny * z))).max();
                 assert_eq!(Some(rows[y + ny * z]), m, "{dims:?}");
             }
         }
@@ -388,14 +409,16 @@ fn chunk_order_puts_the_heaviest_chunks_first() {
     let dims = [16, 160, 8];
     let mut vol = Volume::zeros(dims, 8).unwrap();
     let [nx, ny, _] = dims;
-    for (i, v) in vol.data.iter_mut().enumerate() {
+    vol.data.fill_with(|i| {
         let y = i / nx % ny;
         if (100..128).contains(&y) || (40..50).contains(&y) {
-            *v = 200;
+            200
+        } else {
+            0
         }
-    }
+    });
     let mut rows = Vec::new();
-    row_beams(&vol.data, nx, &mut rows);
+    row_beams(Voxels::of(&vol), nx, &mut rows);
     let view = View::new([0.0, 0.0, 0.0], dims).unwrap();
     assert_eq!(view.axes, [0, 1, 2]);
     let [_, hb] = view.base_size();
@@ -407,7 +430,7 @@ fn chunk_order_puts_the_heaviest_chunks_first() {
         steps: vec![Default::default(); dims[2] + 1],
     };
     let strides = [1, nx as i64, (nx * ny) as i64];
-    let mut geo = Geo::new(Voxels::Wide(&vol.data), strides, &view, &tp);
+    let mut geo = Geo::new(Voxels::of(&vol), strides, &view, &tp);
     assert_eq!(geo.chunk_order(hb, 32, 100), vec![0, 1, 2, 3, 4]);
     geo.beams = Some(&rows);
     assert_eq!(geo.chunk_order(hb, 32, 100), vec![3, 1, 0, 2, 4]);

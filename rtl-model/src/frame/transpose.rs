@@ -32,11 +32,33 @@ impl Cell for u8 {
     }
 }
 
-/// The voxels a frame fetches beams from: 16-bit, or an 8-bit copy.
+/// A voxel word of a volume's storage or of a copy: `u8` or `u16`.
+#[cfg(target_arch = "x86_64")]
+pub(super) trait Word: Copy + Sync + Into<u16> + crate::isa::x86::Load8 {}
+
+/// See the x86-64 definition.
+#[cfg(not(target_arch = "x86_64"))]
+pub(super) trait Word: Copy + Sync + Into<u16> {}
+
+impl Word for u8 {}
+impl Word for u16 {}
+
+/// The voxels a frame fetches beams from: 16-bit, or 8-bit (a volume
+/// stored in bytes, or an 8-bit copy).
 #[derive(Clone, Copy)]
 pub(super) enum Voxels<'a> {
     Wide(&'a [u16]),
     Narrow(&'a [u8]),
+}
+
+impl<'a> Voxels<'a> {
+    /// A volume's voxels as they are stored.
+    pub(super) fn of(vol: &'a Volume) -> Voxels<'a> {
+        match &vol.data {
+            cube3_core::volume::Voxels::U8(d) => Voxels::Narrow(d),
+            cube3_core::volume::Voxels::U16(d) => Voxels::Wide(d),
+        }
+    }
 }
 
 /// A frame's transposed copy, handed back to its pool when the frame ends
@@ -74,15 +96,34 @@ pub(super) fn transpose_xy<C: Cell>(
     skip: Option<(u32, usize, usize)>,
     poison: C,
 ) {
-    let [nx, ny, nz] = vol.dims;
+    match &vol.data {
+        cube3_core::volume::Voxels::U8(d) => {
+            transpose_words(isa, d, vol.dims, t, beams, skip, poison)
+        }
+        cube3_core::volume::Voxels::U16(d) => {
+            transpose_words(isa, d, vol.dims, t, beams, skip, poison)
+        }
+    }
+}
+
+/// [`transpose_xy`] of voxels `data` (x fastest) of extent `[nx, ny, nz]`.
+fn transpose_words<S: Word, C: Cell>(
+    isa: Isa,
+    data: &[S],
+    [nx, ny, nz]: [usize; 3],
+    t: &mut Vec<C>,
+    beams: &mut Vec<u16>,
+    skip: Option<(u32, usize, usize)>,
+    poison: C,
+) {
     let plane = nx * ny;
-    t.resize(vol.data.len(), C::default());
+    t.resize(data.len(), C::default());
     beams.clear();
     beams.resize(nx * nz, 0);
     let Some((th, d, p)) = skip else {
         let planes = t.par_chunks_mut(plane).zip(beams.par_chunks_mut(nx));
         planes.enumerate().for_each(|(z, (dst, bz))| {
-            let src = &vol.data[z * plane..(z + 1) * plane];
+            let src = &data[z * plane..(z + 1) * plane];
             transpose_plane_any(isa, src, dst, Some(bz), None, nx, ny);
         });
         return;
@@ -109,7 +150,7 @@ pub(super) fn transpose_xy<C: Cell>(
                     *o |= h;
                 }
             }
-            let src = &vol.data[z * plane..(z + 1) * plane];
+            let src = &data[z * plane..(z + 1) * plane];
             let dst = &mut dst[(z - z0) * plane..(z - z0 + 1) * plane];
             transpose_plane_any(isa, src, dst, None, Some(need), nx, ny);
             if cfg!(debug_assertions) {
@@ -122,7 +163,7 @@ pub(super) fn transpose_xy<C: Cell>(
         };
         for z in h0..h1 {
             let m = &mut maxima[(z - h0) * nx..(z - h0 + 1) * nx];
-            column_maxima(isa, &vol.data[z * plane..(z + 1) * plane], m);
+            column_maxima(isa, &data[z * plane..(z + 1) * plane], m);
             near_groups(m, th, d, &mut near[(z - h0) * ng..(z - h0 + 1) * ng]);
             while next < z1 && next + p <= z {
                 copy(next, &near, &mut need);
@@ -139,9 +180,9 @@ pub(super) fn transpose_xy<C: Cell>(
 
 /// [`transpose_plane`], at the instruction-set level `isa`.
 #[inline(always)]
-pub(super) fn transpose_plane_any<C: Cell>(
+pub(super) fn transpose_plane_any<S: Word, C: Cell>(
     isa: Isa,
-    src: &[u16],
+    src: &[S],
     dst: &mut [C],
     bz: Option<&mut [u16]>,
     need: Option<&[bool]>,
@@ -159,19 +200,19 @@ pub(super) fn transpose_plane_any<C: Cell>(
 
 /// `bz[x] = max_y src[x + nx·y]` for a plane `src` of rows of `nx = bz.len()`
 /// (rows maxed lane by lane; compiled for AVX2 at that level).
-pub(super) fn column_maxima(isa: Isa, src: &[u16], bz: &mut [u16]) {
+pub(super) fn column_maxima<S: Word>(isa: Isa, src: &[S], bz: &mut [u16]) {
     #[inline(always)]
-    fn plain(src: &[u16], bz: &mut [u16]) {
+    fn plain<S: Word>(src: &[S], bz: &mut [u16]) {
         bz.fill(0);
         for row in src.chunks_exact(bz.len()) {
             for (m, &v) in bz.iter_mut().zip(row) {
-                *m = (*m).max(v);
+                *m = (*m).max(v.into());
             }
         }
     }
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn wide(_: Avx2, src: &[u16], bz: &mut [u16]) {
+    fn wide<S: Word>(_: Avx2, src: &[S], bz: &mut [u16]) {
         plain(src, bz)
     }
     #[cfg(target_arch = "x86_64")]
@@ -205,8 +246,8 @@ pub(super) const TILE: usize = 8;
 /// `dst` (y fastest) — with `need`, the columns of the groups it sets —
 /// and, with `bz`, `bz[x]` = the largest voxel of column `x`.
 #[inline(always)]
-pub(super) fn transpose_plane<C: Cell>(
-    src: &[u16],
+pub(super) fn transpose_plane<S: Word, C: Cell>(
+    src: &[S],
     dst: &mut [C],
     mut bz: Option<&mut [u16]>,
     need: Option<&[bool]>,
@@ -223,10 +264,11 @@ pub(super) fn transpose_plane<C: Cell>(
             if need.is_some_and(|n| !n[x0 / T]) {
                 continue;
             }
-            let rows: [&[u16; T]; T] = std::array::from_fn(|dy| {
+            let rows: [[u16; T]; T] = std::array::from_fn(|dy| {
                 let o = x0 + nx * (y0 + dy);
-                src[o..o + T].try_into().expect("tile row")
+                std::array::from_fn(|k| src[o + k].into())
             });
+            let rows: [&[u16; T]; T] = std::array::from_fn(|dy| &rows[dy]);
             if let Some(bz) = bz.as_deref_mut() {
                 let b: &mut [u16; T] = (&mut bz[x0..x0 + T]).try_into().expect("tile beams");
                 for r in rows {
@@ -250,8 +292,8 @@ pub(super) fn transpose_plane<C: Cell>(
 /// The ragged edges of a plane's transpose (outside the whole 8×8 tiles,
 /// which end at `fx`, `fy`), element by element.
 #[inline(always)]
-pub(super) fn transpose_edges<C: Cell>(
-    src: &[u16],
+pub(super) fn transpose_edges<S: Word, C: Cell>(
+    src: &[S],
     dst: &mut [C],
     mut bz: Option<&mut [u16]>,
     need: Option<&[bool]>,
@@ -264,7 +306,7 @@ pub(super) fn transpose_edges<C: Cell>(
             if need.is_some_and(|n| !n[x / TILE]) {
                 continue;
             }
-            let v = src[x + nx * y];
+            let v = src[x + nx * y].into();
             dst[y + ny * x] = C::from_voxel(v);
             if let Some(bz) = bz.as_deref_mut() {
                 bz[x] = bz[x].max(v);
@@ -278,9 +320,9 @@ pub(super) fn transpose_edges<C: Cell>(
 /// ([`crate::isa::x86::transpose_tiles`]), with the bounds checked once per
 /// plane instead of once per tile row; then the ragged edges.
 #[cfg(target_arch = "x86_64")]
-pub(super) fn transpose_plane_avx2<C: Cell>(
+pub(super) fn transpose_plane_avx2<S: Word, C: Cell>(
     tok: Avx2,
-    src: &[u16],
+    src: &[S],
     dst: &mut [C],
     bz: Option<&mut [u16]>,
     need: Option<&[bool]>,
@@ -295,17 +337,23 @@ pub(super) fn transpose_plane_avx2<C: Cell>(
 
 /// The largest voxel of each contiguous row of `n0` voxels of `data` (the
 /// beams when they run along the data's first axis), into `out`.
-pub(super) fn row_beams(data: &[u16], n0: usize, out: &mut Vec<u16>) {
-    const ROWS: usize = 256;
-    out.clear();
-    out.resize(data.len() / n0, 0);
-    out.par_chunks_mut(ROWS)
-        .zip(data.par_chunks(ROWS * n0))
-        .for_each(|(o, d)| {
-            for (m, row) in o.iter_mut().zip(d.chunks_exact(n0)) {
-                *m = row.iter().fold(0, |a, &v| a.max(v));
-            }
-        });
+pub(super) fn row_beams(data: Voxels, n0: usize, out: &mut Vec<u16>) {
+    fn rows<S: Word>(data: &[S], n0: usize, out: &mut Vec<u16>) {
+        const ROWS: usize = 256;
+        out.clear();
+        out.resize(data.len() / n0, 0);
+        out.par_chunks_mut(ROWS)
+            .zip(data.par_chunks(ROWS * n0))
+            .for_each(|(o, d)| {
+                for (m, row) in o.iter_mut().zip(d.chunks_exact(n0)) {
+                    *m = row.iter().fold(0, |a, &v| a.max(v.into()));
+                }
+            });
+    }
+    match data {
+        Voxels::Narrow(d) => rows(d, n0, out),
+        Voxels::Wide(d) => rows(d, n0, out),
+    }
 }
 
 /// The transpose of an 8×8 tile given as its rows: `out[c][r] = rows[r][c]`

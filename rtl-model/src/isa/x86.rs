@@ -6,6 +6,32 @@
 use super::Avx2;
 use std::arch::x86_64::*;
 
+/// Eight voxel words of a volume's storage loaded as eight 16-bit lanes:
+/// `u16` as they are, `u8` zero-extended.
+pub trait Load8: Copy {
+    /// Load the eight words at `p` (unaligned).
+    ///
+    /// # Safety
+    /// `p` is valid for reading eight elements.
+    unsafe fn load8(p: *const Self) -> __m128i;
+}
+
+impl Load8 for u16 {
+    #[inline(always)]
+    unsafe fn load8(p: *const u16) -> __m128i {
+        // SAFETY: the caller's; SSE2 is part of x86-64.
+        unsafe { _mm_loadu_si128(p.cast()) }
+    }
+}
+
+impl Load8 for u8 {
+    #[inline(always)]
+    unsafe fn load8(p: *const u8) -> __m128i {
+        // SAFETY: the caller's (eight bytes); SSE2 is part of x86-64.
+        unsafe { _mm_unpacklo_epi8(_mm_loadl_epi64(p.cast()), _mm_setzero_si128()) }
+    }
+}
+
 /// Eight 16-bit lanes stored to memory as the element type of a transposed
 /// copy: `u16` as they are, `u8` as their low bytes (lanes ≤ 255).
 pub trait Lanes8: Copy {
@@ -103,9 +129,9 @@ pub fn transpose8(rows: [&[u16; 8]; 8]) -> [[u16; 8]; 8] {
 /// When `src` or `dst` is not `nx · ny` long, `bz` not `nx`, or `need` not
 /// `⌈nx / 8⌉`.
 #[inline]
-pub fn transpose_tiles<C: Lanes8>(
+pub fn transpose_tiles<S: Load8, C: Lanes8>(
     tok: Avx2,
-    src: &[u16],
+    src: &[S],
     dst: &mut [C],
     bz: Option<&mut [u16]>,
     need: Option<&[bool]>,
@@ -120,9 +146,9 @@ pub fn transpose_tiles<C: Lanes8>(
 }
 
 #[target_feature(enable = "avx2")]
-unsafe fn transpose_tiles_avx2<C: Lanes8>(
+unsafe fn transpose_tiles_avx2<S: Load8, C: Lanes8>(
     _: Avx2,
-    src: &[u16],
+    src: &[S],
     dst: &mut [C],
     bz: Option<&mut [u16]>,
     need: Option<&[bool]>,
@@ -146,7 +172,7 @@ unsafe fn transpose_tiles_avx2<C: Lanes8>(
             unsafe {
                 let mut a = [_mm_setzero_si128(); T];
                 for (k, r) in a.iter_mut().enumerate() {
-                    *r = _mm_loadu_si128(sp.add(x0 + nx * (y0 + k)).cast());
+                    *r = S::load8(sp.add(x0 + nx * (y0 + k)));
                 }
                 if let Some(bp) = bp {
                     let m = a.iter().fold(_mm_loadu_si128(bp.add(x0).cast()), |m, &r| {

@@ -32,7 +32,7 @@ pub fn sampled(dims: [usize; 3], spacing: [f64; 3], f: impl Fn([f64; 3]) -> f64)
     Volume {
         dims,
         bits: 8,
-        data,
+        data: cube3_core::volume::Voxels::from_words(data, 8),
         map: Default::default(),
         spacing,
     }
@@ -59,13 +59,13 @@ pub fn resample_z2(v: &Volume) -> Volume {
     for z in 0..2 * m - 1 {
         let (a, b) = (z / 2, z.div_ceil(2));
         for i in 0..slab {
-            let s = v.data[a * slab + i] as u32 + v.data[b * slab + i] as u32;
+            let s = v.data.get(a * slab + i) as u32 + v.data.get(b * slab + i) as u32;
             data.push(s.div_ceil(2) as u16);
         }
     }
     Volume {
         dims: [nx, ny, 2 * m - 1],
-        data,
+        data: cube3_core::volume::Voxels::from_words(data, v.bits),
         spacing: [v.spacing[0]; 3],
         ..v.clone()
     }

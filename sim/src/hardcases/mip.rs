@@ -19,15 +19,15 @@ fn max_step(v: &Volume) -> f64 {
     for z in 0..nz {
         for y in 0..ny {
             for x in 0..nx {
-                let a = v.data[x + nx * (y + ny * z)] as u32;
+                let a = v.data.get(x + nx * (y + ny * z)) as u32;
                 if x + 1 < nx {
-                    m = m.max(a.abs_diff(v.data[x + 1 + nx * (y + ny * z)] as u32));
+                    m = m.max(a.abs_diff(v.data.get(x + 1 + nx * (y + ny * z)) as u32));
                 }
                 if y + 1 < ny {
-                    m = m.max(a.abs_diff(v.data[x + nx * (y + 1 + ny * z)] as u32));
+                    m = m.max(a.abs_diff(v.data.get(x + nx * (y + 1 + ny * z)) as u32));
                 }
                 if z + 1 < nz {
-                    m = m.max(a.abs_diff(v.data[x + nx * (y + ny * (z + 1))] as u32));
+                    m = m.max(a.abs_diff(v.data.get(x + nx * (y + ny * (z + 1))) as u32));
                 }
             }
         }
@@ -132,10 +132,14 @@ pub(super) fn shear_ends() -> Result<Vec<CaseRow>, SimError> {
 pub(super) fn checkerboard() -> Result<Vec<CaseRow>, SimError> {
     let dims = [32, 32, 32];
     let mut v = Volume::zeros(dims, 8)?;
-    for (i, d) in v.data.iter_mut().enumerate() {
+    v.data.fill_with(|i| {
         let (x, y, z) = (i % 32, (i / 32) % 32, i / 1024);
-        *d = if (x + y + z) % 2 == 0 { 255 } else { 0 };
-    }
+        if (x + y + z) % 2 == 0 {
+            255
+        } else {
+            0
+        }
+    });
     let mut out = Vec::new();
     for rot in [
         [0.0, 0.0, 0.0],
@@ -165,7 +169,7 @@ pub fn zero_faces(mut v: Volume) -> Volume {
         for y in 0..ny {
             for x in 0..nx {
                 if x == 0 || y == 0 || z == 0 || x + 1 == nx || y + 1 == ny || z + 1 == nz {
-                    v.data[x + nx * (y + ny * z)] = 0;
+                    v.data.set(x + nx * (y + ny * z), 0);
                 }
             }
         }
