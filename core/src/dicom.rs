@@ -273,7 +273,12 @@ pub fn load_dicom_series(dir: &Path) -> Result<Volume, CoreError> {
     check_dims(dims)?;
     let per = first.cols * first.rows;
     let bytes = per * first.bits as usize / 8;
-    let mut data = Vec::with_capacity(per * slices.len());
+    // 8-bit series are held in bytes (`Voxels::U8`), 16-bit in words.
+    let (mut data8, mut data16) = if first.bits == 8 {
+        (Vec::with_capacity(per * slices.len()), Vec::new())
+    } else {
+        (Vec::new(), Vec::with_capacity(per * slices.len()))
+    };
     let flip = if first.signed { 0x8000u16 } else { 0 };
     for &k in &order {
         let o = open_file(&slices[k].path)
@@ -295,15 +300,13 @@ pub fn load_dicom_series(dir: &Path) -> Result<Volume, CoreError> {
             ));
         }
         if first.bits == 8 {
-            data.extend(px[..bytes].iter().map(|&b| {
-                if first.signed {
-                    (b ^ 0x80) as u16
-                } else {
-                    b as u16
-                }
-            }));
+            data8.extend(
+                px[..bytes]
+                    .iter()
+                    .map(|&b| if first.signed { b ^ 0x80 } else { b }),
+            );
         } else {
-            data.extend(px[..bytes].chunks_exact(2).map(|c| {
+            data16.extend(px[..bytes].chunks_exact(2).map(|c| {
                 let w = if slices[k].big_endian {
                     u16::from_be_bytes([c[0], c[1]])
                 } else {
@@ -322,7 +325,11 @@ pub fn load_dicom_series(dir: &Path) -> Result<Volume, CoreError> {
     Ok(Volume {
         dims,
         bits: first.bits as u32,
-        data: crate::volume::Voxels::from_words(data, first.bits as u32),
+        data: if first.bits == 8 {
+            crate::volume::Voxels::U8(data8)
+        } else {
+            crate::volume::Voxels::U16(data16)
+        },
         map,
         spacing,
     })
@@ -426,14 +433,12 @@ pub fn write_dicom_series(dir: &Path, v: &Volume, series_uid: &str) -> Result<()
             VR::DS,
             s(&format!("{}", v.map.slope)),
         ));
-        let words = v.data.words();
-        let plane = &words[z * nx * ny..(z + 1) * nx * ny];
+        let plane = z * nx * ny..(z + 1) * nx * ny;
         let px: Vec<u8> = if v.bits == 8 {
-            plane.iter().map(|&w| w as u8).collect()
+            plane.map(|i| v.data.get(i) as u8).collect()
         } else {
             plane
-                .iter()
-                .flat_map(|&w| (w ^ flip).to_le_bytes())
+                .flat_map(|i| (v.data.get(i) ^ flip).to_le_bytes())
                 .collect()
         };
         o.put(DataElement::new(

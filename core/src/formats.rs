@@ -10,7 +10,7 @@
 //! the header says, is an error). Unsigned 8- and 16-bit voxels load as
 //! they are; signed 16-bit loads when no voxel is negative (as for NIfTI).
 
-use crate::volume::{check_dims, ValueMap, Volume};
+use crate::volume::{check_dims, ValueMap, Volume, Voxels};
 use crate::CoreError;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -148,17 +148,22 @@ fn read_payload(path: &Path, p: &Payload, dims: [usize; 3], e: Elem) -> Result<V
         offset: o,
         ..ValueMap::IDENTITY
     };
+    // 8-bit data stays in bytes (`Voxels::U8`), 16-bit in words.
     let (data, bits, map) = match e {
-        Elem::U8 => (bytes.iter().map(|&b| b as u16).collect(), 8, offset(0)),
+        Elem::U8 => (Voxels::U8(bytes), 8, offset(0)),
         Elem::I8 => (
-            bytes.iter().map(|&b| (b ^ 0x80) as u16).collect(),
+            Voxels::U8(bytes.iter().map(|&b| b ^ 0x80).collect()),
             8,
             offset(128),
         ),
-        Elem::U16 => (bytes.chunks_exact(2).map(word).collect(), 16, offset(0)),
+        Elem::U16 => (
+            Voxels::U16(bytes.chunks_exact(2).map(word).collect()),
+            16,
+            offset(0),
+        ),
         // int16: word = stored + 32768 (ValueMap).
         Elem::I16 => (
-            bytes.chunks_exact(2).map(|c| word(c) ^ 0x8000).collect(),
+            Voxels::U16(bytes.chunks_exact(2).map(|c| word(c) ^ 0x8000).collect()),
             16,
             offset(32768),
         ),
@@ -175,13 +180,13 @@ fn read_payload(path: &Path, p: &Payload, dims: [usize; 3], e: Elem) -> Result<V
                 })
                 .collect();
             let (data, map) = crate::volume::quantize_values(&p.file.display().to_string(), &xs)?;
-            (data, 16, map)
+            (Voxels::U16(data), 16, map)
         }
     };
     Ok(Volume {
         dims,
         bits,
-        data: crate::volume::Voxels::from_words(data, bits),
+        data,
         map,
         spacing: [1.0; 3],
     })

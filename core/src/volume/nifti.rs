@@ -1,7 +1,7 @@
 //! NIfTI-1 and NIfTI-2 (`.nii`, `.nii.gz`): reading (3D and 4D) and
 //! writing.
 
-use super::{check_dims, decode, RawType, ValueMap, Volume, MAX_DIM};
+use super::{check_dims, decode, RawType, ValueMap, Volume, Voxels, MAX_DIM};
 use crate::CoreError;
 use std::io::Read;
 use std::path::Path;
@@ -137,12 +137,13 @@ fn nifti_frame(path: &Path, t: usize) -> Result<(Volume, usize), CoreError> {
     if h.datatype == 16 {
         return float_volume(&name, &h, body);
     }
-    let data: Vec<u16> = match (h.datatype, h.little) {
-        (2, _) => body.iter().map(|&b| b as u16).collect(),
+    // 8-bit data stays in bytes (`Voxels::U8`), 16-bit in words.
+    let data = match (h.datatype, h.little) {
+        (2, _) => Voxels::U8(body.to_vec()),
         // int8: word = stored + 128.
-        (256, _) => body.iter().map(|&b| (b ^ 0x80) as u16).collect(),
-        (512, true) => decode(body, RawType::U16Le),
-        (512, false) => decode(body, RawType::U16Be),
+        (256, _) => Voxels::U8(body.iter().map(|&b| b ^ 0x80).collect()),
+        (512, true) => Voxels::U16(decode(body, RawType::U16Le)),
+        (512, false) => Voxels::U16(decode(body, RawType::U16Be)),
         (4, little) => {
             // int16: word = stored + 32768 (flip the sign bit).
             let v = decode(
@@ -153,7 +154,7 @@ fn nifti_frame(path: &Path, t: usize) -> Result<(Volume, usize), CoreError> {
                     RawType::U16Be
                 },
             );
-            v.into_iter().map(|x| x ^ 0x8000).collect()
+            Voxels::U16(v.into_iter().map(|x| x ^ 0x8000).collect())
         }
         _ => unreachable!("datatype checked in nifti_header"),
     };
@@ -168,7 +169,7 @@ fn nifti_frame(path: &Path, t: usize) -> Result<(Volume, usize), CoreError> {
         Volume {
             dims: h.dims,
             bits: if h.bytes == 1 { 8 } else { 16 },
-            data: super::Voxels::from_words(data, if h.bytes == 1 { 8 } else { 16 }),
+            data,
             map,
             spacing: h.spacing,
         },
@@ -208,7 +209,7 @@ fn float_volume(name: &str, h: &NiftiHead, body: &[u8]) -> Result<(Volume, usize
         Volume {
             dims: h.dims,
             bits: 16,
-            data: super::Voxels::U16(data),
+            data: Voxels::U16(data),
             map,
             spacing: h.spacing,
         },

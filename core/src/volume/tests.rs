@@ -354,6 +354,41 @@ fn voxel_storage_is_the_narrowest_that_holds_the_words() {
     let got = load_raw(&p, [12, 10, 8], RawType::U16Le).unwrap();
     assert!(matches!(got.data, Voxels::U16(_)));
     assert!(got.data == words && got.bits == 16);
+    // Every file reader keeps 8-bit data in bytes and 16-bit in words,
+    // signed 8-bit (words stored + 128) too.
+    let mut signed8 = v8.clone();
+    signed8.map = ValueMap::scaled(128, 1.0, 0.0).unwrap();
+    for (v, narrow) in [(&v8, true), (&signed8, true), (&v16, false)] {
+        let sub = dir.path().join(format!("s{}-{}", v.bits, v.map.offset));
+        std::fs::create_dir_all(&sub).unwrap();
+        let mut got = Vec::new();
+        write_nifti(&sub.join("v.nii"), v).unwrap();
+        got.push(load_nifti(&sub.join("v.nii")).unwrap());
+        crate::formats::write_nrrd(&sub.join("v.nrrd"), v, false, false).unwrap();
+        got.push(crate::formats::load_nrrd(&sub.join("v.nrrd")).unwrap());
+        crate::formats::write_metaimage(&sub.join("v.mha"), v, false, false).unwrap();
+        got.push(crate::formats::load_metaimage(&sub.join("v.mha")).unwrap());
+        if v.map.offset != 128 {
+            crate::dicom::write_dicom_series(&sub.join("dcm"), v, "1.2.3.4").unwrap();
+            got.push(crate::dicom::load_dicom_series(&sub.join("dcm")).unwrap());
+        }
+        for (k, g) in got.iter().enumerate() {
+            assert_eq!(
+                matches!(g.data, Voxels::U8(_)),
+                narrow,
+                "{} reader {k}",
+                v.bits
+            );
+            assert!(
+                g.data == v.data && g.map.offset == v.map.offset,
+                "{} reader {k}: {:?} {:?} {:?}",
+                v.bits,
+                g.map,
+                g.bits,
+                g.data.iter().take(40).collect::<Vec<_>>()
+            );
+        }
+    }
     // from_words checks the count.
     let err = Volume::from_words([12, 10, 8], 8, vec![0; 5]).unwrap_err();
     assert!(err.to_string().contains("need 960 voxels, got 5"), "{err}");
