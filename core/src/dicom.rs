@@ -435,7 +435,11 @@ pub fn write_dicom_series(dir: &Path, v: &Volume, series_uid: &str) -> Result<()
         ));
         let plane = z * nx * ny..(z + 1) * nx * ny;
         let px: Vec<u8> = if v.bits == 8 {
-            plane.map(|i| v.data.get(i) as u8).collect()
+            // Signed 8-bit words are stored + 128: the stored byte is the
+            // word with its top bit flipped, as for 16 bits.
+            plane
+                .map(|i| v.data.get(i) as u8 ^ (flip >> 8) as u8)
+                .collect()
         } else {
             plane
                 .flat_map(|i| (v.data.get(i) ^ flip).to_le_bytes())

@@ -368,10 +368,8 @@ fn voxel_storage_is_the_narrowest_that_holds_the_words() {
         got.push(crate::formats::load_nrrd(&sub.join("v.nrrd")).unwrap());
         crate::formats::write_metaimage(&sub.join("v.mha"), v, false, false).unwrap();
         got.push(crate::formats::load_metaimage(&sub.join("v.mha")).unwrap());
-        if v.map.offset != 128 {
-            crate::dicom::write_dicom_series(&sub.join("dcm"), v, "1.2.3.4").unwrap();
-            got.push(crate::dicom::load_dicom_series(&sub.join("dcm")).unwrap());
-        }
+        crate::dicom::write_dicom_series(&sub.join("dcm"), v, "1.2.3.4").unwrap();
+        got.push(crate::dicom::load_dicom_series(&sub.join("dcm")).unwrap());
         for (k, g) in got.iter().enumerate() {
             assert_eq!(
                 matches!(g.data, Voxels::U8(_)),
