@@ -29,6 +29,8 @@ spread of a ratio, not of either side.
   VolPack raw + min-max octree        bench/peers/volpack_bench.c raw-octree (1 thread)
   VolPack preclassified               bench/peers/volpack_bench.c classified (1 thread)
   VTK fixed-point ray caster          bench/peers/vtk_bench.py, 2 threads, composite and MIP
+  cube3 rtl / VTK in perspective      the lit scene with the eye 600 voxels from the
+                                      centre (`eye_distance`; VTK `--eye 600`), 2 threads
 Each renderer's per-volume preparation (VolPack's normals, octree or
 classification, VTK's first-render encodings, cube3's transposed copy and
 beam maxima: `prep_ms` of `cube3 bench`) is reported apart, as its own
@@ -53,6 +55,7 @@ import numpy as np
 N = 256
 SIZE = 256
 ROT = (70.0, 45.0, 0.0)
+EYE = 600.0
 
 
 def scene_text(raw: pathlib.Path | None, builtin: str | None, mip: bool,
@@ -187,7 +190,7 @@ def main() -> int:
         # with scripts/ab.py: no generation between frames).
         (out / f"{name}-raw.toml").write_text(scene_text(raw, None, False))
         (out / f"{name}-mip-raw.toml").write_text(scene_text(raw, None, True))
-        (out / f"{name}-persp-raw.toml").write_text(scene_text(raw, None, False, 600.0))
+        (out / f"{name}-persp-raw.toml").write_text(scene_text(raw, None, False, EYE))
         dims = [str(N)] * 3
         renderers += [
             (name, "cube3 rtl 2T", lambda s=lit: cube3(s, "rtl", 2)),
@@ -203,6 +206,10 @@ def main() -> int:
             (name, "VTK MIP 2T", lambda r=raw: run_json(
                 [sys.executable, str(here / "vtk_bench.py"), str(r), *dims, str(SIZE), rx, ry, rz, F, "2",
                  "mip"])),
+            (name, "cube3 persp 2T", lambda s=out / f"{name}-persp-raw.toml": cube3(s, "rtl", 2)),
+            (name, "VTK persp 2T", lambda r=raw: run_json(
+                [sys.executable, str(here / "vtk_bench.py"), "--eye", str(EYE), str(r), *dims, str(SIZE),
+                 rx, ry, rz, F, "2", "composite"])),
         ]
         if builtin:
             renderers.append((name, "cube3 rtl dynamic 2T", lambda s=lit: cube3(s, "rtl", 2, True)))
@@ -235,17 +242,20 @@ def main() -> int:
         return [statistics.median(x["frame_ms"]) / statistics.median(y["frame_ms"]) for x, y in zip(a, b)]
 
     cols = ["cube3 rtl 2T", "cube3 rtl 1T", "VolPack octree 1T", "VolPack preclassified 1T", "VTK 2T",
-            "cube3 MIP 2T", "VTK MIP 2T", "cube3 rtl dynamic 2T"]
+            "cube3 MIP 2T", "VTK MIP 2T", "cube3 rtl dynamic 2T", "cube3 persp 2T", "VTK persp 2T"]
+    bases = ("cube3 rtl 2T", "cube3 MIP 2T", "cube3 persp 2T")
+
+    def ref_of(c):
+        return "cube3 MIP 2T" if "MIP" in c else "cube3 persp 2T" if "persp" in c else "cube3 rtl 2T"
+
     lines = []
     lines.append(f"rounds {a.rounds} x frames {a.frames}; ms per frame: median (range of round medians); "
-                 "x = the peer's time over cube3 rtl 2T (MIP: over cube3 MIP 2T); "
-                 "> 1 means cube3 is faster")
+                 "x = the peer's time over cube3 rtl 2T (MIP: over cube3 MIP 2T; perspective: over "
+                 "cube3 persp 2T); > 1 means cube3 is faster")
     lines.append("")
     lines.append("| volume | " + " | ".join(cols) + " |")
     lines.append("|---" * (len(cols) + 1) + "|")
     for vol in vols:
-        base = med(vol, "cube3 rtl 2T")
-        mbase = med(vol, "cube3 MIP 2T")
         cells = []
         for c in cols:
             m = med(vol, c)
@@ -253,8 +263,8 @@ def main() -> int:
                 cells.append("—")
                 continue
             s = f"{m[0]:.1f} ({m[1]:.1f}–{m[2]:.1f})"
-            ref = mbase if "MIP" in c else base
-            if c not in ("cube3 rtl 2T", "cube3 MIP 2T"):
+            ref = med(vol, ref_of(c))
+            if c not in bases:
                 s += f" {m[0] / ref[0]:.2f}x" if "cube3" not in c else f" {m[0] / ref[0]:.2f} of 2T"
             cells.append(s)
         lines.append(f"| {vol} | " + " | ".join(cells) + " |")
@@ -263,13 +273,13 @@ def main() -> int:
                  "seconds apart): median (range) over the rounds; the machine's drift from minute to minute "
                  "falls on both sides of each ratio")
     lines.append("")
-    rcols = [c for c in cols if c not in ("cube3 rtl 2T", "cube3 MIP 2T")]
+    rcols = [c for c in cols if c not in bases]
     lines.append("| volume | " + " | ".join(rcols) + " |")
     lines.append("|---" * (len(rcols) + 1) + "|")
     for vol in vols:
         cells = []
         for c in rcols:
-            ratios = paired(vol, c, "cube3 MIP 2T" if "MIP" in c else "cube3 rtl 2T")
+            ratios = paired(vol, c, ref_of(c))
             if not ratios:
                 cells.append("—")
                 continue

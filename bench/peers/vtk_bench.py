@@ -1,14 +1,17 @@
 """VTK's vtkFixedPointVolumeRayCastMapper on the volumes and views of
 `make bench-peers` (bench/peers/bench_peers.py), offscreen.
 
-    python vtk_bench.py RAW NX NY NZ SIZE RX RY RZ FRAMES THREADS composite|mip [OUT.png]
+    python vtk_bench.py [--eye L] RAW NX NY NZ SIZE RX RY RZ FRAMES THREADS composite|mip [OUT.png]
 
 RAW: NX*NY*NZ unsigned bytes, x fastest. RX RY RZ: cube3's rotation in
 degrees (world = Rz*Ry*Rx*object). The scene is cube3's bench scene: opacity
 0 below 80, a ramp to 0.75 at 100, 0.75 above; white; Phong ambient 0.2,
 diffuse 0.7, specular 0.3, power 16, one light in eye space at (0.4, 0.5, 1)
 (composite only); the diagonal fits the image; sample distance 1 voxel,
-image sample distance 1 pixel, no automatic adjustment.
+image sample distance 1 pixel, no automatic adjustment. With --eye L, a
+perspective camera L voxels from the centre whose view angle fits the
+bounding sphere (half angle asin(R / L), R half the diagonal), as cube3's
+`eye_distance = L` does at zoom 1.
 
 Prints one JSON line: {"mode", "prep_ms", "frame_ms": [...]}: the first
 render (which builds VTK's gradient and normal encodings of the volume, once
@@ -16,6 +19,7 @@ per volume) counts as preparation beyond a frame: prep_ms = first render -
 median of the frames after it.
 """
 import json
+import math
 import os
 import statistics
 import sys
@@ -29,6 +33,13 @@ from vtk.util import numpy_support  # noqa: E402
 
 
 def main() -> int:
+    eye = None
+    if len(sys.argv) > 2 and sys.argv[1] == "--eye":
+        eye = float(sys.argv[2])
+        del sys.argv[1:3]
+        if not (eye > 0 and math.isfinite(eye)):
+            print(f"vtk_bench: --eye {eye}: a positive distance", file=sys.stderr)
+            return 2
     if len(sys.argv) < 12:
         print(__doc__, file=sys.stderr)
         return 2
@@ -99,12 +110,21 @@ def main() -> int:
     ren.AddVolume(volume)
     ren.SetBackground(0, 0, 0)
     cam = ren.GetActiveCamera()
-    cam.ParallelProjectionOn()
     cam.SetFocalPoint(0, 0, 0)
-    cam.SetPosition(0, 0, -1000.0)
     cam.SetViewUp(0, 1, 0)
     diag = (nx * nx + ny * ny + nz * nz) ** 0.5
-    cam.SetParallelScale(diag / 2.0)
+    if eye is None:
+        cam.ParallelProjectionOn()
+        cam.SetPosition(0, 0, -1000.0)
+        cam.SetParallelScale(diag / 2.0)
+    else:
+        if eye <= diag / 2.0:
+            print(f"vtk_bench: --eye {eye}: inside the bounding sphere (radius {diag / 2.0:.1f})",
+                  file=sys.stderr)
+            return 2
+        cam.ParallelProjectionOff()
+        cam.SetPosition(0, 0, -eye)
+        cam.SetViewAngle(2.0 * math.degrees(math.asin(diag / 2.0 / eye)))
     ren.ResetCameraClippingRange()
     light = vtk.vtkLight()
     light.SetLightTypeToCameraLight()
